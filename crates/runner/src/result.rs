@@ -1,0 +1,106 @@
+//! What a run returns: steady-state means in the units and conventions of PHYSICS.md, and
+//! the run's errors.
+
+use serde::{Deserialize, Serialize};
+
+/// Steady-state summary of one run. Stress-like fields are in units of η0|ṡ|, so `eta` is
+/// the relative viscosity η/η0. Means are over strain `average_from` … `strain`; standard
+/// errors come from block averaging.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// η/η0 = σ:D̂/(2ṡ).
+    pub eta: f64,
+    /// Standard error of `eta`.
+    pub eta_se: f64,
+    /// λ/η0 = σ:Ĝ/(2ṡ).
+    pub lambda: f64,
+    /// Standard error of `lambda`.
+    pub lambda_se: f64,
+    /// Mean of λ/η over samples.
+    pub lambda_over_eta: f64,
+    /// Standard error of `lambda_over_eta`.
+    pub lambda_over_eta_se: f64,
+    /// Reorientation angle θ = ½ atan2(λ, η) of the means, in radians.
+    pub theta: f64,
+    /// N1 = σ_xx − σ_yy (shear only).
+    pub n1: Option<f64>,
+    /// Ψ1 = N1/|ṡ| = 2 sgn(ṡ) λ (shear only).
+    pub psi1: Option<f64>,
+    /// Particle pressure p = −(σ_xx + σ_yy)/2.
+    pub p: f64,
+    /// Mean σ_xx.
+    pub sxx: f64,
+    /// Mean σ_xy.
+    pub sxy: f64,
+    /// Mean σ_yy.
+    pub syy: f64,
+    /// Coordination number Z = 2 (contacts)/N.
+    pub z: f64,
+    /// Fraction of contacts that stick (frictional); 0 for smooth, 1 for gear.
+    pub stuck_fraction: f64,
+    /// Largest overlap −h over the averaging window, in a.
+    pub max_overlap: f64,
+    /// Largest tangential stretch |ξ| over the averaging window, in a.
+    pub max_stretch: f64,
+    /// Normal spring constant used.
+    pub kn: f64,
+    /// Tangential spring constant used.
+    pub kt: f64,
+    /// Time steps taken.
+    pub steps: u64,
+    /// Strain reached.
+    pub strain: f64,
+    /// Strain where averaging started.
+    pub average_from: f64,
+    /// Number of stress samples in the average.
+    pub samples: u64,
+    /// Wall-clock seconds of this process's part of the run.
+    pub wall_seconds: f64,
+}
+
+/// Why a run stopped without a result.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// The scene is invalid; the message names the field and the allowed range.
+    #[error("invalid scene: {0}")]
+    InvalidScene(String),
+    /// The initial configuration could not be generated.
+    #[error("initial configuration: {0}")]
+    Packing(String),
+    /// Numerical failure: NaN, overlap beyond the bound, or solver failure.
+    #[error("numerical failure at strain {strain:.6}: {reason}")]
+    Diverged {
+        /// Strain where it happened.
+        strain: f64,
+        /// What went wrong.
+        reason: String,
+    },
+    /// Stopped on request (Ctrl-C); a checkpoint was written if one was asked for.
+    #[error("interrupted at strain {strain:.6}")]
+    Interrupted {
+        /// Strain reached.
+        strain: f64,
+    },
+    /// Writing output or checkpoints failed; may pass on retry.
+    #[error("I/O: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+impl RunError {
+    /// Whether running the same scene again would fail the same way.
+    pub fn is_permanent(&self) -> bool {
+        matches!(self, RunError::InvalidScene(_) | RunError::Packing(_) | RunError::Diverged { .. })
+    }
+}
+
+/// Progress report passed to the observer every few steps.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Strain reached.
+    pub strain: f64,
+    /// Total strain of the run.
+    pub total: f64,
+    /// Steps so far.
+    pub steps: u64,
+}

@@ -1,0 +1,305 @@
+//! The scene: one serde struct that describes a run completely (model, flow, state point,
+//! numerics). The orchestrator queues exactly this struct; [`Scene::validate`] is the one
+//! checked conversion every entry point goes through.
+
+use serde::{Deserialize, Serialize};
+
+/// Friction model, one per run (PHYSICS.md §3.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Model {
+    /// μ = 0: no tangential force, no stretch state.
+    Smooth,
+    /// μ = ∞: contacts never slide.
+    Gear,
+    /// Ratchet I, clockwise teeth, chirality χ = +1.
+    #[serde(alias = "ratchet-i")]
+    RatchetCw,
+    /// Ratchet II, anticlockwise teeth, chirality χ = −1.
+    #[serde(alias = "ratchet-ii")]
+    RatchetCcw,
+}
+
+impl Model {
+    /// All four models, in the order tables list them.
+    pub const ALL: [Model; 4] = [Model::Smooth, Model::Gear, Model::RatchetCw, Model::RatchetCcw];
+
+    /// Name as written in campaign files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Smooth => "smooth",
+            Model::Gear => "gear",
+            Model::RatchetCw => "ratchet-cw",
+            Model::RatchetCcw => "ratchet-ccw",
+        }
+    }
+
+    /// The model a reflection maps this one onto (the two ratchets swap).
+    pub fn mirror(self) -> Model {
+        match self {
+            Model::RatchetCw => Model::RatchetCcw,
+            Model::RatchetCcw => Model::RatchetCw,
+            m => m,
+        }
+    }
+
+    /// Whether contacts carry tangential springs (false only for smooth particles).
+    pub fn frictional(self) -> bool {
+        self != Model::Smooth
+    }
+}
+
+impl std::str::FromStr for Model {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "smooth" => Ok(Model::Smooth),
+            "gear" => Ok(Model::Gear),
+            "ratchet-cw" | "ratchet-i" => Ok(Model::RatchetCw),
+            "ratchet-ccw" | "ratchet-ii" => Ok(Model::RatchetCcw),
+            _ => Err(format!(
+                "model: unknown value {s:?}; allowed: smooth, gear, ratchet-cw (ratchet-i), ratchet-ccw (ratchet-ii)"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Imposed flow (PHYSICS.md §2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Flow {
+    /// Simple shear in a Lees–Edwards cell, ṡ = γ̇.
+    Shear,
+    /// Planar extension in a Kraynik–Reinelt cell, ṡ = 2ε̇.
+    Extension,
+}
+
+impl Flow {
+    /// Name as written in campaign files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Flow::Shear => "shear",
+            Flow::Extension => "extension",
+        }
+    }
+}
+
+impl std::str::FromStr for Flow {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "shear" => Ok(Flow::Shear),
+            "extension" => Ok(Flow::Extension),
+            _ => Err(format!("flow: unknown value {s:?}; allowed: shear, extension")),
+        }
+    }
+}
+
+impl std::fmt::Display for Flow {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Time integrator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Explicit Euler (the reference code's fast setting).
+    Euler,
+    /// Midpoint predictor–corrector: two solves per step, second order.
+    Midpoint,
+    /// Explicit Euler with the normal contact springs linearised implicitly in the solve:
+    /// the stiffness k_n ā n n · dt is added to the resistance matrix, so steps are no
+    /// longer limited by the spring relaxation time.
+    ImplicitSprings,
+}
+
+impl std::str::FromStr for Integrator {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "euler" => Ok(Integrator::Euler),
+            "midpoint" => Ok(Integrator::Midpoint),
+            "implicit-springs" => Ok(Integrator::ImplicitSprings),
+            _ => Err(format!(
+                "integrator: unknown value {s:?}; allowed: euler, midpoint, implicit-springs"
+            )),
+        }
+    }
+}
+
+/// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
+/// small radius a, times in 1/|ṡ|, stiffnesses in F0/a with F0 = 6πη0a²|ṡ|).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Numerics {
+    /// Lubrication regularisation δ in c = 1/(ĥ + δ). Default 1e-3.
+    pub delta: f64,
+    /// Lubrication cut-off ĥ_max on the reduced gap. Default 0.5.
+    pub h_max: f64,
+    /// Normal spring constant k_n; `None` picks the table of [`default_stiffness`].
+    pub kn: Option<f64>,
+    /// Tangential spring constant k_t; `None` picks the table of [`default_stiffness`].
+    pub kt: Option<f64>,
+    /// Normal dashpot relaxation time τ_n; squeeze coefficient at contact is 4 k_n τ_n,
+    /// or 1/δ when τ_n = 0. Default 1e-3 (the reference runs).
+    pub tau_n: f64,
+    /// Step control: the largest displacement per step (relative to the flow), in a.
+    /// Default 2e-3.
+    pub d_max: f64,
+    /// Time integrator. Default explicit Euler.
+    pub integrator: Integrator,
+    /// Strain between two stress samples. Default 0.01.
+    pub sample_every: f64,
+    /// Extra distance (in a) beyond the interaction range kept in the neighbour list and
+    /// the matrix pattern, so the pattern (and its symbolic analysis) is reused until a
+    /// particle has moved half of it. Default 0.4.
+    pub skin: f64,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            delta: 1e-3,
+            h_max: 0.5,
+            kn: None,
+            kt: None,
+            tau_n: 1e-3,
+            d_max: 2e-3,
+            integrator: Integrator::Euler,
+            sample_every: 0.01,
+            skin: 0.4,
+        }
+    }
+}
+
+/// Default (k_n, k_t) for a model at φ: the reference runs' choice (PHYSICS.md §3.2),
+/// k_n = 1e4 for smooth particles; for frictional models (1e4, 5e3) up to φ = 0.5,
+/// (3e4, 1.5e4) up to φ = 0.7 and (1e5, 5e4) above.
+pub fn default_stiffness(model: Model, phi: f64) -> (f64, f64) {
+    if !model.frictional() {
+        return (1e4, 0.0);
+    }
+    if phi <= 0.55 {
+        (1e4, 5e3)
+    } else if phi <= 0.725 {
+        (3e4, 1.5e4)
+    } else {
+        (1e5, 5e4)
+    }
+}
+
+/// Everything one run needs. Serialises to the canonical JSON the orchestrator hashes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Friction model.
+    pub model: Model,
+    /// Imposed flow.
+    pub flow: Flow,
+    /// Areal fraction φ, in (0, 0.80].
+    pub phi: f64,
+    /// Sign of the rate ṡ: +1 or −1.
+    pub rate: i32,
+    /// Seed of the initial configuration.
+    pub seed: u64,
+    /// Number of particles N.
+    pub particles: usize,
+    /// Total strain |ṡ| t of the run.
+    pub strain: f64,
+    /// Strain where averaging starts (default 3).
+    #[serde(default = "default_average_from")]
+    pub average_from: f64,
+    /// Start from the mirror image of the seed's configuration (x → −x in shear,
+    /// y → −y in extension, cell included).
+    #[serde(default)]
+    pub init_mirror: bool,
+    /// Numerical parameters.
+    #[serde(default)]
+    pub numerics: Numerics,
+}
+
+fn default_average_from() -> f64 {
+    3.0
+}
+
+/// Largest φ the initial-configuration generator is asked to pack.
+pub const PHI_MAX: f64 = 0.80;
+/// Smallest N accepted: the cell must hold a neighbour grid of at least one interaction
+/// range in each direction, and the bidisperse split needs both species.
+pub const PARTICLES_MIN: usize = 4;
+
+impl Scene {
+    /// A scene with default numerics.
+    pub fn new(model: Model, flow: Flow, phi: f64, rate: i32, seed: u64, particles: usize, strain: f64) -> Self {
+        Scene {
+            model,
+            flow,
+            phi,
+            rate,
+            seed,
+            particles,
+            strain,
+            average_from: 3.0,
+            init_mirror: false,
+            numerics: Numerics::default(),
+        }
+    }
+
+    /// (k_n, k_t) in force: the explicit values or the default table.
+    pub fn stiffness(&self) -> (f64, f64) {
+        let (kn, kt) = default_stiffness(self.model, self.phi);
+        (self.numerics.kn.unwrap_or(kn), if self.model.frictional() { self.numerics.kt.unwrap_or(kt) } else { 0.0 })
+    }
+
+    /// Checks every field; the error names the field, the value and the allowed range.
+    pub fn validate(&self) -> Result<(), String> {
+        fn range(field: &str, v: f64, lo: f64, hi: f64, open_lo: bool) -> Result<(), String> {
+            let ok = v.is_finite() && if open_lo { v > lo } else { v >= lo } && v <= hi;
+            if ok {
+                Ok(())
+            } else {
+                let l = if open_lo { "(" } else { "[" };
+                Err(format!("{field} = {v}: allowed range is {l}{lo}, {hi}]"))
+            }
+        }
+        range("phi", self.phi, 0.0, PHI_MAX, true)?;
+        if self.rate != 1 && self.rate != -1 {
+            return Err(format!("rate = {}: allowed values are +1 and -1", self.rate));
+        }
+        if self.particles < PARTICLES_MIN || self.particles > 200_000 {
+            return Err(format!(
+                "particles = {}: allowed range is [{PARTICLES_MIN}, 200000]",
+                self.particles
+            ));
+        }
+        range("strain", self.strain, 0.0, 1e5, true)?;
+        range("average_from", self.average_from, 0.0, 1e5, false)?;
+        let n = &self.numerics;
+        range("numerics.delta", n.delta, 0.0, 0.1, true)?;
+        range("numerics.h_max", n.h_max, 0.0, 2.0, true)?;
+        if let Some(kn) = n.kn {
+            range("numerics.kn", kn, 0.0, 1e9, true)?;
+        }
+        if let Some(kt) = n.kt {
+            range("numerics.kt", kt, 0.0, 1e9, false)?;
+        }
+        range("numerics.tau_n", n.tau_n, 0.0, 1.0, false)?;
+        range("numerics.d_max", n.d_max, 0.0, 0.1, true)?;
+        range("numerics.sample_every", n.sample_every, 0.0, 10.0, true)?;
+        range("numerics.skin", n.skin, 0.0, 5.0, false)?;
+        Ok(())
+    }
+
+    /// The rate sign as a float, ṡ/|ṡ|.
+    pub fn rate_sign(&self) -> f64 {
+        f64::from(self.rate)
+    }
+}
