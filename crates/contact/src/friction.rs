@@ -1,0 +1,72 @@
+//! The friction laws, fixed for a whole scene and chosen once (monomorphised).
+
+/// Relative tangential speeds below this keep the previous ratchet state (PHYSICS.md §3.2).
+pub const STICK_THRESHOLD: f64 = 1e-12;
+
+/// Tangential behaviour of a contact; fixed for a whole scene.
+pub trait FrictionLaw: Copy + Send + Sync + Default + 'static {
+    /// `false` lets the scene drop tangential stretch bookkeeping and contact torques.
+    const TANGENTIAL: bool;
+    /// Whether the sticking state depends on the motion (ratchets).
+    const SWITCHING: bool;
+    /// Whether the contact sticks (μ = ∞), given w = (U_j − U_i)·(e_z × n), the tangential
+    /// relative velocity of the centres, and its previous state.
+    fn sticks(w: f64, previous: bool) -> bool;
+}
+
+/// Smooth particles, μ = 0.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Frictionless;
+/// Gear-like particles, μ = ∞.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct InfinitelyFrictional;
+/// Ratchets: `CLOCKWISE = true` is ratchet I (χ = +1), `false` ratchet II (χ = −1).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Ratchet<const CLOCKWISE: bool>;
+
+impl FrictionLaw for Frictionless {
+    const TANGENTIAL: bool = false;
+    const SWITCHING: bool = false;
+    #[inline]
+    fn sticks(_: f64, _: bool) -> bool {
+        false
+    }
+}
+
+impl FrictionLaw for InfinitelyFrictional {
+    const TANGENTIAL: bool = true;
+    const SWITCHING: bool = false;
+    #[inline]
+    fn sticks(_: f64, _: bool) -> bool {
+        true
+    }
+}
+
+impl<const CLOCKWISE: bool> FrictionLaw for Ratchet<CLOCKWISE> {
+    const TANGENTIAL: bool = true;
+    const SWITCHING: bool = true;
+    #[inline]
+    fn sticks(w: f64, previous: bool) -> bool {
+        // Teeth catch when the neighbour moves against them: χ·w > 0 (PHYSICS.md §3.2).
+        let chi_w = if CLOCKWISE { w } else { -w };
+        if chi_w.abs() < STICK_THRESHOLD { previous } else { chi_w > 0.0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ratchets_are_each_others_mirror() {
+        for w in [-1.0, -1e-3, 1e-3, 2.0] {
+            assert_eq!(Ratchet::<true>::sticks(w, false), Ratchet::<false>::sticks(-w, false));
+            assert_ne!(Ratchet::<true>::sticks(w, false), Ratchet::<false>::sticks(w, false));
+        }
+        assert!(Ratchet::<true>::sticks(1.0, false));
+        assert!(!Ratchet::<true>::sticks(-1.0, true));
+        // below the threshold the state is kept
+        assert!(Ratchet::<true>::sticks(-1e-14, true));
+        assert!(!Ratchet::<true>::sticks(1e-14, false));
+    }
+}

@@ -1,0 +1,427 @@
+//! The simulation of one scene, generic over the cell (`B`) and the friction law (`F`), so
+//! that the choices made once per scene cost nothing per step: smooth particles carry no
+//! tangential state, the ratchet rule is compiled only into ratchet scenes, and the
+//! Kraynik–Reinelt cell never does Lees–Edwards bookkeeping.
+//!
+//! One Euler step (PHYSICS.md §3, §6): assemble R = drag + Σ pair blocks (lubrication, or
+//! the frozen dashpot for contacts), the right side G̃:E∞ + spring forces, factorise and
+//! solve for the velocities relative to the flow, move the particles, integrate the
+//! tangential stretches, advance the cell, update contact states, and rebuild the neighbour
+//! list (and the matrix pattern with its symbolic analysis) only when a particle may have
+//! moved half the skin or the cell basis was recombined.
+
+use crate::sampling::{Sample, Sampler};
+use crate::scene::{Integrator, Scene};
+use crate::solver::{DOF, Solver};
+use oddflow_boundary::{Boundary, NeighbourGrid, PairImage, wrap};
+use oddflow_contact::{ContactParams, ContactState, FrictionLaw, dashpot_coefficients, spring_force};
+use oddflow_geometry::{Mat2, PairGeometry, Sym2, Vec2};
+use oddflow_lubrication::{PairVelocity, coefficients, pair_resistance};
+use oddflow_rheology::StressSource;
+use serde::{Deserialize, Serialize};
+use std::marker::PhantomData;
+
+/// Overlap −h (in a) beyond which a run is declared diverged.
+pub(crate) const OVERLAP_BOUND: f64 = 0.5;
+
+/// Everything that evolves, as saved in a checkpoint.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct State<B> {
+    pub(crate) cell: B,
+    pub(crate) positions: Vec<Vec2>,
+    pub(crate) pairs: Vec<(u32, u32, [i32; 2])>,
+    pub(crate) contacts: Vec<ContactState>,
+    pub(crate) strain: f64,
+    pub(crate) steps: u64,
+    pub(crate) drift: Vec<f64>,
+    pub(crate) affine_since: f64,
+    pub(crate) last_speed: f64,
+    pub(crate) sampler: Sampler,
+    pub(crate) next_checkpoint: f64,
+    pub(crate) next_snapshot: usize,
+}
+
+/// Per-phase counters (calls), for the benchmark breakdown.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Counters {
+    pub(crate) rebuilds: u64,
+}
+
+/// One scene in memory.
+pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
+    pub(crate) scene: Scene,
+    pub(crate) radii: Vec<f64>,
+    pub(crate) area: f64,
+    pub(crate) st: State<B>,
+    pairs: Vec<PairImage>,
+    geo: Vec<PairGeometry>,
+    vel: Vec<f64>,
+    solver: Solver,
+    grid: NeighbourGrid,
+    contact: ContactParams,
+    dashpot: (f64, f64),
+    max_range: f64,
+    pub(crate) counters: Counters,
+    _friction: PhantomData<F>,
+}
+
+#[inline]
+fn pair_range(h_max: f64) -> impl Fn(f64, f64) -> f64 {
+    move |a, b| (a + b) * (1.0 + 0.5 * h_max)
+}
+
+impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// A new engine from an initial state (pairs are rebuilt when the state has none).
+    pub(crate) fn new(scene: &Scene, radii: Vec<f64>, area: f64, mut st: State<B>) -> Result<Self, String> {
+        let (kn, kt) = scene.stiffness();
+        let n = radii.len();
+        let num = &scene.numerics;
+        let amax = radii.iter().cloned().fold(0.0, f64::max);
+        let mut e = Engine {
+            scene: scene.clone(),
+            area,
+            pairs: Vec::new(),
+            geo: Vec::new(),
+            vel: vec![0.0; DOF * n],
+            solver: Solver::new(n),
+            grid: NeighbourGrid::new(),
+            contact: ContactParams { kn, kt },
+            dashpot: dashpot_coefficients(kn, num.tau_n, num.delta),
+            max_range: 2.0 * amax * (1.0 + 0.5 * num.h_max) + num.skin,
+            counters: Counters::default(),
+            radii,
+            st: {
+                if st.drift.len() != n {
+                    st.drift = vec![0.0; n];
+                }
+                st
+            },
+            _friction: PhantomData,
+        };
+        if e.st.pairs.is_empty() && e.st.steps == 0 {
+            e.rebuild()?;
+            e.update_contacts();
+        } else {
+            e.pairs = e.st.pairs.iter().map(|&(i, j, shift)| PairImage { i, j, shift }).collect();
+            e.solver.set_pattern(&e.pairs)?;
+        }
+        Ok(e)
+    }
+
+    /// Wraps the particles into the primary cell and rebuilds the pair list and the matrix
+    /// pattern, carrying contact states over by pair identity.
+    fn rebuild(&mut self) -> Result<(), String> {
+        let h = self.st.cell.basis();
+        let hinv = h.inverse();
+        for p in self.st.positions.iter_mut() {
+            *p = wrap(h, hinv, *p);
+        }
+        let old_pairs = std::mem::take(&mut self.pairs);
+        let old_states = std::mem::take(&mut self.st.contacts);
+        let skin = self.scene.numerics.skin;
+        let range = pair_range(self.scene.numerics.h_max);
+        self.grid.pairs(h, &self.st.positions, &self.radii, self.max_range, |a, b| range(a, b) + skin, &mut self.pairs);
+        let mut contacts = Vec::with_capacity(self.pairs.len());
+        let mut k = 0;
+        for p in &self.pairs {
+            while k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) < (p.i, p.j) {
+                k += 1;
+            }
+            let carried = k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) == (p.i, p.j);
+            contacts.push(if carried { old_states[k] } else { ContactState::default() });
+        }
+        self.st.contacts = contacts;
+        self.st.pairs = self.pairs.iter().map(|p| (p.i, p.j, p.shift)).collect();
+        self.st.drift.iter_mut().for_each(|d| *d = 0.0);
+        self.st.affine_since = 0.0;
+        self.solver.set_pattern(&self.pairs)?;
+        self.counters.rebuilds += 1;
+        Ok(())
+    }
+
+    #[inline]
+    fn geometry(&self, h: Mat2, p: &PairImage) -> PairGeometry {
+        let (i, j) = (p.i as usize, p.j as usize);
+        let shift = h.apply(Vec2::new(p.shift[0] as f64, p.shift[1] as f64));
+        PairGeometry::new(self.radii[i], self.radii[j], self.st.positions[j] + shift - self.st.positions[i])
+    }
+
+    #[inline]
+    fn u(&self, p: usize) -> Vec2 {
+        Vec2::new(self.vel[DOF * p], self.vel[DOF * p + 1])
+    }
+
+    #[inline]
+    fn w(&self, p: usize) -> f64 {
+        self.vel[DOF * p + 2]
+    }
+
+    /// Gap coefficients of a pair, or `None` when it does not interact.
+    #[inline]
+    fn coefficients(&self, g: &PairGeometry, c: &ContactState) -> Option<(f64, f64)> {
+        if c.active {
+            return Some(self.dashpot);
+        }
+        let hhat = g.reduced_gap();
+        (hhat < self.scene.numerics.h_max).then(|| coefficients(hhat.max(0.0), self.scene.numerics.delta))
+    }
+
+    /// Stiffness added to the squeeze block by the implicit springs, κ = dt k_n ā.
+    #[inline]
+    fn implicit_stiffness(&self, g: &PairGeometry, dt: f64) -> f64 {
+        dt * self.contact.kn * g.mean_radius()
+    }
+
+    /// Assembles and solves for the velocities at the current positions. `dt_implicit` is
+    /// the step over which contact springs are linearised (None: explicit springs).
+    fn solve(&mut self, dt_implicit: Option<f64>) -> Result<(), String> {
+        let h = self.st.cell.basis();
+        let gamma = self.st.cell.velocity_gradient();
+        let e = self.st.cell.strain_rate();
+        self.solver.clear();
+        for (p, &a) in self.radii.iter().enumerate() {
+            self.solver.add_diagonal(p, 0, a);
+            self.solver.add_diagonal(p, 1, a);
+            self.solver.add_diagonal(p, 2, (4.0 / 3.0) * a * a * a);
+        }
+        let rhs = &mut self.vel;
+        rhs.iter_mut().for_each(|v| *v = 0.0);
+        self.geo.clear();
+        for k in 0..self.pairs.len() {
+            let pr = self.pairs[k];
+            let g = self.geometry(h, &pr);
+            self.geo.push(g);
+            let c = self.st.contacts[k];
+            let Some((cs, cl)) = self.coefficients(&g, &c) else { continue };
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
+            let mut m = res.matrix(g.normal);
+            let sr = res.strain_response(g.normal, e);
+            let mut f_i = sr.force_i;
+            let (mut t_i, mut t_j) = (sr.torque_i, sr.torque_j);
+            if c.active {
+                let s = spring_force(&g, &c, &self.contact, F::TANGENTIAL);
+                f_i += s.normal + s.tangential;
+                t_i += s.torque_i;
+                t_j += s.torque_j;
+                if let Some(dt) = dt_implicit {
+                    let kappa = self.implicit_stiffness(&g, dt);
+                    let n = g.normal;
+                    let nn = [[n.x * n.x, n.x * n.y], [n.x * n.y, n.y * n.y]];
+                    for r in 0..2 {
+                        for s in 0..2 {
+                            m[r][s] += kappa * nn[r][s];
+                            m[3 + r][3 + s] += kappa * nn[r][s];
+                            m[r][3 + s] -= kappa * nn[r][s];
+                            m[3 + r][s] -= kappa * nn[r][s];
+                        }
+                    }
+                    // the affine part of the relative motion loads the spring too
+                    f_i += n * (kappa * n.dot(gamma.apply(g.separation)));
+                }
+            }
+            self.solver.add_pair(k, i, j, &m);
+            let rhs = &mut self.vel;
+            rhs[DOF * i] += f_i.x;
+            rhs[DOF * i + 1] += f_i.y;
+            rhs[DOF * i + 2] += t_i;
+            rhs[DOF * j] -= f_i.x;
+            rhs[DOF * j + 1] -= f_i.y;
+            rhs[DOF * j + 2] += t_j;
+        }
+        self.solver.factor_solve(&mut self.vel)?;
+        if self.vel.iter().any(|v| !v.is_finite()) {
+            return Err("non-finite velocity from the solve".into());
+        }
+        Ok(())
+    }
+
+    /// Relative surface slip speed of a stuck contact and the tangential relative velocity
+    /// w of the centres, both from the current velocities.
+    #[inline]
+    fn relative_motion(&self, g: &PairGeometry, i: usize, j: usize, gamma: Mat2, spin: f64) -> (f64, f64) {
+        let t = g.tangent();
+        let du = self.u(j) - self.u(i) + gamma.apply(g.separation);
+        let w = du.dot(t);
+        let rot = g.radius_i * (self.w(i) + spin) + g.radius_j * (self.w(j) + spin);
+        (w - rot, w)
+    }
+
+    /// One time step; returns its length.
+    pub(crate) fn step(&mut self, max_dt: f64) -> Result<f64, String> {
+        let num = &self.scene.numerics;
+        let d_max = num.d_max;
+        let implicit = num.integrator == Integrator::ImplicitSprings;
+        let dt_implicit = (d_max / self.st.last_speed.max(1.0)).min(max_dt);
+        self.solve(implicit.then_some(dt_implicit))?;
+        if self.st.sampler.due(self.st.strain) {
+            let s = self.sample(implicit.then_some(dt_implicit));
+            self.st.sampler.record(s);
+        }
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        // step size from the largest non-affine speed and slip
+        let mut speed: f64 = 1.0;
+        for p in 0..self.radii.len() {
+            speed = speed.max(self.u(p).norm());
+        }
+        if F::TANGENTIAL {
+            for (k, pr) in self.pairs.iter().enumerate() {
+                if self.st.contacts[k].active {
+                    let (slip, _) = self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+                    speed = speed.max(slip.abs());
+                }
+            }
+        }
+        let dt = if implicit { dt_implicit } else { (d_max / speed).min(max_dt) };
+        self.st.last_speed = speed;
+        if F::TANGENTIAL {
+            for k in 0..self.pairs.len() {
+                let c = self.st.contacts[k];
+                if c.active && c.stuck {
+                    let pr = self.pairs[k];
+                    let (slip, _) = self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+                    self.st.contacts[k].stretch += slip * dt;
+                }
+            }
+        }
+        for p in 0..self.radii.len() {
+            let u = self.u(p);
+            let x = self.st.positions[p];
+            self.st.positions[p] = x + (u + gamma.apply(x)) * dt;
+            self.st.drift[p] += u.norm() * dt;
+        }
+        let recombined = self.st.cell.advance(dt);
+        self.st.strain += dt;
+        self.st.steps += 1;
+        self.st.affine_since += dt;
+        if recombined || self.needs_rebuild(gamma) {
+            self.rebuild()?;
+        }
+        self.update_contacts();
+        Ok(dt)
+    }
+
+    fn needs_rebuild(&self, gamma: Mat2) -> bool {
+        let max_drift = self.st.drift.iter().cloned().fold(0.0, f64::max);
+        let g = (gamma.a * gamma.a + gamma.b * gamma.b + gamma.c * gamma.c + gamma.d * gamma.d).sqrt();
+        let affine = self.max_range * ((g * self.st.affine_since).exp() - 1.0);
+        2.0 * max_drift + affine > self.scene.numerics.skin
+    }
+
+    /// Contact formation and breaking at the new positions, and the ratchet rule with the
+    /// velocities of the step just taken.
+    fn update_contacts(&mut self) {
+        let h = self.st.cell.basis();
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        for k in 0..self.pairs.len() {
+            let pr = self.pairs[k];
+            let g = self.geometry(h, &pr);
+            let mut c = self.st.contacts[k];
+            if g.gap > 0.0 {
+                c = ContactState::default();
+            } else if F::TANGENTIAL {
+                let (_, w) = self.relative_motion(&g, pr.i as usize, pr.j as usize, gamma, spin);
+                let stuck = F::sticks(w, c.active && c.stuck);
+                if !c.active || stuck != c.stuck {
+                    c.stretch = 0.0;
+                }
+                c.active = true;
+                c.stuck = stuck;
+            } else {
+                c.active = true;
+            }
+            self.st.contacts[k] = c;
+        }
+    }
+
+    /// Stress and structure of the current configuration with the current velocities.
+    fn sample(&self, dt_implicit: Option<f64>) -> Sample {
+        let e = self.st.cell.strain_rate();
+        let gamma = self.st.cell.velocity_gradient();
+        let mut stress = oddflow_rheology::StressBySource::default();
+        let (mut contacts, mut stuck) = (0usize, 0usize);
+        let (mut max_overlap, mut max_stretch): (f64, f64) = (0.0, 0.0);
+        for (k, pr) in self.pairs.iter().enumerate() {
+            let g = &self.geo[k];
+            let c = &self.st.contacts[k];
+            let Some((cs, cl)) = self.coefficients(g, c) else { continue };
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
+            let v = PairVelocity { u_i: self.u(i), w_i: self.w(i), u_j: self.u(j), w_j: self.w(j) };
+            let s = res.stresslet(g.normal, &v, e);
+            if c.active {
+                contacts += 1;
+                stuck += usize::from(c.stuck);
+                max_overlap = max_overlap.max(-g.gap);
+                max_stretch = max_stretch.max(c.stretch.abs());
+                let f = spring_force(g, c, &self.contact, F::TANGENTIAL);
+                let mut force = f.normal + f.tangential;
+                if let Some(dt) = dt_implicit {
+                    let n = g.normal;
+                    let dv = self.u(j) - self.u(i) + gamma.apply(g.separation);
+                    force += n * (self.implicit_stiffness(g, dt) * n.dot(dv));
+                }
+                stress.add(StressSource::Contact, s + g.separation.sym_outer(force));
+            } else {
+                stress.add(StressSource::Lubrication, s);
+            }
+        }
+        // particle stress in 6πη0|ṡ| per unit volume A·a, reported in η0|ṡ|
+        let scale = 6.0 * std::f64::consts::PI / self.area;
+        let mut total = Sym2::ZERO;
+        for part in stress.parts {
+            total += part * scale;
+        }
+        total += e * 2.0;
+        let n = self.radii.len() as f64;
+        Sample {
+            strain: self.st.strain,
+            stress: total,
+            z: 2.0 * contacts as f64 / n,
+            stuck_fraction: if contacts > 0 { stuck as f64 / contacts as f64 } else { 0.0 },
+            max_overlap,
+            max_stretch,
+            dt: 0.0,
+        }
+    }
+
+    /// Largest overlap over current contacts (for the divergence check).
+    pub(crate) fn max_overlap(&self) -> f64 {
+        let h = self.st.cell.basis();
+        self.pairs
+            .iter()
+            .zip(&self.st.contacts)
+            .filter(|(_, c)| c.active)
+            .map(|(p, _)| -self.geometry(h, p).gap)
+            .fold(0.0, f64::max)
+    }
+
+    /// Numbers of symbolic analyses and numeric factorisations so far.
+    pub(crate) fn solver_counts(&self) -> (u64, u64) {
+        (self.solver.analyses, self.solver.factorisations)
+    }
+
+    /// Current velocities relative to the flow (U', Ω') of particle p.
+    pub(crate) fn velocity(&self, p: usize) -> (Vec2, f64) {
+        (self.u(p), self.w(p))
+    }
+
+    /// Per-contact data for snapshots: (i, j, separation, normal force, tangential force,
+    /// stuck).
+    pub(crate) fn contact_list(&self) -> Vec<(usize, usize, Vec2, f64, f64, bool)> {
+        let h = self.st.cell.basis();
+        let mut out = Vec::new();
+        for (k, pr) in self.pairs.iter().enumerate() {
+            let c = &self.st.contacts[k];
+            if !c.active {
+                continue;
+            }
+            let g = self.geometry(h, pr);
+            let f = spring_force(&g, c, &self.contact, F::TANGENTIAL);
+            out.push((pr.i as usize, pr.j as usize, g.separation, -f.normal.dot(g.normal), f.tangential.dot(g.tangent()), c.stuck));
+        }
+        out
+    }
+}

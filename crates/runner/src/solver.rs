@@ -1,0 +1,189 @@
+//! The global resistance matrix: its block sparsity pattern (one 3×3 block per particle and
+//! per listed pair, upper triangle, CSC), value assembly without allocation, and the sparse
+//! Cholesky factorisation (faer, supernodal, AMD ordering). The symbolic analysis is done
+//! once per pattern, i.e. once per neighbour-list rebuild, and reused for every step until
+//! the next one.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+use oddflow_boundary::PairImage;
+
+/// Unknowns per particle: U_x, U_y, Ω_z.
+pub(crate) const DOF: usize = 3;
+
+/// Pattern, values and factor of R.
+pub(crate) struct Solver {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    pub(crate) values: Vec<f64>,
+    /// Per pair: value offset of the (i, j) block's first row in each of j's three columns.
+    pair_offset: Vec<[usize; 3]>,
+    /// Per particle: value offset of the diagonal block's first row in each of its columns.
+    diag_offset: Vec<[usize; 3]>,
+    symbolic: Option<SymbolicCholesky<usize>>,
+    l_values: Vec<f64>,
+    stack: MemBuffer,
+    /// Symbolic analyses done so far.
+    pub(crate) analyses: u64,
+    /// Numeric factorisations done so far.
+    pub(crate) factorisations: u64,
+}
+
+impl Solver {
+    pub(crate) fn new(particles: usize) -> Self {
+        Solver {
+            n: particles * DOF,
+            col_ptr: Vec::new(),
+            row_idx: Vec::new(),
+            values: Vec::new(),
+            pair_offset: Vec::new(),
+            diag_offset: Vec::new(),
+            symbolic: None,
+            l_values: Vec::new(),
+            stack: MemBuffer::new(StackReq::EMPTY),
+            analyses: 0,
+            factorisations: 0,
+        }
+    }
+
+    /// Rebuilds the pattern for a new pair list (sorted by (i, j)) and redoes the symbolic
+    /// analysis.
+    pub(crate) fn set_pattern(&mut self, pairs: &[PairImage]) -> Result<(), String> {
+        let np = self.n / DOF;
+        // partners q < p of each particle p, in increasing q (pairs are sorted by (i, j))
+        let mut count = vec![0usize; np + 1];
+        for p in pairs {
+            count[p.j as usize + 1] += 1;
+        }
+        for k in 0..np {
+            count[k + 1] += count[k];
+        }
+        let mut partner = vec![0usize; pairs.len()];
+        let mut slot = vec![0usize; pairs.len()];
+        let mut fill = count.clone();
+        for (k, p) in pairs.iter().enumerate() {
+            let j = p.j as usize;
+            partner[fill[j]] = p.i as usize;
+            slot[k] = fill[j] - count[j];
+            fill[j] += 1;
+        }
+        self.col_ptr.clear();
+        self.row_idx.clear();
+        self.diag_offset.clear();
+        self.col_ptr.push(0);
+        for p in 0..np {
+            let mut diag = [0; 3];
+            for d in 0..DOF {
+                for &q in &partner[count[p]..count[p + 1]] {
+                    self.row_idx.extend((0..DOF).map(|r| DOF * q + r));
+                }
+                diag[d] = self.row_idx.len();
+                self.row_idx.extend((0..=d).map(|r| DOF * p + r));
+                self.col_ptr.push(self.row_idx.len());
+            }
+            self.diag_offset.push(diag);
+        }
+        self.pair_offset.clear();
+        for (k, p) in pairs.iter().enumerate() {
+            let j = p.j as usize;
+            let mut off = [0; 3];
+            for (d, o) in off.iter_mut().enumerate() {
+                *o = self.col_ptr[DOF * j + d] + DOF * slot[k];
+            }
+            self.pair_offset.push(off);
+        }
+        self.values.clear();
+        self.values.resize(self.row_idx.len(), 0.0);
+        let sym = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx);
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, params)
+            .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        self.stack = MemBuffer::new(req);
+        self.l_values.clear();
+        self.l_values.resize(symbolic.len_val(), 0.0);
+        self.symbolic = Some(symbolic);
+        self.analyses += 1;
+        Ok(())
+    }
+
+    /// Zeroes the values.
+    pub(crate) fn clear(&mut self) {
+        self.values.iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    /// Adds a diagonal value to particle p's dof d.
+    #[inline]
+    pub(crate) fn add_diagonal(&mut self, p: usize, d: usize, v: f64) {
+        self.values[self.diag_offset[p][d] + d] += v;
+    }
+
+    /// Adds a 6×6 pair matrix (order i's three dofs, then j's) of pair number `k`.
+    #[inline]
+    pub(crate) fn add_pair(&mut self, k: usize, i: usize, j: usize, m: &[[f64; 6]; 6]) {
+        let (di, dj, off) = (self.diag_offset[i], self.diag_offset[j], self.pair_offset[k]);
+        for c in 0..DOF {
+            for r in 0..=c {
+                self.values[di[c] + r] += m[r][c];
+                self.values[dj[c] + r] += m[DOF + r][DOF + c];
+            }
+            for r in 0..DOF {
+                self.values[off[c] + r] += m[r][DOF + c];
+            }
+        }
+    }
+
+    /// Factorises the current values and solves R x = rhs in place.
+    pub(crate) fn factor_solve(&mut self, rhs: &mut [f64]) -> Result<(), String> {
+        let symbolic = self.symbolic.as_ref().ok_or("no pattern")?;
+        let sym = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx);
+        let a = SparseColMatRef::new(sym, &self.values);
+        let stack = MemStack::new(&mut self.stack);
+        let llt: LltRef<'_, usize, f64> = symbolic
+            .factorize_numeric_llt(
+                &mut self.l_values,
+                a,
+                Side::Upper,
+                LltRegularization::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .map_err(|e| format!("sparse Cholesky failed (matrix not positive definite): {e:?}"))?;
+        self.factorisations += 1;
+        let stack = MemStack::new(&mut self.stack);
+        let x = MatMut::from_column_major_slice_mut(rhs, self.n, 1);
+        llt.solve_in_place_with_conj(Conj::No, x, Par::Seq, stack);
+        Ok(())
+    }
+
+    /// Dense copy of R (tests only: small systems).
+    #[cfg(test)]
+    pub(crate) fn dense(&self) -> Vec<Vec<f64>> {
+        let mut m = vec![vec![0.0; self.n]; self.n];
+        for c in 0..self.n {
+            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                let r = self.row_idx[k];
+                m[r][c] += self.values[k];
+                if r != c {
+                    m[c][r] += self.values[k];
+                }
+            }
+        }
+        m
+    }
+}
