@@ -1,1 +1,47 @@
-fn main() {}
+//! `oddflow`: one run of a scene (`oddflow run`), campaigns (`oddflow campaign`), their
+//! results and status. Errors are printed with their whole chain and a non-zero exit code.
+
+mod run_cmd;
+
+use clap::{Parser, Subcommand};
+
+/// Rheology of dense suspensions of chiral (ratchet) particles.
+#[derive(Parser, Debug)]
+#[command(name = "oddflow", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run one scene and print its steady-state summary.
+    Run(run_cmd::RunArgs),
+}
+
+fn init_tracing() {
+    use std::io::IsTerminal;
+    let filter = tracing_subscriber::EnvFilter::try_from_env("ODDFLOW_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_target(false)
+        .init();
+}
+
+fn main() -> std::process::ExitCode {
+    init_tracing();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run_cmd::main(args),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

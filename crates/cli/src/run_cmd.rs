@@ -1,0 +1,235 @@
+//! `oddflow run`: one scene from flags or a scene file, with a progress bar on a terminal,
+//! a printed summary and, with `--json`, one JSON object as the last line of stdout.
+
+use anyhow::{Context, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use oddflow_runner::{Flow, Integrator, Model, Numerics, RunOptions, RunResult, Scene};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// Flags of `oddflow run`.
+#[derive(Args, Debug)]
+pub(crate) struct RunArgs {
+    /// Friction model: smooth, gear, ratchet-cw (ratchet-i), ratchet-ccw (ratchet-ii).
+    #[arg(long)]
+    model: Option<String>,
+    /// Flow: shear or extension.
+    #[arg(long)]
+    flow: Option<String>,
+    /// Areal fraction φ.
+    #[arg(long)]
+    phi: Option<f64>,
+    /// Sign of the rate: +1 or -1.
+    #[arg(long, allow_hyphen_values = true)]
+    rate: Option<String>,
+    /// Seed of the initial configuration.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Number of particles N.
+    #[arg(long)]
+    particles: Option<usize>,
+    /// Total strain.
+    #[arg(long)]
+    strain: Option<f64>,
+    /// Strain where averaging starts (default 3; 0 with a warning for shorter runs).
+    #[arg(long)]
+    average_from: Option<f64>,
+    /// Start from the mirror image of the seed's configuration.
+    #[arg(long)]
+    init_mirror: bool,
+    /// Scene file (JSON or TOML, the `Scene` struct); flags given too override it.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Output directory for the time series, snapshots and summary.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Strains at which to write snapshots (comma separated; default: start and end).
+    #[arg(long, value_delimiter = ',')]
+    snapshots: Option<Vec<f64>>,
+    /// Print the summary as one JSON object on the last line of stdout.
+    #[arg(long)]
+    json: bool,
+    /// Normal stiffness k_n (default: the table of the reference runs).
+    #[arg(long)]
+    kn: Option<f64>,
+    /// Tangential stiffness k_t.
+    #[arg(long)]
+    kt: Option<f64>,
+    /// Step control d_max (largest displacement per step).
+    #[arg(long)]
+    d_max: Option<f64>,
+    /// Integrator: euler, midpoint, implicit-springs.
+    #[arg(long)]
+    integrator: Option<String>,
+    /// Lubrication regularisation δ.
+    #[arg(long)]
+    delta: Option<f64>,
+    /// Normal dashpot relaxation time τ_n (0: squeeze coefficient 1/δ at contact).
+    #[arg(long)]
+    tau_n: Option<f64>,
+    /// Strain between stress samples.
+    #[arg(long)]
+    sample_every: Option<f64>,
+}
+
+fn parse_rate(s: &str) -> anyhow::Result<i32> {
+    match s.trim() {
+        "1" | "+1" => Ok(1),
+        "-1" => Ok(-1),
+        other => bail!("rate = {other:?}: allowed values are +1 and -1"),
+    }
+}
+
+fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
+    let mut scene = match &args.scene {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("reading scene file {}", path.display()))?;
+            if path.extension().is_some_and(|e| e == "toml") {
+                toml_scene(&text).with_context(|| format!("parsing {}", path.display()))?
+            } else {
+                serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
+            }
+        }
+        None => {
+            let need = |name: &str| anyhow::anyhow!("--{name} is required (or give --scene FILE)");
+            Scene {
+                model: Model::Smooth,
+                flow: Flow::Shear,
+                phi: args.phi.ok_or_else(|| need("phi"))?,
+                rate: parse_rate(args.rate.as_deref().ok_or_else(|| need("rate"))?)?,
+                seed: args.seed,
+                particles: args.particles.ok_or_else(|| need("particles"))?,
+                strain: args.strain.ok_or_else(|| need("strain"))?,
+                average_from: 3.0,
+                init_mirror: false,
+                numerics: Numerics::default(),
+            }
+            .with_model_flow(args.model.as_deref().ok_or_else(|| need("model"))?, args.flow.as_deref().ok_or_else(|| need("flow"))?)?
+        }
+    };
+    if args.scene.is_some() {
+        if let Some(m) = &args.model {
+            scene.model = m.parse().map_err(anyhow::Error::msg)?;
+        }
+        if let Some(f) = &args.flow {
+            scene.flow = f.parse().map_err(anyhow::Error::msg)?;
+        }
+        if let Some(v) = args.phi {
+            scene.phi = v;
+        }
+        if let Some(r) = &args.rate {
+            scene.rate = parse_rate(r)?;
+        }
+        if let Some(v) = args.particles {
+            scene.particles = v;
+        }
+        if let Some(v) = args.strain {
+            scene.strain = v;
+        }
+    }
+    if let Some(v) = args.average_from {
+        scene.average_from = v;
+    }
+    scene.init_mirror |= args.init_mirror;
+    let n = &mut scene.numerics;
+    n.kn = args.kn.or(n.kn);
+    n.kt = args.kt.or(n.kt);
+    if let Some(v) = args.d_max {
+        n.d_max = v;
+    }
+    if let Some(v) = args.delta {
+        n.delta = v;
+    }
+    if let Some(v) = args.tau_n {
+        n.tau_n = v;
+    }
+    if let Some(v) = args.sample_every {
+        n.sample_every = v;
+    }
+    if let Some(i) = &args.integrator {
+        n.integrator = i.parse::<Integrator>().map_err(anyhow::Error::msg)?;
+    }
+    Ok(scene)
+}
+
+fn toml_scene(text: &str) -> anyhow::Result<Scene> {
+    let value: serde_json::Value = toml_to_json(text)?;
+    Ok(serde_json::from_value(value)?)
+}
+
+fn toml_to_json(text: &str) -> anyhow::Result<serde_json::Value> {
+    let v: toml::Value = toml::from_str(text)?;
+    Ok(serde_json::to_value(v)?)
+}
+
+trait WithModelFlow: Sized {
+    fn with_model_flow(self, model: &str, flow: &str) -> anyhow::Result<Self>;
+}
+
+impl WithModelFlow for Scene {
+    fn with_model_flow(mut self, model: &str, flow: &str) -> anyhow::Result<Self> {
+        self.model = model.parse().map_err(anyhow::Error::msg)?;
+        self.flow = flow.parse().map_err(anyhow::Error::msg)?;
+        Ok(self)
+    }
+}
+
+fn print_summary(scene: &Scene, r: &RunResult) {
+    println!("oddflow run: {} in {}, phi = {}, rate = {:+}, seed = {}, N = {}", scene.model, scene.flow, scene.phi, scene.rate, scene.seed, scene.particles);
+    println!("  averaged over strain {} .. {} ({} samples), {} steps, {:.1} s", r.average_from, r.strain, r.samples, r.steps, r.wall_seconds);
+    println!("  eta/eta0       = {:.4} ± {:.4}", r.eta, r.eta_se);
+    println!("  lambda/eta0    = {:.4} ± {:.4}   (lambda/eta = {:.4} ± {:.4})", r.lambda, r.lambda_se, r.lambda_over_eta, r.lambda_over_eta_se);
+    println!("  theta          = {:.4} rad", r.theta);
+    if let (Some(n1), Some(psi1)) = (r.n1, r.psi1) {
+        println!("  N1/(eta0|s|)   = {n1:.4}   Psi1/eta0 = {psi1:.4}   (Psi1 = N1/|s| = 2 sgn(s) lambda)");
+    }
+    println!("  p/(eta0|s|)    = {:.4}", r.p);
+    println!("  Z = {:.3}, stuck fraction = {:.3}, max overlap = {:.2e}, max stretch = {:.2e}, kn = {}, kt = {}", r.z, r.stuck_fraction, r.max_overlap, r.max_stretch, r.kn, r.kt);
+}
+
+/// Runs `oddflow run`.
+pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
+    let scene = scene_from(&args)?;
+    scene.validate().map_err(anyhow::Error::msg)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let bar = if std::io::stderr().is_terminal() {
+        let b = ProgressBar::new(1000);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} strain {msg} [{bar:40}] {percent}% ({per_sec}, ETA {eta})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let progress = |p: oddflow_runner::Progress| {
+        if let Some(b) = &bar {
+            b.set_position((1000.0 * p.strain / p.total) as u64);
+            b.set_message(format!("{:.3}/{}", p.strain, p.total));
+        }
+    };
+    let snapshots = args.snapshots.clone().unwrap_or_else(|| vec![0.0, scene.strain]);
+    let opts = RunOptions {
+        out_dir: args.out.clone(),
+        snapshot_strains: snapshots,
+        checkpoint: None,
+        stop: Some(&stop),
+        progress: Some(&progress),
+    };
+    tracing::info!(model = %scene.model, flow = %scene.flow, phi = scene.phi, rate = scene.rate, seed = scene.seed, particles = scene.particles, "starting run");
+    let result = oddflow_runner::run(&scene, &opts);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let result = result.context("run failed")?;
+    print_summary(&scene, &result);
+    if args.json {
+        let mut v = serde_json::to_value(&result)?;
+        v["units"] = serde_json::json!("stress-like fields in eta0*|rate|; psi1 = N1/|rate| = 2 sgn(rate) lambda");
+        println!("{}", serde_json::to_string(&v)?);
+    }
+    Ok(())
+}
