@@ -32,11 +32,13 @@ pub trait Boundary: Clone + Send + Sync + 'static {
     fn advance(&mut self, dt: f64) -> bool;
 }
 
-/// Wraps a position into the primary cell of basis `h` (fractional coordinates in [0, 1)).
+/// Wraps a position into the primary cell of basis `h`, centred on the origin (fractional
+/// coordinates in [−½, ½]). Rounding is an odd function, so a mirror image wraps to the
+/// exact mirror image and mirrored runs stay mirrored bit for bit.
 #[inline]
 pub fn wrap(h: Mat2, hinv: Mat2, x: Vec2) -> Vec2 {
     let s = hinv.apply(x);
-    let s = Vec2::new(s.x - s.x.floor(), s.y - s.y.floor());
+    let s = Vec2::new(s.x - s.x.round(), s.y - s.y.round());
     h.apply(s)
 }
 
@@ -91,7 +93,8 @@ impl Boundary for LeesEdwards {
     }
     fn advance(&mut self, dt: f64) -> bool {
         self.shift += self.rate * self.ly * dt;
-        if self.shift >= 0.5 * self.lx {
+        // strict on both sides, so that a run at −ṡ wraps exactly when its mirror does
+        if self.shift > 0.5 * self.lx {
             self.shift -= self.lx;
             true
         } else if self.shift < -0.5 * self.lx {

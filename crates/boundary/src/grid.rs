@@ -42,7 +42,7 @@ impl NeighbourGrid {
     }
 
     /// Collects every pair whose centres are closer than `range(a_i, a_j)` into `out`,
-    /// sorted by (i, j). Positions must lie in the primary cell of `h`; `max_range` bounds
+    /// sorted by (i, j). Positions must lie in the primary cell of `h` (as [`crate::wrap`] leaves them); `max_range` bounds
     /// `range` from above. Each pair appears once, with the image that interacts (the cell
     /// is assumed large enough for that image to be unique).
     pub fn pairs(
@@ -79,8 +79,8 @@ impl NeighbourGrid {
         let nbins = (n1 * n2) as usize;
         let bin_coords = |x: Vec2| {
             let s = hinv.apply(x);
-            let b1 = ((s.x * n1 as f64).floor() as i64).clamp(0, n1 - 1);
-            let b2 = ((s.y * n2 as f64).floor() as i64).clamp(0, n2 - 1);
+            let b1 = (((s.x + 0.5) * n1 as f64).floor() as i64).clamp(0, n1 - 1);
+            let b2 = (((s.y + 0.5) * n2 as f64).floor() as i64).clamp(0, n2 - 1);
             (b1, b2)
         };
         self.bin_of.clear();

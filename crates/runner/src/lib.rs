@@ -9,6 +9,8 @@ mod result;
 mod sampling;
 mod scene;
 mod solver;
+#[cfg(test)]
+mod tests;
 
 pub use output::write_atomic;
 pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
@@ -124,13 +126,11 @@ fn initial_state<B: Cell>(scene: &Scene, radii: &[f64], side: f64) -> Result<Sta
     let h = cell0.basis();
     let mut x = packing::pack(h, radii, scene.phi, scene.seed).map_err(RunError::Packing)?;
     let cell = if scene.init_mirror {
-        let mirrored = B::build(side, scene.rate_sign(), true);
-        let hm = mirrored.basis();
-        let hinv = hm.inverse();
+        // exact negation of one coordinate; the engine wraps both runs the same way
         for p in x.iter_mut() {
-            *p = wrap(hm, hinv, B::mirror(*p));
+            *p = B::mirror(*p);
         }
-        mirrored
+        B::build(side, scene.rate_sign(), true)
     } else {
         cell0
     };

@@ -38,7 +38,7 @@ pub fn cell_area(radii: &[f64], phi: f64) -> f64 {
 /// Random positions in the cell of basis `h` (primary cell), relaxed at the target size.
 pub fn pack(h: Mat2, radii: &[f64], phi: f64, seed: u64) -> Result<Vec<Vec2>, String> {
     let mut rng = SplitMix64::new(seed);
-    let mut x: Vec<Vec2> = (0..radii.len()).map(|_| h.apply(Vec2::new(rng.uniform(), rng.uniform()))).collect();
+    let mut x: Vec<Vec2> = (0..radii.len()).map(|_| h.apply(Vec2::new(rng.uniform() - 0.5, rng.uniform() - 0.5))).collect();
     let mut grid = NeighbourGrid::new();
     let mut pairs = Vec::new();
     // grow the radii so that φ rises in steps of 0.05, relaxing after each one

@@ -1,0 +1,163 @@
+//! Tests that need the engine's insides: the ratchet rule on hand-made two-particle
+//! collisions, and mirror-image runs that must follow each other to round-off.
+
+use crate::engine::{Engine, State};
+use crate::sampling::Sampler;
+use crate::{Cell, Flow, Model, Scene, initial_state, packing};
+use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards, minimal_image};
+use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
+use oddflow_geometry::Vec2;
+
+fn advance<B: Cell, F: FrictionLaw>(e: &mut Engine<B, F>, to: f64) {
+    while e.st.strain < to - 1e-12 {
+        let s = e.st.strain;
+        e.step(to - s).expect("step");
+    }
+}
+
+/// Two unit disks touching along `n` (slight overlap) in the middle of a large cell.
+fn two_particle<B: Cell, F: FrictionLaw>(flow: Flow, rate: i32, model: Model, n: Vec2) -> Engine<B, F> {
+    let mut scene = Scene::new(model, flow, 0.01, rate, 1, 2, 1.0);
+    scene.numerics.kt = Some(5e3);
+    let side = 60.0;
+    let cell = B::build(side, f64::from(rate), false);
+    let centre = cell.basis().apply(Vec2::new(0.01, 0.02));
+    let x = vec![centre - n * 0.9995, centre + n * 0.9995];
+    let state = State {
+        cell,
+        positions: x,
+        pairs: Vec::new(),
+        contacts: Vec::new(),
+        strain: 0.0,
+        steps: 0,
+        drift: Vec::new(),
+        affine_since: 0.0,
+        last_speed: 1.0,
+        sampler: Sampler::new(1.0, 0.0),
+        next_checkpoint: 0.0,
+        next_snapshot: 0,
+    };
+    Engine::new(&scene, vec![1.0, 1.0], side * side, state).expect("engine")
+}
+
+fn stuck_after_one_step<B: Cell, F: FrictionLaw>(flow: Flow, rate: i32, model: Model, n: Vec2) -> bool {
+    let mut e = two_particle::<B, F>(flow, rate, model, n);
+    e.step(1e-4).expect("step");
+    let c = e.st.contacts.iter().find(|c| c.active).expect("still in contact");
+    c.stuck
+}
+
+fn cases() -> Vec<(Flow, i32, Vec2, f64)> {
+    // (flow, rate sign, normal, sign of w = (Γ r)·t for the affine approach)
+    let d = |deg: f64| Vec2::new(deg.to_radians().cos(), deg.to_radians().sin());
+    vec![
+        // shear +: compressional quadrant along (1, −1): w = −ṡ r n_y² < 0 always
+        (Flow::Shear, 1, d(-45.0), -1.0),
+        (Flow::Shear, 1, d(-20.0), -1.0),
+        (Flow::Shear, -1, d(45.0), 1.0),
+        (Flow::Shear, -1, d(70.0), 1.0),
+        // extension +: compression along y; w = −2ε̇ r n_x n_y
+        (Flow::Extension, 1, d(60.0), -1.0),
+        (Flow::Extension, 1, d(120.0), 1.0),
+        // extension −: compression along x
+        (Flow::Extension, -1, d(30.0), 1.0),
+        (Flow::Extension, -1, d(150.0), -1.0),
+    ]
+}
+
+fn check_ratchets<B: Cell>(flow: Flow) {
+    for (f, rate, n, w) in cases().into_iter().filter(|c| c.0 == flow) {
+        let r1 = stuck_after_one_step::<B, Ratchet<true>>(f, rate, Model::RatchetCw, n);
+        let r2 = stuck_after_one_step::<B, Ratchet<false>>(f, rate, Model::RatchetCcw, n);
+        assert_eq!(r1, w > 0.0, "ratchet I, {f} rate {rate} n {n:?}");
+        assert_eq!(r2, w < 0.0, "ratchet II, {f} rate {rate} n {n:?}");
+        assert!(stuck_after_one_step::<B, InfinitelyFrictional>(f, rate, Model::Gear, n));
+        assert!(!stuck_after_one_step::<B, Frictionless>(f, rate, Model::Smooth, n));
+    }
+}
+
+#[test]
+fn ratchet_rule_in_two_particle_shear_collisions() {
+    check_ratchets::<LeesEdwards>(Flow::Shear);
+    // under positive shear ratchet I behaves as smooth, ratchet II as gear (Fig. 2a)
+    let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
+    assert!(!stuck_after_one_step::<LeesEdwards, Ratchet<true>>(Flow::Shear, 1, Model::RatchetCw, n));
+    assert!(stuck_after_one_step::<LeesEdwards, Ratchet<false>>(Flow::Shear, 1, Model::RatchetCcw, n));
+}
+
+#[test]
+fn ratchet_rule_in_two_particle_extension_collisions() {
+    check_ratchets::<KraynikReinelt>(Flow::Extension);
+}
+
+#[test]
+fn stuck_contacts_build_stretch_and_sliding_ones_do_not() {
+    let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
+    let mut e = two_particle::<LeesEdwards, Ratchet<false>>(Flow::Shear, 1, Model::RatchetCcw, n);
+    for _ in 0..20 {
+        e.step(1e-4).expect("step");
+    }
+    let c = e.st.contacts.iter().find(|c| c.active).expect("contact");
+    assert!(c.stuck && c.stretch != 0.0);
+    let mut e = two_particle::<LeesEdwards, Ratchet<true>>(Flow::Shear, 1, Model::RatchetCw, n);
+    for _ in 0..20 {
+        e.step(1e-4).expect("step");
+    }
+    let c = e.st.contacts.iter().find(|c| c.active).expect("contact");
+    assert!(!c.stuck && c.stretch == 0.0);
+}
+
+/// Runs a scene and its mirror image for one strain unit and returns the largest distance
+/// between mirrored positions. Every operation on the trajectory is odd under the
+/// reflection (wrapping rounds to the centred cell), so the two agree bit for bit.
+fn mirror_distance<B: Cell, F: FrictionLaw, G: FrictionLaw>(model: Model, flow: Flow) -> f64 {
+    let scene = Scene::new(model, flow, 0.7, 1, 11, 120, 1.0);
+    let mut mirrored = scene.clone();
+    mirrored.model = model.mirror();
+    mirrored.init_mirror = true;
+    if flow == Flow::Shear {
+        mirrored.rate = -1;
+    }
+    let radii = packing::radii(scene.particles);
+    let area = packing::cell_area(&radii, scene.phi);
+    let a = initial_state::<B>(&scene, &radii, area.sqrt()).expect("state");
+    let b = initial_state::<B>(&mirrored, &radii, area.sqrt()).expect("state");
+    let mut ea = Engine::<B, F>::new(&scene, radii.clone(), area, a).expect("engine");
+    let mut eb = Engine::<B, G>::new(&mirrored, radii, area, b).expect("engine");
+    advance(&mut ea, 1.0);
+    advance(&mut eb, 1.0);
+    assert!((ea.st.strain - eb.st.strain).abs() < 1e-9);
+    let h = eb.st.cell.basis();
+    let hinv = h.inverse();
+    ea.st
+        .positions
+        .iter()
+        .zip(&eb.st.positions)
+        .map(|(&xa, &xb)| minimal_image(h, hinv, B::mirror(xa) - xb).norm())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn mirror_image_runs_follow_each_other_in_shear() {
+    let tol = 0.0;
+    let d = [
+        mirror_distance::<LeesEdwards, Frictionless, Frictionless>(Model::Smooth, Flow::Shear),
+        mirror_distance::<LeesEdwards, InfinitelyFrictional, InfinitelyFrictional>(Model::Gear, Flow::Shear),
+        mirror_distance::<LeesEdwards, Ratchet<true>, Ratchet<false>>(Model::RatchetCw, Flow::Shear),
+        mirror_distance::<LeesEdwards, Ratchet<false>, Ratchet<true>>(Model::RatchetCcw, Flow::Shear),
+    ];
+    assert!(d.iter().all(|&x| x <= tol), "largest mirrored distance per model: {d:?}");
+}
+
+#[test]
+fn mirror_image_runs_follow_each_other_in_extension() {
+    let tol = 0.0;
+    let d = [
+        mirror_distance::<KraynikReinelt, Frictionless, Frictionless>(Model::Smooth, Flow::Extension),
+        mirror_distance::<KraynikReinelt, InfinitelyFrictional, InfinitelyFrictional>(Model::Gear, Flow::Extension),
+        mirror_distance::<KraynikReinelt, Ratchet<true>, Ratchet<false>>(Model::RatchetCw, Flow::Extension),
+        mirror_distance::<KraynikReinelt, Ratchet<false>, Ratchet<true>>(Model::RatchetCcw, Flow::Extension),
+    ];
+    assert!(d.iter().all(|&x| x <= tol), "largest mirrored distance per model: {d:?}");
+}
+
