@@ -226,7 +226,7 @@ mod tests {
             // the shift equals strain × L_y modulo L_x
             assert!(cell.shift >= -5.0 && cell.shift < 5.0);
         }
-        let total = 30.0 * 8.0;
+        let total: f64 = 30.0 * 8.0;
         let expected = total - 10.0 * ((total + 5.0) / 10.0).floor();
         assert!((cell.shift - expected).abs() < 1e-9, "{} vs {expected}", cell.shift);
     }

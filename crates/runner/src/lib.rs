@@ -271,7 +271,7 @@ fn write_due_snapshots<B: Cell, F: FrictionLaw>(engine: &mut Engine<B, F>, opts:
             })
             .collect();
         let lattice = [[h.a, h.c], [h.b, h.d]];
-        let name = format!("snapshot_{:09.4}", engine.st.strain);
+        let name = format!("snapshot_{at:09.4}");
         write_atomic(&dir.join(format!("{name}.xyz")), output::xyz(&particles, lattice, engine.st.strain).as_bytes())?;
         write_atomic(&dir.join(format!("{name}_contacts.csv")), output::contacts_csv(&engine.contact_list()).as_bytes())?;
         engine.st.next_snapshot += 1;

@@ -182,7 +182,9 @@ impl Default for Numerics {
 
 /// Default (k_n, k_t) for a model at φ: the reference runs' choice (PHYSICS.md §3.2),
 /// k_n = 1e4 for smooth particles; for frictional models (1e4, 5e3) up to φ = 0.5,
-/// (3e4, 1.5e4) up to φ = 0.7 and (1e5, 5e4) above.
+/// (3e4, 1.5e4) up to φ = 0.7 and (1e5, 5e4) above — except gear particles above
+/// φ = 0.725, at frictional jamming, which need (3e5, 1.5e5) to keep the largest overlap
+/// and stretch near 5 % of a (measured: 7 % and 6 % at 1e5, N = 200).
 pub fn default_stiffness(model: Model, phi: f64) -> (f64, f64) {
     if !model.frictional() {
         return (1e4, 0.0);
@@ -191,6 +193,8 @@ pub fn default_stiffness(model: Model, phi: f64) -> (f64, f64) {
         (1e4, 5e3)
     } else if phi <= 0.725 {
         (3e4, 1.5e4)
+    } else if model == Model::Gear {
+        (3e5, 1.5e5)
     } else {
         (1e5, 5e4)
     }
