@@ -30,6 +30,9 @@ pub trait Boundary: Clone + Send + Sync + 'static {
     /// Advances the cell by a time dt. Returns `true` when the basis was recombined into an
     /// equivalent one (then integer image shifts computed before are stale).
     fn advance(&mut self, dt: f64) -> bool;
+    /// Advances by dt without recombining the basis (for the half step of a
+    /// predictor–corrector, where image shifts must stay valid).
+    fn advance_within(&mut self, dt: f64);
 }
 
 /// Wraps a position into the primary cell of basis `h`, centred on the origin (fractional
@@ -91,6 +94,9 @@ impl Boundary for LeesEdwards {
     fn velocity_gradient(&self) -> Mat2 {
         Mat2::new(0.0, self.rate, 0.0, 0.0)
     }
+    fn advance_within(&mut self, dt: f64) {
+        self.shift += self.rate * self.ly * dt;
+    }
     fn advance(&mut self, dt: f64) -> bool {
         self.shift += self.rate * self.ly * dt;
         // strict on both sides, so that a run at −ṡ wraps exactly when its mirror does
@@ -151,6 +157,9 @@ impl Boundary for KraynikReinelt {
         let e = 0.5 * self.rate;
         Mat2::new(e, 0.0, 0.0, -e)
     }
+    fn advance_within(&mut self, dt: f64) {
+        self.hencky += 0.5 * dt;
+    }
     fn advance(&mut self, dt: f64) -> bool {
         // |ε̇| = |ṡ|/2 = 1/2 in the units of time 1/|ṡ|
         self.hencky += 0.5 * dt;
@@ -185,7 +194,6 @@ mod tests {
             for mirrored in [false, true] {
                 let mut cell = KraynikReinelt::new(17.0, rate, mirrored);
                 let dt = 1e-3;
-                let mut before = cell.basis();
                 let mut trims = 0;
                 for _ in 0..20_000 {
                     let last = cell.basis();
@@ -197,9 +205,7 @@ mod tests {
                         assert_unimodular_integer(integer_recombination(cell.reference, exact), 1e-9);
                         assert_unimodular_integer(integer_recombination(last, cell.basis()), 2e-3);
                     }
-                    before = cell.basis();
                 }
-                let _ = before;
                 assert_eq!(trims, cell.retrims);
                 assert!(trims >= 10);
                 let m = integer_recombination(cell.reference, cell.stretch(KR_HENCKY_PERIOD).mul(cell.reference));

@@ -55,6 +55,10 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     pub(crate) st: State<B>,
     pairs: Vec<PairImage>,
     geo: Vec<PairGeometry>,
+    /// Midpoint positions of the predictor–corrector (reused buffer).
+    midpoint: Vec<Vec2>,
+    /// Stretches at the start of a predictor–corrector step (reused buffer).
+    saved_stretch: Vec<f64>,
     vel: Vec<f64>,
     solver: Solver,
     grid: NeighbourGrid,
@@ -82,6 +86,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             area,
             pairs: Vec::new(),
             geo: Vec::new(),
+            midpoint: Vec::new(),
+            saved_stretch: Vec::new(),
             vel: vec![0.0; DOF * n],
             solver: Solver::new(n),
             grid: NeighbourGrid::new(),
@@ -249,9 +255,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// One time step; returns its length.
     pub(crate) fn step(&mut self, max_dt: f64) -> Result<f64, String> {
-        let num = &self.scene.numerics;
-        let d_max = num.d_max;
-        let implicit = num.integrator == Integrator::ImplicitSprings;
+        let (d_max, integrator) = (self.scene.numerics.d_max, self.scene.numerics.integrator);
+        let implicit = integrator == Integrator::ImplicitSprings;
         let dt_implicit = (d_max / self.st.last_speed.max(1.0)).min(max_dt);
         self.solve(implicit.then_some(dt_implicit))?;
         if self.st.sampler.due(self.st.strain) {
@@ -275,6 +280,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         let dt = if implicit { dt_implicit } else { (d_max / speed).min(max_dt) };
         self.st.last_speed = speed;
+        let midpoint = integrator == Integrator::Midpoint;
+        if midpoint {
+            self.corrector(dt)?;
+        }
         if F::TANGENTIAL {
             for k in 0..self.pairs.len() {
                 let c = self.st.contacts[k];
@@ -288,7 +297,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         for p in 0..self.radii.len() {
             let u = self.u(p);
             let x = self.st.positions[p];
-            self.st.positions[p] = x + (u + gamma.apply(x)) * dt;
+            // the affine velocity is taken where the velocities were solved for
+            let at = if midpoint { self.midpoint[p] } else { x };
+            self.st.positions[p] = x + (u + gamma.apply(at)) * dt;
             self.st.drift[p] += u.norm() * dt;
         }
         let recombined = self.st.cell.advance(dt);
@@ -300,6 +311,43 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         self.update_contacts();
         Ok(dt)
+    }
+
+    /// Midpoint predictor–corrector: moves to the half step with the predictor's
+    /// velocities (contact states frozen, cell advanced without recombination), solves
+    /// there, and leaves the corrector's velocities and geometry in place; positions and
+    /// stretches are restored so that the caller takes the full step with them.
+    fn corrector(&mut self, dt: f64) -> Result<(), String> {
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        let half = 0.5 * dt;
+        self.saved_stretch.clear();
+        self.saved_stretch.extend(self.st.contacts.iter().map(|c| c.stretch));
+        if F::TANGENTIAL {
+            for k in 0..self.pairs.len() {
+                let c = self.st.contacts[k];
+                if c.active && c.stuck {
+                    let pr = self.pairs[k];
+                    let (slip, _) = self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+                    self.st.contacts[k].stretch += slip * half;
+                }
+            }
+        }
+        self.midpoint.clear();
+        for p in 0..self.radii.len() {
+            let x = self.st.positions[p];
+            self.midpoint.push(x + (self.u(p) + gamma.apply(x)) * half);
+        }
+        std::mem::swap(&mut self.midpoint, &mut self.st.positions);
+        let start_cell = self.st.cell.clone();
+        self.st.cell.advance_within(half);
+        let solved = self.solve(None);
+        self.st.cell = start_cell;
+        std::mem::swap(&mut self.midpoint, &mut self.st.positions);
+        for (c, &s) in self.st.contacts.iter_mut().zip(&self.saved_stretch) {
+            c.stretch = s;
+        }
+        solved
     }
 
     fn needs_rebuild(&self, gamma: Mat2) -> bool {
