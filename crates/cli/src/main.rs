@@ -1,6 +1,7 @@
 //! `oddflow`: one run of a scene (`oddflow run`), campaigns (`oddflow campaign`), their
 //! results and status. Errors are printed with their whole chain and a non-zero exit code.
 
+mod campaign_cmd;
 mod run_cmd;
 
 use clap::{Parser, Subcommand};
@@ -17,6 +18,13 @@ struct Cli {
 enum Command {
     /// Run one scene and print its steady-state summary.
     Run(run_cmd::RunArgs),
+    // Campaign orchestration (campaign_cmd.rs).
+    /// Run every job of a campaign file (resumable), then print its summary.
+    Campaign(campaign_cmd::CampaignArgs),
+    /// Print aggregate results of a database (table, csv or json).
+    Results(campaign_cmd::ResultsArgs),
+    /// Show job counts, failures and an ETA per campaign.
+    Status(campaign_cmd::StatusArgs),
 }
 
 fn init_tracing() {
@@ -36,6 +44,9 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run_cmd::main(args),
+        Command::Campaign(args) => campaign_cmd::main_campaign(args),
+        Command::Results(args) => campaign_cmd::main_results(args),
+        Command::Status(args) => campaign_cmd::main_status(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -1,1 +1,49 @@
-//! orchestrator
+//! The campaign orchestrator of oddflow: expands a campaign file into jobs, keeps them in
+//! a database (the truth about every job's state), runs them on a fixed number of workers
+//! with checkpoints, leases and retries, and serves the aggregate views (means over seeds,
+//! rate and chirality parity, mirror consistency).
+//!
+//! It knows the physics only through `oddflow_runner::run(&Scene, &RunOptions)`.
+//!
+//! ```no_run
+//! # async fn demo() -> Result<(), oddflow_orchestrator::OrchestratorError> {
+//! use std::sync::{Arc, atomic::AtomicBool};
+//! use oddflow_orchestrator::{Campaign, LogReporter, RunnerOptions, SqliteStore, StoreOptions, run_campaign};
+//!
+//! let campaign = Campaign::load("campaigns/smoke.toml".as_ref())?;
+//! let db = std::path::Path::new("results/oddflow.sqlite");
+//! let store = Arc::new(SqliteStore::open(db, &StoreOptions::default()).await?);
+//! let stop = Arc::new(AtomicBool::new(false));
+//! let opts = RunnerOptions::for_database(db);
+//! run_campaign(store.clone(), &campaign, None, opts, stop, Arc::new(LogReporter)).await?;
+//! print!("{}", oddflow_orchestrator::report::campaign_summary(store.as_ref(), &campaign.name).await?);
+//! # Ok(()) }
+//! ```
+
+#![warn(missing_docs)]
+
+mod campaign;
+mod engine;
+mod error;
+mod hash;
+mod job;
+mod owner;
+pub mod report;
+mod scheduler;
+mod store;
+mod symmetry;
+mod ui;
+
+pub use campaign::{Campaign, CampaignFile, GridFile, Stiffness, StiffnessFile, Symmetry};
+pub use engine::{Engine, FAKE_FAILING_SEED, fake_result};
+pub use error::{CampaignError, OrchestratorError};
+pub use hash::{canonical_json, fnv1a64};
+pub use job::{JobSpec, Plan};
+pub use owner::{Lease, Owner};
+pub use scheduler::{Outcome, RunReport, RunnerOptions, run_campaign};
+pub use store::{
+    CampaignStatus, Cell, ClaimedJob, Failure, Filter, Registration, SqliteStore, Store, StoreOptions, StoreResult,
+    Table, View, QUANTITIES,
+};
+pub use symmetry::Transform;
+pub use ui::{BarsReporter, LogReporter, Reporter};

@@ -1,0 +1,60 @@
+//! The serde mirror of a campaign file: exactly what the TOML says, unknown fields refused.
+//! Nothing here is checked beyond types; [`super::Campaign::from_file`] does that.
+
+use oddflow_runner::Numerics;
+use serde::{Deserialize, Serialize};
+
+/// A campaign file as written (`campaigns/*.toml`).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignFile {
+    /// Campaign name; jobs and results are filed under it.
+    pub name: String,
+    /// The grid of state points.
+    pub grid: GridFile,
+    /// Number of particles N of every run.
+    pub particles: usize,
+    /// Total strain |ṡ|t of every run.
+    pub strain: f64,
+    /// Strain where averaging starts; the runner's default (3) when absent.
+    pub average_from: Option<f64>,
+    /// `"simulate"` (default) or `"derive"`.
+    pub symmetry: Option<String>,
+    /// Strain between two checkpoints; default 1.
+    pub checkpoint_every: Option<f64>,
+    /// Numerical parameters, the runner's `Numerics` field by field.
+    pub numerics: Option<Numerics>,
+    /// Per-φ spring constants, `[[stiffness]]` tables.
+    #[serde(default)]
+    pub stiffness: Vec<StiffnessFile>,
+}
+
+/// `[grid]`: every combination of these is one job.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridFile {
+    /// Friction models: smooth, gear, ratchet-cw (ratchet-i), ratchet-ccw (ratchet-ii).
+    pub models: Vec<String>,
+    /// Flows: shear, extension.
+    pub flows: Vec<String>,
+    /// Areal fractions φ.
+    pub phi: Vec<f64>,
+    /// Signs of the rate: 1 and/or -1.
+    pub rates: Vec<i64>,
+    /// Seeds of the initial configurations.
+    pub seeds: Vec<i64>,
+}
+
+/// One `[[stiffness]]` entry: the spring constants at one φ, optionally for some models only.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct StiffnessFile {
+    /// The φ it applies to (one of `grid.phi`).
+    pub phi: f64,
+    /// Models it applies to; all models of the grid when absent.
+    pub models: Option<Vec<String>>,
+    /// Normal spring constant k_n.
+    pub kn: f64,
+    /// Tangential spring constant k_t (frictional models only).
+    pub kt: Option<f64>,
+}

@@ -1,0 +1,287 @@
+//! Campaigns: a TOML grid of state points read in two steps, the serde mirror
+//! [`CampaignFile`] (unknown fields refused) and one checked conversion into [`Campaign`],
+//! which holds every job with its resolved stiffness and its run-or-derive plan.
+//! Per-scene fields are checked by `Scene::validate`, so the messages are the runner's.
+
+mod file;
+mod stiffness;
+
+pub use file::{CampaignFile, GridFile, StiffnessFile};
+pub use stiffness::Stiffness;
+
+use std::path::Path;
+
+use oddflow_runner::{Flow, Model, Numerics, Scene};
+use serde::Serialize;
+
+use crate::error::CampaignError;
+use crate::job::JobSpec;
+use crate::symmetry::plan_derived;
+
+/// What to do with state points that are mirror images of others.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Symmetry {
+    /// Run everything and report how well mirror images agree.
+    Simulate,
+    /// Run one of each mirror set and fill the others from it.
+    Derive,
+}
+
+impl Symmetry {
+    /// Name as written in campaign files and stored in the database.
+    pub fn name(self) -> &'static str {
+        match self {
+            Symmetry::Simulate => "simulate",
+            Symmetry::Derive => "derive",
+        }
+    }
+}
+
+/// Default strain between two checkpoints.
+pub const DEFAULT_CHECKPOINT_EVERY: f64 = 1.0;
+
+/// A checked campaign and its jobs.
+#[derive(Clone, Debug, Serialize)]
+pub struct Campaign {
+    /// Campaign name.
+    pub name: String,
+    /// Friction models of the grid.
+    pub models: Vec<Model>,
+    /// Flows of the grid.
+    pub flows: Vec<Flow>,
+    /// Areal fractions of the grid.
+    pub phi: Vec<f64>,
+    /// Rate signs of the grid (±1).
+    pub rates: Vec<i32>,
+    /// Seeds of the grid.
+    pub seeds: Vec<u64>,
+    /// Number of particles N.
+    pub particles: usize,
+    /// Total strain of each run.
+    pub strain: f64,
+    /// Strain where averaging starts.
+    pub average_from: f64,
+    /// Numerical parameters shared by all runs (before the stiffness table).
+    pub numerics: Numerics,
+    /// Per-φ stiffness entries.
+    pub stiffness: Vec<Stiffness>,
+    /// Simulate or derive mirror images.
+    pub symmetry: Symmetry,
+    /// Strain between two checkpoints.
+    pub checkpoint_every: f64,
+    #[serde(skip)]
+    jobs: Vec<JobSpec>,
+}
+
+impl Campaign {
+    /// Reads and checks a campaign file.
+    pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
+        let text = std::fs::read_to_string(path).map_err(|e| CampaignError {
+            file: path.to_owned(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Campaign::from_toml(&text, path)
+    }
+
+    /// Parses and checks campaign TOML; `file` names it in error messages.
+    pub fn from_toml(text: &str, file: &Path) -> Result<Campaign, CampaignError> {
+        let err = |message: String| CampaignError { file: file.to_owned(), message };
+        let raw: CampaignFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        Campaign::from_file(raw).map_err(err)
+    }
+
+    /// The checked conversion; the error names the field, the value and what is allowed.
+    pub fn from_file(raw: CampaignFile) -> Result<Campaign, String> {
+        let numerics = raw.numerics.unwrap_or_default();
+        let phi = check_phi(&raw.grid.phi)?;
+        let models = check_models(&raw.grid.models)?;
+        let mut campaign = Campaign {
+            name: check_name(&raw.name)?,
+            flows: check_flows(&raw.grid.flows)?,
+            rates: check_rates(&raw.grid.rates)?,
+            seeds: check_seeds(&raw.grid.seeds)?,
+            stiffness: stiffness::check(&raw.stiffness, &phi, &models, &numerics)?,
+            models,
+            phi,
+            particles: raw.particles,
+            strain: raw.strain,
+            average_from: raw.average_from.unwrap_or(3.0),
+            numerics,
+            symmetry: check_symmetry(raw.symmetry.as_deref())?,
+            checkpoint_every: check_checkpoint_every(raw.checkpoint_every)?,
+            jobs: Vec::new(),
+        };
+        campaign.jobs = campaign.expand()?;
+        if campaign.symmetry == Symmetry::Derive {
+            plan_derived(&mut campaign.jobs)?;
+        }
+        Ok(campaign)
+    }
+
+    /// Every job of the grid, in the order flows × models × φ × rates × seeds.
+    pub fn jobs(&self) -> &[JobSpec] {
+        &self.jobs
+    }
+
+    /// Canonical JSON of the checked definition (without the expanded jobs).
+    pub fn definition_json(&self) -> Result<String, serde_json::Error> {
+        crate::hash::canonical_json(self)
+    }
+
+    fn expand(&self) -> Result<Vec<JobSpec>, String> {
+        let mut jobs = Vec::new();
+        for &flow in &self.flows {
+            for &model in &self.models {
+                for &phi in &self.phi {
+                    for &rate in &self.rates {
+                        for &seed in &self.seeds {
+                            let scene = self.scene(model, flow, phi, rate, seed)?;
+                            if jobs.is_empty() {
+                                self.check_window()?;
+                            }
+                            jobs.push(JobSpec::new(&self.name, scene).map_err(|e| e.to_string())?);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(jobs)
+    }
+
+    fn check_window(&self) -> Result<(), String> {
+        if self.average_from < self.strain {
+            return Ok(());
+        }
+        Err(format!(
+            "average_from = {}: must be below strain = {} (the averaging window would be empty)",
+            self.average_from, self.strain
+        ))
+    }
+
+    /// The scene of one grid point, stiffness resolved to explicit values so the job hash
+    /// records the springs actually used.
+    fn scene(&self, model: Model, flow: Flow, phi: f64, rate: i32, seed: u64) -> Result<Scene, String> {
+        let mut scene = Scene::new(model, flow, phi, rate, seed, self.particles, self.strain);
+        scene.average_from = self.average_from;
+        scene.numerics = self.numerics.clone();
+        if let Some(entry) = self.stiffness.iter().find(|s| s.applies(phi, model)) {
+            scene.numerics.kn = Some(entry.kn);
+            scene.numerics.kt = entry.kt;
+        }
+        let (kn, kt) = scene.stiffness();
+        scene.numerics.kn = Some(kn);
+        // k_t has no effect on smooth particles; leaving it out keeps their hash canonical.
+        scene.numerics.kt = model.frictional().then_some(kt);
+        scene.validate()?;
+        Ok(scene)
+    }
+}
+
+fn check_name(name: &str) -> Result<String, String> {
+    let ok = !name.is_empty()
+        && name.len() <= 64
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if ok {
+        Ok(name.to_owned())
+    } else {
+        Err(format!("name = {name:?}: allowed: 1 to 64 characters from A-Z a-z 0-9 _ - ."))
+    }
+}
+
+fn non_empty<T>(field: &str, values: &[T], allowed: &str) -> Result<(), String> {
+    if values.is_empty() {
+        return Err(format!("{field} = []: allowed: a non-empty list of {allowed}"));
+    }
+    Ok(())
+}
+
+fn distinct<T: PartialEq + std::fmt::Debug>(field: &str, values: &[T]) -> Result<(), String> {
+    for (i, v) in values.iter().enumerate() {
+        if values[..i].contains(v) {
+            return Err(format!("{field} = {values:?}: values must be distinct ({v:?} appears twice)"));
+        }
+    }
+    Ok(())
+}
+
+fn parse_list<T: std::str::FromStr<Err = String> + PartialEq + std::fmt::Debug>(
+    field: &str,
+    values: &[String],
+    allowed: &str,
+) -> Result<Vec<T>, String> {
+    non_empty(field, values, allowed)?;
+    let parsed = values
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v.parse::<T>().map_err(|e| format!("{field}[{i}]: {e}")))
+        .collect::<Result<Vec<T>, String>>()?;
+    distinct(field, &parsed)?;
+    Ok(parsed)
+}
+
+fn check_models(values: &[String]) -> Result<Vec<Model>, String> {
+    parse_list("grid.models", values, "smooth, gear, ratchet-cw, ratchet-ccw")
+}
+
+fn check_flows(values: &[String]) -> Result<Vec<Flow>, String> {
+    parse_list("grid.flows", values, "shear, extension")
+}
+
+fn check_phi(values: &[f64]) -> Result<Vec<f64>, String> {
+    non_empty("grid.phi", values, "areal fractions in (0, 0.8]")?;
+    for (i, &phi) in values.iter().enumerate() {
+        let mut probe = Scene::new(Model::Smooth, Flow::Shear, phi, 1, 0, 100, 10.0);
+        probe.average_from = 0.0;
+        probe.validate().map_err(|e| format!("grid.phi[{i}]: {e}"))?;
+    }
+    distinct("grid.phi", values)?;
+    Ok(values.to_vec())
+}
+
+fn check_rates(values: &[i64]) -> Result<Vec<i32>, String> {
+    non_empty("grid.rates", values, "rate signs, 1 and -1")?;
+    let rates = values
+        .iter()
+        .enumerate()
+        .map(|(i, &r)| match r {
+            1 | -1 => Ok(r as i32),
+            _ => Err(format!("grid.rates[{i}] = {r}: allowed values are 1 and -1")),
+        })
+        .collect::<Result<Vec<i32>, String>>()?;
+    distinct("grid.rates", &rates)?;
+    Ok(rates)
+}
+
+fn check_seeds(values: &[i64]) -> Result<Vec<u64>, String> {
+    non_empty("grid.seeds", values, "seeds, integers >= 0")?;
+    let seeds = values
+        .iter()
+        .enumerate()
+        .map(|(i, &s)| {
+            u64::try_from(s).map_err(|_| format!("grid.seeds[{i}] = {s}: allowed range is [0, {}]", i64::MAX))
+        })
+        .collect::<Result<Vec<u64>, String>>()?;
+    distinct("grid.seeds", &seeds)?;
+    Ok(seeds)
+}
+
+fn check_symmetry(value: Option<&str>) -> Result<Symmetry, String> {
+    match value {
+        None | Some("simulate") => Ok(Symmetry::Simulate),
+        Some("derive") => Ok(Symmetry::Derive),
+        Some(other) => Err(format!("symmetry = {other:?}: allowed: \"simulate\", \"derive\"")),
+    }
+}
+
+fn check_checkpoint_every(value: Option<f64>) -> Result<f64, String> {
+    let v = value.unwrap_or(DEFAULT_CHECKPOINT_EVERY);
+    if v.is_finite() && v > 0.0 && v <= 1e5 {
+        Ok(v)
+    } else {
+        Err(format!("checkpoint_every = {v}: allowed range is (0, 100000] (strain)"))
+    }
+}
+
+#[cfg(test)]
+mod tests;

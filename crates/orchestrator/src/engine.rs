@@ -1,0 +1,139 @@
+//! Which engine runs a scene: the real one (`oddflow_runner::run`) or, for the
+//! orchestrator's own tests, a fake that sleeps, checkpoints, honours the stop flag and
+//! returns a deterministic result made from the scene's hash. The fake is selected only by
+//! the hidden environment variable `ODDFLOW_FAKE_ENGINE=1` (per-job time in milliseconds
+//! from `ODDFLOW_FAKE_ENGINE_MS`, default 200); its scenes with seed
+//! [`FAKE_FAILING_SEED`] fail on purpose.
+
+use std::path::Path;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use oddflow_runner::{Progress, RunError, RunOptions, RunResult, Scene};
+
+use crate::hash::{canonical_json, fnv1a64};
+
+/// Seed whose scenes the fake engine fails with `RunError::Diverged`.
+pub const FAKE_FAILING_SEED: u64 = 666;
+
+/// The engine used for every job of a campaign run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Engine {
+    /// `oddflow_runner::run`.
+    Real,
+    /// Test stand-in; `job_millis` per job.
+    Fake {
+        /// Wall time of one uninterrupted fake job, in milliseconds.
+        job_millis: u64,
+    },
+}
+
+impl Engine {
+    /// The real engine, unless `ODDFLOW_FAKE_ENGINE=1` asks for the fake.
+    pub fn from_env() -> Engine {
+        if std::env::var("ODDFLOW_FAKE_ENGINE").is_ok_and(|v| v == "1") {
+            let job_millis = std::env::var("ODDFLOW_FAKE_ENGINE_MS").ok().and_then(|v| v.parse().ok()).unwrap_or(200);
+            Engine::Fake { job_millis }
+        } else {
+            Engine::Real
+        }
+    }
+
+    /// Runs one scene.
+    pub fn run(self, scene: &Scene, opts: &RunOptions<'_>) -> Result<RunResult, RunError> {
+        match self {
+            Engine::Real => oddflow_runner::run(scene, opts),
+            Engine::Fake { job_millis } => fake_run(scene, opts, job_millis),
+        }
+    }
+}
+
+/// Number of slices a fake job is cut into (progress, checkpoint and stop granularity).
+const FAKE_SLICES: u32 = 20;
+
+fn fake_run(scene: &Scene, opts: &RunOptions<'_>, job_millis: u64) -> Result<RunResult, RunError> {
+    scene.validate().map_err(RunError::InvalidScene)?;
+    let slice = Duration::from_millis(job_millis) / FAKE_SLICES;
+    let dstrain = scene.strain / f64::from(FAKE_SLICES);
+    let checkpoint = opts.checkpoint.as_ref();
+    let mut done = match checkpoint {
+        Some(c) => read_fake_checkpoint(&c.path)?,
+        None => 0,
+    };
+    let mut last_checkpoint = f64::from(done) * dstrain;
+    while done < FAKE_SLICES {
+        let strain = f64::from(done) * dstrain;
+        if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            if let Some(c) = checkpoint {
+                write_fake_checkpoint(&c.path, done)?;
+            }
+            return Err(RunError::Interrupted { strain });
+        }
+        if scene.seed == FAKE_FAILING_SEED && done == FAKE_SLICES / 2 {
+            return Err(RunError::Diverged { strain, reason: "fake engine: failing seed".into() });
+        }
+        std::thread::sleep(slice);
+        done += 1;
+        let strain = f64::from(done) * dstrain;
+        if let Some(c) = checkpoint.filter(|c| strain - last_checkpoint >= c.every && done < FAKE_SLICES) {
+            write_fake_checkpoint(&c.path, done)?;
+            last_checkpoint = strain;
+        }
+        if let Some(p) = opts.progress {
+            p(Progress { strain, total: scene.strain, steps: u64::from(done) });
+        }
+    }
+    Ok(fake_result(scene))
+}
+
+fn read_fake_checkpoint(path: &Path) -> Result<u32, RunError> {
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok(text.trim().parse().unwrap_or(0).min(FAKE_SLICES)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(0),
+        Err(e) => Err(RunError::Io(e)),
+    }
+}
+
+fn write_fake_checkpoint(path: &Path, slices: u32) -> Result<(), RunError> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, slices.to_string())?;
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
+/// A deterministic result from the scene's hash: numbers in plausible ranges, different
+/// for every scene, identical for the same scene.
+pub fn fake_result(scene: &Scene) -> RunResult {
+    let h = fnv1a64(canonical_json(scene).unwrap_or_default().as_bytes());
+    let u = |k: u32| ((h.rotate_left(8 * k) & 0xffff) as f64) / 65536.0;
+    let sign = scene.rate_sign();
+    let eta = 1.0 + 20.0 * scene.phi + u(0);
+    let lambda = 0.5 * (u(1) - 0.5) * sign;
+    let shear = scene.flow == oddflow_runner::Flow::Shear;
+    RunResult {
+        eta,
+        eta_se: 0.01 * u(2),
+        lambda,
+        lambda_se: 0.01 * u(3),
+        lambda_over_eta: lambda / eta,
+        lambda_over_eta_se: 0.001 * u(4),
+        theta: 0.5 * lambda.atan2(eta),
+        n1: shear.then_some(2.0 * sign * lambda),
+        psi1: shear.then_some(2.0 * sign * lambda),
+        p: 5.0 * scene.phi + u(5),
+        sxx: -u(6),
+        sxy: eta * sign,
+        syy: -u(7),
+        z: 4.0 * scene.phi + u(0) * 0.1,
+        stuck_fraction: if scene.model.frictional() { u(1) } else { 0.0 },
+        max_overlap: 0.01,
+        max_stretch: 0.01,
+        kn: scene.stiffness().0,
+        kt: scene.stiffness().1,
+        steps: 1000,
+        strain: scene.strain,
+        average_from: scene.average_from,
+        samples: 100,
+        wall_seconds: 0.0,
+    }
+}

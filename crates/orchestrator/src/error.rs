@@ -1,0 +1,103 @@
+//! The orchestrator's one error type. Messages name the file, field or database involved
+//! and, where it helps, what to do about it.
+
+use std::path::PathBuf;
+
+/// A campaign file that cannot be read, parsed or checked.
+#[derive(Debug, thiserror::Error)]
+#[error("campaign file {}: {message}", file.display())]
+pub struct CampaignError {
+    /// The file (or a stand-in name for text that did not come from a file).
+    pub file: PathBuf,
+    /// What is wrong: the field, its value and what is allowed.
+    pub message: String,
+}
+
+/// Why an orchestrator operation failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OrchestratorError {
+    /// The campaign file is malformed.
+    #[error(transparent)]
+    Campaign(#[from] CampaignError),
+    /// A file or directory could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The path involved.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The database file does not exist (read-only commands never create one).
+    #[error("no database at {}: run `oddflow campaign FILE --db {}` first", path.display(), path.display())]
+    NoDatabase {
+        /// The path given.
+        path: PathBuf,
+    },
+    /// Another process holds a lock on the database for longer than the busy timeout.
+    #[error(
+        "database {} is locked by another process (gave up after {waited_seconds} s); \
+         wait for it to finish or raise --busy-timeout",
+        path.display()
+    )]
+    Locked {
+        /// The database file.
+        path: PathBuf,
+        /// How long we waited.
+        waited_seconds: f64,
+    },
+    /// The database was written by a newer oddflow: it has migrations this binary lacks.
+    #[error(
+        "database {} has schema version {applied}, newer than this oddflow knows (up to {known}); \
+         use a newer oddflow or another --db",
+        path.display()
+    )]
+    SchemaTooNew {
+        /// The database file.
+        path: PathBuf,
+        /// Newest migration version applied to the database.
+        applied: i64,
+        /// Newest migration version this binary ships.
+        known: i64,
+    },
+    /// Applying the schema migrations failed.
+    #[error("migrating database {}: {source}", path.display())]
+    Migrate {
+        /// The database file.
+        path: PathBuf,
+        /// The underlying error.
+        source: sqlx::migrate::MigrateError,
+    },
+    /// A query failed.
+    #[error("database {} ({context}): {source}", path.display())]
+    Database {
+        /// The database file.
+        path: PathBuf,
+        /// What was being done.
+        context: &'static str,
+        /// The underlying error.
+        source: sqlx::Error,
+    },
+    /// A value stored in the database does not parse (hand-edited or corrupt).
+    #[error("database {}: {message}", path.display())]
+    Corrupt {
+        /// The database file.
+        path: PathBuf,
+        /// What does not parse.
+        message: String,
+    },
+    /// A command-line option has a value that is not allowed.
+    #[error("{0}")]
+    InvalidOption(String),
+    /// Encoding a value as JSON failed.
+    #[error("encoding JSON: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+impl OrchestratorError {
+    /// Wraps an I/O error with the path it concerns.
+    pub fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> OrchestratorError {
+        let path = path.into();
+        move |source| OrchestratorError::Io { path, source }
+    }
+}

@@ -1,0 +1,348 @@
+//! Text output: result tables as an aligned table, CSV or JSON, the end-of-run summary and
+//! the status report. CSV and JSON are deterministic (rows sorted by the store, numbers as
+//! `{:.9e}`, no timings), so two databases holding the same results print the same bytes.
+
+use std::fmt::Write as _;
+
+use crate::store::{CampaignStatus, Cell, Filter, Store, StoreResult, Table, View};
+
+/// Output format of `oddflow results`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Aligned columns for reading.
+    Table,
+    /// Comma-separated values with a header line.
+    Csv,
+    /// A JSON array with one object per row.
+    Json,
+}
+
+impl std::str::FromStr for Format {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "table" => Ok(Format::Table),
+            "csv" => Ok(Format::Csv),
+            "json" => Ok(Format::Json),
+            _ => Err(format!("format = {s:?}: allowed: table, csv, json")),
+        }
+    }
+}
+
+/// Renders a table in the given format (ends with a newline).
+pub fn render(table: &Table, format: Format) -> String {
+    match format {
+        Format::Table => render_table(table),
+        Format::Csv => render_csv(table),
+        Format::Json => render_json(table),
+    }
+}
+
+/// A measured number for machines: 10 significant digits, or nothing when undefined.
+fn machine(v: Option<f64>) -> Option<String> {
+    v.filter(|x| x.is_finite()).map(|x| format!("{x:.9e}"))
+}
+
+/// A measured number for people: 4 decimals in a readable range, else scientific.
+pub fn human(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if (1e-3..1e4).contains(&v.abs()) {
+        format!("{v:.4}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+fn cell_csv(c: &Cell) -> String {
+    match c {
+        Cell::Text(s) if s.contains([',', '"', '\n']) => format!("\"{}\"", s.replace('"', "\"\"")),
+        Cell::Text(s) => s.clone(),
+        Cell::Int(i) | Cell::Sign(i) => i.to_string(),
+        Cell::Coord(x) => x.to_string(),
+        Cell::Value(v) => machine(*v).unwrap_or_default(),
+    }
+}
+
+fn cell_json(c: &Cell) -> String {
+    match c {
+        Cell::Text(s) => serde_json::Value::String(s.clone()).to_string(),
+        Cell::Int(i) | Cell::Sign(i) => i.to_string(),
+        Cell::Coord(x) => x.to_string(),
+        Cell::Value(v) => machine(*v).unwrap_or_else(|| "null".into()),
+    }
+}
+
+fn cell_human(c: &Cell) -> String {
+    match c {
+        Cell::Text(s) => s.clone(),
+        Cell::Int(i) => i.to_string(),
+        Cell::Sign(i) => format!("{i:+}"),
+        Cell::Coord(x) => x.to_string(),
+        Cell::Value(v) => v.map(human).unwrap_or_else(|| "-".into()),
+    }
+}
+
+fn render_csv(t: &Table) -> String {
+    let mut out = t.columns.join(",");
+    out.push('\n');
+    for row in &t.rows {
+        out.push_str(&row.iter().map(cell_csv).collect::<Vec<_>>().join(","));
+        out.push('\n');
+    }
+    out
+}
+
+fn render_json(t: &Table) -> String {
+    let rows: Vec<String> = t
+        .rows
+        .iter()
+        .map(|row| {
+            let fields: Vec<String> = t
+                .columns
+                .iter()
+                .zip(row)
+                .map(|(name, c)| format!("\"{name}\":{}", cell_json(c)))
+                .collect();
+            format!("  {{{}}}", fields.join(","))
+        })
+        .collect();
+    if rows.is_empty() {
+        "[]\n".into()
+    } else {
+        format!("[\n{}\n]\n", rows.join(",\n"))
+    }
+}
+
+fn render_table(t: &Table) -> String {
+    let cells: Vec<Vec<String>> = t.rows.iter().map(|r| r.iter().map(cell_human).collect()).collect();
+    let header: Vec<String> = t.columns.iter().map(|c| c.to_string()).collect();
+    aligned(&header, &cells)
+}
+
+/// Columns padded to their widest cell; text left-aligned, the rest right-aligned.
+fn aligned(header: &[String], rows: &[Vec<String>]) -> String {
+    let widths: Vec<usize> = (0..header.len())
+        .map(|i| rows.iter().map(|r| r[i].chars().count()).chain([header[i].chars().count()]).max().unwrap_or(0))
+        .collect();
+    let line = |cells: &[String]| {
+        let padded: Vec<String> = cells
+            .iter()
+            .zip(&widths)
+            .map(|(c, &w)| {
+                let numeric = c.starts_with(|ch: char| ch.is_ascii_digit() || ch == '-' || ch == '+');
+                if numeric { format!("{c:>w$}") } else { format!("{c:<w$}") }
+            })
+            .collect();
+        padded.join("  ").trim_end().to_owned() + "\n"
+    };
+    let mut out = line(header);
+    for r in rows {
+        out.push_str(&line(r));
+    }
+    out
+}
+
+/// Quantities of the end-of-run summary table.
+const SUMMARY_QUANTITIES: [(&str, &str); 6] = [
+    ("eta", "eta"),
+    ("lambda_over_eta", "lambda/eta"),
+    ("theta", "theta"),
+    ("p", "p"),
+    ("z", "Z"),
+    ("stuck_fraction", "stuck"),
+];
+
+/// The end-of-run summary: counts, one line per state point (mean ± standard error of
+/// the main quantities; `*` marks values filled from a mirror image) and the mirror check.
+pub fn summary(status: &CampaignStatus, aggregates: &Table, mirror: &Table) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "campaign {}: {} jobs: {} done, {} failed, {} skipped by symmetry (derived), {} pending, {} running",
+        status.campaign, status.jobs, status.done, status.failed, status.derived, status.pending, status.running
+    );
+    out.push_str(&summary_table(aggregates));
+    out.push_str(&mirror_line(mirror));
+    for (label, error) in &status.failures {
+        let _ = writeln!(out, "failed: {label}: {error}");
+    }
+    out
+}
+
+/// Reads what [`summary`] needs from the store and renders it.
+pub async fn campaign_summary<S: Store>(store: &S, campaign: &str) -> StoreResult<String> {
+    let filter = Filter { campaign: Some(campaign.to_owned()), ..Filter::default() };
+    let status = store.status(Some(campaign)).await?;
+    let Some(status) = status.first() else {
+        return Ok(format!("campaign {campaign}: no jobs\n"));
+    };
+    let aggregates = store.table(View::Aggregates, &filter).await?;
+    let mirror = store.table(View::Mirror, &filter).await?;
+    Ok(summary(status, &aggregates, &mirror))
+}
+
+fn summary_table(agg: &Table) -> String {
+    let col = |name| agg.column(name).unwrap_or(usize::MAX);
+    let (flow, model, phi, sign, quantity) = (col("flow"), col("model"), col("phi"), col("sign"), col("quantity"));
+    let (n, n_derived, mean, se) = (col("n"), col("n_derived"), col("mean"), col("se"));
+    let mut header: Vec<String> = ["flow", "model", "phi", "sign", "n"].iter().map(|s| s.to_string()).collect();
+    header.extend(SUMMARY_QUANTITIES.iter().map(|q| q.1.to_string()));
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    let mut last_key: Option<Vec<String>> = None;
+    for r in &agg.rows {
+        let key: Vec<String> = [flow, model, phi, sign].iter().map(|&i| r.get(i).map(cell_human).unwrap_or_default()).collect();
+        if last_key.as_ref() != Some(&key) {
+            let mut row = key.clone();
+            let derived = matches!(r.get(n_derived), Some(Cell::Int(d)) if *d > 0);
+            row.push(format!("{}{}", r.get(n).map(cell_human).unwrap_or_default(), if derived { "*" } else { "" }));
+            row.extend(SUMMARY_QUANTITIES.iter().map(|_| "-".to_string()));
+            rows.push(row);
+            last_key = Some(key);
+        }
+        let q = match r.get(quantity) {
+            Some(Cell::Text(q)) => q.as_str(),
+            _ => "",
+        };
+        if let (Some(k), Some(row)) = (SUMMARY_QUANTITIES.iter().position(|s| s.0 == q), rows.last_mut()) {
+            row[5 + k] = pm(r.get(mean), r.get(se));
+        }
+    }
+    if rows.is_empty() {
+        return "no results yet\n".into();
+    }
+    aligned(&header, &rows)
+}
+
+fn pm(mean: Option<&Cell>, se: Option<&Cell>) -> String {
+    match (mean, se) {
+        (Some(Cell::Value(Some(m))), Some(Cell::Value(Some(s)))) => format!("{}±{}", human(*m), human(*s)),
+        (Some(Cell::Value(Some(m))), _) => human(*m),
+        _ => "-".into(),
+    }
+}
+
+fn mirror_line(mirror: &Table) -> String {
+    let Some(zi) = mirror.column("z") else { return String::new() };
+    let zs: Vec<(f64, &Vec<Cell>)> = mirror
+        .rows
+        .iter()
+        .filter_map(|r| match r.get(zi) {
+            Some(Cell::Value(Some(z))) => Some((z.abs(), r)),
+            _ => None,
+        })
+        .collect();
+    let Some((worst, row)) = zs.iter().max_by(|a, b| a.0.total_cmp(&b.0)) else {
+        return "mirror consistency: no mirror pair simulated on both sides with two or more seeds\n".into();
+    };
+    let beyond = zs.iter().filter(|(z, _)| *z > 3.0).count();
+    let text = |name: &str| mirror.column(name).and_then(|i| row.get(i)).map(cell_human).unwrap_or_default();
+    format!(
+        "mirror consistency: {} comparisons, {beyond} beyond 3 standard errors; largest |z| = {worst:.2} \
+         ({} {} {}{} vs {}{} phi={}, {})\n",
+        zs.len(),
+        text("flow"),
+        text("quantity"),
+        text("model_a"),
+        text("sign_a"),
+        text("model_b"),
+        text("sign_b"),
+        text("phi"),
+        text("relation"),
+    )
+}
+
+/// Estimated seconds until the campaign's remaining jobs finish, from the mean time of its
+/// finished jobs and the number of jobs running now (`None` when either is unknown).
+pub fn eta_seconds(s: &CampaignStatus) -> Option<f64> {
+    let mean = s.mean_job_seconds?;
+    if s.running == 0 {
+        return None;
+    }
+    let remaining = (s.pending + s.running) as f64 - s.running_fraction;
+    Some(remaining.max(0.0) * mean / s.running as f64)
+}
+
+fn duration(seconds: f64) -> String {
+    let s = seconds.round() as u64;
+    match s {
+        0..=99 => format!("{s} s"),
+        100..=5999 => format!("{} min", s.div_ceil(60)),
+        _ => format!("{:.1} h", seconds / 3600.0),
+    }
+}
+
+/// The `status` report: one line per campaign, then its failed jobs.
+pub fn status(statuses: &[CampaignStatus]) -> String {
+    if statuses.is_empty() {
+        return "no campaigns in this database\n".into();
+    }
+    let header: Vec<String> = ["campaign", "revision", "symmetry", "jobs", "done", "derived", "running", "pending", "failed", "eta"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let rows: Vec<Vec<String>> = statuses.iter().map(status_row).collect();
+    let mut out = aligned(&header, &rows);
+    for s in statuses {
+        for (label, error) in &s.failures {
+            let _ = writeln!(out, "failed in {}: {label}: {error}", s.campaign);
+        }
+    }
+    out
+}
+
+fn status_row(s: &CampaignStatus) -> Vec<String> {
+    let eta = match (eta_seconds(s), s.pending + s.running) {
+        (_, 0) => "finished".to_string(),
+        (Some(t), _) => format!("~{}", duration(t)),
+        (None, _) if s.running == 0 => "idle (no runner)".to_string(),
+        (None, _) => "unknown".to_string(),
+    };
+    vec![
+        s.campaign.clone(),
+        s.revision.clone(),
+        s.symmetry.clone(),
+        s.jobs.to_string(),
+        s.done.to_string(),
+        s.derived.to_string(),
+        s.running.to_string(),
+        s.pending.to_string(),
+        s.failed.to_string(),
+        eta,
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table() -> Table {
+        Table {
+            columns: vec!["campaign", "phi", "sign", "mean", "se"],
+            rows: vec![
+                vec![Cell::Text("a,b".into()), Cell::Coord(0.4), Cell::Sign(-1), Cell::Value(Some(0.1)), Cell::Value(None)],
+            ],
+        }
+    }
+
+    #[test]
+    fn csv_is_fixed_format() {
+        assert_eq!(render(&table(), Format::Csv), "campaign,phi,sign,mean,se\n\"a,b\",0.4,-1,1.000000000e-1,\n");
+    }
+
+    #[test]
+    fn json_is_valid_and_ordered() {
+        let text = render(&table(), Format::Json);
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(v[0]["mean"], 0.1);
+        assert!(v[0]["se"].is_null());
+        assert!(text.find("campaign").unwrap() < text.find("mean").unwrap());
+    }
+
+    #[test]
+    fn eta_uses_running_workers() {
+        let s = CampaignStatus { pending: 3, running: 2, running_fraction: 1.0, mean_job_seconds: Some(10.0), ..Default::default() };
+        assert_eq!(eta_seconds(&s), Some(20.0));
+        assert_eq!(eta_seconds(&CampaignStatus { running: 0, ..s }), None);
+    }
+}

@@ -1,0 +1,151 @@
+//! Storage behind one trait, so that the scheduler and the reports do not know which
+//! database holds the jobs. SQLite ([`SqliteStore`]) is the one backend; a PostgreSQL one
+//! would implement the same trait.
+//!
+//! Every state change is one transaction, and a result is committed in the same
+//! transaction that marks its job `done`. Changes to a running job are conditional on its
+//! owner, so a job re-queued behind a slow owner's back cannot be completed twice.
+
+mod sqlite;
+mod tables;
+
+pub use sqlite::{SqliteStore, StoreOptions};
+pub use tables::{Cell, Filter, QUANTITIES, Table, View};
+
+use std::future::Future;
+use std::path::Path;
+
+use oddflow_runner::{RunResult, Scene};
+
+use crate::campaign::Campaign;
+use crate::error::OrchestratorError;
+use crate::owner::{Lease, Owner};
+
+/// Result type of the store.
+pub type StoreResult<T> = Result<T, OrchestratorError>;
+
+/// What registering a campaign did.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Registration {
+    /// Current revision of the campaign (hash of its sorted job ids).
+    pub revision: String,
+    /// Jobs in the revision.
+    pub jobs: usize,
+    /// Jobs that were not in the database before.
+    pub inserted: u64,
+}
+
+/// A job claimed by a worker.
+#[derive(Clone, Debug)]
+pub struct ClaimedJob {
+    /// Job id.
+    pub id: String,
+    /// Its scene.
+    pub scene: Scene,
+    /// Attempt number of this claim (1 for the first).
+    pub attempt: i64,
+    /// Worker name that holds it.
+    pub worker: String,
+}
+
+/// How a failed attempt is classified.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Failure {
+    /// Would fail again (invalid scene, divergence, engine panic, retries used up):
+    /// the job becomes `failed`.
+    Permanent,
+    /// May pass on retry (I/O): the job goes back to `pending`.
+    Retry,
+}
+
+/// Job counts of one campaign's current revision, and what `status` shows with them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CampaignStatus {
+    /// Campaign name.
+    pub campaign: String,
+    /// Current revision.
+    pub revision: String,
+    /// Symmetry mode of the current revision.
+    pub symmetry: String,
+    /// All jobs.
+    pub jobs: i64,
+    /// Waiting to run.
+    pub pending: i64,
+    /// Claimed by a worker.
+    pub running: i64,
+    /// Finished with a result.
+    pub done: i64,
+    /// Failed permanently (or out of attempts).
+    pub failed: i64,
+    /// Skipped by symmetry, filled from a mirror image.
+    pub derived: i64,
+    /// Mean wall seconds of the finished jobs, if any.
+    pub mean_job_seconds: Option<f64>,
+    /// Strain fraction already covered by the running jobs (sum over them).
+    pub running_fraction: f64,
+    /// Failed jobs: (label, error).
+    pub failures: Vec<(String, String)>,
+}
+
+/// The storage interface of the orchestrator.
+pub trait Store: Send + Sync + 'static {
+    /// Inserts the campaign's jobs (existing ones are left alone), makes its job set the
+    /// current revision and sets each job to be run or derived per its plan.
+    fn register(
+        &self,
+        campaign: &Campaign,
+        source_file: Option<&Path>,
+    ) -> impl Future<Output = StoreResult<Registration>> + Send;
+
+    /// Owners and heartbeats of all running jobs.
+    fn leases(&self) -> impl Future<Output = StoreResult<Vec<Lease>>> + Send;
+
+    /// Puts a running job back to `pending` if it still has the owner of `lease`;
+    /// returns whether it did.
+    fn requeue(&self, lease: &Lease) -> impl Future<Output = StoreResult<bool>> + Send;
+
+    /// Puts the failed jobs of a campaign back to `pending`; returns how many.
+    fn reset_failed(&self, campaign: &str) -> impl Future<Output = StoreResult<u64>> + Send;
+
+    /// Claims the next pending job of the campaign for `worker`, or `None` when none is left.
+    fn claim(
+        &self,
+        campaign: &str,
+        owner: &Owner,
+        worker: &str,
+    ) -> impl Future<Output = StoreResult<Option<ClaimedJob>>> + Send;
+
+    /// Records that this attempt resumed from a checkpoint.
+    fn note_resumed(&self, job: &ClaimedJob) -> impl Future<Output = StoreResult<()>> + Send;
+
+    /// Refreshes the lease of every job `owner` runs and records their strain.
+    fn heartbeat(&self, owner: &Owner, progress: &[(String, f64)]) -> impl Future<Output = StoreResult<()>> + Send;
+
+    /// Stores the result and marks the job `done`, in one transaction. Returns `false`
+    /// (and changes nothing) when the job is no longer held by `owner`.
+    fn complete(
+        &self,
+        job: &ClaimedJob,
+        owner: &Owner,
+        result: &RunResult,
+    ) -> impl Future<Output = StoreResult<bool>> + Send;
+
+    /// Puts an interrupted job back to `pending` (its checkpoint is kept).
+    fn release(&self, job: &ClaimedJob, owner: &Owner, strain: f64) -> impl Future<Output = StoreResult<()>> + Send;
+
+    /// Records a failed attempt: the job becomes `failed` or, for [`Failure::Retry`],
+    /// `pending` again.
+    fn fail(
+        &self,
+        job: &ClaimedJob,
+        owner: &Owner,
+        error: &str,
+        failure: Failure,
+    ) -> impl Future<Output = StoreResult<()>> + Send;
+
+    /// Counts and failures per campaign (all campaigns when `campaign` is `None`).
+    fn status(&self, campaign: Option<&str>) -> impl Future<Output = StoreResult<Vec<CampaignStatus>>> + Send;
+
+    /// Rows of one of the aggregate views, sorted, filtered.
+    fn table(&self, view: View, filter: &Filter) -> impl Future<Output = StoreResult<Table>> + Send;
+}

@@ -1,0 +1,211 @@
+//! The SQLite backend: one database file in WAL mode with a busy timeout, its schema only
+//! from the migrations in `migrations/` (a database with a migration this binary does not
+//! know is refused), and queries written against the views those migrations create.
+
+mod jobs;
+mod views;
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous};
+use sqlx::Row;
+
+use super::{CampaignStatus, ClaimedJob, Failure, Filter, Registration, Store, StoreResult, Table, View};
+use crate::campaign::Campaign;
+use crate::error::OrchestratorError;
+use crate::owner::{Lease, Owner};
+use oddflow_runner::RunResult;
+
+/// How to open the database.
+#[derive(Clone, Debug)]
+pub struct StoreOptions {
+    /// How long a statement waits for a lock held by another connection or process.
+    pub busy_timeout: Duration,
+    /// Create the file (and its directory) if it does not exist.
+    pub create: bool,
+}
+
+impl Default for StoreOptions {
+    fn default() -> Self {
+        StoreOptions { busy_timeout: Duration::from_secs(30), create: true }
+    }
+}
+
+/// Jobs and results in one SQLite file.
+#[derive(Clone, Debug)]
+pub struct SqliteStore {
+    pool: SqlitePool,
+    path: PathBuf,
+    busy_timeout: Duration,
+}
+
+static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations");
+
+impl SqliteStore {
+    /// Opens (or creates) the database and brings its schema up to date.
+    pub async fn open(path: &Path, opts: &StoreOptions) -> StoreResult<SqliteStore> {
+        if !opts.create && !path.exists() {
+            return Err(OrchestratorError::NoDatabase { path: path.to_owned() });
+        }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(OrchestratorError::io(dir))?;
+        }
+        let connect = SqliteConnectOptions::new()
+            .filename(path)
+            .create_if_missing(opts.create)
+            .journal_mode(SqliteJournalMode::Wal)
+            .synchronous(SqliteSynchronous::Normal)
+            .foreign_keys(true)
+            .busy_timeout(opts.busy_timeout);
+        let pool = SqlitePoolOptions::new()
+            .max_connections(4)
+            .acquire_timeout(opts.busy_timeout + Duration::from_secs(30))
+            .connect_with(connect)
+            .await
+            .map_err(|e| map_sqlx(path, opts.busy_timeout, "opening", e))?;
+        let store = SqliteStore { pool, path: path.to_owned(), busy_timeout: opts.busy_timeout };
+        store.migrate().await?;
+        Ok(store)
+    }
+
+    /// The database file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The connection pool, for queries the trait does not cover (tests, tools).
+    pub fn pool(&self) -> &SqlitePool {
+        &self.pool
+    }
+
+    /// Closes all connections (checkpointing the WAL).
+    pub async fn close(&self) {
+        self.pool.close().await;
+    }
+
+    /// Newest migration version this binary ships.
+    pub fn known_schema_version() -> i64 {
+        MIGRATOR.iter().map(|m| m.version).max().unwrap_or(0)
+    }
+
+    async fn migrate(&self) -> StoreResult<()> {
+        let known = Self::known_schema_version();
+        if let Some(unknown) = self.unknown_migration().await? {
+            return Err(OrchestratorError::SchemaTooNew { path: self.path.clone(), applied: unknown, known });
+        }
+        MIGRATOR.run(&self.pool).await.map_err(|source| match source {
+            sqlx::migrate::MigrateError::VersionMissing(applied) => {
+                OrchestratorError::SchemaTooNew { path: self.path.clone(), applied, known }
+            }
+            sqlx::migrate::MigrateError::Execute(e) if is_locked(&e) => self.locked(),
+            source => OrchestratorError::Migrate { path: self.path.clone(), source },
+        })
+    }
+
+    /// The newest applied migration that this binary does not know, if any.
+    async fn unknown_migration(&self) -> StoreResult<Option<i64>> {
+        let has_table: Option<String> =
+            sqlx::query_scalar("SELECT name FROM sqlite_master WHERE type = 'table' AND name = '_sqlx_migrations'")
+                .fetch_optional(&self.pool)
+                .await
+                .map_err(self.err("reading the schema version"))?;
+        if has_table.is_none() {
+            return Ok(None);
+        }
+        let rows = sqlx::query("SELECT version FROM _sqlx_migrations ORDER BY version DESC")
+            .fetch_all(&self.pool)
+            .await
+            .map_err(self.err("reading the schema version"))?;
+        for row in rows {
+            let version: i64 = row.try_get(0).map_err(self.err("reading the schema version"))?;
+            if !MIGRATOR.iter().any(|m| m.version == version) {
+                return Ok(Some(version));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Maps a query error, recognising a lock held too long by another process.
+    pub(crate) fn err(&self, context: &'static str) -> impl FnOnce(sqlx::Error) -> OrchestratorError + '_ {
+        move |source| map_sqlx(&self.path, self.busy_timeout, context, source)
+    }
+
+    fn locked(&self) -> OrchestratorError {
+        OrchestratorError::Locked { path: self.path.clone(), waited_seconds: self.busy_timeout.as_secs_f64() }
+    }
+
+    fn corrupt(&self, message: String) -> OrchestratorError {
+        OrchestratorError::Corrupt { path: self.path.clone(), message }
+    }
+}
+
+fn map_sqlx(path: &Path, busy: Duration, context: &'static str, source: sqlx::Error) -> OrchestratorError {
+    if is_locked(&source) {
+        OrchestratorError::Locked { path: path.to_owned(), waited_seconds: busy.as_secs_f64() }
+    } else {
+        OrchestratorError::Database { path: path.to_owned(), context, source }
+    }
+}
+
+/// SQLITE_BUSY or SQLITE_LOCKED (any extended code), or a pool that timed out waiting.
+fn is_locked(e: &sqlx::Error) -> bool {
+    match e {
+        sqlx::Error::Database(d) => {
+            let code = d.code().and_then(|c| c.parse::<i64>().ok()).unwrap_or(0);
+            matches!(code & 0xff, 5 | 6) || d.message().contains("database is locked")
+        }
+        sqlx::Error::PoolTimedOut => true,
+        _ => false,
+    }
+}
+
+impl Store for SqliteStore {
+    async fn register(&self, campaign: &Campaign, source_file: Option<&Path>) -> StoreResult<Registration> {
+        jobs::register(self, campaign, source_file).await
+    }
+
+    async fn leases(&self) -> StoreResult<Vec<Lease>> {
+        jobs::leases(self).await
+    }
+
+    async fn requeue(&self, lease: &Lease) -> StoreResult<bool> {
+        jobs::requeue(self, lease).await
+    }
+
+    async fn reset_failed(&self, campaign: &str) -> StoreResult<u64> {
+        jobs::reset_failed(self, campaign).await
+    }
+
+    async fn claim(&self, campaign: &str, owner: &Owner, worker: &str) -> StoreResult<Option<ClaimedJob>> {
+        jobs::claim(self, campaign, owner, worker).await
+    }
+
+    async fn note_resumed(&self, job: &ClaimedJob) -> StoreResult<()> {
+        jobs::note_resumed(self, job).await
+    }
+
+    async fn heartbeat(&self, owner: &Owner, progress: &[(String, f64)]) -> StoreResult<()> {
+        jobs::heartbeat(self, owner, progress).await
+    }
+
+    async fn complete(&self, job: &ClaimedJob, owner: &Owner, result: &RunResult) -> StoreResult<bool> {
+        jobs::complete(self, job, owner, result).await
+    }
+
+    async fn release(&self, job: &ClaimedJob, owner: &Owner, strain: f64) -> StoreResult<()> {
+        jobs::release(self, job, owner, strain).await
+    }
+
+    async fn fail(&self, job: &ClaimedJob, owner: &Owner, error: &str, failure: Failure) -> StoreResult<()> {
+        jobs::fail(self, job, owner, error, failure).await
+    }
+
+    async fn status(&self, campaign: Option<&str>) -> StoreResult<Vec<CampaignStatus>> {
+        views::status(self, campaign).await
+    }
+
+    async fn table(&self, view: View, filter: &Filter) -> StoreResult<Table> {
+        views::table(self, view, filter).await
+    }
+}

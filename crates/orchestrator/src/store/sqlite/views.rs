@@ -1,0 +1,202 @@
+//! Reading the views: campaign status and the result tables. Rows come sorted (campaign,
+//! flow, model, φ, sign descending, quantity) through the order columns of the lookup
+//! tables, so the output does not depend on the order results were committed in.
+//! Standard errors are sqrt(se2), taken here because the bundled SQLite has no sqrt().
+
+use sqlx::sqlite::SqliteRow;
+use sqlx::Row;
+
+use super::SqliteStore;
+use crate::store::{CampaignStatus, Cell, Filter, StoreResult, Table, View};
+
+pub(super) async fn status(store: &SqliteStore, campaign: Option<&str>) -> StoreResult<Vec<CampaignStatus>> {
+    let e = || store.err("reading campaign status");
+    let rows = sqlx::query(
+        "SELECT s.campaign, c.revision, c.symmetry, s.jobs, s.pending, s.running, s.done, s.failed, s.derived
+         FROM campaign_status s JOIN campaigns c ON c.name = s.campaign
+         WHERE ?1 IS NULL OR s.campaign = ?1 ORDER BY s.campaign",
+    )
+    .bind(campaign)
+    .fetch_all(&store.pool)
+    .await
+    .map_err(e())?;
+    let mut out = Vec::with_capacity(rows.len());
+    for r in &rows {
+        let mut s = status_counts(r).map_err(e())?;
+        add_timing(store, &mut s).await?;
+        s.failures = failures(store, &s.campaign).await?;
+        out.push(s);
+    }
+    Ok(out)
+}
+
+fn status_counts(r: &SqliteRow) -> Result<CampaignStatus, sqlx::Error> {
+    Ok(CampaignStatus {
+        campaign: r.try_get("campaign")?,
+        revision: r.try_get("revision")?,
+        symmetry: r.try_get("symmetry")?,
+        jobs: r.try_get("jobs")?,
+        pending: r.try_get("pending")?,
+        running: r.try_get("running")?,
+        done: r.try_get("done")?,
+        failed: r.try_get("failed")?,
+        derived: r.try_get("derived")?,
+        ..CampaignStatus::default()
+    })
+}
+
+async fn add_timing(store: &SqliteStore, s: &mut CampaignStatus) -> StoreResult<()> {
+    let e = || store.err("reading job timings");
+    let row = sqlx::query(
+        "SELECT (SELECT AVG(r.wall_seconds) FROM current_jobs j JOIN results r ON r.job_id = j.id
+                 WHERE j.campaign = ?1 AND j.state = 'done') AS mean_seconds,
+                (SELECT TOTAL(COALESCE(j.progress, 0) / json_extract(j.scene, '$.strain')) FROM current_jobs j
+                 WHERE j.campaign = ?1 AND j.state = 'running') AS running_fraction",
+    )
+    .bind(&s.campaign)
+    .fetch_one(&store.pool)
+    .await
+    .map_err(e())?;
+    s.mean_job_seconds = row.try_get("mean_seconds").map_err(e())?;
+    s.running_fraction = row.try_get("running_fraction").map_err(e())?;
+    Ok(())
+}
+
+async fn failures(store: &SqliteStore, campaign: &str) -> StoreResult<Vec<(String, String)>> {
+    let e = || store.err("reading failed jobs");
+    let rows = sqlx::query(
+        "SELECT j.id, j.model, j.flow, j.phi, j.sign, j.seed, j.error
+         FROM current_jobs j JOIN models m ON m.name = j.model JOIN flows f ON f.name = j.flow
+         WHERE j.campaign = ? AND j.state = 'failed'
+         ORDER BY f.ord, m.ord, j.phi, j.sign DESC, j.seed",
+    )
+    .bind(campaign)
+    .fetch_all(&store.pool)
+    .await
+    .map_err(e())?;
+    rows.iter()
+        .map(|r| {
+            let label = format!(
+                "{} {} {} phi={} rate={:+} seed={}",
+                r.try_get::<String, _>("id")?,
+                r.try_get::<String, _>("model")?,
+                r.try_get::<String, _>("flow")?,
+                r.try_get::<f64, _>("phi")?,
+                r.try_get::<i64, _>("sign")?,
+                r.try_get::<i64, _>("seed")?,
+            );
+            Ok((label, r.try_get::<Option<String>, _>("error")?.unwrap_or_default()))
+        })
+        .collect::<Result<Vec<_>, sqlx::Error>>()
+        .map_err(e())
+}
+
+/// How a column of a view becomes a cell.
+#[derive(Clone, Copy)]
+enum Kind {
+    Text,
+    Int,
+    Sign,
+    Coord,
+    Value,
+    /// sqrt of the named squared standard error.
+    Sqrt(&'static str),
+    /// discrepancy / sqrt(se2).
+    Z,
+}
+
+struct ViewSql {
+    sql: &'static str,
+    columns: &'static [(&'static str, Kind)],
+}
+
+const FILTER: &str = "(?1 IS NULL OR v.campaign = ?1) AND (?2 IS NULL OR v.flow = ?2) AND (?3 IS NULL OR v.quantity = ?3)";
+
+fn view_sql(view: View) -> ViewSql {
+    use Kind::*;
+    match view {
+        View::Aggregates => ViewSql {
+            sql: "SELECT v.* FROM aggregates v JOIN flows f ON f.name = v.flow JOIN models m ON m.name = v.model
+                  JOIN quantities q ON q.name = v.quantity WHERE {filter}
+                  ORDER BY v.campaign, f.ord, m.ord, v.phi, v.sign DESC, q.ord",
+            columns: &[
+                ("campaign", Text), ("flow", Text), ("model", Text), ("phi", Coord), ("sign", Sign),
+                ("quantity", Text), ("n", Int), ("n_derived", Int), ("mean", Value), ("se", Sqrt("se2")),
+            ],
+        },
+        View::RateParity => ViewSql {
+            sql: "SELECT v.* FROM rate_parity v JOIN flows f ON f.name = v.flow JOIN models m ON m.name = v.model
+                  JOIN quantities q ON q.name = v.quantity WHERE {filter}
+                  ORDER BY v.campaign, f.ord, m.ord, v.phi, q.ord",
+            columns: &[
+                ("campaign", Text), ("flow", Text), ("model", Text), ("phi", Coord), ("quantity", Text),
+                ("n_plus", Int), ("n_minus", Int), ("n_derived", Int), ("even", Value), ("odd", Value),
+                ("se", Sqrt("se2")),
+            ],
+        },
+        View::ChiralityParity => ViewSql {
+            sql: "SELECT v.* FROM chirality_parity v JOIN flows f ON f.name = v.flow
+                  JOIN quantities q ON q.name = v.quantity WHERE {filter}
+                  ORDER BY v.campaign, f.ord, v.phi, v.sign DESC, q.ord",
+            columns: &[
+                ("campaign", Text), ("flow", Text), ("phi", Coord), ("sign", Sign), ("quantity", Text),
+                ("n_cw", Int), ("n_ccw", Int), ("n_derived", Int), ("even", Value), ("odd", Value),
+                ("se", Sqrt("se2")),
+            ],
+        },
+        View::Mirror => ViewSql {
+            sql: "SELECT v.* FROM mirror_consistency v JOIN flows f ON f.name = v.flow
+                  JOIN models m ON m.name = v.model_a JOIN quantities q ON q.name = v.quantity WHERE {filter}
+                  ORDER BY v.campaign, f.ord, v.relation, m.ord, v.sign_a DESC, v.phi, q.ord",
+            columns: &[
+                ("campaign", Text), ("flow", Text), ("relation", Text), ("model_a", Text), ("sign_a", Sign),
+                ("model_b", Text), ("sign_b", Sign), ("phi", Coord), ("quantity", Text), ("parity", Sign),
+                ("mean_a", Value), ("mean_b", Value), ("discrepancy", Value), ("se", Sqrt("se2")), ("z", Z),
+            ],
+        },
+        View::Runs => ViewSql {
+            sql: "SELECT v.* FROM job_quantities v JOIN flows f ON f.name = v.flow JOIN models m ON m.name = v.model
+                  JOIN quantities q ON q.name = v.quantity WHERE {filter}
+                  ORDER BY v.campaign, f.ord, m.ord, v.phi, v.sign DESC, v.seed, q.ord",
+            columns: &[
+                ("campaign", Text), ("flow", Text), ("model", Text), ("phi", Coord), ("sign", Sign),
+                ("seed", Int), ("quantity", Text), ("derived", Int), ("value", Value), ("job_id", Text),
+            ],
+        },
+    }
+}
+
+pub(super) async fn table(store: &SqliteStore, view: View, filter: &Filter) -> StoreResult<Table> {
+    let e = || store.err("reading a result view");
+    let spec = view_sql(view);
+    let sql = spec.sql.replace("{filter}", FILTER);
+    let rows = sqlx::query(sqlx::AssertSqlSafe(sql))
+        .bind(filter.campaign.as_deref())
+        .bind(filter.flow.map(|f| f.name()))
+        .bind(filter.quantity.as_deref())
+        .fetch_all(&store.pool)
+        .await
+        .map_err(e())?;
+    let rows = rows
+        .iter()
+        .map(|r| spec.columns.iter().map(|&(name, kind)| cell(r, name, kind)).collect())
+        .collect::<Result<Vec<Vec<Cell>>, sqlx::Error>>()
+        .map_err(e())?;
+    Ok(Table { columns: spec.columns.iter().map(|c| c.0).collect(), rows })
+}
+
+fn cell(r: &SqliteRow, name: &str, kind: Kind) -> Result<Cell, sqlx::Error> {
+    Ok(match kind {
+        Kind::Text => Cell::Text(r.try_get(name)?),
+        Kind::Int => Cell::Int(r.try_get::<Option<i64>, _>(name)?.unwrap_or(0)),
+        Kind::Sign => Cell::Sign(r.try_get(name)?),
+        Kind::Coord => Cell::Coord(r.try_get(name)?),
+        Kind::Value => Cell::Value(r.try_get(name)?),
+        Kind::Sqrt(col) => Cell::Value(r.try_get::<Option<f64>, _>(col)?.map(f64::sqrt)),
+        Kind::Z => {
+            let d: Option<f64> = r.try_get("discrepancy")?;
+            let se2: Option<f64> = r.try_get("se2")?;
+            Cell::Value(d.zip(se2).filter(|(_, v)| *v > 0.0).map(|(d, v)| d / v.sqrt()))
+        }
+    })
+}

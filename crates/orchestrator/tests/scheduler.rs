@@ -1,0 +1,83 @@
+//! The scheduler with the fake engine: failures do not stop the others, a finished
+//! campaign runs nothing, `retry_failed` re-runs, and a stop request checkpoints the
+//! running jobs, which then resume and give the same results.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use oddflow_orchestrator::{
+    Engine, FAKE_FAILING_SEED, LogReporter, RunnerOptions, SqliteStore, Store, fake_result, run_campaign,
+};
+
+use crate::common::{campaign, open, scalar_i64, temp_db};
+
+fn options(db: &std::path::Path, job_millis: u64) -> RunnerOptions {
+    let mut o = RunnerOptions::for_database(db);
+    o.engine = Engine::Fake { job_millis };
+    o.heartbeat_every = Duration::from_millis(50);
+    o
+}
+
+async fn run(store: &Arc<SqliteStore>, c: &oddflow_orchestrator::Campaign, o: RunnerOptions, stop: Arc<AtomicBool>) -> oddflow_orchestrator::RunReport {
+    run_campaign(store.clone(), c, None, o, stop, Arc::new(LogReporter)).await.unwrap()
+}
+
+#[tokio::test]
+async fn a_failing_job_is_recorded_and_the_others_finish() {
+    let db = temp_db("scheduler-failing");
+    let store = Arc::new(open(&db).await);
+    let seeds = format!("1, {FAKE_FAILING_SEED}");
+    let c = campaign("fail", r#""smooth", "gear""#, r#""shear""#, "1, -1", &seeds, "");
+    let report = run(&store, &c, options(&db, 20), Arc::default()).await;
+    assert_eq!((report.completed, report.failed, report.interrupted), (4, 4, false));
+    let status = &store.status(Some("fail")).await.unwrap()[0];
+    assert_eq!((status.done, status.failed, status.pending, status.running), (4, 4, 0, 0));
+    assert!(status.failures.iter().all(|(_, e)| e.contains("failing seed")), "{:?}", status.failures);
+
+    // Finished: a second run does nothing.
+    let again = run(&store, &c, options(&db, 20), Arc::default()).await;
+    assert_eq!((again.completed, again.failed, again.registration.inserted), (0, 0, 0));
+    // --retry-failed runs the failed ones again (and they fail again).
+    let mut o = options(&db, 20);
+    o.retry_failed = true;
+    let retry = run(&store, &c, o, Arc::default()).await;
+    assert_eq!((retry.reset_failed, retry.failed, retry.completed), (4, 4, 0));
+    assert_eq!(scalar_i64(&store, "SELECT MAX(attempts) FROM jobs").await, 2);
+    assert_eq!(scalar_i64(&store, "SELECT MAX(completions) FROM jobs").await, 1);
+}
+
+#[tokio::test]
+async fn a_stop_request_checkpoints_and_the_next_run_resumes() {
+    let db = temp_db("scheduler-stop");
+    let store = Arc::new(open(&db).await);
+    let c = campaign("stop", r#""smooth", "gear""#, r#""shear""#, "1", "1, 2", "checkpoint_every = 0.1");
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    tokio::spawn(async move {
+        tokio::time::sleep(Duration::from_millis(400)).await;
+        flag.store(true, Ordering::Relaxed);
+    });
+    let report = run(&store, &c, options(&db, 1000), stop).await;
+    assert!(report.interrupted);
+    assert_eq!(report.completed, 0);
+    assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM jobs WHERE state = 'running'").await, 0);
+    let interrupted = scalar_i64(&store, "SELECT COUNT(*) FROM attempts WHERE outcome = 'interrupted'").await;
+    assert_eq!(interrupted, 2, "both workers should have been stopped mid-job");
+    let checkpoints = std::fs::read_dir(db.parent().unwrap().join("checkpoints")).unwrap().count();
+    assert_eq!(checkpoints, 2);
+
+    let report = run(&store, &c, options(&db, 1000), Arc::default()).await;
+    assert_eq!(report.completed, 4);
+    assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM attempts WHERE resumed = 1").await, 2);
+    assert_eq!(std::fs::read_dir(db.parent().unwrap().join("checkpoints")).unwrap().count(), 0);
+    let rows: Vec<(String, String)> = sqlx::query_as("SELECT j.scene, r.result_json FROM jobs j JOIN results r ON r.job_id = j.id")
+        .fetch_all(store.pool())
+        .await
+        .unwrap();
+    for (scene, json) in rows {
+        let scene: oddflow_runner::Scene = serde_json::from_str(&scene).unwrap();
+        let stored: oddflow_runner::RunResult = serde_json::from_str(&json).unwrap();
+        assert_eq!(stored, fake_result(&scene));
+    }
+}
