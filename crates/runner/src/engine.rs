@@ -20,6 +20,7 @@ use oddflow_lubrication::{PairVelocity, coefficients, pair_resistance};
 use oddflow_rheology::StressSource;
 use serde::{Deserialize, Serialize};
 use std::marker::PhantomData;
+use std::time::Instant;
 
 /// Overlap −h (in a) beyond which a run is declared diverged.
 pub(crate) const OVERLAP_BOUND: f64 = 0.5;
@@ -41,10 +42,41 @@ pub(crate) struct State<B> {
     pub(crate) next_snapshot: usize,
 }
 
-/// Per-phase counters (calls), for the benchmark breakdown.
-#[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Counters {
-    pub(crate) rebuilds: u64,
+/// Wall time per phase of the time loop and event counts, for the benchmark breakdown.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Profile {
+    /// Neighbour search (grid binning and pair list), seconds.
+    pub neighbour: f64,
+    /// Symbolic analysis (ordering and elimination structure), seconds.
+    pub symbolic: f64,
+    /// Assembly of R and the right side, seconds.
+    pub assembly: f64,
+    /// Numeric Cholesky factorisation, seconds.
+    pub factorisation: f64,
+    /// Triangular solves, seconds.
+    pub solve: f64,
+    /// Moving particles, stretches and contact states, seconds.
+    pub contact_update: f64,
+    /// Stress evaluation at samples, seconds.
+    pub stress: f64,
+    /// Initial configuration, seconds.
+    pub packing: f64,
+    /// Neighbour-list rebuilds (each with one symbolic analysis).
+    pub rebuilds: u64,
+    /// Symbolic analyses.
+    pub analyses: u64,
+    /// Numeric factorisations.
+    pub factorisations: u64,
+}
+
+/// Switches that undo the work a scene can skip, so benchmarks can time the saving.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BenchFlags {
+    /// Redo the symbolic analysis at every step, even when the pattern is unchanged.
+    pub analyse_every_step: bool,
+    /// Give smooth particles tangential stretch bookkeeping (a frictionless law that keeps
+    /// the state anyway).
+    pub tangential_for_smooth: bool,
 }
 
 /// One scene in memory.
@@ -65,7 +97,8 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     contact: ContactParams,
     dashpot: (f64, f64),
     max_range: f64,
-    pub(crate) counters: Counters,
+    pub(crate) profile: Profile,
+    pub(crate) flags: BenchFlags,
     _friction: PhantomData<F>,
 }
 
@@ -94,7 +127,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             contact: ContactParams { kn, kt },
             dashpot: dashpot_coefficients(kn, num.tau_n, num.delta),
             max_range: 2.0 * amax * (1.0 + 0.5 * num.h_max) + num.skin,
-            counters: Counters::default(),
+            profile: Profile::default(),
+            flags: BenchFlags::default(),
             radii,
             st: {
                 if st.drift.len() != n {
@@ -109,7 +143,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             e.update_contacts();
         } else {
             e.pairs = e.st.pairs.iter().map(|&(i, j, shift)| PairImage { i, j, shift }).collect();
-            e.solver.set_pattern(&e.pairs)?;
+            e.analyse()?;
         }
         Ok(e)
     }
@@ -126,7 +160,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let old_states = std::mem::take(&mut self.st.contacts);
         let skin = self.scene.numerics.skin;
         let range = pair_range(self.scene.numerics.h_max);
+        let t0 = Instant::now();
         self.grid.pairs(h, &self.st.positions, &self.radii, self.max_range, |a, b| range(a, b) + skin, &mut self.pairs);
+        self.profile.neighbour += t0.elapsed().as_secs_f64();
         let mut contacts = Vec::with_capacity(self.pairs.len());
         let mut k = 0;
         for p in &self.pairs {
@@ -140,8 +176,15 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.st.pairs = self.pairs.iter().map(|p| (p.i, p.j, p.shift)).collect();
         self.st.drift.iter_mut().for_each(|d| *d = 0.0);
         self.st.affine_since = 0.0;
+        self.analyse()?;
+        self.profile.rebuilds += 1;
+        Ok(())
+    }
+
+    fn analyse(&mut self) -> Result<(), String> {
+        let t0 = Instant::now();
         self.solver.set_pattern(&self.pairs)?;
-        self.counters.rebuilds += 1;
+        self.profile.symbolic += t0.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -181,6 +224,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Assembles and solves for the velocities at the current positions. `dt_implicit` is
     /// the step over which contact springs are linearised (None: explicit springs).
     fn solve(&mut self, dt_implicit: Option<f64>) -> Result<(), String> {
+        if self.flags.analyse_every_step {
+            self.analyse()?;
+        }
+        let t0 = Instant::now();
         let h = self.st.cell.basis();
         let gamma = self.st.cell.velocity_gradient();
         let e = self.st.cell.strain_rate();
@@ -235,7 +282,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             rhs[DOF * j + 1] -= f_i.y;
             rhs[DOF * j + 2] += t_j;
         }
-        self.solver.factor_solve(&mut self.vel)?;
+        let t1 = Instant::now();
+        self.profile.assembly += (t1 - t0).as_secs_f64();
+        self.solver.factorise()?;
+        let t2 = Instant::now();
+        self.solver.solve_in_place(&mut self.vel);
+        self.profile.factorisation += (t2 - t1).as_secs_f64();
+        self.profile.solve += t2.elapsed().as_secs_f64();
         if self.vel.iter().any(|v| !v.is_finite()) {
             return Err("non-finite velocity from the solve".into());
         }
@@ -260,9 +313,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let dt_implicit = (d_max / self.st.last_speed.max(1.0)).min(max_dt);
         self.solve(implicit.then_some(dt_implicit))?;
         if self.st.sampler.due(self.st.strain) {
+            let t0 = Instant::now();
             let s = self.sample(implicit.then_some(dt_implicit));
             self.st.sampler.record(s);
+            self.profile.stress += t0.elapsed().as_secs_f64();
         }
+        let t_update = Instant::now();
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
         // step size from the largest non-affine speed and slip
@@ -302,6 +358,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             self.st.positions[p] = x + (u + gamma.apply(at)) * dt;
             self.st.drift[p] += u.norm() * dt;
         }
+        self.profile.contact_update += t_update.elapsed().as_secs_f64();
         let recombined = self.st.cell.advance(dt);
         self.st.strain += dt;
         self.st.steps += 1;
@@ -309,7 +366,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if recombined || self.needs_rebuild(gamma) {
             self.rebuild()?;
         }
+        let t0 = Instant::now();
         self.update_contacts();
+        self.profile.contact_update += t0.elapsed().as_secs_f64();
         Ok(dt)
     }
 
@@ -446,9 +505,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             .fold(0.0, f64::max)
     }
 
-    /// Numbers of symbolic analyses and numeric factorisations so far.
-    pub(crate) fn solver_counts(&self) -> (u64, u64) {
-        (self.solver.analyses, self.solver.factorisations)
+    /// The phase profile with the solver's counts filled in.
+    pub(crate) fn profile(&self) -> Profile {
+        Profile { analyses: self.solver.analyses, factorisations: self.solver.factorisations, ..self.profile }
     }
 
     /// Current velocities relative to the flow (U', Ω') of particle p.

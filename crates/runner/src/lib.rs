@@ -17,6 +17,7 @@ pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{Progress, RunError, RunResult};
 pub use scene::{Flow, Integrator, Model, Numerics, PARTICLES_MIN, PHI_MAX, Scene, default_stiffness};
 
+pub use engine::{BenchFlags, Profile};
 use engine::{Engine, OVERLAP_BOUND, State};
 use oddflow_boundary::{Boundary, KR_HENCKY_PERIOD, KraynikReinelt, LeesEdwards, wrap};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
@@ -55,20 +56,38 @@ pub struct RunOptions<'a> {
 
 /// Runs one scene to its total strain.
 pub fn run(scene: &Scene, opts: &RunOptions<'_>) -> Result<RunResult, RunError> {
+    run_profiled(scene, opts, BenchFlags::default()).map(|(r, _)| r)
+}
+
+/// Runs one scene and also returns the time spent in each phase; `flags` can undo the
+/// savings a scene makes, for benchmarks.
+pub fn run_profiled(scene: &Scene, opts: &RunOptions<'_>, flags: BenchFlags) -> Result<(RunResult, Profile), RunError> {
     scene.validate().map_err(RunError::InvalidScene)?;
-    let _ = faer::get_global_parallelism();
     match scene.flow {
-        Flow::Shear => with_friction::<LeesEdwards>(scene, opts),
-        Flow::Extension => with_friction::<KraynikReinelt>(scene, opts),
+        Flow::Shear => with_friction::<LeesEdwards>(scene, opts, flags),
+        Flow::Extension => with_friction::<KraynikReinelt>(scene, opts, flags),
     }
 }
 
-fn with_friction<B: Cell>(scene: &Scene, opts: &RunOptions<'_>) -> Result<RunResult, RunError> {
+/// A frictionless law that still keeps tangential state (benchmarks only).
+#[derive(Clone, Copy, Debug, Default)]
+struct FrictionlessTracked;
+
+impl FrictionLaw for FrictionlessTracked {
+    const TANGENTIAL: bool = true;
+    const SWITCHING: bool = true;
+    fn sticks(_: f64, _: bool) -> bool {
+        false
+    }
+}
+
+fn with_friction<B: Cell>(scene: &Scene, opts: &RunOptions<'_>, flags: BenchFlags) -> Result<(RunResult, Profile), RunError> {
     match scene.model {
-        Model::Smooth => simulate::<B, Frictionless>(scene, opts),
-        Model::Gear => simulate::<B, InfinitelyFrictional>(scene, opts),
-        Model::RatchetCw => simulate::<B, Ratchet<true>>(scene, opts),
-        Model::RatchetCcw => simulate::<B, Ratchet<false>>(scene, opts),
+        Model::Smooth if flags.tangential_for_smooth => simulate::<B, FrictionlessTracked>(scene, opts, flags),
+        Model::Smooth => simulate::<B, Frictionless>(scene, opts, flags),
+        Model::Gear => simulate::<B, InfinitelyFrictional>(scene, opts, flags),
+        Model::RatchetCw => simulate::<B, Ratchet<true>>(scene, opts, flags),
+        Model::RatchetCcw => simulate::<B, Ratchet<false>>(scene, opts, flags),
     }
 }
 
@@ -172,7 +191,7 @@ fn save_checkpoint<B: Cell>(scene: &Scene, state: &State<B>, opts: &RunOptions<'
     Ok(())
 }
 
-fn simulate<B: Cell, F: FrictionLaw>(scene: &Scene, opts: &RunOptions<'_>) -> Result<RunResult, RunError> {
+fn simulate<B: Cell, F: FrictionLaw>(scene: &Scene, opts: &RunOptions<'_>, flags: BenchFlags) -> Result<(RunResult, Profile), RunError> {
     let start = Instant::now();
     let radii = packing::radii(scene.particles);
     let area = packing::cell_area(&radii, scene.phi);
@@ -182,8 +201,10 @@ fn simulate<B: Cell, F: FrictionLaw>(scene: &Scene, opts: &RunOptions<'_>) -> Re
         Some(s) => s,
         None => initial_state::<B>(scene, &radii, side)?,
     };
+    let packing_seconds = start.elapsed().as_secs_f64();
     let diverged = |strain: f64, reason: String| RunError::Diverged { strain, reason };
     let mut engine = Engine::<B, F>::new(scene, radii, area, state).map_err(|r| diverged(0.0, r))?;
+    engine.flags = flags;
     let every = opts.checkpoint.as_ref().map(|c| c.every);
     let total = scene.strain;
     while engine.st.strain < total - 1e-12 {
@@ -226,8 +247,8 @@ fn simulate<B: Cell, F: FrictionLaw>(scene: &Scene, opts: &RunOptions<'_>) -> Re
     result.kt = kt;
     result.steps = engine.st.steps;
     result.wall_seconds = start.elapsed().as_secs_f64();
-    let (analyses, factorisations) = engine.solver_counts();
-    tracing::debug!(analyses, factorisations, rebuilds = engine.counters.rebuilds, "solver counts");
+    let profile = Profile { packing: packing_seconds, ..engine.profile() };
+    tracing::debug!(?profile, "phase profile");
     if !result.eta.is_finite() {
         return Err(diverged(total, "no finite stress sample".into()));
     }
@@ -237,7 +258,7 @@ fn simulate<B: Cell, F: FrictionLaw>(scene: &Scene, opts: &RunOptions<'_>) -> Re
         let json = serde_json::to_string_pretty(&result).map_err(|e| RunError::Io(std::io::Error::other(e)))?;
         write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     }
-    Ok(result)
+    Ok((result, profile))
 }
 
 fn check_cell_size<B: Cell>(scene: &Scene, side: f64) -> Result<(), RunError> {

@@ -147,13 +147,13 @@ impl Solver {
         }
     }
 
-    /// Factorises the current values and solves R x = rhs in place.
-    pub(crate) fn factor_solve(&mut self, rhs: &mut [f64]) -> Result<(), String> {
+    /// Factorises the current values (numeric phase only; the symbolic one is reused).
+    pub(crate) fn factorise(&mut self) -> Result<(), String> {
         let symbolic = self.symbolic.as_ref().ok_or("no pattern")?;
         let sym = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx);
         let a = SparseColMatRef::new(sym, &self.values);
         let stack = MemStack::new(&mut self.stack);
-        let llt: LltRef<'_, usize, f64> = symbolic
+        symbolic
             .factorize_numeric_llt(
                 &mut self.l_values,
                 a,
@@ -165,10 +165,16 @@ impl Solver {
             )
             .map_err(|e| format!("sparse Cholesky failed (matrix not positive definite): {e:?}"))?;
         self.factorisations += 1;
+        Ok(())
+    }
+
+    /// Solves R x = rhs in place with the last factorisation.
+    pub(crate) fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        let Some(symbolic) = self.symbolic.as_ref() else { return };
+        let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
         let stack = MemStack::new(&mut self.stack);
         let x = MatMut::from_column_major_slice_mut(rhs, self.n, 1);
         llt.solve_in_place_with_conj(Conj::No, x, Par::Seq, stack);
-        Ok(())
     }
 
     /// Dense copy of R (tests only: small systems).
