@@ -73,6 +73,21 @@ pub(crate) struct RunArgs {
     /// Strain between stress samples.
     #[arg(long)]
     sample_every: Option<f64>,
+    /// Add the per-phase time profile and the peak memory to the JSON summary.
+    #[arg(long)]
+    profile: bool,
+}
+
+/// Peak resident memory of this process in KiB (Linux; 0 elsewhere).
+pub(crate) fn peak_rss_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse().ok()))
+        })
+        .unwrap_or(0)
 }
 
 fn parse_rate(s: &str) -> anyhow::Result<i32> {
@@ -220,15 +235,19 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
         progress: Some(&progress),
     };
     tracing::info!(model = %scene.model, flow = %scene.flow, phi = scene.phi, rate = scene.rate, seed = scene.seed, particles = scene.particles, "starting run");
-    let result = oddflow_runner::run(&scene, &opts);
+    let result = oddflow_runner::run_profiled(&scene, &opts, Default::default());
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let result = result.context("run failed")?;
+    let (result, profile) = result.context("run failed")?;
     print_summary(&scene, &result);
     if args.json {
         let mut v = serde_json::to_value(&result)?;
         v["units"] = serde_json::json!("stress-like fields in eta0*|rate|; psi1 = N1/|rate| = 2 sgn(rate) lambda");
+        if args.profile {
+            v["profile"] = serde_json::to_value(profile)?;
+            v["peak_rss_kib"] = serde_json::json!(peak_rss_kib());
+        }
         println!("{}", serde_json::to_string(&v)?);
     }
     Ok(())
