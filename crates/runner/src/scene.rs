@@ -175,7 +175,7 @@ impl Default for Numerics {
             d_max: 2e-3,
             integrator: Integrator::Euler,
             sample_every: 0.01,
-            skin: 0.4,
+            skin: 0.1,
         }
     }
 }
