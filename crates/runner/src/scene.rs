@@ -160,7 +160,8 @@ pub struct Numerics {
     pub sample_every: f64,
     /// Extra distance (in a) beyond the interaction range kept in the neighbour list and
     /// the matrix pattern, so the pattern (and its symbolic analysis) is reused until a
-    /// particle has moved half of it. Default 0.4.
+    /// particle has moved half of it. Default 0.1 (measured at N = 3000: a 0.4 skin saves
+    /// symbolic analyses but costs more in fill than it saves, 25 % slower per step).
     pub skin: f64,
 }
 
