@@ -154,9 +154,13 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
         report.failed
     );
     print!("{}", report::campaign_summary(store.as_ref(), &campaign.name).await?);
+    let failed = store.status(Some(&campaign.name)).await?.first().map_or(0, |s| s.failed);
     store.close().await;
     if report.interrupted {
         bail!("interrupted: running jobs were checkpointed and are pending again; run the same command to resume");
+    }
+    if failed > 0 {
+        bail!("{failed} jobs of campaign {} failed (listed above); --retry-failed runs them again", campaign.name);
     }
     Ok(())
 }
