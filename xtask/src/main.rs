@@ -43,14 +43,27 @@ fn main() -> ExitCode {
 fn oddflow(subcommand: &str, args: &[String]) -> ExitCode {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let status = Command::new(cargo)
-        .args(["run", "--release", "--quiet", "-p", "oddflow", "--", subcommand])
+        .args([
+            "run",
+            "--release",
+            "--quiet",
+            "-p",
+            "oddflow",
+            "--",
+            subcommand,
+        ])
         .args(args)
         .status();
     match status {
         Ok(s) if s.success() => ExitCode::SUCCESS,
         Ok(s) => {
             eprintln!("xtask: oddflow {subcommand} exited with {s}");
-            ExitCode::from(s.code().and_then(|c| u8::try_from(c).ok()).filter(|&c| c != 0).unwrap_or(1))
+            ExitCode::from(
+                s.code()
+                    .and_then(|c| u8::try_from(c).ok())
+                    .filter(|&c| c != 0)
+                    .unwrap_or(1),
+            )
         }
         Err(e) => {
             eprintln!("xtask: cannot start cargo: {e}");

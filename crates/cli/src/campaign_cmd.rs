@@ -14,8 +14,8 @@ use clap::{Args, ValueEnum};
 use indicatif::MultiProgress;
 use oddflow_orchestrator::report::{self, Format};
 use oddflow_orchestrator::{
-    BarsReporter, Campaign, Engine, Filter, LogReporter, Reporter, RunnerOptions, SqliteStore, Store, StoreOptions, View,
-    run_campaign,
+    BarsReporter, Campaign, Engine, Filter, LogReporter, Reporter, RunnerOptions, SqliteStore,
+    Store, StoreOptions, View, run_campaign,
 };
 use oddflow_runner::Flow;
 
@@ -109,11 +109,15 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
 }
 
 fn seconds(flag: &str, value: f64) -> anyhow::Result<Duration> {
-    Duration::try_from_secs_f64(value).map_err(|_| anyhow::anyhow!("--{flag} = {value}: allowed: seconds >= 0"))
+    Duration::try_from_secs_f64(value)
+        .map_err(|_| anyhow::anyhow!("--{flag} = {value}: allowed: seconds >= 0"))
 }
 
 async fn open(db: &Path, busy_timeout: f64, create: bool) -> anyhow::Result<SqliteStore> {
-    let opts = StoreOptions { busy_timeout: seconds("busy-timeout", busy_timeout)?, create };
+    let opts = StoreOptions {
+        busy_timeout: seconds("busy-timeout", busy_timeout)?,
+        create,
+    };
     Ok(SqliteStore::open(db, &opts).await?)
 }
 
@@ -133,14 +137,25 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
         ProgressMode::Bars => true,
         ProgressMode::Plain => false,
     };
-    let reporter: Arc<dyn Reporter> =
-        if bars { Arc::new(BarsReporter::new(MultiProgress::new(), workers)) } else { Arc::new(LogReporter) };
+    let reporter: Arc<dyn Reporter> = if bars {
+        Arc::new(BarsReporter::new(MultiProgress::new(), workers))
+    } else {
+        Arc::new(LogReporter)
+    };
     let mut opts = RunnerOptions::for_database(&args.db);
     opts.workers = workers;
     opts.retry_failed = args.retry_failed;
     opts.engine = Engine::from_env();
     opts.lease_timeout = seconds("lease-timeout", args.lease_timeout)?;
-    let report = run_campaign(store.clone(), &campaign, Some(&args.file), opts, stop, reporter).await?;
+    let report = run_campaign(
+        store.clone(),
+        &campaign,
+        Some(&args.file),
+        opts,
+        stop,
+        reporter,
+    )
+    .await?;
     let reg = &report.registration;
     tracing::info!(
         "campaign {} revision {}: {} jobs ({} new), {} re-queued from dead runs, {} failed jobs reset; this run finished {} and failed {}",
@@ -153,14 +168,26 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
         report.completed,
         report.failed
     );
-    print!("{}", report::campaign_summary(store.as_ref(), &campaign.name).await?);
-    let failed = store.status(Some(&campaign.name)).await?.first().map_or(0, |s| s.failed);
+    print!(
+        "{}",
+        report::campaign_summary(store.as_ref(), &campaign.name).await?
+    );
+    let failed = store
+        .status(Some(&campaign.name))
+        .await?
+        .first()
+        .map_or(0, |s| s.failed);
     store.close().await;
     if report.interrupted {
-        bail!("interrupted: running jobs were checkpointed and are pending again; run the same command to resume");
+        bail!(
+            "interrupted: running jobs were checkpointed and are pending again; run the same command to resume"
+        );
     }
     if failed > 0 {
-        bail!("{failed} jobs of campaign {} failed (listed above); --retry-failed runs them again", campaign.name);
+        bail!(
+            "{failed} jobs of campaign {} failed (listed above); --retry-failed runs them again",
+            campaign.name
+        );
     }
     Ok(())
 }
@@ -172,7 +199,9 @@ fn spawn_interrupt_handler(stop: Arc<AtomicBool>) {
         if tokio::signal::ctrl_c().await.is_err() {
             return;
         }
-        eprintln!("interrupt: stopping; running jobs write a checkpoint (Ctrl-C again quits at once)");
+        eprintln!(
+            "interrupt: stopping; running jobs write a checkpoint (Ctrl-C again quits at once)"
+        );
         stop.store(true, Ordering::Relaxed);
         if tokio::signal::ctrl_c().await.is_ok() {
             eprintln!("second interrupt: quitting now; the next run re-queues the unfinished jobs");
@@ -185,8 +214,17 @@ fn spawn_interrupt_handler(stop: Arc<AtomicBool>) {
 pub(crate) fn main_results(args: ResultsArgs) -> anyhow::Result<()> {
     let view: View = args.view.parse().map_err(anyhow::Error::msg)?;
     let format: Format = args.format.parse().map_err(anyhow::Error::msg)?;
-    let flow = args.flow.as_deref().map(str::parse::<Flow>).transpose().map_err(anyhow::Error::msg)?;
-    let filter = Filter { campaign: args.campaign, flow, quantity: args.quantity };
+    let flow = args
+        .flow
+        .as_deref()
+        .map(str::parse::<Flow>)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
+    let filter = Filter {
+        campaign: args.campaign,
+        flow,
+        quantity: args.quantity,
+    };
     filter.check().map_err(anyhow::Error::msg)?;
     runtime()?.block_on(async {
         let store = open(&args.db, args.busy_timeout, false).await?;

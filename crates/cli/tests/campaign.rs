@@ -29,12 +29,17 @@ fn oddflow() -> Command {
 }
 
 fn fake(c: &mut Command, job_millis: u64) -> &mut Command {
-    c.env("ODDFLOW_FAKE_ENGINE", "1").env("ODDFLOW_FAKE_ENGINE_MS", job_millis.to_string())
+    c.env("ODDFLOW_FAKE_ENGINE", "1")
+        .env("ODDFLOW_FAKE_ENGINE_MS", job_millis.to_string())
 }
 
 fn campaign_cmd(file: &Path, db: &Path) -> Command {
     let mut c = oddflow();
-    c.arg("campaign").arg(file).arg("--db").arg(db).args(["--workers", "2", "--progress", "plain"]);
+    c.arg("campaign")
+        .arg(file)
+        .arg("--db")
+        .arg(db)
+        .args(["--workers", "2", "--progress", "plain"]);
     c
 }
 
@@ -47,7 +52,13 @@ fn text(bytes: &[u8]) -> String {
 }
 
 fn assert_ok(out: &Output) {
-    assert!(out.status.success(), "failed: {}\nstdout:\n{}\nstderr:\n{}", out.status, text(&out.stdout), text(&out.stderr));
+    assert!(
+        out.status.success(),
+        "failed: {}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        text(&out.stdout),
+        text(&out.stderr)
+    );
 }
 
 fn smoke() -> PathBuf {
@@ -62,8 +73,13 @@ struct Db {
 
 impl Db {
     fn open(path: &Path) -> Db {
-        let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
-        let opts = SqliteConnectOptions::new().filename(path).busy_timeout(Duration::from_secs(10));
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        let opts = SqliteConnectOptions::new()
+            .filename(path)
+            .busy_timeout(Duration::from_secs(10));
         let pool = rt.block_on(SqlitePool::connect_with(opts)).unwrap();
         Db { rt, pool }
     }
@@ -74,14 +90,18 @@ impl Db {
 
     /// The count, or an error while the schema is still being created.
     fn try_count(&self, sql: &'static str) -> Result<i64, sqlx::Error> {
-        self.rt.block_on(sqlx::query_scalar::<_, i64>(sql).fetch_one(&self.pool))
+        self.rt
+            .block_on(sqlx::query_scalar::<_, i64>(sql).fetch_one(&self.pool))
     }
 
     /// (job id, result JSON without wall_seconds) of every result, by job id.
     fn results_without_timing(&self) -> Vec<(String, String)> {
         let rows: Vec<(String, String)> = self
             .rt
-            .block_on(sqlx::query_as("SELECT job_id, result_json FROM results ORDER BY job_id").fetch_all(&self.pool))
+            .block_on(
+                sqlx::query_as("SELECT job_id, result_json FROM results ORDER BY job_id")
+                    .fetch_all(&self.pool),
+            )
             .unwrap();
         rows.into_iter()
             .map(|(id, json)| {
@@ -95,11 +115,16 @@ impl Db {
 
 fn checkpoints(db: &Path) -> usize {
     std::fs::read_dir(db.parent().unwrap().join("checkpoints"))
-        .map(|d| d.filter_map(Result::ok).filter(|e| e.path().extension().is_some_and(|x| x == "ckpt")).count())
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .filter(|e| e.path().extension().is_some_and(|x| x == "ckpt"))
+                .count()
+        })
         .unwrap_or(0)
 }
 
-/// Waits until the running campaign has finished `min_done` jobs and a checkpoint exists.
+/// Waits until the running campaign has finished `min_done` jobs, has a job running and a
+/// checkpoint on disk.
 fn wait_mid_run(child: &mut Child, db: &Path, min_done: i64) {
     let deadline = Instant::now() + Duration::from_secs(120);
     while !db.exists() {
@@ -108,10 +133,18 @@ fn wait_mid_run(child: &mut Child, db: &Path, min_done: i64) {
     }
     let reader = Db::open(db);
     loop {
-        assert!(child.try_wait().unwrap().is_none(), "campaign finished before it could be interrupted");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "campaign finished before it could be interrupted"
+        );
         assert!(Instant::now() < deadline, "campaign did not progress");
-        let done = reader.try_count("SELECT COUNT(*) FROM jobs WHERE state = 'done'").unwrap_or(0);
-        if done >= min_done && checkpoints(db) > 0 {
+        let done = reader
+            .try_count("SELECT COUNT(*) FROM jobs WHERE state = 'done'")
+            .unwrap_or(0);
+        let running = reader
+            .try_count("SELECT COUNT(*) FROM jobs WHERE state = 'running'")
+            .unwrap_or(0);
+        if done >= min_done && running > 0 && checkpoints(db) > 0 {
             return;
         }
         std::thread::sleep(Duration::from_millis(3));
@@ -121,8 +154,17 @@ fn wait_mid_run(child: &mut Child, db: &Path, min_done: i64) {
 /// Every view in CSV: the bytes two databases with the same results must share.
 fn all_views_csv(db: &Path) -> String {
     let mut all = String::new();
-    for view in ["aggregates", "rate-parity", "chirality-parity", "mirror", "runs"] {
-        let out = run(oddflow().args(["results", "--format", "csv", "--view", view]).arg("--db").arg(db));
+    for view in [
+        "aggregates",
+        "rate-parity",
+        "chirality-parity",
+        "mirror",
+        "runs",
+    ] {
+        let out = run(oddflow()
+            .args(["results", "--format", "csv", "--view", view])
+            .arg("--db")
+            .arg(db));
         assert_ok(&out);
         all.push_str(&text(&out.stdout));
     }
@@ -134,8 +176,14 @@ fn assert_each_job_finished_once(db: &Db) {
     let jobs = db.count("SELECT COUNT(*) FROM jobs");
     assert_eq!(jobs, 64);
     assert_eq!(db.count("SELECT COUNT(*) FROM results"), jobs);
-    assert_eq!(db.count("SELECT COUNT(*) FROM jobs WHERE state = 'done' AND completions = 1"), jobs);
-    assert_eq!(db.count("SELECT COUNT(*) FROM attempts WHERE outcome = 'done'"), jobs);
+    assert_eq!(
+        db.count("SELECT COUNT(*) FROM jobs WHERE state = 'done' AND completions = 1"),
+        jobs
+    );
+    assert_eq!(
+        db.count("SELECT COUNT(*) FROM attempts WHERE outcome = 'done'"),
+        jobs
+    );
     assert_eq!(db.count("SELECT COUNT(*) FROM (SELECT job_id FROM attempts WHERE outcome = 'done' GROUP BY job_id HAVING COUNT(*) > 1)"), 0);
 }
 
@@ -149,54 +197,109 @@ fn kill_interrupt_and_rerun_reproduce_an_uninterrupted_run_bit_for_bit() {
     assert_each_job_finished_once(&ref_db);
     let ref_csv = all_views_csv(&reference);
     let ref_results = ref_db.results_without_timing();
-    assert_eq!(checkpoints(&reference), 0, "checkpoints must be deleted after commit");
+    assert_eq!(
+        checkpoints(&reference),
+        0,
+        "checkpoints must be deleted after commit"
+    );
 
     // SIGKILL mid-run (Child::kill sends SIGKILL on unix), then restart.
     let killed = dir.join("killed/db.sqlite");
-    let mut child = campaign_cmd(&smoke(), &killed).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+    let mut child = campaign_cmd(&smoke(), &killed)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
     wait_mid_run(&mut child, &killed, 8);
     child.kill().unwrap();
     child.wait().unwrap();
     let db = Db::open(&killed);
-    assert!(db.count("SELECT COUNT(*) FROM jobs WHERE state = 'running'") >= 1, "SIGKILL should leave jobs running");
+    assert!(
+        db.count("SELECT COUNT(*) FROM jobs WHERE state = 'running'") >= 1,
+        "SIGKILL should leave jobs running"
+    );
     let left_checkpoints = checkpoints(&killed);
     let out = run(&mut campaign_cmd(&smoke(), &killed));
     assert_ok(&out);
-    assert!(text(&out.stderr).contains("re-queued"), "stderr:\n{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("re-queued"),
+        "stderr:\n{}",
+        text(&out.stderr)
+    );
     assert!(db.count("SELECT COUNT(*) FROM attempts WHERE outcome = 'abandoned'") >= 1);
     if left_checkpoints > 0 {
-        assert!(db.count("SELECT COUNT(*) FROM attempts WHERE resumed = 1") >= 1, "a checkpoint was left but not resumed");
+        assert!(
+            db.count("SELECT COUNT(*) FROM attempts WHERE resumed = 1") >= 1,
+            "a checkpoint was left but not resumed"
+        );
     }
     assert_each_job_finished_once(&db);
-    assert_eq!(all_views_csv(&killed), ref_csv, "results after kill and resume differ from the reference");
+    assert_eq!(
+        all_views_csv(&killed),
+        ref_csv,
+        "results after kill and resume differ from the reference"
+    );
     assert_eq!(db.results_without_timing(), ref_results);
 
     // SIGINT mid-run: a clean stop with checkpoints, then resume.
     let stopped = dir.join("stopped/db.sqlite");
-    let mut child = campaign_cmd(&smoke(), &stopped).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut child = campaign_cmd(&smoke(), &stopped)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
     wait_mid_run(&mut child, &stopped, 4);
-    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(kill.success());
     let out = child.wait_with_output().unwrap();
-    assert!(!out.status.success(), "an interrupted campaign must not report success");
-    assert!(text(&out.stderr).contains("interrupted"), "stderr:\n{}", text(&out.stderr));
+    assert!(
+        !out.status.success(),
+        "an interrupted campaign must not report success"
+    );
+    assert!(
+        text(&out.stderr).contains("interrupted"),
+        "stderr:\n{}",
+        text(&out.stderr)
+    );
     let db = Db::open(&stopped);
-    assert_eq!(db.count("SELECT COUNT(*) FROM jobs WHERE state = 'running'"), 0, "Ctrl-C must leave no job running");
+    assert_eq!(
+        db.count("SELECT COUNT(*) FROM jobs WHERE state = 'running'"),
+        0,
+        "Ctrl-C must leave no job running"
+    );
     assert!(db.count("SELECT COUNT(*) FROM attempts WHERE outcome = 'interrupted'") >= 1);
     assert!(db.count("SELECT COUNT(*) FROM jobs WHERE state = 'pending'") >= 1);
-    assert!(checkpoints(&stopped) >= 1, "interrupted jobs must leave their checkpoint");
+    assert!(
+        checkpoints(&stopped) >= 1,
+        "interrupted jobs must leave their checkpoint"
+    );
     assert_ok(&run(&mut campaign_cmd(&smoke(), &stopped)));
     assert!(db.count("SELECT COUNT(*) FROM attempts WHERE resumed = 1") >= 1);
     assert_each_job_finished_once(&db);
-    assert_eq!(all_views_csv(&stopped), ref_csv, "results after Ctrl-C and resume differ from the reference");
+    assert_eq!(
+        all_views_csv(&stopped),
+        ref_csv,
+        "results after Ctrl-C and resume differ from the reference"
+    );
     assert_eq!(db.results_without_timing(), ref_results);
 
     // Re-running the finished campaign runs nothing and prints the same summary.
     let attempts = ref_db.count("SELECT COUNT(*) FROM attempts");
     let out = run(&mut campaign_cmd(&smoke(), &reference));
     assert_ok(&out);
-    assert!(text(&out.stdout).contains("64 jobs: 64 done, 0 failed"), "stdout:\n{}", text(&out.stdout));
-    assert!(text(&out.stderr).contains("this run finished 0"), "stderr:\n{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("64 jobs: 64 done, 0 failed"),
+        "stdout:\n{}",
+        text(&out.stdout)
+    );
+    assert!(
+        text(&out.stderr).contains("this run finished 0"),
+        "stderr:\n{}",
+        text(&out.stderr)
+    );
     assert_eq!(ref_db.count("SELECT COUNT(*) FROM attempts"), attempts);
     assert_eq!(all_views_csv(&reference), ref_csv);
 }
@@ -219,21 +322,44 @@ fn a_failing_job_is_recorded_and_does_not_stop_the_others() {
     let file = write_campaign(&dir, "failing", "1, 666");
     let db = dir.join("db.sqlite");
     let out = run(fake(&mut campaign_cmd(&file, &db), 20));
-    assert!(!out.status.success(), "failed jobs must give a non-zero exit code");
+    assert!(
+        !out.status.success(),
+        "failed jobs must give a non-zero exit code"
+    );
     let stdout = text(&out.stdout);
-    assert!(stdout.contains("16 jobs: 8 done, 8 failed"), "stdout:\n{stdout}");
-    assert!(stdout.contains("failing seed"), "the summary should list the reasons:\n{stdout}");
+    assert!(
+        stdout.contains("16 jobs: 8 done, 8 failed"),
+        "stdout:\n{stdout}"
+    );
+    assert!(
+        stdout.contains("failing seed"),
+        "the summary should list the reasons:\n{stdout}"
+    );
     assert!(text(&out.stderr).contains("--retry-failed"));
 
     let status = run(oddflow().arg("status").arg("--db").arg(&db));
     assert_ok(&status);
-    assert!(text(&status.stdout).contains("seed=666"), "{}", text(&status.stdout));
+    assert!(
+        text(&status.stdout).contains("seed=666"),
+        "{}",
+        text(&status.stdout)
+    );
 
     let retry = run(fake(&mut campaign_cmd(&file, &db), 20).arg("--retry-failed"));
-    assert!(text(&retry.stderr).contains("8 failed jobs reset"), "{}", text(&retry.stderr));
+    assert!(
+        text(&retry.stderr).contains("8 failed jobs reset"),
+        "{}",
+        text(&retry.stderr)
+    );
     let reader = Db::open(&db);
-    assert_eq!(reader.count("SELECT COUNT(*) FROM jobs WHERE attempts = 2"), 8);
-    assert_eq!(reader.count("SELECT COUNT(*) FROM jobs WHERE state = 'done' AND attempts = 1"), 8);
+    assert_eq!(
+        reader.count("SELECT COUNT(*) FROM jobs WHERE attempts = 2"),
+        8
+    );
+    assert_eq!(
+        reader.count("SELECT COUNT(*) FROM jobs WHERE state = 'done' AND attempts = 1"),
+        8
+    );
 }
 
 #[test]
@@ -242,10 +368,22 @@ fn a_malformed_campaign_file_names_the_field_value_and_allowed_values() {
     let db = dir.join("db.sqlite");
     let good = std::fs::read_to_string(write_campaign(&dir, "m", "1")).unwrap();
     let cases = [
-        (good.replace("strain = 1.0", "strain = 1.0\nstrian = 2.0"), vec!["strian"]),
-        (good.replace("\"ratchet-cw\"", "\"ratchet-x\""), vec!["grid.models[1]", "ratchet-x", "allowed"]),
-        (good.replace("phi = [0.5]", "phi = [0.9]"), vec!["grid.phi[0]", "0.9", "allowed range"]),
-        (good.replace("rates = [1, -1]", "rates = [1, 3]"), vec!["grid.rates[1] = 3", "1 and -1"]),
+        (
+            good.replace("strain = 1.0", "strain = 1.0\nstrian = 2.0"),
+            vec!["strian"],
+        ),
+        (
+            good.replace("\"ratchet-cw\"", "\"ratchet-x\""),
+            vec!["grid.models[1]", "ratchet-x", "allowed"],
+        ),
+        (
+            good.replace("phi = [0.5]", "phi = [0.9]"),
+            vec!["grid.phi[0]", "0.9", "allowed range"],
+        ),
+        (
+            good.replace("rates = [1, -1]", "rates = [1, 3]"),
+            vec!["grid.rates[1] = 3", "1 and -1"],
+        ),
     ];
     for (i, (body, parts)) in cases.iter().enumerate() {
         let file = dir.join(format!("bad{i}.toml"));
@@ -255,10 +393,16 @@ fn a_malformed_campaign_file_names_the_field_value_and_allowed_values() {
         let err = text(&out.stderr);
         assert!(err.contains(&format!("bad{i}.toml")), "{err}");
         for p in parts {
-            assert!(err.contains(p), "error for case {i} does not mention {p:?}:\n{err}");
+            assert!(
+                err.contains(p),
+                "error for case {i} does not mention {p:?}:\n{err}"
+            );
         }
     }
-    assert!(!db.exists(), "a malformed campaign must not touch the database");
+    assert!(
+        !db.exists(),
+        "a malformed campaign must not touch the database"
+    );
 }
 
 #[test]
@@ -271,11 +415,18 @@ fn a_locked_database_is_reported_and_the_next_run_succeeds() {
     // Another process's lock, held by this test.
     let holder = Db::open(&db);
     let mut conn = holder.rt.block_on(holder.pool.acquire()).unwrap();
-    holder.rt.block_on(sqlx::query("BEGIN EXCLUSIVE").execute(&mut *conn)).unwrap();
+    holder
+        .rt
+        .block_on(sqlx::query("BEGIN EXCLUSIVE").execute(&mut *conn))
+        .unwrap();
     let start = Instant::now();
     let out = run(fake(&mut campaign_cmd(&changed, &db), 5).args(["--busy-timeout", "0.5"]));
     assert!(!out.status.success());
-    assert!(text(&out.stderr).contains("is locked by another process"), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("is locked by another process"),
+        "{}",
+        text(&out.stderr)
+    );
     assert!(start.elapsed() < Duration::from_secs(20));
     holder.rt.block_on(async move {
         sqlx::query("ROLLBACK").execute(&mut *conn).await.unwrap();
@@ -302,11 +453,18 @@ fn a_database_from_a_newer_schema_is_refused() {
             .execute(&writer.pool),
         )
         .unwrap();
-    for args in [vec!["status"], vec!["results"], vec!["campaign", file.to_str().unwrap()]] {
+    for args in [
+        vec!["status"],
+        vec!["results"],
+        vec!["campaign", file.to_str().unwrap()],
+    ] {
         let out = run(fake(oddflow().args(&args).arg("--db").arg(&db), 5));
         assert!(!out.status.success(), "{args:?} accepted a newer schema");
         let err = text(&out.stderr);
-        assert!(err.contains("schema version 29990101000000") && err.contains("newer"), "{err}");
+        assert!(
+            err.contains("schema version 29990101000000") && err.contains("newer"),
+            "{err}"
+        );
     }
 }
 
@@ -323,28 +481,59 @@ fn results_and_status_filter_and_format() {
     let rows: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 4, "2 models × 2 signs");
-    assert!(rows.iter().all(|r| r["flow"] == "shear" && r["quantity"] == "eta" && r["n"] == 3));
+    assert!(
+        rows.iter()
+            .all(|r| r["flow"] == "shear" && r["quantity"] == "eta" && r["n"] == 3)
+    );
 
-    let csv = results(&["--format", "csv", "--view", "rate-parity", "--quantity", "lambda"]);
+    let csv = results(&[
+        "--format",
+        "csv",
+        "--view",
+        "rate-parity",
+        "--quantity",
+        "lambda",
+    ]);
     assert_ok(&csv);
     let csv = text(&csv.stdout);
-    assert!(csv.starts_with("campaign,flow,model,phi,quantity,n_plus,n_minus,n_derived,even,odd,se\n"), "{csv}");
+    assert!(
+        csv.starts_with("campaign,flow,model,phi,quantity,n_plus,n_minus,n_derived,even,odd,se\n"),
+        "{csv}"
+    );
     assert_eq!(csv.lines().count(), 1 + 4);
 
     let table = results(&["--view", "mirror", "--flow", "extension"]);
     assert_ok(&table);
     let table = text(&table.stdout);
-    assert!(table.starts_with("campaign") && table.contains("rotate") && !table.contains("shear"), "{table}");
+    assert!(
+        table.starts_with("campaign") && table.contains("rotate") && !table.contains("shear"),
+        "{table}"
+    );
 
     let bad = results(&["--quantity", "viscosity"]);
     assert!(!bad.status.success());
-    assert!(text(&bad.stderr).contains("allowed: eta, lambda"), "{}", text(&bad.stderr));
+    assert!(
+        text(&bad.stderr).contains("allowed: eta, lambda"),
+        "{}",
+        text(&bad.stderr)
+    );
 
-    let status = run(oddflow().arg("status").arg("--db").arg(&db).args(["--campaign", "res"]));
+    let status = run(oddflow()
+        .arg("status")
+        .arg("--db")
+        .arg(&db)
+        .args(["--campaign", "res"]));
     assert_ok(&status);
     let s = text(&status.stdout);
     assert!(s.contains("res") && s.contains("finished"), "{s}");
-    let missing = run(oddflow().arg("status").arg("--db").arg(dir.join("none.sqlite")));
+    let missing = run(oddflow()
+        .arg("status")
+        .arg("--db")
+        .arg(dir.join("none.sqlite")));
     assert!(!missing.status.success());
-    assert!(text(&missing.stderr).contains("no database"), "{}", text(&missing.stderr));
+    assert!(
+        text(&missing.stderr).contains("no database"),
+        "{}",
+        text(&missing.stderr)
+    );
 }

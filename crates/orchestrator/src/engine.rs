@@ -32,7 +32,10 @@ impl Engine {
     /// The real engine, unless `ODDFLOW_FAKE_ENGINE=1` asks for the fake.
     pub fn from_env() -> Engine {
         if std::env::var("ODDFLOW_FAKE_ENGINE").is_ok_and(|v| v == "1") {
-            let job_millis = std::env::var("ODDFLOW_FAKE_ENGINE_MS").ok().and_then(|v| v.parse().ok()).unwrap_or(200);
+            let job_millis = std::env::var("ODDFLOW_FAKE_ENGINE_MS")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(200);
             Engine::Fake { job_millis }
         } else {
             Engine::Real
@@ -70,17 +73,26 @@ fn fake_run(scene: &Scene, opts: &RunOptions<'_>, job_millis: u64) -> Result<Run
             return Err(RunError::Interrupted { strain });
         }
         if scene.seed == FAKE_FAILING_SEED && done == FAKE_SLICES / 2 {
-            return Err(RunError::Diverged { strain, reason: "fake engine: failing seed".into() });
+            return Err(RunError::Diverged {
+                strain,
+                reason: "fake engine: failing seed".into(),
+            });
         }
         std::thread::sleep(slice);
         done += 1;
         let strain = f64::from(done) * dstrain;
-        if let Some(c) = checkpoint.filter(|c| strain - last_checkpoint >= c.every && done < FAKE_SLICES) {
+        if let Some(c) =
+            checkpoint.filter(|c| strain - last_checkpoint >= c.every && done < FAKE_SLICES)
+        {
             write_fake_checkpoint(&c.path, done)?;
             last_checkpoint = strain;
         }
         if let Some(p) = opts.progress {
-            p(Progress { strain, total: scene.strain, steps: u64::from(done) });
+            p(Progress {
+                strain,
+                total: scene.strain,
+                steps: u64::from(done),
+            });
         }
     }
     Ok(fake_result(scene))

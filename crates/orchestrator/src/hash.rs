@@ -10,7 +10,9 @@ const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
 
 /// FNV-1a 64 of `bytes`.
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(FNV_OFFSET, |h, &b| (h ^ u64::from(b)).wrapping_mul(FNV_PRIME))
+    bytes.iter().fold(FNV_OFFSET, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(FNV_PRIME)
+    })
 }
 
 /// A hash as the 16 lowercase hex digits used for ids in the database.
@@ -44,6 +46,9 @@ mod tests {
             z: u8,
             a: f64,
         }
-        assert_eq!(canonical_json(&S { z: 1, a: 0.1 }).unwrap(), r#"{"a":0.1,"z":1}"#);
+        assert_eq!(
+            canonical_json(&S { z: 1, a: 0.1 }).unwrap(),
+            r#"{"a":0.1,"z":1}"#
+        );
     }
 }

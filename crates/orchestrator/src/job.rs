@@ -47,10 +47,23 @@ struct IdInput<'a> {
 impl JobSpec {
     /// A job to run, with its id and key hash computed from the canonical JSON.
     pub fn new(campaign: &str, scene: Scene) -> Result<JobSpec, serde_json::Error> {
-        let id = hex(fnv1a64(canonical_json(&IdInput { campaign, scene: &scene })?.as_bytes()));
+        let id = hex(fnv1a64(
+            canonical_json(&IdInput {
+                campaign,
+                scene: &scene,
+            })?
+            .as_bytes(),
+        ));
         let params_hash = params_hash(&scene)?;
         let scene_json = canonical_json(&scene)?;
-        Ok(JobSpec { id, campaign: campaign.to_owned(), scene, params_hash, scene_json, plan: Plan::Run })
+        Ok(JobSpec {
+            id,
+            campaign: campaign.to_owned(),
+            scene,
+            params_hash,
+            scene_json,
+            plan: Plan::Run,
+        })
     }
 
     /// Short human label: `gear shear phi=0.7 rate=+1 seed=2`.
@@ -105,7 +118,10 @@ mod tests {
         s.seed = 8;
         s.phi = 0.6;
         s.model = Model::Smooth;
-        assert_eq!(a.params_hash, JobSpec::new("c", s.clone()).unwrap().params_hash);
+        assert_eq!(
+            a.params_hash,
+            JobSpec::new("c", s.clone()).unwrap().params_hash
+        );
         s.numerics.d_max = 1e-3;
         assert_ne!(a.params_hash, JobSpec::new("c", s).unwrap().params_hash);
     }

@@ -42,8 +42,8 @@ pub use job::{JobSpec, Plan};
 pub use owner::{Lease, Owner};
 pub use scheduler::{Outcome, RunReport, RunnerOptions, run_campaign};
 pub use store::{
-    CampaignStatus, Cell, ClaimedJob, Failure, Filter, Registration, SqliteStore, Store, StoreOptions, StoreResult,
-    Table, View, QUANTITIES,
+    CampaignStatus, Cell, ClaimedJob, Failure, Filter, QUANTITIES, Registration, SqliteStore,
+    Store, StoreOptions, StoreResult, Table, View,
 };
 pub use symmetry::Transform;
 pub use ui::{BarsReporter, LogReporter, Reporter};

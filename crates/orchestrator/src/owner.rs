@@ -32,7 +32,11 @@ impl Owner {
     /// This process.
     pub fn current() -> Owner {
         let pid = std::process::id();
-        Owner { host: host_name(), pid, start: process_start(pid).unwrap_or(0) }
+        Owner {
+            host: host_name(),
+            pid,
+            start: process_start(pid).unwrap_or(0),
+        }
     }
 
     /// Name of a worker slot of this process, e.g. `node1:4242/w0`.
@@ -59,7 +63,10 @@ impl Owner {
 
 /// Current time in Unix seconds.
 pub fn now() -> f64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_secs_f64()).unwrap_or(0.0)
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
 }
 
 fn host_name() -> String {
@@ -93,7 +100,11 @@ mod tests {
     use super::*;
 
     fn lease(owner: Owner, heartbeat_at: f64) -> Lease {
-        Lease { job_id: "j".into(), owner, heartbeat_at }
+        Lease {
+            job_id: "j".into(),
+            owner,
+            heartbeat_at,
+        }
     }
 
     #[test]
@@ -102,23 +113,39 @@ mod tests {
         assert!(me.start > 0, "this test needs /proc");
         assert!(!me.is_stale(&lease(me.clone(), 0.0), now(), Duration::from_secs(1)));
         // A live process of the same host (pid 1) is not stale even with an old heartbeat.
-        let init = Owner { host: me.host.clone(), pid: 1, start: process_start(1).unwrap() };
+        let init = Owner {
+            host: me.host.clone(),
+            pid: 1,
+            start: process_start(1).unwrap(),
+        };
         assert!(!me.is_stale(&lease(init, 0.0), now(), Duration::from_secs(1)));
     }
 
     #[test]
     fn dead_or_reused_pids_are_stale() {
         let me = Owner::current();
-        let reused = Owner { host: me.host.clone(), pid: 1, start: 1 + process_start(1).unwrap() };
+        let reused = Owner {
+            host: me.host.clone(),
+            pid: 1,
+            start: 1 + process_start(1).unwrap(),
+        };
         assert!(me.is_stale(&lease(reused, now()), now(), Duration::from_secs(3600)));
-        let dead = Owner { host: me.host.clone(), pid: u32::MAX - 1, start: 5 };
+        let dead = Owner {
+            host: me.host.clone(),
+            pid: u32::MAX - 1,
+            start: 5,
+        };
         assert!(me.is_stale(&lease(dead, now()), now(), Duration::from_secs(3600)));
     }
 
     #[test]
     fn other_hosts_go_by_the_lease() {
         let me = Owner::current();
-        let other = Owner { host: format!("{}-other", me.host), pid: me.pid, start: me.start };
+        let other = Owner {
+            host: format!("{}-other", me.host),
+            pid: me.pid,
+            start: me.start,
+        };
         let t = now();
         assert!(!me.is_stale(&lease(other.clone(), t - 10.0), t, Duration::from_secs(60)));
         assert!(me.is_stale(&lease(other, t - 100.0), t, Duration::from_secs(60)));

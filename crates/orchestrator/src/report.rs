@@ -115,7 +115,11 @@ fn render_json(t: &Table) -> String {
 }
 
 fn render_table(t: &Table) -> String {
-    let cells: Vec<Vec<String>> = t.rows.iter().map(|r| r.iter().map(cell_human).collect()).collect();
+    let cells: Vec<Vec<String>> = t
+        .rows
+        .iter()
+        .map(|r| r.iter().map(cell_human).collect())
+        .collect();
     let header: Vec<String> = t.columns.iter().map(|c| c.to_string()).collect();
     aligned(&header, &cells)
 }
@@ -123,15 +127,26 @@ fn render_table(t: &Table) -> String {
 /// Columns padded to their widest cell; text left-aligned, the rest right-aligned.
 fn aligned(header: &[String], rows: &[Vec<String>]) -> String {
     let widths: Vec<usize> = (0..header.len())
-        .map(|i| rows.iter().map(|r| r[i].chars().count()).chain([header[i].chars().count()]).max().unwrap_or(0))
+        .map(|i| {
+            rows.iter()
+                .map(|r| r[i].chars().count())
+                .chain([header[i].chars().count()])
+                .max()
+                .unwrap_or(0)
+        })
         .collect();
     let line = |cells: &[String]| {
         let padded: Vec<String> = cells
             .iter()
             .zip(&widths)
             .map(|(c, &w)| {
-                let numeric = c.starts_with(|ch: char| ch.is_ascii_digit() || ch == '-' || ch == '+');
-                if numeric { format!("{c:>w$}") } else { format!("{c:<w$}") }
+                let numeric =
+                    c.starts_with(|ch: char| ch.is_ascii_digit() || ch == '-' || ch == '+');
+                if numeric {
+                    format!("{c:>w$}")
+                } else {
+                    format!("{c:<w$}")
+                }
             })
             .collect();
         padded.join("  ").trim_end().to_owned() + "\n"
@@ -160,7 +175,13 @@ pub fn summary(status: &CampaignStatus, aggregates: &Table, mirror: &Table) -> S
     let _ = writeln!(
         out,
         "campaign {}: {} jobs: {} done, {} failed, {} skipped by symmetry (derived), {} pending, {} running",
-        status.campaign, status.jobs, status.done, status.failed, status.derived, status.pending, status.running
+        status.campaign,
+        status.jobs,
+        status.done,
+        status.failed,
+        status.derived,
+        status.pending,
+        status.running
     );
     out.push_str(&summary_table(aggregates));
     out.push_str(&mirror_line(mirror));
@@ -172,7 +193,10 @@ pub fn summary(status: &CampaignStatus, aggregates: &Table, mirror: &Table) -> S
 
 /// Reads what [`summary`] needs from the store and renders it.
 pub async fn campaign_summary<S: Store>(store: &S, campaign: &str) -> StoreResult<String> {
-    let filter = Filter { campaign: Some(campaign.to_owned()), ..Filter::default() };
+    let filter = Filter {
+        campaign: Some(campaign.to_owned()),
+        ..Filter::default()
+    };
     let status = store.status(Some(campaign)).await?;
     let Some(status) = status.first() else {
         return Ok(format!("campaign {campaign}: no jobs\n"));
@@ -184,18 +208,34 @@ pub async fn campaign_summary<S: Store>(store: &S, campaign: &str) -> StoreResul
 
 fn summary_table(agg: &Table) -> String {
     let col = |name| agg.column(name).unwrap_or(usize::MAX);
-    let (flow, model, phi, sign, quantity) = (col("flow"), col("model"), col("phi"), col("sign"), col("quantity"));
+    let (flow, model, phi, sign, quantity) = (
+        col("flow"),
+        col("model"),
+        col("phi"),
+        col("sign"),
+        col("quantity"),
+    );
     let (n, n_derived, mean, se) = (col("n"), col("n_derived"), col("mean"), col("se"));
-    let mut header: Vec<String> = ["flow", "model", "phi", "sign", "n"].iter().map(|s| s.to_string()).collect();
+    let mut header: Vec<String> = ["flow", "model", "phi", "sign", "n"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     header.extend(SUMMARY_QUANTITIES.iter().map(|q| q.1.to_string()));
     let mut rows: Vec<Vec<String>> = Vec::new();
     let mut last_key: Option<Vec<String>> = None;
     for r in &agg.rows {
-        let key: Vec<String> = [flow, model, phi, sign].iter().map(|&i| r.get(i).map(cell_human).unwrap_or_default()).collect();
+        let key: Vec<String> = [flow, model, phi, sign]
+            .iter()
+            .map(|&i| r.get(i).map(cell_human).unwrap_or_default())
+            .collect();
         if last_key.as_ref() != Some(&key) {
             let mut row = key.clone();
             let derived = matches!(r.get(n_derived), Some(Cell::Int(d)) if *d > 0);
-            row.push(format!("{}{}", r.get(n).map(cell_human).unwrap_or_default(), if derived { "*" } else { "" }));
+            row.push(format!(
+                "{}{}",
+                r.get(n).map(cell_human).unwrap_or_default(),
+                if derived { "*" } else { "" }
+            ));
             row.extend(SUMMARY_QUANTITIES.iter().map(|_| "-".to_string()));
             rows.push(row);
             last_key = Some(key);
@@ -204,7 +244,10 @@ fn summary_table(agg: &Table) -> String {
             Some(Cell::Text(q)) => q.as_str(),
             _ => "",
         };
-        if let (Some(k), Some(row)) = (SUMMARY_QUANTITIES.iter().position(|s| s.0 == q), rows.last_mut()) {
+        if let (Some(k), Some(row)) = (
+            SUMMARY_QUANTITIES.iter().position(|s| s.0 == q),
+            rows.last_mut(),
+        ) {
             row[5 + k] = pm(r.get(mean), r.get(se));
         }
     }
@@ -216,14 +259,18 @@ fn summary_table(agg: &Table) -> String {
 
 fn pm(mean: Option<&Cell>, se: Option<&Cell>) -> String {
     match (mean, se) {
-        (Some(Cell::Value(Some(m))), Some(Cell::Value(Some(s)))) => format!("{}±{}", human(*m), human(*s)),
+        (Some(Cell::Value(Some(m))), Some(Cell::Value(Some(s)))) => {
+            format!("{}±{}", human(*m), human(*s))
+        }
         (Some(Cell::Value(Some(m))), _) => human(*m),
         _ => "-".into(),
     }
 }
 
 fn mirror_line(mirror: &Table) -> String {
-    let Some(zi) = mirror.column("z") else { return String::new() };
+    let Some(zi) = mirror.column("z") else {
+        return String::new();
+    };
     let zs: Vec<(f64, &Vec<Cell>)> = mirror
         .rows
         .iter()
@@ -236,7 +283,13 @@ fn mirror_line(mirror: &Table) -> String {
         return "mirror consistency: no mirror pair simulated on both sides with two or more seeds\n".into();
     };
     let beyond = zs.iter().filter(|(z, _)| *z > 3.0).count();
-    let text = |name: &str| mirror.column(name).and_then(|i| row.get(i)).map(cell_human).unwrap_or_default();
+    let text = |name: &str| {
+        mirror
+            .column(name)
+            .and_then(|i| row.get(i))
+            .map(cell_human)
+            .unwrap_or_default()
+    };
     format!(
         "mirror consistency: {} comparisons, {beyond} beyond 3 standard errors; largest |z| = {worst:.2} \
          ({} {} {}{} vs {}{} phi={}, {})\n",
@@ -277,10 +330,13 @@ pub fn status(statuses: &[CampaignStatus]) -> String {
     if statuses.is_empty() {
         return "no campaigns in this database\n".into();
     }
-    let header: Vec<String> = ["campaign", "revision", "symmetry", "jobs", "done", "derived", "running", "pending", "failed", "eta"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let header: Vec<String> = [
+        "campaign", "revision", "symmetry", "jobs", "done", "derived", "running", "pending",
+        "failed", "eta",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     let rows: Vec<Vec<String>> = statuses.iter().map(status_row).collect();
     let mut out = aligned(&header, &rows);
     for s in statuses {
@@ -319,15 +375,22 @@ mod tests {
     fn table() -> Table {
         Table {
             columns: vec!["campaign", "phi", "sign", "mean", "se"],
-            rows: vec![
-                vec![Cell::Text("a,b".into()), Cell::Coord(0.4), Cell::Sign(-1), Cell::Value(Some(0.1)), Cell::Value(None)],
-            ],
+            rows: vec![vec![
+                Cell::Text("a,b".into()),
+                Cell::Coord(0.4),
+                Cell::Sign(-1),
+                Cell::Value(Some(0.1)),
+                Cell::Value(None),
+            ]],
         }
     }
 
     #[test]
     fn csv_is_fixed_format() {
-        assert_eq!(render(&table(), Format::Csv), "campaign,phi,sign,mean,se\n\"a,b\",0.4,-1,1.000000000e-1,\n");
+        assert_eq!(
+            render(&table(), Format::Csv),
+            "campaign,phi,sign,mean,se\n\"a,b\",0.4,-1,1.000000000e-1,\n"
+        );
     }
 
     #[test]
@@ -341,7 +404,13 @@ mod tests {
 
     #[test]
     fn eta_uses_running_workers() {
-        let s = CampaignStatus { pending: 3, running: 2, running_fraction: 1.0, mean_job_seconds: Some(10.0), ..Default::default() };
+        let s = CampaignStatus {
+            pending: 3,
+            running: 2,
+            running_fraction: 1.0,
+            mean_job_seconds: Some(10.0),
+            ..Default::default()
+        };
         assert_eq!(eta_seconds(&s), Some(20.0));
         assert_eq!(eta_seconds(&CampaignStatus { running: 0, ..s }), None);
     }

@@ -20,7 +20,7 @@ use tokio::task::{JoinError, JoinSet};
 use crate::campaign::Campaign;
 use crate::engine::Engine;
 use crate::error::OrchestratorError;
-use crate::owner::{now, Owner};
+use crate::owner::{Owner, now};
 use crate::store::{ClaimedJob, Failure, Registration, Store, StoreResult};
 use crate::ui::Reporter;
 
@@ -133,13 +133,20 @@ pub async fn run_campaign<S: Store>(
     reporter: Arc<dyn Reporter>,
 ) -> StoreResult<RunReport> {
     if opts.workers == 0 {
-        return Err(OrchestratorError::InvalidOption("workers = 0: allowed: 1 or more".into()));
+        return Err(OrchestratorError::InvalidOption(
+            "workers = 0: allowed: 1 or more".into(),
+        ));
     }
     let registration = store.register(campaign, source_file).await?;
     let owner = Owner::current();
     let requeued = requeue_stale(store.as_ref(), &owner, opts.lease_timeout).await?;
-    let reset_failed = if opts.retry_failed { store.reset_failed(&campaign.name).await? } else { 0 };
-    std::fs::create_dir_all(&opts.checkpoint_dir).map_err(OrchestratorError::io(&opts.checkpoint_dir))?;
+    let reset_failed = if opts.retry_failed {
+        store.reset_failed(&campaign.name).await?
+    } else {
+        0
+    };
+    std::fs::create_dir_all(&opts.checkpoint_dir)
+        .map_err(OrchestratorError::io(&opts.checkpoint_dir))?;
     announce(store.as_ref(), &campaign.name, reporter.as_ref()).await?;
     let ctx = Arc::new(Ctx {
         store,
@@ -157,7 +164,14 @@ pub async fn run_campaign<S: Store>(
     ctx.reporter.end();
     let (completed, failed) = counts?;
     let interrupted = ctx.stop.load(Ordering::Relaxed);
-    Ok(RunReport { registration, requeued, reset_failed, completed, failed, interrupted })
+    Ok(RunReport {
+        registration,
+        requeued,
+        reset_failed,
+        completed,
+        failed,
+        interrupted,
+    })
 }
 
 async fn announce<S: Store>(store: &S, campaign: &str, reporter: &dyn Reporter) -> StoreResult<()> {
@@ -200,7 +214,8 @@ async fn heartbeat_loop<S: Store>(ctx: Arc<Ctx<S>>) {
         {
             tracing::warn!("heartbeat failed: {e}");
         }
-        if let Err(e) = requeue_stale(ctx.store.as_ref(), &ctx.owner, ctx.opts.lease_timeout).await {
+        if let Err(e) = requeue_stale(ctx.store.as_ref(), &ctx.owner, ctx.opts.lease_timeout).await
+        {
             tracing::warn!("checking for stale jobs failed: {e}");
         }
     }
@@ -215,12 +230,20 @@ async fn claim_loop<S: Store>(ctx: &Arc<Ctx<S>>, campaign: &str) -> StoreResult<
     let mut tally = Tally::default();
     let mut error = None;
     loop {
-        let Ok(permit) = semaphore.clone().acquire_owned().await else { break };
-        if ctx.stop.load(Ordering::Relaxed) {
+        let Ok(permit) = semaphore.clone().acquire_owned().await else {
+            break;
+        };
+        // A database error of a finished job also ends the claiming: better to stop
+        // cleanly than to run jobs whose results may not be stored.
+        if ctx.stop.load(Ordering::Relaxed) || error.is_some() {
             break;
         }
         let number = free.lock().ok().and_then(|mut f| f.pop()).unwrap_or(0);
-        let slot = Slot { number, free: free.clone(), _permit: permit };
+        let slot = Slot {
+            number,
+            free: free.clone(),
+            _permit: permit,
+        };
         let worker = ctx.owner.worker_name(number);
         let claimed = match ctx.store.claim(campaign, &ctx.owner, &worker).await {
             Ok(c) => c,
@@ -262,7 +285,11 @@ struct Tally {
 }
 
 impl Tally {
-    fn add(&mut self, r: Result<StoreResult<Outcome>, JoinError>, error: &mut Option<OrchestratorError>) {
+    fn add(
+        &mut self,
+        r: Result<StoreResult<Outcome>, JoinError>,
+        error: &mut Option<OrchestratorError>,
+    ) {
         match r {
             Ok(Ok(Outcome::Done { .. })) => self.completed += 1,
             Ok(Ok(Outcome::Failed(_))) => self.failed += 1,
@@ -289,7 +316,9 @@ async fn run_job<S: Store>(ctx: Arc<Ctx<S>>, job: ClaimedJob, slot: Slot) -> Sto
     let outcome = record(&ctx, &job, result, &checkpoint).await;
     match &outcome {
         Ok(o) => ctx.reporter.job_finished(slot.number, &job, o),
-        Err(e) => ctx.reporter.job_finished(slot.number, &job, &Outcome::Retry(e.to_string())),
+        Err(e) => ctx
+            .reporter
+            .job_finished(slot.number, &job, &Outcome::Retry(e.to_string())),
     }
     outcome
 }
@@ -319,7 +348,10 @@ async fn execute<S: Store>(
             reporter.job_progress(slot, &p);
         };
         let opts = RunOptions {
-            checkpoint: Some(Checkpointing { path: checkpoint, every }),
+            checkpoint: Some(Checkpointing {
+                path: checkpoint,
+                every,
+            }),
             stop: Some(&stop),
             progress: Some(&on_progress),
             ..RunOptions::default()
@@ -345,25 +377,49 @@ async fn record<S: Store>(
                 return Ok(Outcome::Lost);
             }
             remove_checkpoint(checkpoint);
-            Ok(Outcome::Done { wall_seconds: r.wall_seconds })
+            Ok(Outcome::Done {
+                wall_seconds: r.wall_seconds,
+            })
         }
         Ok(Err(RunError::Interrupted { strain })) => {
             store.release(job, &ctx.owner, strain).await?;
             Ok(Outcome::Interrupted(strain))
         }
-        Ok(Err(e)) if e.is_permanent() => fail_permanently(ctx, job, e.to_string(), checkpoint).await,
+        Ok(Err(e)) if e.is_permanent() => {
+            fail_permanently(ctx, job, e.to_string(), checkpoint).await
+        }
         Ok(Err(e)) => retry_or_fail(ctx, job, e.to_string(), checkpoint).await,
-        Err(join) => fail_permanently(ctx, job, format!("engine panicked: {}", panic_message(join)), checkpoint).await,
+        Err(join) => {
+            fail_permanently(
+                ctx,
+                job,
+                format!("engine panicked: {}", panic_message(join)),
+                checkpoint,
+            )
+            .await
+        }
     }
 }
 
-async fn fail_permanently<S: Store>(ctx: &Ctx<S>, job: &ClaimedJob, error: String, checkpoint: &Path) -> StoreResult<Outcome> {
-    ctx.store.fail(job, &ctx.owner, &error, Failure::Permanent).await?;
+async fn fail_permanently<S: Store>(
+    ctx: &Ctx<S>,
+    job: &ClaimedJob,
+    error: String,
+    checkpoint: &Path,
+) -> StoreResult<Outcome> {
+    ctx.store
+        .fail(job, &ctx.owner, &error, Failure::Permanent)
+        .await?;
     remove_checkpoint(checkpoint);
     Ok(Outcome::Failed(error))
 }
 
-async fn retry_or_fail<S: Store>(ctx: &Ctx<S>, job: &ClaimedJob, error: String, checkpoint: &Path) -> StoreResult<Outcome> {
+async fn retry_or_fail<S: Store>(
+    ctx: &Ctx<S>,
+    job: &ClaimedJob,
+    error: String,
+    checkpoint: &Path,
+) -> StoreResult<Outcome> {
     let retries = match ctx.retries.lock() {
         Ok(mut m) => {
             let n = m.entry(job.id.clone()).or_insert(0);
@@ -376,7 +432,9 @@ async fn retry_or_fail<S: Store>(ctx: &Ctx<S>, job: &ClaimedJob, error: String, 
         let msg = format!("gave up after {retries} attempts in this run: {error}");
         return fail_permanently(ctx, job, msg, checkpoint).await;
     }
-    ctx.store.fail(job, &ctx.owner, &error, Failure::Retry).await?;
+    ctx.store
+        .fail(job, &ctx.owner, &error, Failure::Retry)
+        .await?;
     Ok(Outcome::Retry(error))
 }
 

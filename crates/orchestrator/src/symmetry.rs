@@ -69,7 +69,10 @@ pub fn images(flow: Flow, model: Model, sign: i32) -> Vec<(Model, i32, Transform
 
 /// Preference of a state point as the simulated member of its mirror set (lower first).
 fn rank(model: Model, sign: i32) -> usize {
-    let m = Model::ALL.iter().position(|&x| x == model).unwrap_or(Model::ALL.len());
+    let m = Model::ALL
+        .iter()
+        .position(|&x| x == model)
+        .unwrap_or(Model::ALL.len());
     2 * m + usize::from(sign < 0)
 }
 
@@ -85,8 +88,11 @@ fn point(job: &JobSpec) -> (Point, Model) {
 /// [`Plan::Derive`]. Fails when a job and its mirror differ in other parameters
 /// (e.g. a stiffness table that treats the two ratchets differently).
 pub fn plan_derived(jobs: &mut [JobSpec]) -> Result<(), String> {
-    let index: HashMap<(Point, Model), usize> =
-        jobs.iter().enumerate().map(|(i, j)| (point(j), i)).collect();
+    let index: HashMap<(Point, Model), usize> = jobs
+        .iter()
+        .enumerate()
+        .map(|(i, j)| (point(j), i))
+        .collect();
     let mut plans = Vec::with_capacity(jobs.len());
     for job in jobs.iter() {
         let (p, model) = point(job);
@@ -100,7 +106,10 @@ pub fn plan_derived(jobs: &mut [JobSpec]) -> Result<(), String> {
         plans.push(match best {
             Some((r, i, t)) if r < rank(model, job.scene.rate) => {
                 check_same_params(job, &jobs[i])?;
-                Plan::Derive { source: jobs[i].id.clone(), transform: t }
+                Plan::Derive {
+                    source: jobs[i].id.clone(),
+                    transform: t,
+                }
             }
             _ => Plan::Run,
         });
@@ -133,14 +142,19 @@ mod tests {
         let mut out = Vec::new();
         for model in Model::ALL {
             for rate in [1, -1] {
-                out.push(JobSpec::new("c", Scene::new(model, flow, 0.5, rate, 1, 20, 1.0)).unwrap());
+                out.push(
+                    JobSpec::new("c", Scene::new(model, flow, 0.5, rate, 1, 20, 1.0)).unwrap(),
+                );
             }
         }
         out
     }
 
     fn plan_of(jobs: &[JobSpec], model: Model, rate: i32) -> Option<(Model, i32, Transform)> {
-        let job = jobs.iter().find(|j| j.scene.model == model && j.scene.rate == rate).unwrap();
+        let job = jobs
+            .iter()
+            .find(|j| j.scene.model == model && j.scene.rate == rate)
+            .unwrap();
         match &job.plan {
             Plan::Run => None,
             Plan::Derive { source, transform } => {
@@ -159,10 +173,19 @@ mod tests {
         assert_eq!(plan_of(&js, Gear, 1), None);
         assert_eq!(plan_of(&js, RatchetCw, 1), None);
         assert_eq!(plan_of(&js, RatchetCw, -1), None);
-        assert_eq!(plan_of(&js, Smooth, -1), Some((Smooth, 1, Transform::Reflect)));
+        assert_eq!(
+            plan_of(&js, Smooth, -1),
+            Some((Smooth, 1, Transform::Reflect))
+        );
         assert_eq!(plan_of(&js, Gear, -1), Some((Gear, 1, Transform::Reflect)));
-        assert_eq!(plan_of(&js, RatchetCcw, 1), Some((RatchetCw, -1, Transform::Reflect)));
-        assert_eq!(plan_of(&js, RatchetCcw, -1), Some((RatchetCw, 1, Transform::Reflect)));
+        assert_eq!(
+            plan_of(&js, RatchetCcw, 1),
+            Some((RatchetCw, -1, Transform::Reflect))
+        );
+        assert_eq!(
+            plan_of(&js, RatchetCcw, -1),
+            Some((RatchetCw, 1, Transform::Reflect))
+        );
     }
 
     #[test]
@@ -174,16 +197,28 @@ mod tests {
             assert_eq!(plan_of(&js, m, 1), None);
             assert_eq!(plan_of(&js, m, -1), Some((m, 1, Transform::Rotate)));
         }
-        assert_eq!(plan_of(&js, RatchetCcw, 1), Some((RatchetCw, 1, Transform::Reflect)));
-        assert_eq!(plan_of(&js, RatchetCcw, -1), Some((RatchetCw, 1, Transform::ReflectRotate)));
+        assert_eq!(
+            plan_of(&js, RatchetCcw, 1),
+            Some((RatchetCw, 1, Transform::Reflect))
+        );
+        assert_eq!(
+            plan_of(&js, RatchetCcw, -1),
+            Some((RatchetCw, 1, Transform::ReflectRotate))
+        );
     }
 
     #[test]
     fn positive_rates_only_derive_ccw_in_extension_but_not_in_shear() {
-        let mut shear: Vec<_> = jobs(Flow::Shear).into_iter().filter(|j| j.scene.rate == 1).collect();
+        let mut shear: Vec<_> = jobs(Flow::Shear)
+            .into_iter()
+            .filter(|j| j.scene.rate == 1)
+            .collect();
         plan_derived(&mut shear).unwrap();
         assert!(shear.iter().all(|j| j.plan == Plan::Run));
-        let mut ext: Vec<_> = jobs(Flow::Extension).into_iter().filter(|j| j.scene.rate == 1).collect();
+        let mut ext: Vec<_> = jobs(Flow::Extension)
+            .into_iter()
+            .filter(|j| j.scene.rate == 1)
+            .collect();
         plan_derived(&mut ext).unwrap();
         assert_eq!(ext.iter().filter(|j| j.plan != Plan::Run).count(), 1);
     }

@@ -32,7 +32,9 @@ fn describe(outcome: &Outcome) -> String {
         Outcome::Done { wall_seconds } => format!("done in {wall_seconds:.1} s"),
         Outcome::Failed(e) => format!("failed: {e}"),
         Outcome::Retry(e) => format!("will retry: {e}"),
-        Outcome::Interrupted(s) => format!("interrupted at strain {s:.3}, checkpoint kept, back to pending"),
+        Outcome::Interrupted(s) => {
+            format!("interrupted at strain {s:.3}, checkpoint kept, back to pending")
+        }
         Outcome::Lost => "re-queued by another process meanwhile; result dropped".into(),
     }
 }
@@ -47,7 +49,11 @@ impl Reporter for LogReporter {
     }
 
     fn job_started(&self, _slot: usize, job: &ClaimedJob, resumed: bool) {
-        let from = if resumed { ", resuming from checkpoint" } else { "" };
+        let from = if resumed {
+            ", resuming from checkpoint"
+        } else {
+            ""
+        };
         tracing::info!(
             "{} job {} {} started (attempt {}{from})",
             job.worker,
@@ -62,7 +68,9 @@ impl Reporter for LogReporter {
     fn job_finished(&self, _slot: usize, job: &ClaimedJob, outcome: &Outcome) {
         let text = describe(outcome);
         match outcome {
-            Outcome::Failed(_) | Outcome::Lost => tracing::warn!("job {} {}: {text}", job.id, label(&job.scene)),
+            Outcome::Failed(_) | Outcome::Lost => {
+                tracing::warn!("job {} {}: {text}", job.id, label(&job.scene))
+            }
             _ => tracing::info!("job {} {}: {text}", job.id, label(&job.scene)),
         }
     }
@@ -98,19 +106,28 @@ impl BarsReporter {
             ProgressStyle::with_template("{prefix:.bold} [{elapsed_precise}] {bar:40.green/white} {pos}/{len} jobs, ETA {eta}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        let worker_style = ProgressStyle::with_template("  {prefix} {bar:20.cyan/blue} {msg} ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar());
+        let worker_style =
+            ProgressStyle::with_template("  {prefix} {bar:20.cyan/blue} {msg} ETA {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar());
         let workers = (0..workers)
             .map(|i| {
                 let bar = multi.add(ProgressBar::new(1));
                 bar.set_style(worker_style.clone());
                 bar.set_prefix(format!("w{i}"));
                 bar.set_message("idle");
-                WorkerLine { bar, label: Mutex::new(String::new()), fresh: AtomicBool::new(false) }
+                WorkerLine {
+                    bar,
+                    label: Mutex::new(String::new()),
+                    fresh: AtomicBool::new(false),
+                }
             })
             .collect();
         overall.enable_steady_tick(Duration::from_millis(500));
-        BarsReporter { multi, overall, workers }
+        BarsReporter {
+            multi,
+            overall,
+            workers,
+        }
     }
 }
 
@@ -123,10 +140,13 @@ impl Reporter for BarsReporter {
     }
 
     fn job_started(&self, slot: usize, job: &ClaimedJob, resumed: bool) {
-        let Some(line) = self.workers.get(slot) else { return };
+        let Some(line) = self.workers.get(slot) else {
+            return;
+        };
         let from = if resumed { " (resumed)" } else { "" };
         let text = format!("{}{from}", label(&job.scene));
-        line.bar.set_length((job.scene.strain * TICKS_PER_STRAIN) as u64);
+        line.bar
+            .set_length((job.scene.strain * TICKS_PER_STRAIN) as u64);
         line.bar.set_position(0);
         line.bar.reset_eta();
         line.bar.set_message(text.clone());
@@ -137,13 +157,19 @@ impl Reporter for BarsReporter {
     }
 
     fn job_progress(&self, slot: usize, progress: &Progress) {
-        let Some(line) = self.workers.get(slot) else { return };
-        line.bar.set_position((progress.strain * TICKS_PER_STRAIN) as u64);
+        let Some(line) = self.workers.get(slot) else {
+            return;
+        };
+        line.bar
+            .set_position((progress.strain * TICKS_PER_STRAIN) as u64);
         if line.fresh.swap(false, Ordering::Relaxed) {
             line.bar.reset_eta();
         }
         let text = line.label.lock().map(|l| l.clone()).unwrap_or_default();
-        line.bar.set_message(format!("{text} strain {:.2}/{:.2}", progress.strain, progress.total));
+        line.bar.set_message(format!(
+            "{text} strain {:.2}/{:.2}",
+            progress.strain, progress.total
+        ));
     }
 
     fn job_finished(&self, slot: usize, job: &ClaimedJob, outcome: &Outcome) {
@@ -151,7 +177,14 @@ impl Reporter for BarsReporter {
             self.overall.inc(1);
         }
         if !matches!(outcome, Outcome::Done { .. }) {
-            self.multi.suspend(|| eprintln!("job {} {}: {}", job.id, label(&job.scene), describe(outcome)));
+            self.multi.suspend(|| {
+                eprintln!(
+                    "job {} {}: {}",
+                    job.id,
+                    label(&job.scene),
+                    describe(outcome)
+                )
+            });
         }
         if let Some(line) = self.workers.get(slot) {
             line.bar.set_message("idle");

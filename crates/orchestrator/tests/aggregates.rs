@@ -24,7 +24,10 @@ fn values(s: &Scene) -> (f64, f64) {
 
 /// The cell of `column` in the row whose named key cells equal `key`.
 fn lookup(t: &Table, key: &[(&str, Cell)], column: &str) -> Option<f64> {
-    let row = t.rows.iter().find(|r| key.iter().all(|(k, v)| r[t.column(k).unwrap()] == *v))?;
+    let row = t
+        .rows
+        .iter()
+        .find(|r| key.iter().all(|(k, v)| r[t.column(k).unwrap()] == *v))?;
     match &row[t.column(column).unwrap()] {
         Cell::Value(v) => *v,
         Cell::Int(i) => Some(*i as f64),
@@ -38,35 +41,78 @@ fn text(s: &str) -> Cell {
 
 fn close(a: Option<f64>, b: f64, what: &str) {
     let a = a.unwrap_or_else(|| panic!("{what}: missing"));
-    assert!((a - b).abs() <= TOL * b.abs().max(1.0), "{what}: {a} != {b}");
+    assert!(
+        (a - b).abs() <= TOL * b.abs().max(1.0),
+        "{what}: {a} != {b}"
+    );
 }
 
 #[tokio::test]
 async fn aggregates_match_hand_computed_values() {
     let db = temp_db("aggregates-hand");
     let store = open(&db).await;
-    let c = campaign("agg", r#""smooth", "ratchet-cw", "ratchet-ccw""#, r#""shear""#, "1, -1", "1, 2, 3", "");
+    let c = campaign(
+        "agg",
+        r#""smooth", "ratchet-cw", "ratchet-ccw""#,
+        r#""shear""#,
+        "1, -1",
+        "1, 2, 3",
+        "",
+    );
     store.register(&c, None).await.unwrap();
     finish_all(&store, "agg", |s| {
         let (eta, lambda) = values(s);
         result_with(s, eta, lambda)
     })
     .await;
-    let f = Filter { campaign: Some("agg".into()), ..Filter::default() };
+    let f = Filter {
+        campaign: Some("agg".into()),
+        ..Filter::default()
+    };
 
     let agg = store.table(View::Aggregates, &f).await.unwrap();
-    let key = |m: &str, sign: i64, q: &str| vec![("model", text(m)), ("sign", Cell::Sign(sign)), ("quantity", text(q))];
+    let key = |m: &str, sign: i64, q: &str| {
+        vec![
+            ("model", text(m)),
+            ("sign", Cell::Sign(sign)),
+            ("quantity", text(q)),
+        ]
+    };
     // smooth +: η = 1, 2, 4 → mean 7/3; Σ(x − m)² = 16/9 + 1/9 + 25/9 = 42/9; se² = (42/9)/(3·2) = 7/9.
-    close(lookup(&agg, &key("smooth", 1, "eta"), "mean"), 7.0 / 3.0, "mean eta smooth +");
-    close(lookup(&agg, &key("smooth", 1, "eta"), "se"), (7.0f64 / 9.0).sqrt(), "se eta smooth +");
+    close(
+        lookup(&agg, &key("smooth", 1, "eta"), "mean"),
+        7.0 / 3.0,
+        "mean eta smooth +",
+    );
+    close(
+        lookup(&agg, &key("smooth", 1, "eta"), "se"),
+        (7.0f64 / 9.0).sqrt(),
+        "se eta smooth +",
+    );
     close(lookup(&agg, &key("smooth", 1, "eta"), "n"), 3.0, "n");
     // smooth −: η = 2, 2, 5 → mean 3, Σ(x − m)² = 6, se² = 1.
-    close(lookup(&agg, &key("smooth", -1, "eta"), "se"), 1.0, "se eta smooth −");
+    close(
+        lookup(&agg, &key("smooth", -1, "eta"), "se"),
+        1.0,
+        "se eta smooth −",
+    );
     // Identical values: se = 0; λ/2 and Ψ1/2 are halves.
-    close(lookup(&agg, &key("smooth", 1, "lambda"), "se"), 0.0, "se lambda smooth +");
-    close(lookup(&agg, &key("smooth", 1, "lambda_half"), "mean"), -0.05, "lambda_half");
+    close(
+        lookup(&agg, &key("smooth", 1, "lambda"), "se"),
+        0.0,
+        "se lambda smooth +",
+    );
+    close(
+        lookup(&agg, &key("smooth", 1, "lambda_half"), "mean"),
+        -0.05,
+        "lambda_half",
+    );
     // Ψ1 = 2 sgn(ṡ) λ = −0.2 for smooth + → Ψ1/2 = −0.1.
-    close(lookup(&agg, &key("smooth", 1, "psi1_half"), "mean"), -0.1, "psi1_half");
+    close(
+        lookup(&agg, &key("smooth", 1, "psi1_half"), "mean"),
+        -0.1,
+        "psi1_half",
+    );
 
     // (a) Rate parity of η for smooth: even (7/3 + 3)/2 = 8/3, odd (7/3 − 3)/2 = −1/3,
     // se = sqrt(7/9 + 1)/2 = 2/3.
@@ -82,18 +128,39 @@ async fn aggregates_match_hand_computed_values() {
     let ckey = vec![("sign", Cell::Sign(1)), ("quantity", text("lambda"))];
     close(lookup(&chir, &ckey, "even"), 0.0, "chirality even");
     close(lookup(&chir, &ckey, "odd"), 0.2, "chirality odd");
-    close(lookup(&chir, &ckey, "se"), (0.04f64 / 6.0 / 4.0).sqrt(), "chirality se");
+    close(
+        lookup(&chir, &ckey, "se"),
+        (0.04f64 / 6.0 / 4.0).sqrt(),
+        "chirality se",
+    );
 
     // Mirror: (cw, −) vs (ccw, +), λ odd: discrepancy = 0.25 − (−1)(−0.2) = 0.05,
     // se² = 0.005/6 + 0.02/6 = 0.025/6, z = 0.05/sqrt(0.025/6).
     let mirror = store.table(View::Mirror, &f).await.unwrap();
     let mkey = |q: &str| {
-        vec![("model_a", text("ratchet-cw")), ("sign_a", Cell::Sign(-1)), ("model_b", text("ratchet-ccw")), ("quantity", text(q))]
+        vec![
+            ("model_a", text("ratchet-cw")),
+            ("sign_a", Cell::Sign(-1)),
+            ("model_b", text("ratchet-ccw")),
+            ("quantity", text(q)),
+        ]
     };
-    close(lookup(&mirror, &mkey("lambda"), "discrepancy"), 0.05, "mirror discrepancy");
-    close(lookup(&mirror, &mkey("lambda"), "z"), 0.05 / (0.025f64 / 6.0).sqrt(), "mirror z");
+    close(
+        lookup(&mirror, &mkey("lambda"), "discrepancy"),
+        0.05,
+        "mirror discrepancy",
+    );
+    close(
+        lookup(&mirror, &mkey("lambda"), "z"),
+        0.05 / (0.025f64 / 6.0).sqrt(),
+        "mirror z",
+    );
     // η is even: discrepancy = mean(4, 5, 6) − mean(4, 6, 5) = 0 exactly.
-    close(lookup(&mirror, &mkey("eta"), "discrepancy"), 0.0, "mirror eta");
+    close(
+        lookup(&mirror, &mkey("eta"), "discrepancy"),
+        0.0,
+        "mirror eta",
+    );
     // Smooth ± in shear: λ = −0.1 vs 0.1 with parity −1 agree exactly; se² is zero up to
     // round-off, so z is undefined or zero.
     let skey = vec![("model_a", text("smooth")), ("quantity", text("lambda"))];
@@ -108,11 +175,12 @@ async fn wide_view_agrees_with_long_view() {
     let c = campaign("wide", r#""smooth""#, r#""shear""#, "1", "1, 2, 3", "");
     store.register(&c, None).await.unwrap();
     finish_all(&store, "wide", |s| result_with(s, values(s).0, values(s).1)).await;
-    let (eta, se2): (f64, f64) =
-        sqlx::query_as("SELECT eta, eta_se2 FROM aggregates_wide WHERE campaign = 'wide' AND model = 'smooth'")
-            .fetch_one(store.pool())
-            .await
-            .unwrap();
+    let (eta, se2): (f64, f64) = sqlx::query_as(
+        "SELECT eta, eta_se2 FROM aggregates_wide WHERE campaign = 'wide' AND model = 'smooth'",
+    )
+    .fetch_one(store.pool())
+    .await
+    .unwrap();
     close(Some(eta), 7.0 / 3.0, "wide eta");
     close(Some(se2), 7.0 / 9.0, "wide eta_se2");
 }
@@ -132,7 +200,12 @@ async fn derived_state_points_carry_the_parity_signs() {
     store.register(&c, None).await.unwrap();
     let ran = finish_all(&store, "der", |s| {
         let eta = 2.0 + s.seed as f64 + if s.rate < 0 { 0.5 } else { 0.0 };
-        let lambda = 0.1 * s.seed as f64 + if s.model == Model::RatchetCw { 0.3 } else { 0.0 };
+        let lambda = 0.1 * s.seed as f64
+            + if s.model == Model::RatchetCw {
+                0.3
+            } else {
+                0.0
+            };
         result_with(s, eta, lambda)
     })
     .await;
@@ -141,29 +214,96 @@ async fn derived_state_points_carry_the_parity_signs() {
     let status = store.status(Some("der")).await.unwrap();
     assert_eq!((status[0].done, status[0].derived), (10, 14));
 
-    let f = Filter { campaign: Some("der".into()), ..Filter::default() };
+    let f = Filter {
+        campaign: Some("der".into()),
+        ..Filter::default()
+    };
     let agg = store.table(View::Aggregates, &f).await.unwrap();
     let get = |flow: &str, m: &str, sign: i64, q: &str, col: &str| {
-        lookup(&agg, &[("flow", text(flow)), ("model", text(m)), ("sign", Cell::Sign(sign)), ("quantity", text(q))], col)
+        lookup(
+            &agg,
+            &[
+                ("flow", text(flow)),
+                ("model", text(m)),
+                ("sign", Cell::Sign(sign)),
+                ("quantity", text(q)),
+            ],
+            col,
+        )
     };
     // Shear: smooth − from smooth + by reflection: η equal, λ and θ flipped.
-    close(get("shear", "smooth", -1, "eta", "mean"), 3.5, "smooth − eta");
-    close(get("shear", "smooth", -1, "lambda", "mean"), -0.15, "smooth − lambda");
-    close(get("shear", "smooth", -1, "theta", "mean"), -get("shear", "smooth", 1, "theta", "mean").unwrap(), "theta");
-    close(get("shear", "smooth", -1, "eta", "n_derived"), 2.0, "n_derived");
+    close(
+        get("shear", "smooth", -1, "eta", "mean"),
+        3.5,
+        "smooth − eta",
+    );
+    close(
+        get("shear", "smooth", -1, "lambda", "mean"),
+        -0.15,
+        "smooth − lambda",
+    );
+    close(
+        get("shear", "smooth", -1, "theta", "mean"),
+        -get("shear", "smooth", 1, "theta", "mean").unwrap(),
+        "theta",
+    );
+    close(
+        get("shear", "smooth", -1, "eta", "n_derived"),
+        2.0,
+        "n_derived",
+    );
     // ccw + from cw − (η 4, λ 0.45), ccw − from cw + (η 3.5, λ 0.45), λ flipped.
-    close(get("shear", "ratchet-ccw", 1, "eta", "mean"), 4.0, "ccw + eta");
-    close(get("shear", "ratchet-ccw", 1, "lambda", "mean"), -0.45, "ccw + lambda");
-    close(get("shear", "ratchet-ccw", -1, "eta", "mean"), 3.5, "ccw − eta");
+    close(
+        get("shear", "ratchet-ccw", 1, "eta", "mean"),
+        4.0,
+        "ccw + eta",
+    );
+    close(
+        get("shear", "ratchet-ccw", 1, "lambda", "mean"),
+        -0.45,
+        "ccw + lambda",
+    );
+    close(
+        get("shear", "ratchet-ccw", -1, "eta", "mean"),
+        3.5,
+        "ccw − eta",
+    );
     // Ψ1 is even under the reflection: Ψ1(ccw +) = Ψ1(cw −) = 2·(−1)·0.45.
-    close(get("shear", "ratchet-ccw", 1, "psi1_half", "mean"), -0.45, "ccw + psi1/2");
+    close(
+        get("shear", "ratchet-ccw", 1, "psi1_half", "mean"),
+        -0.45,
+        "ccw + psi1/2",
+    );
     // Extension: rotation keeps everything (cw −), reflection flips λ (ccw ±).
-    close(get("extension", "ratchet-cw", -1, "lambda", "mean"), 0.45, "ext cw − lambda");
-    close(get("extension", "ratchet-ccw", 1, "lambda", "mean"), -0.45, "ext ccw + lambda");
-    close(get("extension", "ratchet-ccw", -1, "lambda", "mean"), -0.45, "ext ccw − lambda");
-    close(get("extension", "smooth", -1, "lambda", "mean"), 0.15, "ext smooth − lambda");
+    close(
+        get("extension", "ratchet-cw", -1, "lambda", "mean"),
+        0.45,
+        "ext cw − lambda",
+    );
+    close(
+        get("extension", "ratchet-ccw", 1, "lambda", "mean"),
+        -0.45,
+        "ext ccw + lambda",
+    );
+    close(
+        get("extension", "ratchet-ccw", -1, "lambda", "mean"),
+        -0.45,
+        "ext ccw − lambda",
+    );
+    close(
+        get("extension", "smooth", -1, "lambda", "mean"),
+        0.15,
+        "ext smooth − lambda",
+    );
     // Derived points are marked, and the mirror check only compares simulated ones.
-    assert!(agg.rows.iter().any(|r| r[agg.column("n_derived").unwrap()] == Cell::Int(2)));
+    assert!(
+        agg.rows
+            .iter()
+            .any(|r| r[agg.column("n_derived").unwrap()] == Cell::Int(2))
+    );
     let mirror = store.table(View::Mirror, &f).await.unwrap();
-    assert!(mirror.rows.is_empty(), "derived points were compared: {mirror:?}");
+    assert!(
+        mirror.rows.is_empty(),
+        "derived points were compared: {mirror:?}"
+    );
 }

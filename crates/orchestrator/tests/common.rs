@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use oddflow_orchestrator::{Campaign, ClaimedJob, Owner, SqliteStore, Store, StoreOptions, fake_result};
+use oddflow_orchestrator::{
+    Campaign, ClaimedJob, Owner, SqliteStore, Store, StoreOptions, fake_result,
+};
 use oddflow_runner::{RunResult, Scene};
 
 /// A fresh, empty directory for one test; returns the database path inside it.
@@ -16,11 +18,20 @@ pub fn temp_db(name: &str) -> PathBuf {
 
 /// Opens (creating) a database with default options.
 pub async fn open(db: &Path) -> SqliteStore {
-    SqliteStore::open(db, &StoreOptions::default()).await.unwrap()
+    SqliteStore::open(db, &StoreOptions::default())
+        .await
+        .unwrap()
 }
 
 /// A campaign from TOML text with a small grid.
-pub fn campaign(name: &str, models: &str, flows: &str, rates: &str, seeds: &str, extra: &str) -> Campaign {
+pub fn campaign(
+    name: &str,
+    models: &str,
+    flows: &str,
+    rates: &str,
+    seeds: &str,
+    extra: &str,
+) -> Campaign {
     let text = format!(
         "name = \"{name}\"\nparticles = 60\nstrain = 1.0\naverage_from = 0.5\n{extra}\n\
          [grid]\nmodels = [{models}]\nflows = [{flows}]\nphi = [0.5]\nrates = [{rates}]\nseeds = [{seeds}]\n"
@@ -29,7 +40,11 @@ pub fn campaign(name: &str, models: &str, flows: &str, rates: &str, seeds: &str,
 }
 
 /// Claims every pending job of the campaign and completes it with `f(scene)`.
-pub async fn finish_all(store: &SqliteStore, campaign: &str, f: impl Fn(&Scene) -> RunResult) -> Vec<ClaimedJob> {
+pub async fn finish_all(
+    store: &SqliteStore,
+    campaign: &str,
+    f: impl Fn(&Scene) -> RunResult,
+) -> Vec<ClaimedJob> {
     let owner = Owner::current();
     let mut done = Vec::new();
     while let Some(job) = store.claim(campaign, &owner, "test/w0").await.unwrap() {
@@ -56,5 +71,8 @@ pub fn result_with(scene: &Scene, eta: f64, lambda: f64) -> RunResult {
 
 /// Scalar query helper.
 pub async fn scalar_i64(store: &SqliteStore, sql: &'static str) -> i64 {
-    sqlx::query_scalar(sql).fetch_one(store.pool()).await.unwrap()
+    sqlx::query_scalar(sql)
+        .fetch_one(store.pool())
+        .await
+        .unwrap()
 }

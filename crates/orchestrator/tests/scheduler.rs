@@ -7,7 +7,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use oddflow_orchestrator::{
-    Engine, FAKE_FAILING_SEED, LogReporter, RunnerOptions, SqliteStore, Store, fake_result, run_campaign,
+    Engine, FAKE_FAILING_SEED, LogReporter, RunnerOptions, SqliteStore, Store, fake_result,
+    run_campaign,
 };
 
 use crate::common::{campaign, open, scalar_i64, temp_db};
@@ -19,8 +20,15 @@ fn options(db: &std::path::Path, job_millis: u64) -> RunnerOptions {
     o
 }
 
-async fn run(store: &Arc<SqliteStore>, c: &oddflow_orchestrator::Campaign, o: RunnerOptions, stop: Arc<AtomicBool>) -> oddflow_orchestrator::RunReport {
-    run_campaign(store.clone(), c, None, o, stop, Arc::new(LogReporter)).await.unwrap()
+async fn run(
+    store: &Arc<SqliteStore>,
+    c: &oddflow_orchestrator::Campaign,
+    o: RunnerOptions,
+    stop: Arc<AtomicBool>,
+) -> oddflow_orchestrator::RunReport {
+    run_campaign(store.clone(), c, None, o, stop, Arc::new(LogReporter))
+        .await
+        .unwrap()
 }
 
 #[tokio::test]
@@ -28,30 +36,69 @@ async fn a_failing_job_is_recorded_and_the_others_finish() {
     let db = temp_db("scheduler-failing");
     let store = Arc::new(open(&db).await);
     let seeds = format!("1, {FAKE_FAILING_SEED}");
-    let c = campaign("fail", r#""smooth", "gear""#, r#""shear""#, "1, -1", &seeds, "");
+    let c = campaign(
+        "fail",
+        r#""smooth", "gear""#,
+        r#""shear""#,
+        "1, -1",
+        &seeds,
+        "",
+    );
     let report = run(&store, &c, options(&db, 20), Arc::default()).await;
-    assert_eq!((report.completed, report.failed, report.interrupted), (4, 4, false));
+    assert_eq!(
+        (report.completed, report.failed, report.interrupted),
+        (4, 4, false)
+    );
     let status = &store.status(Some("fail")).await.unwrap()[0];
-    assert_eq!((status.done, status.failed, status.pending, status.running), (4, 4, 0, 0));
-    assert!(status.failures.iter().all(|(_, e)| e.contains("failing seed")), "{:?}", status.failures);
+    assert_eq!(
+        (status.done, status.failed, status.pending, status.running),
+        (4, 4, 0, 0)
+    );
+    assert!(
+        status
+            .failures
+            .iter()
+            .all(|(_, e)| e.contains("failing seed")),
+        "{:?}",
+        status.failures
+    );
 
     // Finished: a second run does nothing.
     let again = run(&store, &c, options(&db, 20), Arc::default()).await;
-    assert_eq!((again.completed, again.failed, again.registration.inserted), (0, 0, 0));
+    assert_eq!(
+        (again.completed, again.failed, again.registration.inserted),
+        (0, 0, 0)
+    );
     // --retry-failed runs the failed ones again (and they fail again).
     let mut o = options(&db, 20);
     o.retry_failed = true;
     let retry = run(&store, &c, o, Arc::default()).await;
-    assert_eq!((retry.reset_failed, retry.failed, retry.completed), (4, 4, 0));
-    assert_eq!(scalar_i64(&store, "SELECT MAX(attempts) FROM jobs").await, 2);
-    assert_eq!(scalar_i64(&store, "SELECT MAX(completions) FROM jobs").await, 1);
+    assert_eq!(
+        (retry.reset_failed, retry.failed, retry.completed),
+        (4, 4, 0)
+    );
+    assert_eq!(
+        scalar_i64(&store, "SELECT MAX(attempts) FROM jobs").await,
+        2
+    );
+    assert_eq!(
+        scalar_i64(&store, "SELECT MAX(completions) FROM jobs").await,
+        1
+    );
 }
 
 #[tokio::test]
 async fn a_stop_request_checkpoints_and_the_next_run_resumes() {
     let db = temp_db("scheduler-stop");
     let store = Arc::new(open(&db).await);
-    let c = campaign("stop", r#""smooth", "gear""#, r#""shear""#, "1", "1, 2", "checkpoint_every = 0.1");
+    let c = campaign(
+        "stop",
+        r#""smooth", "gear""#,
+        r#""shear""#,
+        "1",
+        "1, 2",
+        "checkpoint_every = 0.1",
+    );
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     tokio::spawn(async move {
@@ -61,20 +108,42 @@ async fn a_stop_request_checkpoints_and_the_next_run_resumes() {
     let report = run(&store, &c, options(&db, 1000), stop).await;
     assert!(report.interrupted);
     assert_eq!(report.completed, 0);
-    assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM jobs WHERE state = 'running'").await, 0);
-    let interrupted = scalar_i64(&store, "SELECT COUNT(*) FROM attempts WHERE outcome = 'interrupted'").await;
-    assert_eq!(interrupted, 2, "both workers should have been stopped mid-job");
-    let checkpoints = std::fs::read_dir(db.parent().unwrap().join("checkpoints")).unwrap().count();
+    assert_eq!(
+        scalar_i64(&store, "SELECT COUNT(*) FROM jobs WHERE state = 'running'").await,
+        0
+    );
+    let interrupted = scalar_i64(
+        &store,
+        "SELECT COUNT(*) FROM attempts WHERE outcome = 'interrupted'",
+    )
+    .await;
+    assert_eq!(
+        interrupted, 2,
+        "both workers should have been stopped mid-job"
+    );
+    let checkpoints = std::fs::read_dir(db.parent().unwrap().join("checkpoints"))
+        .unwrap()
+        .count();
     assert_eq!(checkpoints, 2);
 
     let report = run(&store, &c, options(&db, 1000), Arc::default()).await;
     assert_eq!(report.completed, 4);
-    assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM attempts WHERE resumed = 1").await, 2);
-    assert_eq!(std::fs::read_dir(db.parent().unwrap().join("checkpoints")).unwrap().count(), 0);
-    let rows: Vec<(String, String)> = sqlx::query_as("SELECT j.scene, r.result_json FROM jobs j JOIN results r ON r.job_id = j.id")
-        .fetch_all(store.pool())
-        .await
-        .unwrap();
+    assert_eq!(
+        scalar_i64(&store, "SELECT COUNT(*) FROM attempts WHERE resumed = 1").await,
+        2
+    );
+    assert_eq!(
+        std::fs::read_dir(db.parent().unwrap().join("checkpoints"))
+            .unwrap()
+            .count(),
+        0
+    );
+    let rows: Vec<(String, String)> = sqlx::query_as(
+        "SELECT j.scene, r.result_json FROM jobs j JOIN results r ON r.job_id = j.id",
+    )
+    .fetch_all(store.pool())
+    .await
+    .unwrap();
     for (scene, json) in rows {
         let scene: oddflow_runner::Scene = serde_json::from_str(&scene).unwrap();
         let stored: oddflow_runner::RunResult = serde_json::from_str(&json).unwrap();

@@ -3,7 +3,9 @@
 
 use std::time::Duration;
 
-use oddflow_orchestrator::{OrchestratorError, Owner, SqliteStore, Store, StoreOptions, fake_result};
+use oddflow_orchestrator::{
+    OrchestratorError, Owner, SqliteStore, Store, StoreOptions, fake_result,
+};
 
 use crate::common::{campaign, finish_all, open, scalar_i64, temp_db};
 
@@ -19,33 +21,69 @@ async fn registration_is_idempotent_and_revisions_keep_old_results() {
     finish_all(&store, "rev", fake_result).await;
 
     // One more seed: a new revision that reuses the four finished jobs.
-    let more = campaign("rev", r#""smooth", "gear""#, r#""shear""#, "1", "1, 2, 3", "");
+    let more = campaign(
+        "rev",
+        r#""smooth", "gear""#,
+        r#""shear""#,
+        "1",
+        "1, 2, 3",
+        "",
+    );
     let r = store.register(&more, None).await.unwrap();
     assert_eq!((r.jobs, r.inserted), (6, 2));
     assert_ne!(r.revision, first.revision);
     assert_eq!(finish_all(&store, "rev", fake_result).await.len(), 2);
 
     // A changed parameter: all jobs new, old results untouched, views show only the new set.
-    let changed = campaign("rev", r#""smooth", "gear""#, r#""shear""#, "1", "1, 2, 3", "[numerics]\nd_max = 1e-3");
+    let changed = campaign(
+        "rev",
+        r#""smooth", "gear""#,
+        r#""shear""#,
+        "1",
+        "1, 2, 3",
+        "[numerics]\nd_max = 1e-3",
+    );
     let r = store.register(&changed, None).await.unwrap();
     assert_eq!(r.inserted, 6);
     assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM results").await, 6);
     let status = store.status(Some("rev")).await.unwrap();
-    assert_eq!((status[0].jobs, status[0].done, status[0].pending), (6, 0, 6));
-    let n: i64 = scalar_i64(&store, "SELECT COUNT(*) FROM aggregates WHERE campaign = 'rev'").await;
-    assert_eq!(n, 0, "aggregates of the new revision must not include old results");
+    assert_eq!(
+        (status[0].jobs, status[0].done, status[0].pending),
+        (6, 0, 6)
+    );
+    let n: i64 = scalar_i64(
+        &store,
+        "SELECT COUNT(*) FROM aggregates WHERE campaign = 'rev'",
+    )
+    .await;
+    assert_eq!(
+        n, 0,
+        "aggregates of the new revision must not include old results"
+    );
 }
 
 #[tokio::test]
 async fn concurrent_claims_never_share_a_job() {
     let db = temp_db("store-claims");
     let store = std::sync::Arc::new(open(&db).await);
-    let c = campaign("race", r#""smooth", "gear""#, r#""shear""#, "1, -1", "1", "");
+    let c = campaign(
+        "race",
+        r#""smooth", "gear""#,
+        r#""shear""#,
+        "1, -1",
+        "1",
+        "",
+    );
     store.register(&c, None).await.unwrap();
     let mut tasks = Vec::new();
     for i in 0..8 {
         let store = store.clone();
-        tasks.push(tokio::spawn(async move { store.claim("race", &Owner::current(), &format!("t/w{i}")).await.unwrap() }));
+        tasks.push(tokio::spawn(async move {
+            store
+                .claim("race", &Owner::current(), &format!("t/w{i}"))
+                .await
+                .unwrap()
+        }));
     }
     let mut ids = Vec::new();
     for t in tasks {
@@ -68,16 +106,39 @@ async fn a_requeued_job_cannot_be_completed_by_its_old_owner() {
     store.register(&c, None).await.unwrap();
     let me = Owner::current();
     // A dead process on this host (no such pid) held the job.
-    let ghost = Owner { host: me.host.clone(), pid: u32::MAX - 7, start: 12345 };
-    let job = store.claim("stale", &ghost, "ghost/w0").await.unwrap().unwrap();
+    let ghost = Owner {
+        host: me.host.clone(),
+        pid: u32::MAX - 7,
+        start: 12345,
+    };
+    let job = store
+        .claim("stale", &ghost, "ghost/w0")
+        .await
+        .unwrap()
+        .unwrap();
     let leases = store.leases().await.unwrap();
     assert_eq!(leases.len(), 1);
-    assert!(me.is_stale(&leases[0], oddflow_orchestrator_now(), Duration::from_secs(3600)));
+    assert!(me.is_stale(
+        &leases[0],
+        oddflow_orchestrator_now(),
+        Duration::from_secs(3600)
+    ));
     assert!(store.requeue(&leases[0]).await.unwrap());
-    assert!(!store.requeue(&leases[0]).await.unwrap(), "requeue must be conditional");
-    assert!(!store.complete(&job, &ghost, &fake_result(&job.scene)).await.unwrap());
+    assert!(
+        !store.requeue(&leases[0]).await.unwrap(),
+        "requeue must be conditional"
+    );
+    assert!(
+        !store
+            .complete(&job, &ghost, &fake_result(&job.scene))
+            .await
+            .unwrap()
+    );
     assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM results").await, 0);
-    let outcome: String = sqlx::query_scalar("SELECT outcome FROM attempts").fetch_one(store.pool()).await.unwrap();
+    let outcome: String = sqlx::query_scalar("SELECT outcome FROM attempts")
+        .fetch_one(store.pool())
+        .await
+        .unwrap();
     assert_eq!(outcome, "abandoned");
     // The live owner finishes it: attempt 2, one completion.
     assert_eq!(finish_all(&store, "stale", fake_result).await[0].attempt, 2);
@@ -85,7 +146,10 @@ async fn a_requeued_job_cannot_be_completed_by_its_old_owner() {
 }
 
 fn oddflow_orchestrator_now() -> f64 {
-    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64()
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64()
 }
 
 #[tokio::test]
@@ -100,8 +164,19 @@ async fn a_database_from_a_newer_schema_is_refused() {
     .await
     .unwrap();
     store.close().await;
-    let err = SqliteStore::open(&db, &StoreOptions::default()).await.unwrap_err();
-    assert!(matches!(err, OrchestratorError::SchemaTooNew { applied: 29990101000000, .. }), "{err}");
+    let err = SqliteStore::open(&db, &StoreOptions::default())
+        .await
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            OrchestratorError::SchemaTooNew {
+                applied: 29990101000000,
+                ..
+            }
+        ),
+        "{err}"
+    );
     assert!(err.to_string().contains("newer"), "{err}");
 }
 
@@ -112,12 +187,21 @@ async fn a_locked_database_gives_a_clear_error() {
     let c = campaign("lock", r#""smooth""#, r#""shear""#, "1", "1", "");
     // Another connection (standing in for another process) holds the write lock.
     let mut holder = store.pool().acquire().await.unwrap();
-    sqlx::query("BEGIN EXCLUSIVE").execute(&mut *holder).await.unwrap();
-    let opts = StoreOptions { busy_timeout: Duration::from_millis(200), create: false };
+    sqlx::query("BEGIN EXCLUSIVE")
+        .execute(&mut *holder)
+        .await
+        .unwrap();
+    let opts = StoreOptions {
+        busy_timeout: Duration::from_millis(200),
+        create: false,
+    };
     let other = SqliteStore::open(&db, &opts).await.unwrap();
     let err = other.register(&c, None).await.unwrap_err();
     assert!(matches!(err, OrchestratorError::Locked { .. }), "{err}");
-    assert!(err.to_string().contains("locked by another process"), "{err}");
+    assert!(
+        err.to_string().contains("locked by another process"),
+        "{err}"
+    );
     sqlx::query("ROLLBACK").execute(&mut *holder).await.unwrap();
     drop(holder);
     other.register(&c, None).await.unwrap();
@@ -126,7 +210,10 @@ async fn a_locked_database_gives_a_clear_error() {
 #[tokio::test]
 async fn read_only_commands_do_not_create_a_database() {
     let db = temp_db("store-missing");
-    let opts = StoreOptions { create: false, ..StoreOptions::default() };
+    let opts = StoreOptions {
+        create: false,
+        ..StoreOptions::default()
+    };
     let err = SqliteStore::open(&db, &opts).await.unwrap_err();
     assert!(matches!(err, OrchestratorError::NoDatabase { .. }), "{err}");
     assert!(!db.exists());

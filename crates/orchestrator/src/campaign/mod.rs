@@ -86,7 +86,10 @@ impl Campaign {
 
     /// Parses and checks campaign TOML; `file` names it in error messages.
     pub fn from_toml(text: &str, file: &Path) -> Result<Campaign, CampaignError> {
-        let err = |message: String| CampaignError { file: file.to_owned(), message };
+        let err = |message: String| CampaignError {
+            file: file.to_owned(),
+            message,
+        };
         let raw: CampaignFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
         Campaign::from_file(raw).map_err(err)
     }
@@ -161,7 +164,14 @@ impl Campaign {
 
     /// The scene of one grid point, stiffness resolved to explicit values so the job hash
     /// records the springs actually used.
-    fn scene(&self, model: Model, flow: Flow, phi: f64, rate: i32, seed: u64) -> Result<Scene, String> {
+    fn scene(
+        &self,
+        model: Model,
+        flow: Flow,
+        phi: f64,
+        rate: i32,
+        seed: u64,
+    ) -> Result<Scene, String> {
         let mut scene = Scene::new(model, flow, phi, rate, seed, self.particles, self.strain);
         scene.average_from = self.average_from;
         scene.numerics = self.numerics.clone();
@@ -181,17 +191,23 @@ impl Campaign {
 fn check_name(name: &str) -> Result<String, String> {
     let ok = !name.is_empty()
         && name.len() <= 64
-        && name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
     if ok {
         Ok(name.to_owned())
     } else {
-        Err(format!("name = {name:?}: allowed: 1 to 64 characters from A-Z a-z 0-9 _ - ."))
+        Err(format!(
+            "name = {name:?}: allowed: 1 to 64 characters from A-Z a-z 0-9 _ - ."
+        ))
     }
 }
 
 fn non_empty<T>(field: &str, values: &[T], allowed: &str) -> Result<(), String> {
     if values.is_empty() {
-        return Err(format!("{field} = []: allowed: a non-empty list of {allowed}"));
+        return Err(format!(
+            "{field} = []: allowed: a non-empty list of {allowed}"
+        ));
     }
     Ok(())
 }
@@ -199,7 +215,9 @@ fn non_empty<T>(field: &str, values: &[T], allowed: &str) -> Result<(), String> 
 fn distinct<T: PartialEq + std::fmt::Debug>(field: &str, values: &[T]) -> Result<(), String> {
     for (i, v) in values.iter().enumerate() {
         if values[..i].contains(v) {
-            return Err(format!("{field} = {values:?}: values must be distinct ({v:?} appears twice)"));
+            return Err(format!(
+                "{field} = {values:?}: values must be distinct ({v:?} appears twice)"
+            ));
         }
     }
     Ok(())
@@ -221,7 +239,11 @@ fn parse_list<T: std::str::FromStr<Err = String> + PartialEq + std::fmt::Debug>(
 }
 
 fn check_models(values: &[String]) -> Result<Vec<Model>, String> {
-    parse_list("grid.models", values, "smooth, gear, ratchet-cw, ratchet-ccw")
+    parse_list(
+        "grid.models",
+        values,
+        "smooth, gear, ratchet-cw, ratchet-ccw",
+    )
 }
 
 fn check_flows(values: &[String]) -> Result<Vec<Flow>, String> {
@@ -233,7 +255,9 @@ fn check_phi(values: &[f64]) -> Result<Vec<f64>, String> {
     for (i, &phi) in values.iter().enumerate() {
         let mut probe = Scene::new(Model::Smooth, Flow::Shear, phi, 1, 0, 100, 10.0);
         probe.average_from = 0.0;
-        probe.validate().map_err(|e| format!("grid.phi[{i}]: {e}"))?;
+        probe
+            .validate()
+            .map_err(|e| format!("grid.phi[{i}]: {e}"))?;
     }
     distinct("grid.phi", values)?;
     Ok(values.to_vec())
@@ -246,7 +270,9 @@ fn check_rates(values: &[i64]) -> Result<Vec<i32>, String> {
         .enumerate()
         .map(|(i, &r)| match r {
             1 | -1 => Ok(r as i32),
-            _ => Err(format!("grid.rates[{i}] = {r}: allowed values are 1 and -1")),
+            _ => Err(format!(
+                "grid.rates[{i}] = {r}: allowed values are 1 and -1"
+            )),
         })
         .collect::<Result<Vec<i32>, String>>()?;
     distinct("grid.rates", &rates)?;
@@ -259,7 +285,8 @@ fn check_seeds(values: &[i64]) -> Result<Vec<u64>, String> {
         .iter()
         .enumerate()
         .map(|(i, &s)| {
-            u64::try_from(s).map_err(|_| format!("grid.seeds[{i}] = {s}: allowed range is [0, {}]", i64::MAX))
+            u64::try_from(s)
+                .map_err(|_| format!("grid.seeds[{i}] = {s}: allowed range is [0, {}]", i64::MAX))
         })
         .collect::<Result<Vec<u64>, String>>()?;
     distinct("grid.seeds", &seeds)?;
@@ -270,7 +297,9 @@ fn check_symmetry(value: Option<&str>) -> Result<Symmetry, String> {
     match value {
         None | Some("simulate") => Ok(Symmetry::Simulate),
         Some("derive") => Ok(Symmetry::Derive),
-        Some(other) => Err(format!("symmetry = {other:?}: allowed: \"simulate\", \"derive\"")),
+        Some(other) => Err(format!(
+            "symmetry = {other:?}: allowed: \"simulate\", \"derive\""
+        )),
     }
 }
 
@@ -279,7 +308,9 @@ fn check_checkpoint_every(value: Option<f64>) -> Result<f64, String> {
     if v.is_finite() && v > 0.0 && v <= 1e5 {
         Ok(v)
     } else {
-        Err(format!("checkpoint_every = {v}: allowed range is (0, 100000] (strain)"))
+        Err(format!(
+            "checkpoint_every = {v}: allowed range is (0, 100000] (strain)"
+        ))
     }
 }
 

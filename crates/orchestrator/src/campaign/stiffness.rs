@@ -37,7 +37,10 @@ pub(super) fn check(
     numerics: &Numerics,
 ) -> Result<Vec<Stiffness>, String> {
     if !entries.is_empty() && (numerics.kn.is_some() || numerics.kt.is_some()) {
-        return Err("numerics.kn/kt and [[stiffness]] both set the spring constants: use one of them".into());
+        return Err(
+            "numerics.kn/kt and [[stiffness]] both set the spring constants: use one of them"
+                .into(),
+        );
     }
     let mut out: Vec<Stiffness> = Vec::new();
     for (i, e) in entries.iter().enumerate() {
@@ -55,20 +58,33 @@ pub(super) fn check(
     Ok(out)
 }
 
-fn check_entry(i: usize, e: &StiffnessFile, grid_phi: &[f64], grid_models: &[Model]) -> Result<Stiffness, String> {
+fn check_entry(
+    i: usize,
+    e: &StiffnessFile,
+    grid_phi: &[f64],
+    grid_models: &[Model],
+) -> Result<Stiffness, String> {
     if !grid_phi.contains(&e.phi) {
-        return Err(format!("stiffness[{i}].phi = {}: not one of grid.phi = {grid_phi:?}", e.phi));
+        return Err(format!(
+            "stiffness[{i}].phi = {}: not one of grid.phi = {grid_phi:?}",
+            e.phi
+        ));
     }
     let models = match &e.models {
         None => grid_models.to_vec(),
         Some(names) => names
             .iter()
             .enumerate()
-            .map(|(k, n)| n.parse::<Model>().map_err(|err| format!("stiffness[{i}].models[{k}]: {err}")))
+            .map(|(k, n)| {
+                n.parse::<Model>()
+                    .map_err(|err| format!("stiffness[{i}].models[{k}]: {err}"))
+            })
             .collect::<Result<Vec<_>, _>>()?,
     };
     if models.is_empty() {
-        return Err(format!("stiffness[{i}].models = []: allowed: a non-empty list of models, or no key for all"));
+        return Err(format!(
+            "stiffness[{i}].models = []: allowed: a non-empty list of models, or no key for all"
+        ));
     }
     positive(&format!("stiffness[{i}].kn"), e.kn)?;
     let frictional = models.iter().any(|m| m.frictional());
@@ -84,7 +100,12 @@ fn check_entry(i: usize, e: &StiffnessFile, grid_phi: &[f64], grid_models: &[Mod
             if let Some(kt) = kt {
                 positive(&format!("stiffness[{i}].kt"), kt)?;
             }
-            Ok(Stiffness { phi: e.phi, models, kn: e.kn, kt })
+            Ok(Stiffness {
+                phi: e.phi,
+                models,
+                kn: e.kn,
+                kt,
+            })
         }
     }
 }
@@ -98,5 +119,10 @@ fn positive(field: &str, v: f64) -> Result<(), String> {
 }
 
 fn names(models: &[Model]) -> String {
-    models.iter().filter(|m| m.frictional()).map(|m| m.name()).collect::<Vec<_>>().join(", ")
+    models
+        .iter()
+        .filter(|m| m.frictional())
+        .map(|m| m.name())
+        .collect::<Vec<_>>()
+        .join(", ")
 }

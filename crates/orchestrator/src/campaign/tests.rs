@@ -43,7 +43,10 @@ fn expands_the_full_grid_in_order() {
     let c = parse(GOOD).unwrap();
     assert_eq!(c.jobs().len(), 4 * 2 * 2 * 2 * 2);
     let first = &c.jobs()[0].scene;
-    assert_eq!((first.flow, first.model, first.phi, first.rate, first.seed), (Flow::Shear, Model::Smooth, 0.4, 1, 1));
+    assert_eq!(
+        (first.flow, first.model, first.phi, first.rate, first.seed),
+        (Flow::Shear, Model::Smooth, 0.4, 1, 1)
+    );
     assert_eq!(c.jobs()[1].scene.seed, 2);
     assert!(c.jobs().iter().all(|j| j.plan == Plan::Run));
     let ids: std::collections::HashSet<_> = c.jobs().iter().map(|j| &j.id).collect();
@@ -56,13 +59,28 @@ fn stiffness_is_resolved_explicitly() {
     for j in c.jobs() {
         let (kn, kt) = oddflow_runner::default_stiffness(j.scene.model, j.scene.phi);
         assert_eq!(j.scene.numerics.kn, Some(kn));
-        assert_eq!(j.scene.numerics.kt, j.scene.model.frictional().then_some(kt));
+        assert_eq!(
+            j.scene.numerics.kt,
+            j.scene.model.frictional().then_some(kt)
+        );
     }
-    let text = format!("{GOOD}\n[[stiffness]]\nphi = 0.7\nmodels = [\"gear\"]\nkn = 5e4\nkt = 2e4\n");
+    let text =
+        format!("{GOOD}\n[[stiffness]]\nphi = 0.7\nmodels = [\"gear\"]\nkn = 5e4\nkt = 2e4\n");
     let c = parse(&text).unwrap();
-    let gear = c.jobs().iter().find(|j| j.scene.model == Model::Gear && j.scene.phi == 0.7).unwrap();
-    assert_eq!((gear.scene.numerics.kn, gear.scene.numerics.kt), (Some(5e4), Some(2e4)));
-    let smooth = c.jobs().iter().find(|j| j.scene.model == Model::Smooth && j.scene.phi == 0.7).unwrap();
+    let gear = c
+        .jobs()
+        .iter()
+        .find(|j| j.scene.model == Model::Gear && j.scene.phi == 0.7)
+        .unwrap();
+    assert_eq!(
+        (gear.scene.numerics.kn, gear.scene.numerics.kt),
+        (Some(5e4), Some(2e4))
+    );
+    let smooth = c
+        .jobs()
+        .iter()
+        .find(|j| j.scene.model == Model::Smooth && j.scene.phi == 0.7)
+        .unwrap();
     assert_eq!(smooth.scene.numerics.kn, Some(1e4));
 }
 
@@ -95,15 +113,30 @@ fn bad_phi_uses_the_scene_message() {
 
 #[test]
 fn bad_rate_and_seed_and_duplicates() {
-    assert_mentions(&error_of(&GOOD.replace("rates = [1, -1]", "rates = [1, 2]")), &["grid.rates[1] = 2", "1 and -1"]);
-    assert_mentions(&error_of(&GOOD.replace("seeds = [1, 2]", "seeds = [1, -2]")), &["grid.seeds[1] = -2", "allowed range"]);
-    assert_mentions(&error_of(&GOOD.replace("seeds = [1, 2]", "seeds = [1, 1]")), &["grid.seeds", "distinct"]);
-    assert_mentions(&error_of(&GOOD.replace("seeds = [1, 2]", "seeds = []")), &["grid.seeds = []", "non-empty"]);
+    assert_mentions(
+        &error_of(&GOOD.replace("rates = [1, -1]", "rates = [1, 2]")),
+        &["grid.rates[1] = 2", "1 and -1"],
+    );
+    assert_mentions(
+        &error_of(&GOOD.replace("seeds = [1, 2]", "seeds = [1, -2]")),
+        &["grid.seeds[1] = -2", "allowed range"],
+    );
+    assert_mentions(
+        &error_of(&GOOD.replace("seeds = [1, 2]", "seeds = [1, 1]")),
+        &["grid.seeds", "distinct"],
+    );
+    assert_mentions(
+        &error_of(&GOOD.replace("seeds = [1, 2]", "seeds = []")),
+        &["grid.seeds = []", "non-empty"],
+    );
 }
 
 #[test]
 fn bad_scene_fields_use_the_scene_messages() {
-    assert_mentions(&error_of(&GOOD.replace("particles = 60", "particles = 2")), &["particles = 2", "allowed range"]);
+    assert_mentions(
+        &error_of(&GOOD.replace("particles = 60", "particles = 2")),
+        &["particles = 2", "allowed range"],
+    );
     let err = error_of(&format!("{GOOD}\n[numerics]\ndelta = -1.0\n"));
     assert_mentions(&err, &["numerics.delta = -1", "allowed range"]);
     let err = error_of(&GOOD.replace("average_from = 1.0", "average_from = 2.5"));
@@ -112,21 +145,47 @@ fn bad_scene_fields_use_the_scene_messages() {
 
 #[test]
 fn bad_symmetry_checkpoint_and_name() {
-    assert_mentions(&error_of(&format!("symmetry = \"mirror\"\n{GOOD}")), &["symmetry = \"mirror\"", "simulate", "derive"]);
-    assert_mentions(&error_of(&format!("checkpoint_every = 0.0\n{GOOD}")), &["checkpoint_every = 0", "allowed range"]);
-    assert_mentions(&error_of(&GOOD.replace("name = \"t\"", "name = \"a b\"")), &["name = \"a b\"", "allowed"]);
+    assert_mentions(
+        &error_of(&format!("symmetry = \"mirror\"\n{GOOD}")),
+        &["symmetry = \"mirror\"", "simulate", "derive"],
+    );
+    assert_mentions(
+        &error_of(&format!("checkpoint_every = 0.0\n{GOOD}")),
+        &["checkpoint_every = 0", "allowed range"],
+    );
+    assert_mentions(
+        &error_of(&GOOD.replace("name = \"t\"", "name = \"a b\"")),
+        &["name = \"a b\"", "allowed"],
+    );
 }
 
 #[test]
 fn bad_stiffness_tables() {
     let entry = |body: &str| format!("{GOOD}\n[[stiffness]]\n{body}\n");
-    assert_mentions(&error_of(&entry("phi = 0.5\nkn = 1e4\nkt = 1e3")), &["stiffness[0].phi = 0.5", "grid.phi"]);
-    assert_mentions(&error_of(&entry("phi = 0.4\nkn = 1e4")), &["stiffness[0].kt", "missing", "gear"]);
-    assert_mentions(&error_of(&entry("phi = 0.4\nmodels = [\"smooth\"]\nkn = 1e4\nkt = 1.0")), &["stiffness[0].kt", "smooth"]);
-    assert_mentions(&error_of(&entry("phi = 0.4\nkn = -1.0\nkt = 1.0")), &["stiffness[0].kn = -1", "allowed range"]);
-    let twice = format!("{GOOD}\n[[stiffness]]\nphi = 0.4\nkn = 1e4\nkt = 1e3\n[[stiffness]]\nphi = 0.4\nmodels = [\"gear\"]\nkn = 2e4\nkt = 1e3\n");
+    assert_mentions(
+        &error_of(&entry("phi = 0.5\nkn = 1e4\nkt = 1e3")),
+        &["stiffness[0].phi = 0.5", "grid.phi"],
+    );
+    assert_mentions(
+        &error_of(&entry("phi = 0.4\nkn = 1e4")),
+        &["stiffness[0].kt", "missing", "gear"],
+    );
+    assert_mentions(
+        &error_of(&entry(
+            "phi = 0.4\nmodels = [\"smooth\"]\nkn = 1e4\nkt = 1.0",
+        )),
+        &["stiffness[0].kt", "smooth"],
+    );
+    assert_mentions(
+        &error_of(&entry("phi = 0.4\nkn = -1.0\nkt = 1.0")),
+        &["stiffness[0].kn = -1", "allowed range"],
+    );
+    let twice = format!(
+        "{GOOD}\n[[stiffness]]\nphi = 0.4\nkn = 1e4\nkt = 1e3\n[[stiffness]]\nphi = 0.4\nmodels = [\"gear\"]\nkn = 2e4\nkt = 1e3\n"
+    );
     assert_mentions(&error_of(&twice), &["stiffness[1]", "gear", "stiffness[0]"]);
-    let both = format!("{GOOD}\n[numerics]\nkn = 1e4\n[[stiffness]]\nphi = 0.4\nkn = 1e4\nkt = 1e3\n");
+    let both =
+        format!("{GOOD}\n[numerics]\nkn = 1e4\n[[stiffness]]\nphi = 0.4\nkn = 1e4\nkt = 1e3\n");
     assert_mentions(&error_of(&both), &["numerics.kn", "[[stiffness]]"]);
 }
 

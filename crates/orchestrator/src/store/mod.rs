@@ -119,7 +119,11 @@ pub trait Store: Send + Sync + 'static {
     fn note_resumed(&self, job: &ClaimedJob) -> impl Future<Output = StoreResult<()>> + Send;
 
     /// Refreshes the lease of every job `owner` runs and records their strain.
-    fn heartbeat(&self, owner: &Owner, progress: &[(String, f64)]) -> impl Future<Output = StoreResult<()>> + Send;
+    fn heartbeat(
+        &self,
+        owner: &Owner,
+        progress: &[(String, f64)],
+    ) -> impl Future<Output = StoreResult<()>> + Send;
 
     /// Stores the result and marks the job `done`, in one transaction. Returns `false`
     /// (and changes nothing) when the job is no longer held by `owner`.
@@ -131,7 +135,12 @@ pub trait Store: Send + Sync + 'static {
     ) -> impl Future<Output = StoreResult<bool>> + Send;
 
     /// Puts an interrupted job back to `pending` (its checkpoint is kept).
-    fn release(&self, job: &ClaimedJob, owner: &Owner, strain: f64) -> impl Future<Output = StoreResult<()>> + Send;
+    fn release(
+        &self,
+        job: &ClaimedJob,
+        owner: &Owner,
+        strain: f64,
+    ) -> impl Future<Output = StoreResult<()>> + Send;
 
     /// Records a failed attempt: the job becomes `failed` or, for [`Failure::Retry`],
     /// `pending` again.
@@ -144,8 +153,12 @@ pub trait Store: Send + Sync + 'static {
     ) -> impl Future<Output = StoreResult<()>> + Send;
 
     /// Counts and failures per campaign (all campaigns when `campaign` is `None`).
-    fn status(&self, campaign: Option<&str>) -> impl Future<Output = StoreResult<Vec<CampaignStatus>>> + Send;
+    fn status(
+        &self,
+        campaign: Option<&str>,
+    ) -> impl Future<Output = StoreResult<Vec<CampaignStatus>>> + Send;
 
     /// Rows of one of the aggregate views, sorted, filtered.
-    fn table(&self, view: View, filter: &Filter) -> impl Future<Output = StoreResult<Table>> + Send;
+    fn table(&self, view: View, filter: &Filter)
+    -> impl Future<Output = StoreResult<Table>> + Send;
 }

@@ -34,7 +34,13 @@ pub enum View {
 
 impl View {
     /// All views, in the order `--view` lists them.
-    pub const ALL: [View; 5] = [View::Aggregates, View::RateParity, View::ChiralityParity, View::Mirror, View::Runs];
+    pub const ALL: [View; 5] = [
+        View::Aggregates,
+        View::RateParity,
+        View::ChiralityParity,
+        View::Mirror,
+        View::Runs,
+    ];
 
     /// Name on the command line.
     pub fn name(self) -> &'static str {
@@ -51,10 +57,13 @@ impl View {
 impl std::str::FromStr for View {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        View::ALL.into_iter().find(|v| v.name() == s).ok_or_else(|| {
-            let names: Vec<_> = View::ALL.iter().map(|v| v.name()).collect();
-            format!("view = {s:?}: allowed: {}", names.join(", "))
-        })
+        View::ALL
+            .into_iter()
+            .find(|v| v.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = View::ALL.iter().map(|v| v.name()).collect();
+                format!("view = {s:?}: allowed: {}", names.join(", "))
+            })
     }
 }
 
@@ -73,9 +82,10 @@ impl Filter {
     /// Checks the quantity name.
     pub fn check(&self) -> Result<(), String> {
         match &self.quantity {
-            Some(q) if !QUANTITIES.contains(&q.as_str()) => {
-                Err(format!("quantity = {q:?}: allowed: {}", QUANTITIES.join(", ")))
-            }
+            Some(q) if !QUANTITIES.contains(&q.as_str()) => Err(format!(
+                "quantity = {q:?}: allowed: {}",
+                QUANTITIES.join(", ")
+            )),
             _ => Ok(()),
         }
     }

@@ -12,7 +12,7 @@ use super::SqliteStore;
 use crate::campaign::Campaign;
 use crate::hash::{fnv1a64, hex};
 use crate::job::{JobSpec, Plan};
-use crate::owner::{now, Lease, Owner};
+use crate::owner::{Lease, Owner, now};
 use crate::store::{ClaimedJob, Failure, Registration, StoreResult};
 
 /// Revision of a job set: hash of its sorted ids.
@@ -22,7 +22,11 @@ fn revision_of(jobs: &[JobSpec]) -> String {
     hex(fnv1a64(ids.join("\n").as_bytes()))
 }
 
-pub(super) async fn register(store: &SqliteStore, campaign: &Campaign, source: Option<&Path>) -> StoreResult<Registration> {
+pub(super) async fn register(
+    store: &SqliteStore,
+    campaign: &Campaign,
+    source: Option<&Path>,
+) -> StoreResult<Registration> {
     let revision = revision_of(campaign.jobs());
     let definition = campaign.definition_json()?;
     let t = now();
@@ -40,13 +44,15 @@ pub(super) async fn register(store: &SqliteStore, campaign: &Campaign, source: O
     for job in campaign.jobs() {
         inserted += insert_job(&mut tx, job, t).await.map_err(e())?;
         reconcile_plan(&mut tx, job).await.map_err(e())?;
-        sqlx::query("INSERT OR IGNORE INTO campaign_jobs (campaign, revision, job_id) VALUES (?, ?, ?)")
-            .bind(&campaign.name)
-            .bind(&revision)
-            .bind(&job.id)
-            .execute(&mut *tx)
-            .await
-            .map_err(e())?;
+        sqlx::query(
+            "INSERT OR IGNORE INTO campaign_jobs (campaign, revision, job_id) VALUES (?, ?, ?)",
+        )
+        .bind(&campaign.name)
+        .bind(&revision)
+        .bind(&job.id)
+        .execute(&mut *tx)
+        .await
+        .map_err(e())?;
     }
     sqlx::query(
         "INSERT INTO campaigns (name, revision, symmetry, source_file, updated_at) VALUES (?, ?, ?, ?, ?)
@@ -63,14 +69,27 @@ pub(super) async fn register(store: &SqliteStore, campaign: &Campaign, source: O
     .await
     .map_err(e())?;
     tx.commit().await.map_err(e())?;
-    Ok(Registration { revision, jobs: campaign.jobs().len(), inserted })
+    Ok(Registration {
+        revision,
+        jobs: campaign.jobs().len(),
+        inserted,
+    })
 }
 
-async fn insert_job(tx: &mut Transaction<'_, Sqlite>, job: &JobSpec, t: f64) -> Result<u64, sqlx::Error> {
+async fn insert_job(
+    tx: &mut Transaction<'_, Sqlite>,
+    job: &JobSpec,
+    t: f64,
+) -> Result<u64, sqlx::Error> {
     let s = &job.scene;
     let (state, source, transform, parity) = match &job.plan {
         Plan::Run => ("pending", None, None, 1),
-        Plan::Derive { source, transform } => ("derived", Some(source.as_str()), Some(transform.name()), transform.odd_parity()),
+        Plan::Derive { source, transform } => (
+            "derived",
+            Some(source.as_str()),
+            Some(transform.name()),
+            transform.odd_parity(),
+        ),
     };
     let r = sqlx::query(
         "INSERT OR IGNORE INTO jobs (id, campaign, model, flow, phi, sign, seed, params_hash, scene, state,
@@ -99,7 +118,10 @@ async fn insert_job(tx: &mut Transaction<'_, Sqlite>, job: &JobSpec, t: f64) -> 
 /// Brings an existing job in line with its plan: a derived job that must now run becomes
 /// pending; a pending or failed job that can now be derived becomes derived. Running and
 /// finished jobs are left alone (a real result beats a derived one).
-async fn reconcile_plan(tx: &mut Transaction<'_, Sqlite>, job: &JobSpec) -> Result<(), sqlx::Error> {
+async fn reconcile_plan(
+    tx: &mut Transaction<'_, Sqlite>,
+    job: &JobSpec,
+) -> Result<(), sqlx::Error> {
     match &job.plan {
         Plan::Run => {
             sqlx::query(
@@ -140,7 +162,9 @@ pub(super) async fn leases(store: &SqliteStore) -> StoreResult<Vec<Lease>> {
             Ok(Lease {
                 job_id: r.try_get("id")?,
                 owner: Owner {
-                    host: r.try_get::<Option<String>, _>("owner_host")?.unwrap_or_default(),
+                    host: r
+                        .try_get::<Option<String>, _>("owner_host")?
+                        .unwrap_or_default(),
                     pid: r.try_get::<Option<i64>, _>("owner_pid")?.unwrap_or(0) as u32,
                     start: r.try_get::<Option<i64>, _>("owner_start")?.unwrap_or(0) as u64,
                 },
@@ -196,7 +220,12 @@ pub(super) async fn reset_failed(store: &SqliteStore, campaign: &str) -> StoreRe
     Ok(r.rows_affected())
 }
 
-pub(super) async fn claim(store: &SqliteStore, campaign: &str, owner: &Owner, worker: &str) -> StoreResult<Option<ClaimedJob>> {
+pub(super) async fn claim(
+    store: &SqliteStore,
+    campaign: &str,
+    owner: &Owner,
+    worker: &str,
+) -> StoreResult<Option<ClaimedJob>> {
     // A lost race (another process claimed the candidate first) just tries the next one.
     loop {
         let Some((id, scene_json)) = next_pending(store, campaign).await? else {
@@ -205,12 +234,20 @@ pub(super) async fn claim(store: &SqliteStore, campaign: &str, owner: &Owner, wo
         let scene: Scene = serde_json::from_str(&scene_json)
             .map_err(|e| store.corrupt(format!("job {id}: scene does not parse: {e}")))?;
         if let Some(attempt) = try_claim(store, &id, owner, worker).await? {
-            return Ok(Some(ClaimedJob { id, scene, attempt, worker: worker.to_owned() }));
+            return Ok(Some(ClaimedJob {
+                id,
+                scene,
+                attempt,
+                worker: worker.to_owned(),
+            }));
         }
     }
 }
 
-async fn next_pending(store: &SqliteStore, campaign: &str) -> StoreResult<Option<(String, String)>> {
+async fn next_pending(
+    store: &SqliteStore,
+    campaign: &str,
+) -> StoreResult<Option<(String, String)>> {
     let row = sqlx::query(
         "SELECT j.id, j.scene FROM jobs j
          WHERE j.campaign = ?1 AND j.state = 'pending'
@@ -228,7 +265,12 @@ async fn next_pending(store: &SqliteStore, campaign: &str) -> StoreResult<Option
 }
 
 /// The conditional UPDATE of a claim; `None` when another worker was first.
-async fn try_claim(store: &SqliteStore, id: &str, owner: &Owner, worker: &str) -> StoreResult<Option<i64>> {
+async fn try_claim(
+    store: &SqliteStore,
+    id: &str,
+    owner: &Owner,
+    worker: &str,
+) -> StoreResult<Option<i64>> {
     let e = || store.err("claiming a job");
     let t = now();
     let mut tx = store.pool.begin().await.map_err(e())?;
@@ -284,7 +326,11 @@ pub(super) async fn note_resumed(store: &SqliteStore, job: &ClaimedJob) -> Store
     Ok(())
 }
 
-pub(super) async fn heartbeat(store: &SqliteStore, owner: &Owner, progress: &[(String, f64)]) -> StoreResult<()> {
+pub(super) async fn heartbeat(
+    store: &SqliteStore,
+    owner: &Owner,
+    progress: &[(String, f64)],
+) -> StoreResult<()> {
     let e = || store.err("refreshing leases");
     let t = now();
     let mut tx = store.pool.begin().await.map_err(e())?;
@@ -328,7 +374,12 @@ async fn end_attempt(
     Ok(())
 }
 
-pub(super) async fn complete(store: &SqliteStore, job: &ClaimedJob, owner: &Owner, result: &RunResult) -> StoreResult<bool> {
+pub(super) async fn complete(
+    store: &SqliteStore,
+    job: &ClaimedJob,
+    owner: &Owner,
+    result: &RunResult,
+) -> StoreResult<bool> {
     let e = || store.err("storing a result");
     let json = serde_json::to_string(result)?;
     let t = now();
@@ -352,7 +403,9 @@ pub(super) async fn complete(store: &SqliteStore, job: &ClaimedJob, owner: &Owne
         tx.rollback().await.map_err(e())?;
         return Ok(false);
     }
-    insert_result(&mut tx, &job.id, result, &json, t).await.map_err(e())?;
+    insert_result(&mut tx, &job.id, result, &json, t)
+        .await
+        .map_err(e())?;
     end_attempt(&mut tx, job, "done", None).await.map_err(e())?;
     tx.commit().await.map_err(e())?;
     Ok(true)
@@ -403,19 +456,55 @@ async fn insert_result(
     Ok(())
 }
 
-pub(super) async fn release(store: &SqliteStore, job: &ClaimedJob, owner: &Owner, strain: f64) -> StoreResult<()> {
+pub(super) async fn release(
+    store: &SqliteStore,
+    job: &ClaimedJob,
+    owner: &Owner,
+    strain: f64,
+) -> StoreResult<()> {
     let detail = format!("stopped at strain {strain:.4}");
-    transition(store, job, owner, "state = 'pending', heartbeat_at = NULL, progress = ?", Some(strain), None, "interrupted", &detail)
-        .await
+    transition(
+        store,
+        job,
+        owner,
+        "state = 'pending', heartbeat_at = NULL, progress = ?",
+        Some(strain),
+        None,
+        "interrupted",
+        &detail,
+    )
+    .await
 }
 
-pub(super) async fn fail(store: &SqliteStore, job: &ClaimedJob, owner: &Owner, error: &str, failure: Failure) -> StoreResult<()> {
+pub(super) async fn fail(
+    store: &SqliteStore,
+    job: &ClaimedJob,
+    owner: &Owner,
+    error: &str,
+    failure: Failure,
+) -> StoreResult<()> {
     let (set, outcome) = match failure {
-        Failure::Permanent => ("state = 'failed', finished_at = ?, heartbeat_at = NULL", "failed"),
-        Failure::Retry => ("state = 'pending', finished_at = ?, heartbeat_at = NULL", "retry"),
+        Failure::Permanent => (
+            "state = 'failed', finished_at = ?, heartbeat_at = NULL",
+            "failed",
+        ),
+        Failure::Retry => (
+            "state = 'pending', finished_at = ?, heartbeat_at = NULL",
+            "retry",
+        ),
     };
     let sql_set = format!("{set}, error = ?");
-    transition(store, job, owner, &sql_set, Some(now()), Some(error), outcome, error).await
+    transition(
+        store,
+        job,
+        owner,
+        &sql_set,
+        Some(now()),
+        Some(error),
+        outcome,
+        error,
+    )
+    .await
 }
 
 /// One owned state change: `UPDATE jobs SET <set> WHERE <owned>` plus the attempt's end.
@@ -451,7 +540,9 @@ async fn transition(
         .await
         .map_err(e())?;
     if r.rows_affected() == 1 {
-        end_attempt(&mut tx, job, outcome, Some(detail)).await.map_err(e())?;
+        end_attempt(&mut tx, job, outcome, Some(detail))
+            .await
+            .map_err(e())?;
     } else {
         tracing::warn!(job = %job.id, "job was re-queued by another process before its {outcome} was recorded");
     }

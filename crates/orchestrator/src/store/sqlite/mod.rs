@@ -8,10 +8,14 @@ mod views;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous};
 use sqlx::Row;
+use sqlx::sqlite::{
+    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
+};
 
-use super::{CampaignStatus, ClaimedJob, Failure, Filter, Registration, Store, StoreResult, Table, View};
+use super::{
+    CampaignStatus, ClaimedJob, Failure, Filter, Registration, Store, StoreResult, Table, View,
+};
 use crate::campaign::Campaign;
 use crate::error::OrchestratorError;
 use crate::owner::{Lease, Owner};
@@ -28,7 +32,10 @@ pub struct StoreOptions {
 
 impl Default for StoreOptions {
     fn default() -> Self {
-        StoreOptions { busy_timeout: Duration::from_secs(30), create: true }
+        StoreOptions {
+            busy_timeout: Duration::from_secs(30),
+            create: true,
+        }
     }
 }
 
@@ -46,7 +53,9 @@ impl SqliteStore {
     /// Opens (or creates) the database and brings its schema up to date.
     pub async fn open(path: &Path, opts: &StoreOptions) -> StoreResult<SqliteStore> {
         if !opts.create && !path.exists() {
-            return Err(OrchestratorError::NoDatabase { path: path.to_owned() });
+            return Err(OrchestratorError::NoDatabase {
+                path: path.to_owned(),
+            });
         }
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(OrchestratorError::io(dir))?;
@@ -64,7 +73,11 @@ impl SqliteStore {
             .connect_with(connect)
             .await
             .map_err(|e| map_sqlx(path, opts.busy_timeout, "opening", e))?;
-        let store = SqliteStore { pool, path: path.to_owned(), busy_timeout: opts.busy_timeout };
+        let store = SqliteStore {
+            pool,
+            path: path.to_owned(),
+            busy_timeout: opts.busy_timeout,
+        };
         store.migrate().await?;
         Ok(store)
     }
@@ -92,24 +105,39 @@ impl SqliteStore {
     async fn migrate(&self) -> StoreResult<()> {
         let known = Self::known_schema_version();
         if let Some(unknown) = self.unknown_migration().await? {
-            return Err(OrchestratorError::SchemaTooNew { path: self.path.clone(), applied: unknown, known });
+            return Err(OrchestratorError::SchemaTooNew {
+                path: self.path.clone(),
+                applied: unknown,
+                known,
+            });
         }
-        MIGRATOR.run(&self.pool).await.map_err(|source| match source {
-            sqlx::migrate::MigrateError::VersionMissing(applied) => {
-                OrchestratorError::SchemaTooNew { path: self.path.clone(), applied, known }
-            }
-            sqlx::migrate::MigrateError::Execute(e) if is_locked(&e) => self.locked(),
-            source => OrchestratorError::Migrate { path: self.path.clone(), source },
-        })
+        MIGRATOR
+            .run(&self.pool)
+            .await
+            .map_err(|source| match source {
+                sqlx::migrate::MigrateError::VersionMissing(applied) => {
+                    OrchestratorError::SchemaTooNew {
+                        path: self.path.clone(),
+                        applied,
+                        known,
+                    }
+                }
+                sqlx::migrate::MigrateError::Execute(e) if is_locked(&e) => self.locked(),
+                source => OrchestratorError::Migrate {
+                    path: self.path.clone(),
+                    source,
+                },
+            })
     }
 
     /// The newest applied migration that this binary does not know, if any.
     async fn unknown_migration(&self) -> StoreResult<Option<i64>> {
-        let has_table: Option<String> =
-            sqlx::query_scalar("SELECT name FROM sqlite_master WHERE type = 'table' AND name = '_sqlx_migrations'")
-                .fetch_optional(&self.pool)
-                .await
-                .map_err(self.err("reading the schema version"))?;
+        let has_table: Option<String> = sqlx::query_scalar(
+            "SELECT name FROM sqlite_master WHERE type = 'table' AND name = '_sqlx_migrations'",
+        )
+        .fetch_optional(&self.pool)
+        .await
+        .map_err(self.err("reading the schema version"))?;
         if has_table.is_none() {
             return Ok(None);
         }
@@ -118,7 +146,9 @@ impl SqliteStore {
             .await
             .map_err(self.err("reading the schema version"))?;
         for row in rows {
-            let version: i64 = row.try_get(0).map_err(self.err("reading the schema version"))?;
+            let version: i64 = row
+                .try_get(0)
+                .map_err(self.err("reading the schema version"))?;
             if !MIGRATOR.iter().any(|m| m.version == version) {
                 return Ok(Some(version));
             }
@@ -127,24 +157,45 @@ impl SqliteStore {
     }
 
     /// Maps a query error, recognising a lock held too long by another process.
-    pub(crate) fn err(&self, context: &'static str) -> impl FnOnce(sqlx::Error) -> OrchestratorError + '_ {
+    pub(crate) fn err(
+        &self,
+        context: &'static str,
+    ) -> impl FnOnce(sqlx::Error) -> OrchestratorError + '_ {
         move |source| map_sqlx(&self.path, self.busy_timeout, context, source)
     }
 
     fn locked(&self) -> OrchestratorError {
-        OrchestratorError::Locked { path: self.path.clone(), waited_seconds: self.busy_timeout.as_secs_f64() }
+        OrchestratorError::Locked {
+            path: self.path.clone(),
+            waited_seconds: self.busy_timeout.as_secs_f64(),
+        }
     }
 
     fn corrupt(&self, message: String) -> OrchestratorError {
-        OrchestratorError::Corrupt { path: self.path.clone(), message }
+        OrchestratorError::Corrupt {
+            path: self.path.clone(),
+            message,
+        }
     }
 }
 
-fn map_sqlx(path: &Path, busy: Duration, context: &'static str, source: sqlx::Error) -> OrchestratorError {
+fn map_sqlx(
+    path: &Path,
+    busy: Duration,
+    context: &'static str,
+    source: sqlx::Error,
+) -> OrchestratorError {
     if is_locked(&source) {
-        OrchestratorError::Locked { path: path.to_owned(), waited_seconds: busy.as_secs_f64() }
+        OrchestratorError::Locked {
+            path: path.to_owned(),
+            waited_seconds: busy.as_secs_f64(),
+        }
     } else {
-        OrchestratorError::Database { path: path.to_owned(), context, source }
+        OrchestratorError::Database {
+            path: path.to_owned(),
+            context,
+            source,
+        }
     }
 }
 
@@ -161,7 +212,11 @@ fn is_locked(e: &sqlx::Error) -> bool {
 }
 
 impl Store for SqliteStore {
-    async fn register(&self, campaign: &Campaign, source_file: Option<&Path>) -> StoreResult<Registration> {
+    async fn register(
+        &self,
+        campaign: &Campaign,
+        source_file: Option<&Path>,
+    ) -> StoreResult<Registration> {
         jobs::register(self, campaign, source_file).await
     }
 
@@ -177,7 +232,12 @@ impl Store for SqliteStore {
         jobs::reset_failed(self, campaign).await
     }
 
-    async fn claim(&self, campaign: &str, owner: &Owner, worker: &str) -> StoreResult<Option<ClaimedJob>> {
+    async fn claim(
+        &self,
+        campaign: &str,
+        owner: &Owner,
+        worker: &str,
+    ) -> StoreResult<Option<ClaimedJob>> {
         jobs::claim(self, campaign, owner, worker).await
     }
 
@@ -189,7 +249,12 @@ impl Store for SqliteStore {
         jobs::heartbeat(self, owner, progress).await
     }
 
-    async fn complete(&self, job: &ClaimedJob, owner: &Owner, result: &RunResult) -> StoreResult<bool> {
+    async fn complete(
+        &self,
+        job: &ClaimedJob,
+        owner: &Owner,
+        result: &RunResult,
+    ) -> StoreResult<bool> {
         jobs::complete(self, job, owner, result).await
     }
 
@@ -197,7 +262,13 @@ impl Store for SqliteStore {
         jobs::release(self, job, owner, strain).await
     }
 
-    async fn fail(&self, job: &ClaimedJob, owner: &Owner, error: &str, failure: Failure) -> StoreResult<()> {
+    async fn fail(
+        &self,
+        job: &ClaimedJob,
+        owner: &Owner,
+        error: &str,
+        failure: Failure,
+    ) -> StoreResult<()> {
         jobs::fail(self, job, owner, error, failure).await
     }
 

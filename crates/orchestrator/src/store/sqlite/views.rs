@@ -3,13 +3,16 @@
 //! tables, so the output does not depend on the order results were committed in.
 //! Standard errors are sqrt(se2), taken here because the bundled SQLite has no sqrt().
 
-use sqlx::sqlite::SqliteRow;
 use sqlx::Row;
+use sqlx::sqlite::SqliteRow;
 
 use super::SqliteStore;
 use crate::store::{CampaignStatus, Cell, Filter, StoreResult, Table, View};
 
-pub(super) async fn status(store: &SqliteStore, campaign: Option<&str>) -> StoreResult<Vec<CampaignStatus>> {
+pub(super) async fn status(
+    store: &SqliteStore,
+    campaign: Option<&str>,
+) -> StoreResult<Vec<CampaignStatus>> {
     let e = || store.err("reading campaign status");
     let rows = sqlx::query(
         "SELECT s.campaign, c.revision, c.symmetry, s.jobs, s.pending, s.running, s.done, s.failed, s.derived
@@ -85,7 +88,10 @@ async fn failures(store: &SqliteStore, campaign: &str) -> StoreResult<Vec<(Strin
                 r.try_get::<i64, _>("sign")?,
                 r.try_get::<i64, _>("seed")?,
             );
-            Ok((label, r.try_get::<Option<String>, _>("error")?.unwrap_or_default()))
+            Ok((
+                label,
+                r.try_get::<Option<String>, _>("error")?.unwrap_or_default(),
+            ))
         })
         .collect::<Result<Vec<_>, sqlx::Error>>()
         .map_err(e())
@@ -179,10 +185,18 @@ pub(super) async fn table(store: &SqliteStore, view: View, filter: &Filter) -> S
         .map_err(e())?;
     let rows = rows
         .iter()
-        .map(|r| spec.columns.iter().map(|&(name, kind)| cell(r, name, kind)).collect())
+        .map(|r| {
+            spec.columns
+                .iter()
+                .map(|&(name, kind)| cell(r, name, kind))
+                .collect()
+        })
         .collect::<Result<Vec<Vec<Cell>>, sqlx::Error>>()
         .map_err(e())?;
-    Ok(Table { columns: spec.columns.iter().map(|c| c.0).collect(), rows })
+    Ok(Table {
+        columns: spec.columns.iter().map(|c| c.0).collect(),
+        rows,
+    })
 }
 
 fn cell(r: &SqliteRow, name: &str, kind: Kind) -> Result<Cell, sqlx::Error> {
@@ -196,7 +210,11 @@ fn cell(r: &SqliteRow, name: &str, kind: Kind) -> Result<Cell, sqlx::Error> {
         Kind::Z => {
             let d: Option<f64> = r.try_get("discrepancy")?;
             let se2: Option<f64> = r.try_get("se2")?;
-            Cell::Value(d.zip(se2).filter(|(_, v)| *v > 0.0).map(|(d, v)| d / v.sqrt()))
+            Cell::Value(
+                d.zip(se2)
+                    .filter(|(_, v)| *v > 0.0)
+                    .map(|(d, v)| d / v.sqrt()),
+            )
         }
     })
 }
