@@ -20,8 +20,8 @@ pub(crate) struct BenchArgs {
     /// Output directory.
     #[arg(long, default_value = "target/bench")]
     out: PathBuf,
-    /// Sections to run (comma separated): front, scaling, skips, reference.
-    #[arg(long, value_delimiter = ',', default_value = "reference,skips,scaling,front")]
+    /// Sections to run (comma separated): front, scaling, skips, reference, stability.
+    #[arg(long, value_delimiter = ',', default_value = "reference,skips,scaling,stability,front")]
     sections: Vec<String>,
 }
 
@@ -81,7 +81,8 @@ pub(crate) fn main(args: BenchArgs) -> anyhow::Result<()> {
             "skips" => skips(&args)?,
             "scaling" => scaling(&args)?,
             "front" => front(&args)?,
-            other => anyhow::bail!("sections: unknown value {other:?}; allowed: front, scaling, skips, reference"),
+            "stability" => crate::stability::section(args.quick, &args.out)?,
+            other => anyhow::bail!("sections: unknown value {other:?}; allowed: front, scaling, skips, reference, stability"),
         };
         println!("{text}");
         md.push_str(&text);

@@ -1,8 +1,11 @@
 //! `oddflow`: one run of a scene (`oddflow run`), campaigns (`oddflow campaign`), their
 //! results and status. Errors are printed with their whole chain and a non-zero exit code.
 
+mod bench_cmd;
 mod campaign_cmd;
 mod run_cmd;
+mod stability;
+mod svg;
 
 use clap::{Parser, Subcommand};
 
@@ -18,6 +21,8 @@ struct Cli {
 enum Command {
     /// Run one scene and print its steady-state summary.
     Run(run_cmd::RunArgs),
+    /// Benchmarks: cost against error, scaling, skipped work, reference comparison.
+    Bench(bench_cmd::BenchArgs),
     // Campaign orchestration (campaign_cmd.rs).
     /// Run every job of a campaign file (resumable), then print its summary.
     Campaign(campaign_cmd::CampaignArgs),
@@ -44,6 +49,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run_cmd::main(args),
+        Command::Bench(args) => bench_cmd::main(args),
         Command::Campaign(args) => campaign_cmd::main_campaign(args),
         Command::Results(args) => campaign_cmd::main_results(args),
         Command::Status(args) => campaign_cmd::main_status(args),

@@ -223,7 +223,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Assembles and solves for the velocities at the current positions. `dt_implicit` is
     /// the step over which contact springs are linearised (None: explicit springs).
-    fn solve(&mut self, dt_implicit: Option<f64>) -> Result<(), String> {
+    pub(crate) fn solve(&mut self, dt_implicit: Option<f64>) -> Result<(), String> {
         if self.flags.analyse_every_step {
             self.analyse()?;
         }
@@ -444,7 +444,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     }
 
     /// Stress and structure of the current configuration with the current velocities.
-    fn sample(&self, dt_implicit: Option<f64>) -> Sample {
+    pub(crate) fn sample(&self, dt_implicit: Option<f64>) -> Sample {
         let e = self.st.cell.strain_rate();
         let gamma = self.st.cell.velocity_gradient();
         let mut stress = oddflow_rheology::StressBySource::default();

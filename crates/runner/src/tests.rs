@@ -161,3 +161,24 @@ fn mirror_image_runs_follow_each_other_in_extension() {
     assert!(d.iter().all(|&x| x <= tol), "largest mirrored distance per model: {d:?}");
 }
 
+
+#[test]
+fn repulsive_contacts_and_approaching_pairs_give_positive_pressure() {
+    // An overlapping pair pushed together by the flow: negative σ_xx + σ_yy (PHYSICS.md §4).
+    let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
+    let mut e = two_particle::<LeesEdwards, Frictionless>(Flow::Shear, 1, Model::Smooth, n);
+    e.solve(None).expect("solve");
+    let s = e.sample(None);
+    assert!(s.stress.trace() < -2.0 * 1e-12, "contact: {:?}", s.stress);
+    // a lubricated pair (gap 0.01) on the compressional axis
+    let mut e = two_particle::<LeesEdwards, Frictionless>(Flow::Shear, 1, Model::Smooth, n);
+    let c = e.st.positions[0] + e.st.positions[1];
+    e.st.positions[0] = c * 0.5 - n * 1.01;
+    e.st.positions[1] = c * 0.5 + n * 1.01;
+    e.st.contacts.iter_mut().for_each(|c| *c = Default::default());
+    e.solve(None).expect("solve");
+    let s = e.sample(None);
+    // the solvent part 2E∞ is traceless, so the trace is the particles' alone
+    assert!(s.stress.trace() < 0.0, "lubrication: {:?}", s.stress);
+    assert_eq!(s.z, 0.0);
+}

@@ -130,3 +130,80 @@ fn blow_up_is_a_reported_failure_not_a_panic() {
         other => panic!("expected a divergence, got {other:?}"),
     }
 }
+
+mod randomised {
+    //! Randomised scenes across the valid ranges end in a result or a reported failure,
+    //! never a panic; values outside the ranges are rejected naming the field.
+    use super::*;
+    use proptest::prelude::*;
+
+    fn any_model() -> impl Strategy<Value = Model> {
+        prop::sample::select(Model::ALL.to_vec())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 10, failure_persistence: None, ..ProptestConfig::default() })]
+
+        #[test]
+        fn valid_scenes_never_panic(
+            model in any_model(), shear in any::<bool>(), phi in 0.05..0.8f64, rate in prop::sample::select(vec![1, -1]),
+            seed in 0..1000u64, particles in 80..160usize, d_max in 1e-3..1e-2f64, delta in 1e-5..1e-2f64,
+            kn in prop::sample::select(vec![1e3, 1e4, 1e5]), tau_n in prop::sample::select(vec![0.0, 1e-3]),
+            integrator in prop::sample::select(vec![oddflow_runner::Integrator::Euler, oddflow_runner::Integrator::Midpoint, oddflow_runner::Integrator::ImplicitSprings]),
+        ) {
+            let flow = if shear { Flow::Shear } else { Flow::Extension };
+            let mut scene = Scene::new(model, flow, phi, rate, seed, particles, 0.03);
+            scene.numerics.d_max = d_max;
+            scene.numerics.delta = delta;
+            scene.numerics.kn = Some(kn);
+            scene.numerics.kt = Some(kn / 2.0);
+            scene.numerics.tau_n = tau_n;
+            scene.numerics.integrator = integrator;
+            match run(&scene, &RunOptions::default()) {
+                Ok(r) => prop_assert!(r.eta.is_finite() && r.steps > 0),
+                Err(RunError::Diverged { reason, .. }) => prop_assert!(!reason.is_empty()),
+                Err(RunError::InvalidScene(m)) => prop_assert!(m.contains("particles"), "{m}"),
+                Err(e) => prop_assert!(false, "unexpected error {e}"),
+            }
+        }
+
+        #[test]
+        fn out_of_range_values_name_their_field(
+            which in 0..7usize, bad in prop::sample::select(vec![f64::NAN, -1.0, 0.0, 1e12, f64::INFINITY]),
+        ) {
+            let mut scene = Scene::new(Model::Gear, Flow::Shear, 0.5, 1, 1, 100, 1.0);
+            let field = match which {
+                0 => { scene.phi = bad; "phi" }
+                1 => { scene.strain = bad; "strain" }
+                2 => { scene.numerics.delta = bad; "delta" }
+                3 => { scene.numerics.h_max = bad; "h_max" }
+                4 => { scene.numerics.kn = Some(bad); "kn" }
+                5 => { scene.numerics.d_max = bad; "d_max" }
+                _ => { scene.numerics.sample_every = bad; "sample_every" }
+            };
+            let accepted = scene.validate().is_ok();
+            if !accepted {
+                match run(&scene, &RunOptions::default()) {
+                    Err(RunError::InvalidScene(m)) => prop_assert!(m.contains(field) && m.contains("allowed"), "{m}"),
+                    other => prop_assert!(false, "{field} = {bad}: expected InvalidScene, got {other:?}"),
+                }
+            } else {
+                // the only bad values a range may accept are in range
+                prop_assert!(bad.is_finite() && bad >= 0.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn gear_past_frictional_jamming_ends_cleanly() {
+    // φ = 0.76 … 0.80: a result or a recorded failure, never NaN or a panic
+    for phi in [0.76, 0.8] {
+        let scene = Scene::new(Model::Gear, Flow::Shear, phi, 1, 2, 100, 0.3);
+        match run(&scene, &RunOptions::default()) {
+            Ok(r) => assert!(r.eta.is_finite() && r.eta > 0.0, "phi {phi}: {r:?}"),
+            Err(RunError::Diverged { reason, .. }) => assert!(!reason.is_empty()),
+            Err(e) => panic!("phi {phi}: unexpected {e}"),
+        }
+    }
+}
