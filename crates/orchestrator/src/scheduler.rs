@@ -177,7 +177,8 @@ pub async fn run_campaign<S: Store>(
 async fn announce<S: Store>(store: &S, campaign: &str, reporter: &dyn Reporter) -> StoreResult<()> {
     let status = store.status(Some(campaign)).await?;
     if let Some(s) = status.first() {
-        reporter.begin(campaign, (s.jobs - s.derived).max(0) as u64, s.done as u64);
+        let finished = s.done + s.failed;
+        reporter.begin(campaign, (s.jobs - s.derived).max(0) as u64, finished as u64);
     }
     Ok(())
 }

@@ -15,7 +15,8 @@ use crate::store::ClaimedJob;
 /// Receives the events of a campaign run. Called from async tasks and from the engine's
 /// blocking threads.
 pub trait Reporter: Send + Sync {
-    /// The run starts: `to_run` jobs are to be simulated in total, `done` of them already are.
+    /// The run starts: `to_run` jobs are to be simulated in total, `done` of them have
+    /// already finished (done or failed).
     fn begin(&self, campaign: &str, to_run: u64, done: u64);
     /// A worker slot starts a job.
     fn job_started(&self, slot: usize, job: &ClaimedJob, resumed: bool);
