@@ -176,7 +176,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.st.pairs = self.pairs.iter().map(|p| (p.i, p.j, p.shift)).collect();
         self.st.drift.iter_mut().for_each(|d| *d = 0.0);
         self.st.affine_since = 0.0;
-        self.analyse()?;
+        // the pattern depends on which pairs are listed, not on their image shifts: an
+        // unchanged list keeps its symbolic analysis
+        let same = old_pairs.len() == self.pairs.len() && old_pairs.iter().zip(&self.pairs).all(|(a, b)| (a.i, a.j) == (b.i, b.j));
+        if !same {
+            self.analyse()?;
+        }
         self.profile.rebuilds += 1;
         Ok(())
     }
