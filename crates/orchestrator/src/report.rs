@@ -184,7 +184,7 @@ pub fn summary(status: &CampaignStatus, aggregates: &Table, mirror: &Table) -> S
         status.running
     );
     out.push_str(&summary_table(aggregates));
-    out.push_str(&mirror_line(mirror));
+    out.push_str(&mirror_line(mirror, min_seeds(aggregates)));
     for (label, error) in &status.failures {
         let _ = writeln!(out, "failed: {label}: {error}");
     }
@@ -267,7 +267,19 @@ fn pm(mean: Option<&Cell>, se: Option<&Cell>) -> String {
     }
 }
 
-fn mirror_line(mirror: &Table) -> String {
+/// Fewest seeds behind any state point of the table.
+fn min_seeds(agg: &Table) -> Option<i64> {
+    let n = agg.column("n")?;
+    agg.rows
+        .iter()
+        .filter_map(|r| match r.get(n) {
+            Some(Cell::Int(k)) => Some(*k),
+            _ => None,
+        })
+        .min()
+}
+
+fn mirror_line(mirror: &Table, min_seeds: Option<i64>) -> String {
     let Some(zi) = mirror.column("z") else {
         return String::new();
     };
@@ -290,9 +302,15 @@ fn mirror_line(mirror: &Table) -> String {
             .map(cell_human)
             .unwrap_or_default()
     };
+    let caveat = match min_seeds {
+        Some(n) if n < 5 => {
+            format!(" [only {n} seeds per point: the standard errors, and so z, are rough]")
+        }
+        _ => String::new(),
+    };
     format!(
         "mirror consistency: {} comparisons, {beyond} beyond 3 standard errors; largest |z| = {worst:.2} \
-         ({} {} {}{} vs {}{} phi={}, {})\n",
+         ({} {} {}{} vs {}{} phi={}, {}){caveat}\n",
         zs.len(),
         text("flow"),
         text("quantity"),

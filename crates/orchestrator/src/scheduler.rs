@@ -178,7 +178,11 @@ async fn announce<S: Store>(store: &S, campaign: &str, reporter: &dyn Reporter) 
     let status = store.status(Some(campaign)).await?;
     if let Some(s) = status.first() {
         let finished = s.done + s.failed;
-        reporter.begin(campaign, (s.jobs - s.derived).max(0) as u64, finished as u64);
+        reporter.begin(
+            campaign,
+            (s.jobs - s.derived).max(0) as u64,
+            finished as u64,
+        );
     }
     Ok(())
 }

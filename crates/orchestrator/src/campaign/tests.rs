@@ -200,8 +200,19 @@ fn derive_refuses_mirrors_with_different_parameters() {
 #[test]
 fn shipped_campaigns_parse() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns");
-    for name in ["smoke.toml", "quick.toml", "paper.toml"] {
-        let c = Campaign::load(&dir.join(name)).unwrap_or_else(|e| panic!("{e}"));
-        assert!(!c.jobs().is_empty(), "{name}");
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let c = Campaign::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert!(!c.jobs().is_empty(), "{}", path.display());
+            names.push(c.name);
+        }
+    }
+    for name in ["smoke", "quick", "paper"] {
+        assert!(
+            names.iter().any(|n| n == name),
+            "campaigns/{name}.toml is missing"
+        );
     }
 }

@@ -79,7 +79,7 @@ pub struct CampaignStatus {
     pub failed: i64,
     /// Skipped by symmetry, filled from a mirror image.
     pub derived: i64,
-    /// Mean wall seconds of the finished jobs, if any.
+    /// Mean wall seconds of the last attempt of the finished jobs, if any.
     pub mean_job_seconds: Option<f64>,
     /// Strain fraction already covered by the running jobs (sum over them).
     pub running_fraction: f64,

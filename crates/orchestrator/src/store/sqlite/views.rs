@@ -51,7 +51,7 @@ fn status_counts(r: &SqliteRow) -> Result<CampaignStatus, sqlx::Error> {
 async fn add_timing(store: &SqliteStore, s: &mut CampaignStatus) -> StoreResult<()> {
     let e = || store.err("reading job timings");
     let row = sqlx::query(
-        "SELECT (SELECT AVG(r.wall_seconds) FROM current_jobs j JOIN results r ON r.job_id = j.id
+        "SELECT (SELECT AVG(j.finished_at - j.started_at) FROM current_jobs j
                  WHERE j.campaign = ?1 AND j.state = 'done') AS mean_seconds,
                 (SELECT TOTAL(COALESCE(j.progress, 0) / json_extract(j.scene, '$.strain')) FROM current_jobs j
                  WHERE j.campaign = ?1 AND j.state = 'running') AS running_fraction",
