@@ -111,10 +111,11 @@ mod tests {
             }
         }
         let s = FlowBasis::shear();
-        assert_eq!((s.d.xx, s.d.xy, s.d.yy), (0.0, 1.0, 0.0));
+        assert!(s.d.xx.abs() < 1e-15 && (s.d.xy - 1.0).abs() < 1e-15 && s.d.yy.abs() < 1e-15);
         assert!((s.g.xx - 1.0).abs() < 1e-15 && s.g.xy.abs() < 1e-15 && (s.g.yy + 1.0).abs() < 1e-15);
         let e = FlowBasis::extension();
-        assert_eq!((e.g.xx, e.g.xy, e.g.yy), (0.0, -1.0, 0.0));
+        assert!(e.g.xx.abs() < 1e-15 && (e.g.xy + 1.0).abs() < 1e-15 && e.g.yy.abs() < 1e-15);
+        assert!((e.d.xx - 1.0).abs() < 1e-15 && e.d.xy.abs() < 1e-15 && (e.d.yy + 1.0).abs() < 1e-15);
     }
 
     #[test]
