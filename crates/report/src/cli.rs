@@ -1,0 +1,87 @@
+//! `oddflow report`: the command-line front end of [`crate::generate`].
+
+use std::path::PathBuf;
+
+use crate::{ReportError, ReportOptions, SnapshotOptions, generate};
+
+/// Arguments of `oddflow report`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ReportArgs {
+    /// Results database (opened read-only).
+    #[arg(long, default_value = "results/oddflow.sqlite")]
+    pub db: PathBuf,
+    /// Campaign to report on [default: the one with the most finished jobs].
+    #[arg(long)]
+    pub campaign: Option<String>,
+    /// Output directory for report.md, report.html, figures/ and the CSV tables.
+    #[arg(long, default_value = "docs/results")]
+    pub out: PathBuf,
+    /// Folder of force-chain snapshots, one sub-folder per model (smooth, gear, ratchet-cw,
+    /// ratchet-ccw) holding `oddflow run --out DIR --snapshots S` output; models without
+    /// one are run now and their snapshot is kept there [default: OUT/snapshots].
+    #[arg(long)]
+    pub snapshots_dir: Option<PathBuf>,
+    /// Strain of the snapshot runs the report makes [default: min(5, campaign strain)].
+    #[arg(long, value_parser = positive)]
+    pub snapshot_strain: Option<f64>,
+    /// Particles of the snapshot runs [default: the campaign's N].
+    #[arg(long)]
+    pub snapshot_particles: Option<usize>,
+    /// Leave out the force-chain figure (no runs).
+    #[arg(long)]
+    pub no_snapshots: bool,
+    /// Rate sign of the plotted values: 1 (the paper's convention) or -1.
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = sign)]
+    pub rate: i32,
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("{s:?}: expected a positive number")),
+    }
+}
+
+fn sign(s: &str) -> Result<i32, String> {
+    match s {
+        "1" | "+1" => Ok(1),
+        "-1" => Ok(-1),
+        _ => Err(format!("{s:?}: allowed values are 1 and -1")),
+    }
+}
+
+impl ReportArgs {
+    /// The options these arguments ask for.
+    pub fn options(&self) -> ReportOptions {
+        let snapshots = (!self.no_snapshots).then(|| SnapshotOptions {
+            dir: self.snapshots_dir.clone(),
+            strain: self.snapshot_strain,
+            particles: self.snapshot_particles,
+        });
+        ReportOptions {
+            db: self.db.clone(),
+            campaign: self.campaign.clone(),
+            out_dir: self.out.clone(),
+            snapshots,
+            sign: self.rate,
+        }
+    }
+}
+
+/// Runs `oddflow report` and prints what it wrote and the trend outcomes.
+pub fn main(args: ReportArgs) -> Result<(), ReportError> {
+    let summary = generate(&args.options())?;
+    println!(
+        "campaign {}: wrote {} files to {}",
+        summary.campaign,
+        summary.files.len(),
+        args.out.display()
+    );
+    for f in summary.files.iter().take(2) {
+        println!("  {}", f.display());
+    }
+    for (number, status) in &summary.trends {
+        println!("trend {number}: {status}");
+    }
+    Ok(())
+}

@@ -1,0 +1,91 @@
+//! The report generator's one error type. Messages name the file, database, campaign or
+//! figure involved.
+
+use std::path::PathBuf;
+
+/// Why a report could not be made.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReportError {
+    /// The database file does not exist (the report never creates one).
+    #[error("no database at {}: run `oddflow campaign FILE --db {}` first", path.display(), path.display())]
+    NoDatabase {
+        /// The path given.
+        path: PathBuf,
+    },
+    /// A query on the results database failed.
+    #[error("database {}: {context}: {source}", path.display())]
+    Database {
+        /// The database file.
+        path: PathBuf,
+        /// What was being read.
+        context: String,
+        /// The underlying error.
+        source: sqlx::Error,
+    },
+    /// The database holds no campaign with that name, or none with finished jobs.
+    #[error("database {}: {message}", path.display())]
+    Campaign {
+        /// The database file.
+        path: PathBuf,
+        /// What is missing, and which campaigns there are.
+        message: String,
+    },
+    /// A stored value (a campaign definition, a scene, a model name) cannot be read.
+    #[error("database {}: {message}", path.display())]
+    Corrupt {
+        /// The database file.
+        path: PathBuf,
+        /// Which row and field, and why.
+        message: String,
+    },
+    /// A file or directory could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The path involved.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A snapshot file is malformed.
+    #[error("snapshot {}: line {line}: {message}", path.display())]
+    Snapshot {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The runner failed to produce a force-chain snapshot.
+    #[error("snapshot run of {model} (shear, phi = {phi}): {source}")]
+    SnapshotRun {
+        /// The friction model of the run.
+        model: String,
+        /// Its areal fraction.
+        phi: f64,
+        /// The runner's error.
+        source: oddflow_runner::RunError,
+    },
+    /// A figure could not be drawn or encoded.
+    #[error("figure {}: {message}", path.display())]
+    Plot {
+        /// The file being written.
+        path: PathBuf,
+        /// The drawing backend's message.
+        message: String,
+    },
+    /// The embedded font could not be registered with the plotting library.
+    #[error("the embedded font assets/DejaVuSans.ttf could not be loaded")]
+    Font,
+}
+
+impl ReportError {
+    /// A closure mapping an I/O error on `path`.
+    pub(crate) fn io(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
+        move |source| ReportError::Io {
+            path: path.to_owned(),
+            source,
+        }
+    }
+}

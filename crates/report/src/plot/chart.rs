@@ -1,0 +1,199 @@
+//! One line panel: axes with labels, a zero line when zero is in range, error bars of one
+//! standard error, markers joined by thin lines, and a legend. The y axis is logarithmic
+//! when the panel asks for it and every value allows it.
+
+use std::ops::Range;
+
+use plotters::coord::Shift;
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+
+use super::{FAMILY, Marker, Panel};
+use crate::format::tick;
+
+type PlotResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// Marker half-size in pixels.
+const MARKER: f64 = 5.5;
+
+/// The outline of a marker, in pixel offsets from its centre; every shape is a polygon so
+/// that markers of all series have one element type (data points and legend alike).
+fn marker_outline(m: Marker) -> Vec<(i32, i32)> {
+    let poly = |pts: &[(f64, f64)]| -> Vec<(i32, i32)> {
+        pts.iter()
+            .map(|&(x, y)| ((x * MARKER).round() as i32, (y * MARKER).round() as i32))
+            .collect()
+    };
+    let ring = |n: usize, r: f64, r2: f64, phase: f64| -> Vec<(f64, f64)> {
+        (0..n)
+            .map(|k| {
+                let rad = if k % 2 == 0 { r } else { r2 };
+                let a = phase + std::f64::consts::TAU * k as f64 / n as f64;
+                (rad * a.cos(), rad * a.sin())
+            })
+            .collect()
+    };
+    let up = std::f64::consts::FRAC_PI_2;
+    let points = match m {
+        Marker::Circle => ring(16, 1.0, 1.0, 0.0),
+        Marker::Square => vec![(-0.85, -0.85), (0.85, -0.85), (0.85, 0.85), (-0.85, 0.85)],
+        Marker::TriangleUp => ring(3, 1.2, 1.2, -up),
+        Marker::TriangleDown => ring(3, 1.2, 1.2, up),
+        Marker::Diamond => vec![(0.0, -1.2), (1.0, 0.0), (0.0, 1.2), (-1.0, 0.0)],
+        Marker::Star => ring(10, 1.3, 0.55, -up),
+    };
+    poly(&points)
+}
+
+/// x range: the data's φ span with a margin (a default span when empty).
+fn x_range(panel: &Panel) -> Range<f64> {
+    let xs = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.x));
+    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    if lo.is_finite() {
+        (lo - 0.03)..(hi + 0.03)
+    } else {
+        0.25..0.8
+    }
+}
+
+/// Smallest and largest y including error bars.
+fn y_extent(panel: &Panel) -> Option<(f64, f64)> {
+    let ys = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .flat_map(|p| {
+            let e = p.se.unwrap_or(0.0);
+            [p.y - e, p.y + e]
+        });
+    let (lo, hi) = ys
+        .filter(|y| y.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        });
+    lo.is_finite().then_some((lo, hi))
+}
+
+/// The data's y span, padded, with room at the top for the legend.
+fn linear_range((lo, hi): (f64, f64)) -> Range<f64> {
+    let pad = if hi > lo {
+        0.06 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1e-3)
+    };
+    (lo - pad)..(hi + pad + LEGEND_ROOM * (hi - lo + 2.0 * pad))
+}
+
+/// Fraction of the data span added above the data for the legend.
+const LEGEND_ROOM: f64 = 0.3;
+
+/// Draws one panel into `area`.
+pub(crate) fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+) -> PlotResult<DB> {
+    let x = x_range(panel);
+    let extent = y_extent(panel);
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .caption(&panel.title, (FAMILY, 18))
+        .margin(12)
+        .x_label_area_size(46)
+        .y_label_area_size(74);
+    match extent {
+        Some((lo, hi)) if panel.log_y && lo > 0.0 => {
+            let top = hi * 1.3 * (hi * 1.3 / (lo / 1.3)).powf(LEGEND_ROOM);
+            let chart = builder.build_cartesian_2d(x, (lo / 1.3..top).log_scale())?;
+            fill_chart(chart, panel, false, None)
+        }
+        Some(e) => {
+            let y = linear_range(e);
+            let zero = y.start < 0.0 && y.end > 0.0;
+            let span = y.end - y.start;
+            fill_chart(builder.build_cartesian_2d(x, y)?, panel, zero, Some(span))
+        }
+        None => {
+            let chart = builder.build_cartesian_2d(x, 0.0..1.0)?;
+            chart
+                .plotting_area()
+                .draw(&Text::new("no data yet", (0.45, 0.5), (FAMILY, 20)))?;
+            fill_chart(chart, panel, false, Some(1.0))
+        }
+    }
+}
+
+/// Draws mesh, series and legend; `span` is the y span of a linear axis (`None`: log).
+fn fill_chart<'a, DB, Y>(
+    mut chart: ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
+    panel: &Panel,
+    zero: bool,
+    span: Option<f64>,
+) -> PlotResult<DB>
+where
+    DB: DrawingBackend + 'a,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let fmt = |v: &f64| tick(*v, span.unwrap_or(v.abs()));
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .y_label_formatter(&fmt)
+        .light_line_style(BLACK.mix(0.04))
+        .bold_line_style(BLACK.mix(0.12))
+        .label_style((FAMILY, 14))
+        .axis_desc_style((FAMILY, 16))
+        .draw()?;
+    let xr = chart.x_range();
+    if zero {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(xr.start, 0.0), (xr.end, 0.0)],
+            BLACK.mix(0.5),
+        )))?;
+    }
+    let floor = chart.y_range().start;
+    for s in &panel.series {
+        let color = s.style.color;
+        let line: Vec<(f64, f64)> = s.points.iter().map(|p| (p.x, p.y)).collect();
+        chart.draw_series(std::iter::once(PathElement::new(
+            line,
+            color.mix(0.6).stroke_width(1),
+        )))?;
+        chart.draw_series(s.points.iter().filter_map(|p| {
+            p.se.filter(|e| *e > 0.0).map(|e| {
+                ErrorBar::new_vertical(
+                    p.x,
+                    (p.y - e).max(floor),
+                    p.y,
+                    p.y + e,
+                    color.stroke_width(1),
+                    8,
+                )
+            })
+        }))?;
+        let outline = marker_outline(s.style.marker);
+        let key = outline.clone();
+        chart
+            .draw_series(s.points.iter().map(|p| {
+                EmptyElement::at((p.x, p.y)) + Polygon::new(outline.clone(), color.filled())
+            }))?
+            .label(s.label.as_str())
+            .legend(move |c| EmptyElement::at(c) + Polygon::new(key.clone(), color.filled()));
+    }
+    if !panel.series.is_empty() {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.4))
+            .label_font((FAMILY, 14))
+            .draw()?;
+    }
+    Ok(())
+}
