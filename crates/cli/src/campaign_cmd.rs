@@ -146,6 +146,11 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
     opts.workers = workers;
     opts.retry_failed = args.retry_failed;
     opts.engine = Engine::from_env();
+    if opts.engine != Engine::Real {
+        tracing::warn!(
+            "ODDFLOW_FAKE_ENGINE=1: the stand-in engine of the tests runs; results are fake"
+        );
+    }
     opts.lease_timeout = seconds("lease-timeout", args.lease_timeout)?;
     let report = run_campaign(
         store.clone(),
