@@ -6,6 +6,8 @@
 //!   runs `cargo run --release -p oddflow -- campaign FILE ...`.
 //! - `cargo xtask results [...]` and `cargo xtask status [...]` do the same for those
 //!   subcommands.
+//! - `cargo xtask report [--db PATH] [--campaign C] [--out DIR] ...` runs
+//!   `cargo run --release -p oddflow -- report ...` (figures, tables, trend checks).
 
 use std::process::{Command, ExitCode};
 
@@ -17,7 +19,9 @@ tasks:
   results [--db PATH] [--campaign C] [--flow F] [--quantity Q] [--view V] [--format table|csv|json]
                  print aggregate results
   status [--db PATH] [--campaign C]
-                 show job counts and an ETA";
+                 show job counts and an ETA
+  report [--db PATH] [--campaign C] [--out DIR] [--no-snapshots]
+                 write report.md/html, figures and tables (oddflow report --help for all flags)";
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
@@ -27,7 +31,7 @@ fn main() -> ExitCode {
     };
     let rest: Vec<String> = args.collect();
     match task.as_str() {
-        "campaign" | "results" | "status" => oddflow(&task, &rest),
+        "campaign" | "results" | "status" | "report" => oddflow(&task, &rest),
         "help" | "-h" | "--help" => {
             println!("{USAGE}");
             ExitCode::SUCCESS

@@ -30,6 +30,8 @@ enum Command {
     Results(campaign_cmd::ResultsArgs),
     /// Show job counts, failures and an ETA per campaign.
     Status(campaign_cmd::StatusArgs),
+    /// Write the report: figures, tables and the paper's trends checked against the data.
+    Report(oddflow_report::cli::ReportArgs),
 }
 
 fn init_tracing() {
@@ -53,6 +55,7 @@ fn main() -> std::process::ExitCode {
         Command::Campaign(args) => campaign_cmd::main_campaign(args),
         Command::Results(args) => campaign_cmd::main_results(args),
         Command::Status(args) => campaign_cmd::main_status(args),
+        Command::Report(args) => oddflow_report::cli::main(args).map_err(Into::into),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
