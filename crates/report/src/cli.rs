@@ -85,3 +85,73 @@ pub fn main(args: ReportArgs) -> Result<(), ReportError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cmd {
+        #[command(flatten)]
+        args: ReportArgs,
+    }
+
+    fn parse(args: &[&str]) -> Result<ReportOptions, String> {
+        let argv = std::iter::once("report").chain(args.iter().copied());
+        Cmd::try_parse_from(argv)
+            .map(|c| c.args.options())
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn defaults_are_the_documented_ones() {
+        let o = parse(&[]).unwrap();
+        assert_eq!(
+            (o.db, o.out_dir),
+            (
+                PathBuf::from("results/oddflow.sqlite"),
+                PathBuf::from("docs/results")
+            )
+        );
+        assert_eq!((o.campaign, o.sign), (None, 1));
+        assert_eq!(o.snapshots, Some(SnapshotOptions::default()));
+    }
+
+    #[test]
+    fn flags_reach_the_options() {
+        let o = parse(&["--rate", "-1", "--no-snapshots", "--campaign", "quick"]).unwrap();
+        assert_eq!(
+            (o.sign, o.snapshots, o.campaign.as_deref()),
+            (-1, None, Some("quick"))
+        );
+        let o = parse(&[
+            "--snapshot-strain",
+            "2.5",
+            "--snapshot-particles",
+            "300",
+            "--snapshots-dir",
+            "s",
+        ])
+        .unwrap();
+        let s = o.snapshots.unwrap();
+        assert_eq!(
+            (s.strain, s.particles, s.dir),
+            (Some(2.5), Some(300), Some(PathBuf::from("s")))
+        );
+    }
+
+    #[test]
+    fn bad_values_are_refused_by_name() {
+        assert!(
+            parse(&["--rate", "2"])
+                .unwrap_err()
+                .contains("allowed values are 1 and -1")
+        );
+        assert!(
+            parse(&["--snapshot-strain", "0"])
+                .unwrap_err()
+                .contains("expected a positive number")
+        );
+    }
+}

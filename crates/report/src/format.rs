@@ -59,7 +59,7 @@ pub fn tick(v: f64, span: f64) -> String {
     if text == "-0" { "0".into() } else { text }
 }
 
-/// A φ value in its shortest exact form (grid coordinates are short decimals).
+/// A φ value (or a strain) in its shortest exact form (grid coordinates are short decimals).
 pub fn phi(v: f64) -> String {
     format!("{v}")
 }

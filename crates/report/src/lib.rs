@@ -264,7 +264,7 @@ fn force_chains(
             .and_then(|p| snapshot::read(&p).map(|snap| (p, snap)));
         match read {
             Ok((path, snap)) => {
-                let strain = snap.strain.map(format::num).unwrap_or_else(|| "?".into());
+                let strain = snap.strain.map(format::phi).unwrap_or_else(|| "?".into());
                 notes.push(format!(
                     "{label}: `{}` (N = {}, strain {strain}, {} contacts)",
                     path.display(),

@@ -276,7 +276,8 @@ pub fn scene_for(model: Model, base: Option<Scene>, plan: &SnapshotPlan) -> Scen
     scene.init_mirror = false;
     scene.particles = plan.particles;
     scene.strain = plan.strain;
-    scene.average_from = scene.average_from.min(plan.strain);
+    // Averages are not used; keep the start inside the run so the runner has a window.
+    scene.average_from = scene.average_from.min(0.5 * plan.strain);
     scene
 }
 

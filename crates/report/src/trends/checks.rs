@@ -256,10 +256,15 @@ impl<'a> Ledger<'a> {
 
     /// `x` small compared with `s`.
     pub(crate) fn small(&mut self, ctx: &str, (nx, x): (&str, Val), (ns, s): (&str, Val)) {
+        let unresolved = if s.mean.abs() <= s.se {
+            "; the reference itself is not resolved beyond 1 SE"
+        } else {
+            ""
+        };
         self.record(
             small(x, s, APPROX_FRACTION),
             format!(
-                "{ctx}: {nx} = {x} ≈ 0 compared with {ns} = {s} (|x| + SE = {} < {APPROX_FRACTION}·(|s| − SE) = {})",
+                "{ctx}: {nx} = {x} ≈ 0 compared with {ns} = {s} (|x| + SE = {} < {APPROX_FRACTION}·(|s| − SE) = {}{unresolved})",
                 num(x.mean.abs() + x.se),
                 num(APPROX_FRACTION * (s.mean.abs() - s.se))
             ),
