@@ -188,7 +188,7 @@ fn chirality_parity_view_matches_the_aggregates() {
 }
 
 #[test]
-fn unfinished_points_make_trends_inconclusive_not_pass() {
+fn unfinished_jobs_are_listed_as_missing_and_never_pass() {
     let dir = temp_dir("fake-partial");
     let db = dir.join("db.sqlite");
     fake_database(&db, 40);
@@ -204,8 +204,11 @@ fn unfinished_points_make_trends_inconclusive_not_pass() {
         summary.trends
     );
     let md = read(&dir.join("out/report.md"));
-    assert!(md.contains("INCONCLUSIVE (missing data)") || md.contains("— FAIL"));
     assert!(md.contains("Missing:"));
+    assert!(
+        md.contains("(+rate): no result"),
+        "unfinished state points are named"
+    );
 }
 
 #[test]
