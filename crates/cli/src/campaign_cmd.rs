@@ -19,7 +19,7 @@ use oddflow_orchestrator::{
 };
 use oddflow_runner::Flow;
 
-/// Default database path (its directory also holds `checkpoints/`).
+/// Default database path (its directory also holds `checkpoints/<file stem>/`).
 const DEFAULT_DB: &str = "results/oddflow.sqlite";
 
 /// How progress is shown.
@@ -39,7 +39,7 @@ pub(crate) struct CampaignArgs {
     /// Campaign file (TOML), e.g. campaigns/smoke.toml.
     file: PathBuf,
     /// SQLite database; created with its directory if missing. Checkpoints go to
-    /// `checkpoints/` beside it.
+    /// `checkpoints/<file stem>/` beside it.
     #[arg(long, default_value = DEFAULT_DB)]
     db: PathBuf,
     /// Jobs run at the same time (one core each).

@@ -114,7 +114,7 @@ impl Db {
 }
 
 fn checkpoints(db: &Path) -> usize {
-    std::fs::read_dir(db.parent().unwrap().join("checkpoints"))
+    std::fs::read_dir(oddflow_orchestrator::checkpoint_dir(db))
         .map(|d| {
             d.filter_map(Result::ok)
                 .filter(|e| e.path().extension().is_some_and(|x| x == "ckpt"))

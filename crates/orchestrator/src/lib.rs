@@ -40,7 +40,7 @@ pub use error::{CampaignError, OrchestratorError};
 pub use hash::{canonical_json, fnv1a64};
 pub use job::{JobSpec, Plan};
 pub use owner::{Lease, Owner};
-pub use scheduler::{Outcome, RunReport, RunnerOptions, run_campaign};
+pub use scheduler::{Outcome, RunReport, RunnerOptions, checkpoint_dir, run_campaign};
 pub use store::{
     CampaignStatus, Cell, ClaimedJob, Failure, Filter, QUANTITIES, Registration, SqliteStore,
     Store, StoreOptions, StoreResult, Table, View,

@@ -44,18 +44,32 @@ pub struct RunnerOptions {
 }
 
 impl RunnerOptions {
-    /// Defaults for a database at `db`: checkpoints in `checkpoints/` beside it, 2 workers.
+    /// Defaults for a database at `db`: checkpoints in [`checkpoint_dir`], 2 workers.
     pub fn for_database(db: &Path) -> RunnerOptions {
         RunnerOptions {
             workers: 2,
             retry_failed: false,
-            checkpoint_dir: db.parent().unwrap_or(Path::new(".")).join("checkpoints"),
+            checkpoint_dir: checkpoint_dir(db),
             engine: Engine::Real,
             lease_timeout: Duration::from_secs(300),
             heartbeat_every: Duration::from_secs(5),
             max_retries: 2,
         }
     }
+}
+
+/// Checkpoint directory of a database: `checkpoints/<file stem>/` beside it, e.g.
+/// `results/checkpoints/oddflow/` for `results/oddflow.sqlite`. Per database, because
+/// two databases may hold the same campaign and so the same job ids.
+pub fn checkpoint_dir(db: &Path) -> PathBuf {
+    let stem = db
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "db".into());
+    db.parent()
+        .unwrap_or(Path::new("."))
+        .join("checkpoints")
+        .join(stem)
 }
 
 /// How one attempt of a job ended.

@@ -7,8 +7,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use oddflow_orchestrator::{
-    Engine, FAKE_FAILING_SEED, LogReporter, RunnerOptions, SqliteStore, Store, fake_result,
-    run_campaign,
+    Engine, FAKE_FAILING_SEED, LogReporter, RunnerOptions, SqliteStore, Store, checkpoint_dir,
+    fake_result, run_campaign,
 };
 
 use crate::common::{campaign, open, scalar_i64, temp_db};
@@ -121,9 +121,7 @@ async fn a_stop_request_checkpoints_and_the_next_run_resumes() {
         interrupted, 2,
         "both workers should have been stopped mid-job"
     );
-    let checkpoints = std::fs::read_dir(db.parent().unwrap().join("checkpoints"))
-        .unwrap()
-        .count();
+    let checkpoints = std::fs::read_dir(checkpoint_dir(&db)).unwrap().count();
     assert_eq!(checkpoints, 2);
 
     let report = run(&store, &c, options(&db, 1000), Arc::default()).await;
@@ -132,12 +130,7 @@ async fn a_stop_request_checkpoints_and_the_next_run_resumes() {
         scalar_i64(&store, "SELECT COUNT(*) FROM attempts WHERE resumed = 1").await,
         2
     );
-    assert_eq!(
-        std::fs::read_dir(db.parent().unwrap().join("checkpoints"))
-            .unwrap()
-            .count(),
-        0
-    );
+    assert_eq!(std::fs::read_dir(checkpoint_dir(&db)).unwrap().count(), 0);
     let rows: Vec<(String, String)> = sqlx::query_as(
         "SELECT j.scene, r.result_json FROM jobs j JOIN results r ON r.job_id = j.id",
     )
