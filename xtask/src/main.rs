@@ -8,6 +8,8 @@
 //!   subcommands.
 //! - `cargo xtask report [--db PATH] [--campaign C] [--out DIR] ...` runs
 //!   `cargo run --release -p oddflow -- report ...` (figures, tables, trend checks).
+//! - `cargo xtask bench [--quick] [--out DIR] [--sections ...]` runs
+//!   `cargo run --release -p oddflow -- bench ...` (tables, CSV and SVG under target/bench).
 
 use std::process::{Command, ExitCode};
 
@@ -21,7 +23,9 @@ tasks:
   status [--db PATH] [--campaign C]
                  show job counts and an ETA
   report [--db PATH] [--campaign C] [--out DIR] [--no-snapshots]
-                 write report.md/html, figures and tables (oddflow report --help for all flags)";
+                 write report.md/html, figures and tables (oddflow report --help for all flags)
+  bench [--quick] [--out DIR] [--sections reference,skips,scaling,stability,front]
+                 benchmarks: cost against error, scaling, skipped work, stability";
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
@@ -31,7 +35,7 @@ fn main() -> ExitCode {
     };
     let rest: Vec<String> = args.collect();
     match task.as_str() {
-        "campaign" | "results" | "status" | "report" => oddflow(&task, &rest),
+        "campaign" | "results" | "status" | "report" | "bench" => oddflow(&task, &rest),
         "help" | "-h" | "--help" => {
             println!("{USAGE}");
             ExitCode::SUCCESS
