@@ -80,7 +80,12 @@ pub struct LeesEdwards {
 impl LeesEdwards {
     /// A rectangular cell at zero strain.
     pub fn new(lx: f64, ly: f64, rate: f64) -> Self {
-        LeesEdwards { lx, ly, shift: 0.0, rate }
+        LeesEdwards {
+            lx,
+            ly,
+            shift: 0.0,
+            rate,
+        }
     }
 }
 
@@ -135,7 +140,12 @@ impl KraynikReinelt {
         let sy = if mirrored { -1.0 } else { 1.0 };
         // columns (c, −s) and (s, c), mirrored: (c, s) and (s, −c)
         let reference = Mat2::new(l * c, l * s, -sy * l * s, sy * l * c);
-        KraynikReinelt { reference, hencky: 0.0, rate, retrims: 0 }
+        KraynikReinelt {
+            reference,
+            hencky: 0.0,
+            rate,
+            retrims: 0,
+        }
     }
 
     /// Stretch matrix Λ after a Hencky strain `e` at this rate sign.
@@ -202,16 +212,29 @@ mod tests {
                         // the stretched lattice just before the retrim, continued to the
                         // exact period, is an integer recombination of the reference
                         let exact = cell.stretch(KR_HENCKY_PERIOD).mul(cell.reference);
-                        assert_unimodular_integer(integer_recombination(cell.reference, exact), 1e-9);
+                        assert_unimodular_integer(
+                            integer_recombination(cell.reference, exact),
+                            1e-9,
+                        );
                         assert_unimodular_integer(integer_recombination(last, cell.basis()), 2e-3);
                     }
                 }
                 assert_eq!(trims, cell.retrims);
                 assert!(trims >= 10);
-                let m = integer_recombination(cell.reference, cell.stretch(KR_HENCKY_PERIOD).mul(cell.reference));
-                let expected = if rate > 0.0 { [2.0, 1.0, 1.0, 1.0] } else { [1.0, -1.0, -1.0, 2.0] };
+                let m = integer_recombination(
+                    cell.reference,
+                    cell.stretch(KR_HENCKY_PERIOD).mul(cell.reference),
+                );
+                let expected = if rate > 0.0 {
+                    [2.0, 1.0, 1.0, 1.0]
+                } else {
+                    [1.0, -1.0, -1.0, 2.0]
+                };
                 for (v, e) in [m.a, m.b, m.c, m.d].iter().zip(expected) {
-                    assert!((v - e).abs() < 1e-9, "rate {rate} mirrored {mirrored}: {m:?}");
+                    assert!(
+                        (v - e).abs() < 1e-9,
+                        "rate {rate} mirrored {mirrored}: {m:?}"
+                    );
                 }
             }
         }
@@ -234,7 +257,11 @@ mod tests {
         }
         let total: f64 = 30.0 * 8.0;
         let expected = total - 10.0 * ((total + 5.0) / 10.0).floor();
-        assert!((cell.shift - expected).abs() < 1e-9, "{} vs {expected}", cell.shift);
+        assert!(
+            (cell.shift - expected).abs() < 1e-9,
+            "{} vs {expected}",
+            cell.shift
+        );
     }
 
     #[test]

@@ -119,7 +119,11 @@ impl NeighbourGrid {
                         let r = positions[j] + offset - xi;
                         let rc = range(radii[i], radii[j]);
                         if r.norm2() < rc * rc {
-                            out.push(PairImage { i: i as u32, j: j as u32, shift: [w1 as i32, w2 as i32] });
+                            out.push(PairImage {
+                                i: i as u32,
+                                j: j as u32,
+                                shift: [w1 as i32, w2 as i32],
+                            });
                         }
                     }
                 }
@@ -139,7 +143,13 @@ fn wrap_bin(c: i64, n: i64) -> (i64, i64) {
     }
 }
 
-fn all_pairs(h: Mat2, positions: &[Vec2], radii: &[f64], range: &impl Fn(f64, f64) -> f64, out: &mut Vec<PairImage>) {
+fn all_pairs(
+    h: Mat2,
+    positions: &[Vec2],
+    radii: &[f64],
+    range: &impl Fn(f64, f64) -> f64,
+    out: &mut Vec<PairImage>,
+) {
     for i in 0..positions.len() {
         for j in i + 1..positions.len() {
             let rc = range(radii[i], radii[j]);
@@ -154,7 +164,11 @@ fn all_pairs(h: Mat2, positions: &[Vec2], radii: &[f64], range: &impl Fn(f64, f6
                 }
             }
             if let Some((_, shift)) = best {
-                out.push(PairImage { i: i as u32, j: j as u32, shift });
+                out.push(PairImage {
+                    i: i as u32,
+                    j: j as u32,
+                    shift,
+                });
             }
         }
     }
@@ -169,7 +183,9 @@ mod tests {
     fn check_against_all_pairs<B: Boundary>(mut cell: B, l: f64, seed: u64) {
         let mut rng = SplitMix64::new(seed);
         let n = 400;
-        let mut x: Vec<Vec2> = (0..n).map(|_| Vec2::new(l * rng.uniform(), l * rng.uniform())).collect();
+        let mut x: Vec<Vec2> = (0..n)
+            .map(|_| Vec2::new(l * rng.uniform(), l * rng.uniform()))
+            .collect();
         let radii: Vec<f64> = (0..n).map(|k| if k % 3 == 0 { 1.4 } else { 1.0 }).collect();
         let range = |a: f64, b: f64| 1.25 * (a + b) + 0.4;
         let mut grid = NeighbourGrid::new();

@@ -10,5 +10,7 @@
 mod cell;
 mod grid;
 
-pub use cell::{Boundary, KraynikReinelt, LeesEdwards, minimal_image, wrap, KR_ANGLE, KR_HENCKY_PERIOD};
+pub use cell::{
+    Boundary, KR_ANGLE, KR_HENCKY_PERIOD, KraynikReinelt, LeesEdwards, minimal_image, wrap,
+};
 pub use grid::{NeighbourGrid, PairImage};

@@ -7,8 +7,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use oddflow_runner::{Flow, Integrator, Model, Numerics, RunOptions, RunResult, Scene};
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 /// Flags of `oddflow run`.
 #[derive(Args, Debug)]
@@ -101,11 +101,13 @@ fn parse_rate(s: &str) -> anyhow::Result<i32> {
 fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
     let mut scene = match &args.scene {
         Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading scene file {}", path.display()))?;
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading scene file {}", path.display()))?;
             if path.extension().is_some_and(|e| e == "toml") {
                 toml_scene(&text).with_context(|| format!("parsing {}", path.display()))?
             } else {
-                serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
+                serde_json::from_str(&text)
+                    .with_context(|| format!("parsing {}", path.display()))?
             }
         }
         None => {
@@ -122,7 +124,10 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
                 init_mirror: false,
                 numerics: Numerics::default(),
             }
-            .with_model_flow(args.model.as_deref().ok_or_else(|| need("model"))?, args.flow.as_deref().ok_or_else(|| need("flow"))?)?
+            .with_model_flow(
+                args.model.as_deref().ok_or_else(|| need("model"))?,
+                args.flow.as_deref().ok_or_else(|| need("flow"))?,
+            )?
         }
     };
     if args.scene.is_some() {
@@ -193,16 +198,30 @@ impl WithModelFlow for Scene {
 }
 
 fn print_summary(scene: &Scene, r: &RunResult) {
-    println!("oddflow run: {} in {}, phi = {}, rate = {:+}, seed = {}, N = {}", scene.model, scene.flow, scene.phi, scene.rate, scene.seed, scene.particles);
-    println!("  averaged over strain {} .. {} ({} samples), {} steps, {:.1} s", r.average_from, r.strain, r.samples, r.steps, r.wall_seconds);
+    println!(
+        "oddflow run: {} in {}, phi = {}, rate = {:+}, seed = {}, N = {}",
+        scene.model, scene.flow, scene.phi, scene.rate, scene.seed, scene.particles
+    );
+    println!(
+        "  averaged over strain {} .. {} ({} samples), {} steps, {:.1} s",
+        r.average_from, r.strain, r.samples, r.steps, r.wall_seconds
+    );
     println!("  eta/eta0       = {:.4} ± {:.4}", r.eta, r.eta_se);
-    println!("  lambda/eta0    = {:.4} ± {:.4}   (lambda/eta = {:.4} ± {:.4})", r.lambda, r.lambda_se, r.lambda_over_eta, r.lambda_over_eta_se);
+    println!(
+        "  lambda/eta0    = {:.4} ± {:.4}   (lambda/eta = {:.4} ± {:.4})",
+        r.lambda, r.lambda_se, r.lambda_over_eta, r.lambda_over_eta_se
+    );
     println!("  theta          = {:.4} rad", r.theta);
     if let (Some(n1), Some(psi1)) = (r.n1, r.psi1) {
-        println!("  N1/(eta0|s|)   = {n1:.4}   Psi1/eta0 = {psi1:.4}   (Psi1 = N1/|s| = 2 sgn(s) lambda)");
+        println!(
+            "  N1/(eta0|s|)   = {n1:.4}   Psi1/eta0 = {psi1:.4}   (Psi1 = N1/|s| = 2 sgn(s) lambda)"
+        );
     }
     println!("  p/(eta0|s|)    = {:.4}", r.p);
-    println!("  Z = {:.3}, stuck fraction = {:.3}, max overlap = {:.2e}, max stretch = {:.2e}, kn = {}, kt = {}", r.z, r.stuck_fraction, r.max_overlap, r.max_stretch, r.kn, r.kt);
+    println!(
+        "  Z = {:.3}, stuck fraction = {:.3}, max overlap = {:.2e}, max stretch = {:.2e}, kn = {}, kt = {}",
+        r.z, r.stuck_fraction, r.max_overlap, r.max_stretch, r.kn, r.kt
+    );
 }
 
 /// Runs `oddflow run`.
@@ -213,8 +232,10 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(1000);
         b.set_style(
-            ProgressStyle::with_template("{spinner} strain {msg} [{bar:40}] {percent}% ({per_sec}, ETA {eta})")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            ProgressStyle::with_template(
+                "{spinner} strain {msg} [{bar:40}] {percent}% ({per_sec}, ETA {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
         Some(b)
     } else {
@@ -226,7 +247,10 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
             b.set_message(format!("{:.3}/{}", p.strain, p.total));
         }
     };
-    let snapshots = args.snapshots.clone().unwrap_or_else(|| vec![0.0, scene.strain]);
+    let snapshots = args
+        .snapshots
+        .clone()
+        .unwrap_or_else(|| vec![0.0, scene.strain]);
     let opts = RunOptions {
         out_dir: args.out.clone(),
         snapshot_strains: snapshots,
@@ -243,7 +267,9 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
     print_summary(&scene, &result);
     if args.json {
         let mut v = serde_json::to_value(&result)?;
-        v["units"] = serde_json::json!("stress-like fields in eta0*|rate|; psi1 = N1/|rate| = 2 sgn(rate) lambda");
+        v["units"] = serde_json::json!(
+            "stress-like fields in eta0*|rate|; psi1 = N1/|rate| = 2 sgn(rate) lambda"
+        );
         if args.profile {
             v["profile"] = serde_json::to_value(profile)?;
             v["peak_rss_kib"] = serde_json::json!(peak_rss_kib());

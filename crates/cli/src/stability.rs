@@ -10,7 +10,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 fn outcome(r: &Result<RunResult, RunError>) -> String {
     match r {
-        Ok(r) => format!("ok: η = {:.2} ± {:.2}, Z = {:.2}, max overlap {:.2e}, max stretch {:.2e}", r.eta, r.eta_se, r.z, r.max_overlap, r.max_stretch),
+        Ok(r) => format!(
+            "ok: η = {:.2} ± {:.2}, Z = {:.2}, max overlap {:.2e}, max stretch {:.2e}",
+            r.eta, r.eta_se, r.z, r.max_overlap, r.max_stretch
+        ),
         Err(e) => format!("failed (recorded): {e}"),
     }
 }
@@ -20,31 +23,76 @@ pub(crate) fn section(quick: bool, out: &Path) -> anyhow::Result<String> {
     let n = if quick { 120 } else { 300 };
     let mut s = format!("## Numerical stability (N = {n})\n\n| case | outcome |\n|---|---|\n");
     for phi in [0.76, 0.78, 0.8] {
-        let sc = Scene { average_from: 0.5, ..Scene::new(Model::Gear, Flow::Shear, phi, 1, 1, n, if quick { 1.0 } else { 3.0 }) };
-        writeln!(s, "| gear, shear, φ = {phi} | {} |", outcome(&run(&sc, &RunOptions::default())))?;
+        let sc = Scene {
+            average_from: 0.5,
+            ..Scene::new(
+                Model::Gear,
+                Flow::Shear,
+                phi,
+                1,
+                1,
+                n,
+                if quick { 1.0 } else { 3.0 },
+            )
+        };
+        writeln!(
+            s,
+            "| gear, shear, φ = {phi} | {} |",
+            outcome(&run(&sc, &RunOptions::default()))
+        )?;
     }
     for (model, base) in [(Model::Smooth, 1e4), (Model::Gear, 3e4)] {
         for factor in [0.1, 1.0, 10.0] {
-            let mut sc = Scene { average_from: 1.0, ..Scene::new(model, Flow::Shear, 0.7, 1, 1, n, if quick { 3.0 } else { 8.0 }) };
+            let mut sc = Scene {
+                average_from: 1.0,
+                ..Scene::new(
+                    model,
+                    Flow::Shear,
+                    0.7,
+                    1,
+                    1,
+                    n,
+                    if quick { 3.0 } else { 8.0 },
+                )
+            };
             sc.numerics.kn = Some(base * factor);
             sc.numerics.kt = Some(base * factor / 2.0);
-            writeln!(s, "| {model}, φ = 0.7, k_n = {:.0e} | {} |", base * factor, outcome(&run(&sc, &RunOptions::default())))?;
+            writeln!(
+                s,
+                "| {model}, φ = 0.7, k_n = {:.0e} | {} |",
+                base * factor,
+                outcome(&run(&sc, &RunOptions::default()))
+            )?;
         }
     }
     for delta in [1e-3, 1e-4, 1e-5] {
-        let mut sc = Scene { average_from: 0.5, ..Scene::new(Model::Smooth, Flow::Shear, 0.75, 1, 1, n, 1.5) };
+        let mut sc = Scene {
+            average_from: 0.5,
+            ..Scene::new(Model::Smooth, Flow::Shear, 0.75, 1, 1, n, 1.5)
+        };
         sc.numerics.delta = delta;
-        writeln!(s, "| smooth, φ = 0.75, δ = {delta:e} | {} |", outcome(&run(&sc, &RunOptions::default())))?;
+        writeln!(
+            s,
+            "| smooth, φ = 0.75, δ = {delta:e} | {} |",
+            outcome(&run(&sc, &RunOptions::default()))
+        )?;
     }
     let long = if quick { 40.0 } else { 200.0 };
     for flow in [Flow::Extension, Flow::Shear] {
-        writeln!(s, "| {flow}, {long} strain units, restart half-way | {} |", long_run(flow, long, out)?)?;
+        writeln!(
+            s,
+            "| {flow}, {long} strain units, restart half-way | {} |",
+            long_run(flow, long, out)?
+        )?;
     }
     Ok(s)
 }
 
 fn long_run(flow: Flow, strain: f64, out: &Path) -> anyhow::Result<String> {
-    let sc = Scene { average_from: 5.0, ..Scene::new(Model::RatchetCw, flow, 0.6, 1, 3, 100, strain) };
+    let sc = Scene {
+        average_from: 5.0,
+        ..Scene::new(Model::RatchetCw, flow, 0.6, 1, 3, 100, strain)
+    };
     let whole = run(&sc, &RunOptions::default());
     let path = out.join(format!("runs/stability-{flow}.ckpt"));
     let _ = std::fs::remove_file(&path);
@@ -55,12 +103,35 @@ fn long_run(flow: Flow, strain: f64, out: &Path) -> anyhow::Result<String> {
             stop.store(true, Ordering::Relaxed);
         }
     };
-    let ck = Checkpointing { path: path.clone(), every: strain / 10.0 };
-    let first = run(&sc, &RunOptions { checkpoint: Some(ck.clone()), stop: Some(&stop), progress: Some(&progress), ..Default::default() });
-    let resumed = run(&sc, &RunOptions { checkpoint: Some(ck), ..Default::default() });
+    let ck = Checkpointing {
+        path: path.clone(),
+        every: strain / 10.0,
+    };
+    let first = run(
+        &sc,
+        &RunOptions {
+            checkpoint: Some(ck.clone()),
+            stop: Some(&stop),
+            progress: Some(&progress),
+            ..Default::default()
+        },
+    );
+    let resumed = run(
+        &sc,
+        &RunOptions {
+            checkpoint: Some(ck),
+            ..Default::default()
+        },
+    );
     let same = match (&whole, &resumed) {
         (Ok(a), Ok(b)) => {
-            let strip = |r: &RunResult| serde_json::to_string(&RunResult { wall_seconds: 0.0, ..r.clone() }).unwrap_or_default();
+            let strip = |r: &RunResult| {
+                serde_json::to_string(&RunResult {
+                    wall_seconds: 0.0,
+                    ..r.clone()
+                })
+                .unwrap_or_default()
+            };
             strip(a) == strip(b)
         }
         _ => false,

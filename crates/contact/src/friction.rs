@@ -49,7 +49,11 @@ impl<const CLOCKWISE: bool> FrictionLaw for Ratchet<CLOCKWISE> {
     fn sticks(w: f64, previous: bool) -> bool {
         // Teeth catch when the neighbour moves against them: χ·w > 0 (PHYSICS.md §3.2).
         let chi_w = if CLOCKWISE { w } else { -w };
-        if chi_w.abs() < STICK_THRESHOLD { previous } else { chi_w > 0.0 }
+        if chi_w.abs() < STICK_THRESHOLD {
+            previous
+        } else {
+            chi_w > 0.0
+        }
     }
 }
 
@@ -60,8 +64,14 @@ mod tests {
     #[test]
     fn ratchets_are_each_others_mirror() {
         for w in [-1.0, -1e-3, 1e-3, 2.0] {
-            assert_eq!(Ratchet::<true>::sticks(w, false), Ratchet::<false>::sticks(-w, false));
-            assert_ne!(Ratchet::<true>::sticks(w, false), Ratchet::<false>::sticks(w, false));
+            assert_eq!(
+                Ratchet::<true>::sticks(w, false),
+                Ratchet::<false>::sticks(-w, false)
+            );
+            assert_ne!(
+                Ratchet::<true>::sticks(w, false),
+                Ratchet::<false>::sticks(w, false)
+            );
         }
         assert!(Ratchet::<true>::sticks(1.0, false));
         assert!(!Ratchet::<true>::sticks(-1.0, true));

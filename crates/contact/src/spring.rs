@@ -40,20 +40,37 @@ pub struct SpringForce {
 /// Spring force of an active contact; `tangential = false` (a constant per scene) skips the
 /// tangential part.
 #[inline]
-pub fn spring_force(pair: &PairGeometry, state: &ContactState, p: &ContactParams, tangential: bool) -> SpringForce {
+pub fn spring_force(
+    pair: &PairGeometry,
+    state: &ContactState,
+    p: &ContactParams,
+    tangential: bool,
+) -> SpringForce {
     let abar = pair.mean_radius();
     let normal = pair.normal * (p.kn * abar * pair.gap);
     if !tangential || !state.stuck {
-        return SpringForce { normal, ..Default::default() };
+        return SpringForce {
+            normal,
+            ..Default::default()
+        };
     }
     let ft = p.kt * abar * state.stretch;
-    SpringForce { normal, tangential: pair.tangent() * ft, torque_i: pair.radius_i * ft, torque_j: pair.radius_j * ft }
+    SpringForce {
+        normal,
+        tangential: pair.tangent() * ft,
+        torque_i: pair.radius_i * ft,
+        torque_j: pair.radius_j * ft,
+    }
 }
 
 /// Frozen gap coefficients (c, L) of the contact dashpot: squeeze 4 k_n τ_n (or 1/δ when
 /// τ_n = 0), tangential ln(1/δ) (PHYSICS.md §3.2).
 pub fn dashpot_coefficients(kn: f64, tau_n: f64, delta: f64) -> (f64, f64) {
-    let c = if tau_n > 0.0 { 4.0 * kn * tau_n } else { 1.0 / delta };
+    let c = if tau_n > 0.0 {
+        4.0 * kn * tau_n
+    } else {
+        1.0 / delta
+    };
     (c, (1.0 / delta).ln())
 }
 
@@ -64,7 +81,11 @@ mod tests {
     #[test]
     fn overlap_pushes_apart_and_stretch_drags_along() {
         let pair = PairGeometry::new(1.0, 1.4, Vec2::new(2.39, 0.0));
-        let s = ContactState { active: true, stuck: true, stretch: 0.01 };
+        let s = ContactState {
+            active: true,
+            stuck: true,
+            stretch: 0.01,
+        };
         let p = ContactParams { kn: 1e4, kt: 5e3 };
         let f = spring_force(&pair, &s, &p, true);
         assert!(f.normal.x < 0.0 && f.normal.y == 0.0);

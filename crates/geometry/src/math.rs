@@ -49,7 +49,11 @@ impl Vec2 {
     /// Symmetrised outer product ½(a⊗b + b⊗a).
     #[inline]
     pub fn sym_outer(self, b: Vec2) -> Sym2 {
-        Sym2::new(self.x * b.x, 0.5 * (self.x * b.y + self.y * b.x), self.y * b.y)
+        Sym2::new(
+            self.x * b.x,
+            0.5 * (self.x * b.y + self.y * b.x),
+            self.y * b.y,
+        )
     }
 }
 
@@ -116,9 +120,17 @@ pub struct Sym2 {
 
 impl Sym2 {
     /// The zero tensor.
-    pub const ZERO: Sym2 = Sym2 { xx: 0.0, xy: 0.0, yy: 0.0 };
+    pub const ZERO: Sym2 = Sym2 {
+        xx: 0.0,
+        xy: 0.0,
+        yy: 0.0,
+    };
     /// The identity.
-    pub const IDENTITY: Sym2 = Sym2 { xx: 1.0, xy: 0.0, yy: 1.0 };
+    pub const IDENTITY: Sym2 = Sym2 {
+        xx: 1.0,
+        xy: 0.0,
+        yy: 1.0,
+    };
     /// Builds a tensor.
     #[inline]
     pub const fn new(xx: f64, xy: f64, yy: f64) -> Self {

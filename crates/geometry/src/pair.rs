@@ -26,7 +26,14 @@ impl PairGeometry {
     pub fn new(radius_i: f64, radius_j: f64, separation: Vec2) -> Self {
         let distance = separation.norm();
         let normal = separation * (1.0 / distance);
-        PairGeometry { radius_i, radius_j, separation, distance, normal, gap: distance - radius_i - radius_j }
+        PairGeometry {
+            radius_i,
+            radius_j,
+            separation,
+            distance,
+            normal,
+            gap: distance - radius_i - radius_j,
+        }
     }
 
     /// Reduced gap ĥ = 2h/(a_i + a_j).

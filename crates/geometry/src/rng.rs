@@ -10,7 +10,9 @@ pub struct SplitMix64 {
 impl SplitMix64 {
     /// Seeds the generator.
     pub fn new(seed: u64) -> Self {
-        SplitMix64 { state: seed ^ 0x6a09_e667_f3bc_c909 }
+        SplitMix64 {
+            state: seed ^ 0x6a09_e667_f3bc_c909,
+        }
     }
     /// Next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {

@@ -10,5 +10,7 @@
 mod functions;
 mod resistance;
 
-pub use functions::{coefficients, g1xa, g1xg, g1xm, g2ya, g2yb, g2yc, g2yg, g2yh, g2ym, g4xm, g4yc, g5yh, g5ym};
+pub use functions::{
+    coefficients, g1xa, g1xg, g1xm, g2ya, g2yb, g2yc, g2yg, g2yh, g2ym, g4xm, g4yc, g5yh, g5ym,
+};
 pub use resistance::{PairResistance, PairVelocity, StrainResponse, pair_resistance};

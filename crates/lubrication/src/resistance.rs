@@ -83,13 +83,23 @@ pub fn pair_resistance(a_i: f64, a_j: f64, c: f64, l: f64) -> PairResistance {
     let yc12 = (ro3 / 6.0) * g4yc(b) * l;
     let m_pattern = |g1: fn(f64) -> f64, g4: fn(f64) -> f64, s: f64| {
         let off = (5.0 * ro3 / 36.0) * (8.0 / bp.powi(3)) * g4(b) * s;
-        [(10.0 / 9.0) * ai3 * g1(b) * s, off, off, (10.0 / 9.0) * aj3 * g1(ib) * s]
+        [
+            (10.0 / 9.0) * ai3 * g1(b) * s,
+            off,
+            off,
+            (10.0 / 9.0) * aj3 * g1(ib) * s,
+        ]
     };
     PairResistance {
         xa: a_pattern(g1xa, c),
         ya: a_pattern(g2ya, l),
         yb: b_pattern(g2yb, l),
-        yc: [(4.0 / 3.0) * ai3 * g2yc(b) * l, yc12, yc12, (4.0 / 3.0) * aj3 * g2yc(ib) * l],
+        yc: [
+            (4.0 / 3.0) * ai3 * g2yc(b) * l,
+            yc12,
+            yc12,
+            (4.0 / 3.0) * aj3 * g2yc(ib) * l,
+        ],
         xg: b_pattern(g1xg, c),
         yg: b_pattern(g2yg, l),
         yh: [
@@ -196,11 +206,19 @@ mod tests {
             let r = pair_resistance(1.0, 1.0, c, l);
             let n = Vec2::new(1.0, 0.0);
             let v = 1.0;
-            let vel = PairVelocity { u_i: n * (v / 2.0), u_j: n * (-v / 2.0), ..Default::default() };
+            let vel = PairVelocity {
+                u_i: n * (v / 2.0),
+                u_j: n * (-v / 2.0),
+                ..Default::default()
+            };
             let f = r.apply(n, &vel);
             // force on i pushes it away from j (−n) with magnitude v/(4ĥ)
             let expected = -v / (4.0 * hhat);
-            assert!((f[0] - expected).abs() <= 1e-12 * expected.abs(), "{} vs {expected}", f[0]);
+            assert!(
+                (f[0] - expected).abs() <= 1e-12 * expected.abs(),
+                "{} vs {expected}",
+                f[0]
+            );
             assert!((f[3] + f[0]).abs() <= 1e-12 * expected.abs());
         }
     }

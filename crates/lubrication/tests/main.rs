@@ -11,7 +11,10 @@ use proptest::prelude::*;
 /// under test).
 fn eigenvalues(mut a: [[f64; 6]; 6]) -> [f64; 6] {
     for _sweep in 0..100 {
-        let off: f64 = (0..6).flat_map(|p| (0..6).filter(move |&q| q != p).map(move |q| (p, q))).map(|(p, q)| a[p][q] * a[p][q]).sum();
+        let off: f64 = (0..6)
+            .flat_map(|p| (0..6).filter(move |&q| q != p).map(move |q| (p, q)))
+            .map(|(p, q)| a[p][q] * a[p][q])
+            .sum();
         if off < 1e-30 {
             break;
         }
@@ -44,7 +47,12 @@ fn eigenvalues(mut a: [[f64; 6]; 6]) -> [f64; 6] {
 fn rigid_rotation(a_i: f64, a_j: f64, n: Vec2, gap: f64, omega: f64) -> PairVelocity {
     // rotate about the centre of i: U_j = ω e_z × r
     let r = n * (a_i + a_j + gap);
-    PairVelocity { u_i: Vec2::ZERO, w_i: omega, u_j: r.perp() * omega, w_j: omega }
+    PairVelocity {
+        u_i: Vec2::ZERO,
+        w_i: omega,
+        u_j: r.perp() * omega,
+        w_j: omega,
+    }
 }
 
 proptest! {
@@ -123,21 +131,36 @@ fn rigid_rotation_residual_vanishes_with_the_gap() {
             let res = pair_resistance(a_i, a_j, c, l);
             let f = res.apply(n, &rigid_rotation(a_i, a_j, n, gap, 1.0));
             let residual = f.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let sliding = res.apply(n, &PairVelocity { u_i: Vec2::ZERO, w_i: 0.0, u_j: n.perp() * (a_i + a_j), w_j: 0.0 });
+            let sliding = res.apply(
+                n,
+                &PairVelocity {
+                    u_i: Vec2::ZERO,
+                    w_i: 0.0,
+                    u_j: n.perp() * (a_i + a_j),
+                    w_j: 0.0,
+                },
+            );
             let scale = sliding.iter().map(|v| v * v).sum::<f64>().sqrt();
             ratios.push(residual / scale / hhat);
             let (c, l) = coefficients(hhat, 1e-3);
-            let reg = pair_resistance(a_i, a_j, c, l).apply(n, &rigid_rotation(a_i, a_j, n, gap, 1.0));
+            let reg =
+                pair_resistance(a_i, a_j, c, l).apply(n, &rigid_rotation(a_i, a_j, n, gap, 1.0));
             absolute.push(reg.iter().map(|v| v * v).sum::<f64>().sqrt());
         }
         for r in &ratios {
-            assert!((r / ratios[0] - 1.0).abs() < 0.05, "β={b}: residual/(scale ĥ) not constant: {ratios:?}");
+            assert!(
+                (r / ratios[0] - 1.0).abs() < 0.05,
+                "β={b}: residual/(scale ĥ) not constant: {ratios:?}"
+            );
         }
         if b == 1.0 {
             assert!((ratios[0] - 0.5).abs() < 1e-6, "equal spheres: {ratios:?}");
         }
         for w in absolute.windows(2) {
-            assert!(w[1] < 0.2 * w[0], "β={b}: regularised residual not vanishing: {absolute:?}");
+            assert!(
+                w[1] < 0.2 * w[0],
+                "β={b}: regularised residual not vanishing: {absolute:?}"
+            );
         }
     }
 }
@@ -153,7 +176,12 @@ fn approaching_pair_gives_positive_pressure_and_matches_dipole() {
             let res = pair_resistance(a_i, a_j, c, l);
             let n = Vec2::new(0.8, -0.6);
             let r = n * (a_i + a_j) * (1.0 + 0.5 * hhat);
-            let v = PairVelocity { u_i: n * 0.5, w_i: 0.0, u_j: n * -0.5, w_j: 0.0 };
+            let v = PairVelocity {
+                u_i: n * 0.5,
+                w_i: 0.0,
+                u_j: n * -0.5,
+                w_j: 0.0,
+            };
             let s = res.stresslet(n, &v, Sym2::ZERO);
             assert!(s.trace() < 0.0);
             let f = res.apply(n, &v);
@@ -162,7 +190,10 @@ fn approaching_pair_gives_positive_pressure_and_matches_dipole() {
             let (ds, dd) = (dev(s), dev(dipole));
             let err = ((ds.xx - dd.xx).powi(2) + (ds.xy - dd.xy).powi(2)).sqrt();
             let size = (dd.xx.powi(2) + dd.xy.powi(2)).sqrt();
-            assert!(err <= 2.0 * hhat * size, "β={b} ĥ={hhat}: stresslet {ds:?} vs dipole {dd:?}");
+            assert!(
+                err <= 2.0 * hhat * size,
+                "β={b} ĥ={hhat}: stresslet {ds:?} vs dipole {dd:?}"
+            );
         }
     }
 }
@@ -180,7 +211,12 @@ fn strain_drives_the_same_squeeze_as_the_affine_motion() {
         let e = Sym2::new(0.0, 0.5, 0.0);
         let sr = res.strain_response(n, e);
         let r = (a_i + a_j) * (1.0 + 0.5 * hhat);
-        let affine = PairVelocity { u_i: Vec2::ZERO, w_i: 0.0, u_j: n * (r * n.dot(e.apply(n))), w_j: 0.0 };
+        let affine = PairVelocity {
+            u_i: Vec2::ZERO,
+            w_i: 0.0,
+            u_j: n * (r * n.dot(e.apply(n))),
+            w_j: 0.0,
+        };
         let f = res.apply(n, &affine);
         let fa = Vec2::new(f[0], f[1]).dot(n);
         let fs = sr.force_i.dot(n);

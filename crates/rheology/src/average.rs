@@ -41,19 +41,28 @@ impl BlockAverage {
     pub fn estimate(&self) -> Estimate {
         let n = self.samples.len();
         if n == 0 {
-            return Estimate { mean: f64::NAN, se: f64::NAN };
+            return Estimate {
+                mean: f64::NAN,
+                se: f64::NAN,
+            };
         }
         let mean = self.samples.iter().sum::<f64>() / n as f64;
         let mut level: Vec<f64> = self.samples.clone();
         let mut se: f64 = 0.0;
         while level.len() >= 8 {
             let m = level.len();
-            let var = level.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (m as f64 * (m as f64 - 1.0));
+            let var = level.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>()
+                / (m as f64 * (m as f64 - 1.0));
             se = se.max(var.sqrt());
             level = level.chunks_exact(2).map(|c| 0.5 * (c[0] + c[1])).collect();
         }
         if se == 0.0 && n > 1 {
-            let var = self.samples.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n as f64 * (n as f64 - 1.0));
+            let var = self
+                .samples
+                .iter()
+                .map(|x| (x - mean) * (x - mean))
+                .sum::<f64>()
+                / (n as f64 * (n as f64 - 1.0));
             se = var.sqrt();
         }
         Estimate { mean, se }
@@ -76,7 +85,11 @@ mod tests {
         let e = acc.estimate();
         let expected = (1.0f64 / 3.0 / n as f64).sqrt();
         assert!(e.mean.abs() < 4.0 * expected);
-        assert!(e.se > 0.8 * expected && e.se < 1.5 * expected, "{} vs {expected}", e.se);
+        assert!(
+            e.se > 0.8 * expected && e.se < 1.5 * expected,
+            "{} vs {expected}",
+            e.se
+        );
     }
 
     #[test]

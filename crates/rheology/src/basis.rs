@@ -18,7 +18,10 @@ impl FlowBasis {
     pub fn from_extension_axis(e_ext: Vec2) -> Self {
         let e_con = Vec2::new(e_ext.y, -e_ext.x);
         let outer = |a: Vec2, b: Vec2| a.sym_outer(b);
-        FlowBasis { d: outer(e_ext, e_ext) - outer(e_con, e_con), g: outer(e_ext, e_con) * 2.0 }
+        FlowBasis {
+            d: outer(e_ext, e_ext) - outer(e_con, e_con),
+            g: outer(e_ext, e_con) * 2.0,
+        }
     }
     /// Simple shear U∞ = (ṡ y, 0): e_ext = (1, 1)/√2, so D̂ = e_x e_y + e_y e_x and
     /// Ĝ = e_x e_x − e_y e_y.
@@ -107,15 +110,23 @@ mod tests {
                 // E∞ = (ṡ/2) D̂ in both flows; σ = 2η0 E∞ with η0 = 1
                 let sigma = basis.d * rate;
                 let r = Rheology::of(sigma, &basis, rate);
-                assert!((r.eta - 1.0).abs() < 1e-15 && r.lambda.abs() < 1e-15 && r.pressure.abs() < 1e-15);
+                assert!(
+                    (r.eta - 1.0).abs() < 1e-15
+                        && r.lambda.abs() < 1e-15
+                        && r.pressure.abs() < 1e-15
+                );
             }
         }
         let s = FlowBasis::shear();
         assert!(s.d.xx.abs() < 1e-15 && (s.d.xy - 1.0).abs() < 1e-15 && s.d.yy.abs() < 1e-15);
-        assert!((s.g.xx - 1.0).abs() < 1e-15 && s.g.xy.abs() < 1e-15 && (s.g.yy + 1.0).abs() < 1e-15);
+        assert!(
+            (s.g.xx - 1.0).abs() < 1e-15 && s.g.xy.abs() < 1e-15 && (s.g.yy + 1.0).abs() < 1e-15
+        );
         let e = FlowBasis::extension();
         assert!(e.g.xx.abs() < 1e-15 && (e.g.xy + 1.0).abs() < 1e-15 && e.g.yy.abs() < 1e-15);
-        assert!((e.d.xx - 1.0).abs() < 1e-15 && e.d.xy.abs() < 1e-15 && (e.d.yy + 1.0).abs() < 1e-15);
+        assert!(
+            (e.d.xx - 1.0).abs() < 1e-15 && e.d.xy.abs() < 1e-15 && (e.d.yy + 1.0).abs() < 1e-15
+        );
     }
 
     #[test]

@@ -6,4 +6,4 @@ mod average;
 mod basis;
 
 pub use average::{BlockAverage, Estimate};
-pub use basis::{FlowBasis, Rheology, StressSource, StressBySource, even_odd};
+pub use basis::{FlowBasis, Rheology, StressBySource, StressSource, even_odd};

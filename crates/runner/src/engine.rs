@@ -14,7 +14,9 @@ use crate::sampling::{Sample, Sampler};
 use crate::scene::{Integrator, Scene};
 use crate::solver::{DOF, Solver};
 use oddflow_boundary::{Boundary, NeighbourGrid, PairImage, wrap};
-use oddflow_contact::{ContactParams, ContactState, FrictionLaw, dashpot_coefficients, spring_force};
+use oddflow_contact::{
+    ContactParams, ContactState, FrictionLaw, dashpot_coefficients, spring_force,
+};
 use oddflow_geometry::{Mat2, PairGeometry, Sym2, Vec2};
 use oddflow_lubrication::{PairVelocity, coefficients, pair_resistance};
 use oddflow_rheology::StressSource;
@@ -109,7 +111,12 @@ fn pair_range(h_max: f64) -> impl Fn(f64, f64) -> f64 {
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// A new engine from an initial state (pairs are rebuilt when the state has none).
-    pub(crate) fn new(scene: &Scene, radii: Vec<f64>, area: f64, mut st: State<B>) -> Result<Self, String> {
+    pub(crate) fn new(
+        scene: &Scene,
+        radii: Vec<f64>,
+        area: f64,
+        mut st: State<B>,
+    ) -> Result<Self, String> {
         let (kn, kt) = scene.stiffness();
         let n = radii.len();
         let num = &scene.numerics;
@@ -142,7 +149,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             e.rebuild()?;
             e.update_contacts();
         } else {
-            e.pairs = e.st.pairs.iter().map(|&(i, j, shift)| PairImage { i, j, shift }).collect();
+            e.pairs =
+                e.st.pairs
+                    .iter()
+                    .map(|&(i, j, shift)| PairImage { i, j, shift })
+                    .collect();
             e.analyse()?;
         }
         Ok(e)
@@ -161,7 +172,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let skin = self.scene.numerics.skin;
         let range = pair_range(self.scene.numerics.h_max);
         let t0 = Instant::now();
-        self.grid.pairs(h, &self.st.positions, &self.radii, self.max_range, |a, b| range(a, b) + skin, &mut self.pairs);
+        self.grid.pairs(
+            h,
+            &self.st.positions,
+            &self.radii,
+            self.max_range,
+            |a, b| range(a, b) + skin,
+            &mut self.pairs,
+        );
         self.profile.neighbour += t0.elapsed().as_secs_f64();
         let mut contacts = Vec::with_capacity(self.pairs.len());
         let mut k = 0;
@@ -170,7 +188,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 k += 1;
             }
             let carried = k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) == (p.i, p.j);
-            contacts.push(if carried { old_states[k] } else { ContactState::default() });
+            contacts.push(if carried {
+                old_states[k]
+            } else {
+                ContactState::default()
+            });
         }
         self.st.contacts = contacts;
         self.st.pairs = self.pairs.iter().map(|p| (p.i, p.j, p.shift)).collect();
@@ -178,7 +200,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.st.affine_since = 0.0;
         // the pattern depends on which pairs are listed, not on their image shifts: an
         // unchanged list keeps its symbolic analysis
-        let same = old_pairs.len() == self.pairs.len() && old_pairs.iter().zip(&self.pairs).all(|(a, b)| (a.i, a.j) == (b.i, b.j));
+        let same = old_pairs.len() == self.pairs.len()
+            && old_pairs
+                .iter()
+                .zip(&self.pairs)
+                .all(|(a, b)| (a.i, a.j) == (b.i, b.j));
         if !same {
             self.analyse()?;
         }
@@ -197,7 +223,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     fn geometry(&self, h: Mat2, p: &PairImage) -> PairGeometry {
         let (i, j) = (p.i as usize, p.j as usize);
         let shift = h.apply(Vec2::new(p.shift[0] as f64, p.shift[1] as f64));
-        PairGeometry::new(self.radii[i], self.radii[j], self.st.positions[j] + shift - self.st.positions[i])
+        PairGeometry::new(
+            self.radii[i],
+            self.radii[j],
+            self.st.positions[j] + shift - self.st.positions[i],
+        )
     }
 
     #[inline]
@@ -217,7 +247,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             return Some(self.dashpot);
         }
         let hhat = g.reduced_gap();
-        (hhat < self.scene.numerics.h_max).then(|| coefficients(hhat.max(0.0), self.scene.numerics.delta))
+        (hhat < self.scene.numerics.h_max)
+            .then(|| coefficients(hhat.max(0.0), self.scene.numerics.delta))
     }
 
     /// Stiffness added to the squeeze block by the implicit springs, κ = dt k_n ā.
@@ -250,7 +281,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let g = self.geometry(h, &pr);
             self.geo.push(g);
             let c = self.st.contacts[k];
-            let Some((cs, cl)) = self.coefficients(&g, &c) else { continue };
+            let Some((cs, cl)) = self.coefficients(&g, &c) else {
+                continue;
+            };
             let (i, j) = (pr.i as usize, pr.j as usize);
             let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
             let mut m = res.matrix(g.normal);
@@ -303,7 +336,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Relative surface slip speed of a stuck contact and the tangential relative velocity
     /// w of the centres, both from the current velocities.
     #[inline]
-    fn relative_motion(&self, g: &PairGeometry, i: usize, j: usize, gamma: Mat2, spin: f64) -> (f64, f64) {
+    fn relative_motion(
+        &self,
+        g: &PairGeometry,
+        i: usize,
+        j: usize,
+        gamma: Mat2,
+        spin: f64,
+    ) -> (f64, f64) {
         let t = g.tangent();
         let du = self.u(j) - self.u(i) + gamma.apply(g.separation);
         let w = du.dot(t);
@@ -334,12 +374,22 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if F::TANGENTIAL {
             for (k, pr) in self.pairs.iter().enumerate() {
                 if self.st.contacts[k].active {
-                    let (slip, _) = self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+                    let (slip, _) = self.relative_motion(
+                        &self.geo[k],
+                        pr.i as usize,
+                        pr.j as usize,
+                        gamma,
+                        spin,
+                    );
                     speed = speed.max(slip.abs());
                 }
             }
         }
-        let dt = if implicit { dt_implicit } else { (d_max / speed).min(max_dt) };
+        let dt = if implicit {
+            dt_implicit
+        } else {
+            (d_max / speed).min(max_dt)
+        };
         self.st.last_speed = speed;
         let midpoint = integrator == Integrator::Midpoint;
         if midpoint {
@@ -350,7 +400,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let c = self.st.contacts[k];
                 if c.active && c.stuck {
                     let pr = self.pairs[k];
-                    let (slip, _) = self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+                    let (slip, _) = self.relative_motion(
+                        &self.geo[k],
+                        pr.i as usize,
+                        pr.j as usize,
+                        gamma,
+                        spin,
+                    );
                     self.st.contacts[k].stretch += slip * dt;
                 }
             }
@@ -386,13 +442,20 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let spin = self.st.cell.background_spin();
         let half = 0.5 * dt;
         self.saved_stretch.clear();
-        self.saved_stretch.extend(self.st.contacts.iter().map(|c| c.stretch));
+        self.saved_stretch
+            .extend(self.st.contacts.iter().map(|c| c.stretch));
         if F::TANGENTIAL {
             for k in 0..self.pairs.len() {
                 let c = self.st.contacts[k];
                 if c.active && c.stuck {
                     let pr = self.pairs[k];
-                    let (slip, _) = self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+                    let (slip, _) = self.relative_motion(
+                        &self.geo[k],
+                        pr.i as usize,
+                        pr.j as usize,
+                        gamma,
+                        spin,
+                    );
                     self.st.contacts[k].stretch += slip * half;
                 }
             }
@@ -416,7 +479,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     fn needs_rebuild(&self, gamma: Mat2) -> bool {
         let max_drift = self.st.drift.iter().cloned().fold(0.0, f64::max);
-        let g = (gamma.a * gamma.a + gamma.b * gamma.b + gamma.c * gamma.c + gamma.d * gamma.d).sqrt();
+        let g =
+            (gamma.a * gamma.a + gamma.b * gamma.b + gamma.c * gamma.c + gamma.d * gamma.d).sqrt();
         let affine = self.max_range * ((g * self.st.affine_since).exp() - 1.0);
         2.0 * max_drift + affine > self.scene.numerics.skin
     }
@@ -458,10 +522,17 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         for (k, pr) in self.pairs.iter().enumerate() {
             let g = &self.geo[k];
             let c = &self.st.contacts[k];
-            let Some((cs, cl)) = self.coefficients(g, c) else { continue };
+            let Some((cs, cl)) = self.coefficients(g, c) else {
+                continue;
+            };
             let (i, j) = (pr.i as usize, pr.j as usize);
             let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
-            let v = PairVelocity { u_i: self.u(i), w_i: self.w(i), u_j: self.u(j), w_j: self.w(j) };
+            let v = PairVelocity {
+                u_i: self.u(i),
+                w_i: self.w(i),
+                u_j: self.u(j),
+                w_j: self.w(j),
+            };
             let s = res.stresslet(g.normal, &v, e);
             if c.active {
                 contacts += 1;
@@ -492,7 +563,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             strain: self.st.strain,
             stress: total,
             z: 2.0 * contacts as f64 / n,
-            stuck_fraction: if contacts > 0 { stuck as f64 / contacts as f64 } else { 0.0 },
+            stuck_fraction: if contacts > 0 {
+                stuck as f64 / contacts as f64
+            } else {
+                0.0
+            },
             max_overlap,
             max_stretch,
             dt: 0.0,
@@ -512,7 +587,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// The phase profile with the solver's counts filled in.
     pub(crate) fn profile(&self) -> Profile {
-        Profile { analyses: self.solver.analyses, factorisations: self.solver.factorisations, ..self.profile }
+        Profile {
+            analyses: self.solver.analyses,
+            factorisations: self.solver.factorisations,
+            ..self.profile
+        }
     }
 
     /// Current velocities relative to the flow (U', Ω') of particle p.
@@ -532,7 +611,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             }
             let g = self.geometry(h, pr);
             let f = spring_force(&g, c, &self.contact, F::TANGENTIAL);
-            out.push((pr.i as usize, pr.j as usize, g.separation, -f.normal.dot(g.normal), f.tangential.dot(g.tangent()), c.stuck));
+            out.push((
+                pr.i as usize,
+                pr.j as usize,
+                g.separation,
+                -f.normal.dot(g.normal),
+                f.tangential.dot(g.tangent()),
+                c.stuck,
+            ));
         }
         out
     }

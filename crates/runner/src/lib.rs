@@ -15,7 +15,9 @@ mod tests;
 pub use output::write_atomic;
 pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{Progress, RunError, RunResult};
-pub use scene::{Flow, Integrator, Model, Numerics, PARTICLES_MIN, PHI_MAX, Scene, default_stiffness};
+pub use scene::{
+    Flow, Integrator, Model, Numerics, PARTICLES_MIN, PHI_MAX, Scene, default_stiffness,
+};
 
 pub use engine::{BenchFlags, Profile};
 use engine::{Engine, OVERLAP_BOUND, State};
@@ -61,7 +63,11 @@ pub fn run(scene: &Scene, opts: &RunOptions<'_>) -> Result<RunResult, RunError> 
 
 /// Runs one scene and also returns the time spent in each phase; `flags` can undo the
 /// savings a scene makes, for benchmarks.
-pub fn run_profiled(scene: &Scene, opts: &RunOptions<'_>, flags: BenchFlags) -> Result<(RunResult, Profile), RunError> {
+pub fn run_profiled(
+    scene: &Scene,
+    opts: &RunOptions<'_>,
+    flags: BenchFlags,
+) -> Result<(RunResult, Profile), RunError> {
     scene.validate().map_err(RunError::InvalidScene)?;
     match scene.flow {
         Flow::Shear => with_friction::<LeesEdwards>(scene, opts, flags),
@@ -81,9 +87,15 @@ impl FrictionLaw for FrictionlessTracked {
     }
 }
 
-fn with_friction<B: Cell>(scene: &Scene, opts: &RunOptions<'_>, flags: BenchFlags) -> Result<(RunResult, Profile), RunError> {
+fn with_friction<B: Cell>(
+    scene: &Scene,
+    opts: &RunOptions<'_>,
+    flags: BenchFlags,
+) -> Result<(RunResult, Profile), RunError> {
     match scene.model {
-        Model::Smooth if flags.tangential_for_smooth => simulate::<B, FrictionlessTracked>(scene, opts, flags),
+        Model::Smooth if flags.tangential_for_smooth => {
+            simulate::<B, FrictionlessTracked>(scene, opts, flags)
+        }
         Model::Smooth => simulate::<B, Frictionless>(scene, opts, flags),
         Model::Gear => simulate::<B, InfinitelyFrictional>(scene, opts, flags),
         Model::RatchetCw => simulate::<B, Ratchet<true>>(scene, opts, flags),
@@ -126,7 +138,9 @@ impl Cell for KraynikReinelt {
         let cell = KraynikReinelt::new(1.0, 1.0, false);
         (0..=200)
             .map(|k| {
-                let h = cell.stretch(KR_HENCKY_PERIOD * k as f64 / 200.0).mul(cell.reference);
+                let h = cell
+                    .stretch(KR_HENCKY_PERIOD * k as f64 / 200.0)
+                    .mul(cell.reference);
                 let area = h.det().abs();
                 (area / h.col0().norm()).min(area / h.col1().norm())
             })
@@ -182,16 +196,27 @@ fn load_checkpoint<B: Cell>(scene: &Scene, opts: &RunOptions<'_>) -> Option<Stat
     Some(parsed.state)
 }
 
-fn save_checkpoint<B: Cell>(scene: &Scene, state: &State<B>, opts: &RunOptions<'_>) -> Result<(), RunError> {
+fn save_checkpoint<B: Cell>(
+    scene: &Scene,
+    state: &State<B>,
+    opts: &RunOptions<'_>,
+) -> Result<(), RunError> {
     if let Some(ck) = &opts.checkpoint {
-        let bytes = serde_json::to_vec(&Checkpoint { scene: scene.clone(), state: state.clone() })
-            .map_err(|e| RunError::Io(std::io::Error::other(e)))?;
+        let bytes = serde_json::to_vec(&Checkpoint {
+            scene: scene.clone(),
+            state: state.clone(),
+        })
+        .map_err(|e| RunError::Io(std::io::Error::other(e)))?;
         write_atomic(&ck.path, &bytes)?;
     }
     Ok(())
 }
 
-fn simulate<B: Cell, F: FrictionLaw>(scene: &Scene, opts: &RunOptions<'_>, flags: BenchFlags) -> Result<(RunResult, Profile), RunError> {
+fn simulate<B: Cell, F: FrictionLaw>(
+    scene: &Scene,
+    opts: &RunOptions<'_>,
+    flags: BenchFlags,
+) -> Result<(RunResult, Profile), RunError> {
     let start = Instant::now();
     let radii = packing::radii(scene.particles);
     let area = packing::cell_area(&radii, scene.phi);
@@ -203,14 +228,17 @@ fn simulate<B: Cell, F: FrictionLaw>(scene: &Scene, opts: &RunOptions<'_>, flags
     };
     let packing_seconds = start.elapsed().as_secs_f64();
     let diverged = |strain: f64, reason: String| RunError::Diverged { strain, reason };
-    let mut engine = Engine::<B, F>::new(scene, radii, area, state).map_err(|r| diverged(0.0, r))?;
+    let mut engine =
+        Engine::<B, F>::new(scene, radii, area, state).map_err(|r| diverged(0.0, r))?;
     engine.flags = flags;
     let every = opts.checkpoint.as_ref().map(|c| c.every);
     let total = scene.strain;
     while engine.st.strain < total - 1e-12 {
         if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             save_checkpoint(scene, &engine.st, opts)?;
-            return Err(RunError::Interrupted { strain: engine.st.strain });
+            return Err(RunError::Interrupted {
+                strain: engine.st.strain,
+            });
         }
         if let Some(every) = every {
             if engine.st.strain >= engine.st.next_checkpoint - 1e-12 {
@@ -224,30 +252,54 @@ fn simulate<B: Cell, F: FrictionLaw>(scene: &Scene, opts: &RunOptions<'_>, flags
         }
         write_due_snapshots(&mut engine, opts)?;
         let strain = engine.st.strain;
-        let dt = engine.step(total - strain).map_err(|r| diverged(strain, r))?;
+        let dt = engine
+            .step(total - strain)
+            .map_err(|r| diverged(strain, r))?;
         engine.st.sampler.set_last_dt(dt);
         if engine.st.steps % 32 == 0 {
             let overlap = engine.max_overlap();
             if overlap > OVERLAP_BOUND {
-                return Err(diverged(engine.st.strain, format!("overlap {overlap:.3} beyond the bound {OVERLAP_BOUND}")));
+                return Err(diverged(
+                    engine.st.strain,
+                    format!("overlap {overlap:.3} beyond the bound {OVERLAP_BOUND}"),
+                ));
             }
             if let Some(p) = opts.progress {
-                p(Progress { strain: engine.st.strain, total, steps: engine.st.steps });
+                p(Progress {
+                    strain: engine.st.strain,
+                    total,
+                    steps: engine.st.steps,
+                });
             }
         }
     }
     write_due_snapshots(&mut engine, opts)?;
-    let basis = if B::SHEAR { FlowBasis::shear() } else { FlowBasis::extension() };
-    let (mut result, short) = engine.st.sampler.summarise(&basis, scene.rate_sign(), B::SHEAR, total);
+    let basis = if B::SHEAR {
+        FlowBasis::shear()
+    } else {
+        FlowBasis::extension()
+    };
+    let (mut result, short) =
+        engine
+            .st
+            .sampler
+            .summarise(&basis, scene.rate_sign(), B::SHEAR, total);
     if short {
-        tracing::warn!(strain = total, average_from = scene.average_from, "run shorter than the averaging start: averaging from strain 0");
+        tracing::warn!(
+            strain = total,
+            average_from = scene.average_from,
+            "run shorter than the averaging start: averaging from strain 0"
+        );
     }
     let (kn, kt) = scene.stiffness();
     result.kn = kn;
     result.kt = kt;
     result.steps = engine.st.steps;
     result.wall_seconds = start.elapsed().as_secs_f64();
-    let profile = Profile { packing: packing_seconds, ..engine.profile() };
+    let profile = Profile {
+        packing: packing_seconds,
+        ..engine.profile()
+    };
     tracing::debug!(?profile, "phase profile");
     if !result.eta.is_finite() {
         return Err(diverged(total, "no finite stress sample".into()));
@@ -255,7 +307,8 @@ fn simulate<B: Cell, F: FrictionLaw>(scene: &Scene, opts: &RunOptions<'_>, flags
     if let Some(dir) = &opts.out_dir {
         let csv = engine.st.sampler.csv(&basis, scene.rate_sign(), B::SHEAR);
         write_atomic(&dir.join("timeseries.csv"), csv.as_bytes())?;
-        let json = serde_json::to_string_pretty(&result).map_err(|e| RunError::Io(std::io::Error::other(e)))?;
+        let json = serde_json::to_string_pretty(&result)
+            .map_err(|e| RunError::Io(std::io::Error::other(e)))?;
         write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     }
     Ok((result, profile))
@@ -276,8 +329,13 @@ fn check_cell_size<B: Cell>(scene: &Scene, side: f64) -> Result<(), RunError> {
     Ok(())
 }
 
-fn write_due_snapshots<B: Cell, F: FrictionLaw>(engine: &mut Engine<B, F>, opts: &RunOptions<'_>) -> Result<(), RunError> {
-    let Some(dir) = &opts.out_dir else { return Ok(()) };
+fn write_due_snapshots<B: Cell, F: FrictionLaw>(
+    engine: &mut Engine<B, F>,
+    opts: &RunOptions<'_>,
+) -> Result<(), RunError> {
+    let Some(dir) = &opts.out_dir else {
+        return Ok(());
+    };
     while let Some(&at) = opts.snapshot_strains.get(engine.st.next_snapshot) {
         if engine.st.strain < at - 1e-12 && engine.st.strain < engine.scene.strain - 1e-12 {
             break;
@@ -288,13 +346,26 @@ fn write_due_snapshots<B: Cell, F: FrictionLaw>(engine: &mut Engine<B, F>, opts:
             .map(|p| {
                 let x = wrap(h, hinv, engine.st.positions[p]);
                 let (u, w) = engine.velocity(p);
-                output::SnapshotParticle { x: x.x, y: x.y, radius: engine.radii[p], vx: u.x, vy: u.y, spin: w }
+                output::SnapshotParticle {
+                    x: x.x,
+                    y: x.y,
+                    radius: engine.radii[p],
+                    vx: u.x,
+                    vy: u.y,
+                    spin: w,
+                }
             })
             .collect();
         let lattice = [[h.a, h.c], [h.b, h.d]];
         let name = format!("snapshot_{at:09.4}");
-        write_atomic(&dir.join(format!("{name}.xyz")), output::xyz(&particles, lattice, engine.st.strain).as_bytes())?;
-        write_atomic(&dir.join(format!("{name}_contacts.csv")), output::contacts_csv(&engine.contact_list()).as_bytes())?;
+        write_atomic(
+            &dir.join(format!("{name}.xyz")),
+            output::xyz(&particles, lattice, engine.st.strain).as_bytes(),
+        )?;
+        write_atomic(
+            &dir.join(format!("{name}_contacts.csv")),
+            output::contacts_csv(&engine.contact_list()).as_bytes(),
+        )?;
         engine.st.next_snapshot += 1;
     }
     Ok(())

@@ -24,7 +24,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
     fs::rename(&tmp, path)?;
     if let Some(dir) = path.parent() {
-        if let Ok(d) = fs::File::open(if dir.as_os_str().is_empty() { Path::new(".") } else { dir }) {
+        if let Ok(d) = fs::File::open(if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        }) {
             let _ = d.sync_all();
         }
     }
@@ -62,10 +66,19 @@ pub(crate) fn xyz(particles: &[SnapshotParticle], lattice: [[f64; 2]; 2], strain
 }
 
 /// CSV of the contacts of a snapshot.
-pub(crate) fn contacts_csv(list: &[(usize, usize, oddflow_geometry::Vec2, f64, f64, bool)]) -> String {
+pub(crate) fn contacts_csv(
+    list: &[(usize, usize, oddflow_geometry::Vec2, f64, f64, bool)],
+) -> String {
     let mut s = String::from("i,j,rx,ry,normal_force,tangential_force,stuck\n");
     for (i, j, r, fnorm, ft, stuck) in list {
-        s.push_str(&format!("{i},{j},{:.10},{:.10},{:e},{:e},{}\n", r.x, r.y, fnorm, ft, u8::from(*stuck)));
+        s.push_str(&format!(
+            "{i},{j},{:.10},{:.10},{:e},{:e},{}\n",
+            r.x,
+            r.y,
+            fnorm,
+            ft,
+            u8::from(*stuck)
+        ));
     }
     s
 }

@@ -27,18 +27,26 @@ pub fn species(n: usize) -> (usize, usize) {
 /// Radii in index order: the large particles are interleaved evenly with the small ones.
 pub fn radii(n: usize) -> Vec<f64> {
     let (_, nl) = species(n);
-    (0..n).map(|k| if (k * nl) % n < nl { LARGE_RADIUS } else { 1.0 }).collect()
+    (0..n)
+        .map(|k| if (k * nl) % n < nl { LARGE_RADIUS } else { 1.0 })
+        .collect()
 }
 
 /// Cell area A = Σ π a² / φ.
 pub fn cell_area(radii: &[f64], phi: f64) -> f64 {
-    radii.iter().map(|a| std::f64::consts::PI * a * a).sum::<f64>() / phi
+    radii
+        .iter()
+        .map(|a| std::f64::consts::PI * a * a)
+        .sum::<f64>()
+        / phi
 }
 
 /// Random positions in the cell of basis `h` (primary cell), relaxed at the target size.
 pub fn pack(h: Mat2, radii: &[f64], phi: f64, seed: u64) -> Result<Vec<Vec2>, String> {
     let mut rng = SplitMix64::new(seed);
-    let mut x: Vec<Vec2> = (0..radii.len()).map(|_| h.apply(Vec2::new(rng.uniform() - 0.5, rng.uniform() - 0.5))).collect();
+    let mut x: Vec<Vec2> = (0..radii.len())
+        .map(|_| h.apply(Vec2::new(rng.uniform() - 0.5, rng.uniform() - 0.5)))
+        .collect();
     let mut grid = NeighbourGrid::new();
     let mut pairs = Vec::new();
     // grow the radii so that φ rises in steps of 0.05, relaxing after each one
@@ -84,7 +92,11 @@ fn relax(
                 continue;
             }
             worst = worst.max(overlap);
-            let n = if d > 0.0 { r * (1.0 / d) } else { Vec2::new(1.0, 0.0) };
+            let n = if d > 0.0 {
+                r * (1.0 / d)
+            } else {
+                Vec2::new(1.0, 0.0)
+            };
             // move each particle by a share of the overlap, the smaller one more
             let wi = radii[j] / (radii[i] + radii[j]);
             push[i] -= n * (0.55 * overlap * wi);
@@ -97,7 +109,9 @@ fn relax(
             *p += *d;
         }
         if iter == 199_999 {
-            return Err(format!("overlap relaxation did not converge (max overlap {worst:.2e})"));
+            return Err(format!(
+                "overlap relaxation did not converge (max overlap {worst:.2e})"
+            ));
         }
     }
     Ok(())
@@ -130,7 +144,11 @@ mod tests {
         for i in 0..x.len() {
             for j in i + 1..x.len() {
                 let d = oddflow_boundary::minimal_image(h, hinv, x[j] - x[i]).norm();
-                assert!(d > r[i] + r[j] - PACKING_TOLERANCE, "overlap {} between {i} and {j}", r[i] + r[j] - d);
+                assert!(
+                    d > r[i] + r[j] - PACKING_TOLERANCE,
+                    "overlap {} between {i} and {j}",
+                    r[i] + r[j] - d
+                );
             }
         }
     }

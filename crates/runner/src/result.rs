@@ -90,7 +90,10 @@ pub enum RunError {
 impl RunError {
     /// Whether running the same scene again would fail the same way.
     pub fn is_permanent(&self) -> bool {
-        matches!(self, RunError::InvalidScene(_) | RunError::Packing(_) | RunError::Diverged { .. })
+        matches!(
+            self,
+            RunError::InvalidScene(_) | RunError::Packing(_) | RunError::Diverged { .. }
+        )
     }
 }
 

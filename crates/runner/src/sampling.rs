@@ -33,7 +33,12 @@ pub(crate) const SERIES_HEADER: &str =
 
 impl Sampler {
     pub(crate) fn new(every: f64, average_from: f64) -> Self {
-        Sampler { every, next: 0.0, average_from, series: Vec::new() }
+        Sampler {
+            every,
+            next: 0.0,
+            average_from,
+            series: Vec::new(),
+        }
     }
 
     /// Whether a sample is due at this strain.
@@ -65,21 +70,47 @@ impl Sampler {
         for s in &self.series {
             let r = Rheology::of(s.stress, basis, rate);
             let theta = Rheology::theta(r.eta, r.lambda);
-            let n1 = if shear { format!("{:e}", s.stress.xx - s.stress.yy) } else { String::new() };
+            let n1 = if shear {
+                format!("{:e}", s.stress.xx - s.stress.yy)
+            } else {
+                String::new()
+            };
             out.push_str(&format!(
                 "{:.6},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{:e}\n",
-                s.strain, s.stress.xx, s.stress.xy, s.stress.yy, r.pressure, r.eta, r.lambda, theta, n1, s.z,
-                s.stuck_fraction, s.max_overlap, s.max_stretch, s.dt
+                s.strain,
+                s.stress.xx,
+                s.stress.xy,
+                s.stress.yy,
+                r.pressure,
+                r.eta,
+                r.lambda,
+                theta,
+                n1,
+                s.z,
+                s.stuck_fraction,
+                s.max_overlap,
+                s.max_stretch,
+                s.dt
             ));
         }
         out
     }
 
     /// Steady-state summary. Returns the result and whether the window had to start at 0.
-    pub(crate) fn summarise(&self, basis: &FlowBasis, rate: f64, shear: bool, total: f64) -> (RunResult, bool) {
+    pub(crate) fn summarise(
+        &self,
+        basis: &FlowBasis,
+        rate: f64,
+        shear: bool,
+        total: f64,
+    ) -> (RunResult, bool) {
         let short = total <= self.average_from;
         let from = if short { 0.0 } else { self.average_from };
-        let window: Vec<&Sample> = self.series.iter().filter(|s| s.strain >= from - 1e-12).collect();
+        let window: Vec<&Sample> = self
+            .series
+            .iter()
+            .filter(|s| s.strain >= from - 1e-12)
+            .collect();
         let mut acc: [BlockAverage; 9] = Default::default();
         let (mut max_overlap, mut max_stretch): (f64, f64) = (0.0, 0.0);
         for s in &window {

@@ -22,7 +22,12 @@ pub enum Model {
 
 impl Model {
     /// All four models, in the order tables list them.
-    pub const ALL: [Model; 4] = [Model::Smooth, Model::Gear, Model::RatchetCw, Model::RatchetCcw];
+    pub const ALL: [Model; 4] = [
+        Model::Smooth,
+        Model::Gear,
+        Model::RatchetCw,
+        Model::RatchetCcw,
+    ];
 
     /// Name as written in campaign files and on the command line.
     pub fn name(self) -> &'static str {
@@ -96,7 +101,9 @@ impl std::str::FromStr for Flow {
         match s {
             "shear" => Ok(Flow::Shear),
             "extension" => Ok(Flow::Extension),
-            _ => Err(format!("flow: unknown value {s:?}; allowed: shear, extension")),
+            _ => Err(format!(
+                "flow: unknown value {s:?}; allowed: shear, extension"
+            )),
         }
     }
 }
@@ -243,7 +250,15 @@ pub const PARTICLES_MIN: usize = 4;
 
 impl Scene {
     /// A scene with default numerics.
-    pub fn new(model: Model, flow: Flow, phi: f64, rate: i32, seed: u64, particles: usize, strain: f64) -> Self {
+    pub fn new(
+        model: Model,
+        flow: Flow,
+        phi: f64,
+        rate: i32,
+        seed: u64,
+        particles: usize,
+        strain: f64,
+    ) -> Self {
         Scene {
             model,
             flow,
@@ -261,7 +276,14 @@ impl Scene {
     /// (k_n, k_t) in force: the explicit values or the default table.
     pub fn stiffness(&self) -> (f64, f64) {
         let (kn, kt) = default_stiffness(self.model, self.phi);
-        (self.numerics.kn.unwrap_or(kn), if self.model.frictional() { self.numerics.kt.unwrap_or(kt) } else { 0.0 })
+        (
+            self.numerics.kn.unwrap_or(kn),
+            if self.model.frictional() {
+                self.numerics.kt.unwrap_or(kt)
+            } else {
+                0.0
+            },
+        )
     }
 
     /// Checks every field; the error names the field, the value and the allowed range.
@@ -277,7 +299,10 @@ impl Scene {
         }
         range("phi", self.phi, 0.0, PHI_MAX, true)?;
         if self.rate != 1 && self.rate != -1 {
-            return Err(format!("rate = {}: allowed values are +1 and -1", self.rate));
+            return Err(format!(
+                "rate = {}: allowed values are +1 and -1",
+                self.rate
+            ));
         }
         if self.particles < PARTICLES_MIN || self.particles > 200_000 {
             return Err(format!(

@@ -5,12 +5,12 @@
 //! the next one.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
-use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use oddflow_boundary::PairImage;
@@ -102,13 +102,20 @@ impl Solver {
         }
         self.values.clear();
         self.values.resize(self.row_idx.len(), 0.0);
-        let sym = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx);
+        let sym = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        );
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
-        let symbolic = factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, params)
-            .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
+        let symbolic =
+            factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, params)
+                .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
@@ -135,7 +142,11 @@ impl Solver {
     /// Adds a 6×6 pair matrix (order i's three dofs, then j's) of pair number `k`.
     #[inline]
     pub(crate) fn add_pair(&mut self, k: usize, i: usize, j: usize, m: &[[f64; 6]; 6]) {
-        let (di, dj, off) = (self.diag_offset[i], self.diag_offset[j], self.pair_offset[k]);
+        let (di, dj, off) = (
+            self.diag_offset[i],
+            self.diag_offset[j],
+            self.pair_offset[k],
+        );
         for c in 0..DOF {
             for r in 0..=c {
                 self.values[di[c] + r] += m[r][c];
@@ -150,7 +161,13 @@ impl Solver {
     /// Factorises the current values (numeric phase only; the symbolic one is reused).
     pub(crate) fn factorise(&mut self) -> Result<(), String> {
         let symbolic = self.symbolic.as_ref().ok_or("no pattern")?;
-        let sym = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx);
+        let sym = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        );
         let a = SparseColMatRef::new(sym, &self.values);
         let stack = MemStack::new(&mut self.stack);
         symbolic
@@ -170,7 +187,9 @@ impl Solver {
 
     /// Solves R x = rhs in place with the last factorisation.
     pub(crate) fn solve_in_place(&mut self, rhs: &mut [f64]) {
-        let Some(symbolic) = self.symbolic.as_ref() else { return };
+        let Some(symbolic) = self.symbolic.as_ref() else {
+            return;
+        };
         let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
         let stack = MemStack::new(&mut self.stack);
         let x = MatMut::from_column_major_slice_mut(rhs, self.n, 1);

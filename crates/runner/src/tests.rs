@@ -16,7 +16,12 @@ fn advance<B: Cell, F: FrictionLaw>(e: &mut Engine<B, F>, to: f64) {
 }
 
 /// Two unit disks touching along `n` (slight overlap) in the middle of a large cell.
-fn two_particle<B: Cell, F: FrictionLaw>(flow: Flow, rate: i32, model: Model, n: Vec2) -> Engine<B, F> {
+fn two_particle<B: Cell, F: FrictionLaw>(
+    flow: Flow,
+    rate: i32,
+    model: Model,
+    n: Vec2,
+) -> Engine<B, F> {
     let mut scene = Scene::new(model, flow, 0.01, rate, 1, 2, 1.0);
     scene.numerics.kt = Some(5e3);
     let side = 60.0;
@@ -40,10 +45,19 @@ fn two_particle<B: Cell, F: FrictionLaw>(flow: Flow, rate: i32, model: Model, n:
     Engine::new(&scene, vec![1.0, 1.0], side * side, state).expect("engine")
 }
 
-fn stuck_after_one_step<B: Cell, F: FrictionLaw>(flow: Flow, rate: i32, model: Model, n: Vec2) -> bool {
+fn stuck_after_one_step<B: Cell, F: FrictionLaw>(
+    flow: Flow,
+    rate: i32,
+    model: Model,
+    n: Vec2,
+) -> bool {
     let mut e = two_particle::<B, F>(flow, rate, model, n);
     e.step(1e-4).expect("step");
-    let c = e.st.contacts.iter().find(|c| c.active).expect("still in contact");
+    let c =
+        e.st.contacts
+            .iter()
+            .find(|c| c.active)
+            .expect("still in contact");
     c.stuck
 }
 
@@ -71,8 +85,18 @@ fn check_ratchets<B: Cell>(flow: Flow) {
         let r2 = stuck_after_one_step::<B, Ratchet<false>>(f, rate, Model::RatchetCcw, n);
         assert_eq!(r1, w > 0.0, "ratchet I, {f} rate {rate} n {n:?}");
         assert_eq!(r2, w < 0.0, "ratchet II, {f} rate {rate} n {n:?}");
-        assert!(stuck_after_one_step::<B, InfinitelyFrictional>(f, rate, Model::Gear, n));
-        assert!(!stuck_after_one_step::<B, Frictionless>(f, rate, Model::Smooth, n));
+        assert!(stuck_after_one_step::<B, InfinitelyFrictional>(
+            f,
+            rate,
+            Model::Gear,
+            n
+        ));
+        assert!(!stuck_after_one_step::<B, Frictionless>(
+            f,
+            rate,
+            Model::Smooth,
+            n
+        ));
     }
 }
 
@@ -81,8 +105,18 @@ fn ratchet_rule_in_two_particle_shear_collisions() {
     check_ratchets::<LeesEdwards>(Flow::Shear);
     // under positive shear ratchet I behaves as smooth, ratchet II as gear (Fig. 2a)
     let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
-    assert!(!stuck_after_one_step::<LeesEdwards, Ratchet<true>>(Flow::Shear, 1, Model::RatchetCw, n));
-    assert!(stuck_after_one_step::<LeesEdwards, Ratchet<false>>(Flow::Shear, 1, Model::RatchetCcw, n));
+    assert!(!stuck_after_one_step::<LeesEdwards, Ratchet<true>>(
+        Flow::Shear,
+        1,
+        Model::RatchetCw,
+        n
+    ));
+    assert!(stuck_after_one_step::<LeesEdwards, Ratchet<false>>(
+        Flow::Shear,
+        1,
+        Model::RatchetCcw,
+        n
+    ));
 }
 
 #[test]
@@ -142,25 +176,51 @@ fn mirror_image_runs_follow_each_other_in_shear() {
     let tol = 0.0;
     let d = [
         mirror_distance::<LeesEdwards, Frictionless, Frictionless>(Model::Smooth, Flow::Shear),
-        mirror_distance::<LeesEdwards, InfinitelyFrictional, InfinitelyFrictional>(Model::Gear, Flow::Shear),
-        mirror_distance::<LeesEdwards, Ratchet<true>, Ratchet<false>>(Model::RatchetCw, Flow::Shear),
-        mirror_distance::<LeesEdwards, Ratchet<false>, Ratchet<true>>(Model::RatchetCcw, Flow::Shear),
+        mirror_distance::<LeesEdwards, InfinitelyFrictional, InfinitelyFrictional>(
+            Model::Gear,
+            Flow::Shear,
+        ),
+        mirror_distance::<LeesEdwards, Ratchet<true>, Ratchet<false>>(
+            Model::RatchetCw,
+            Flow::Shear,
+        ),
+        mirror_distance::<LeesEdwards, Ratchet<false>, Ratchet<true>>(
+            Model::RatchetCcw,
+            Flow::Shear,
+        ),
     ];
-    assert!(d.iter().all(|&x| x <= tol), "largest mirrored distance per model: {d:?}");
+    assert!(
+        d.iter().all(|&x| x <= tol),
+        "largest mirrored distance per model: {d:?}"
+    );
 }
 
 #[test]
 fn mirror_image_runs_follow_each_other_in_extension() {
     let tol = 0.0;
     let d = [
-        mirror_distance::<KraynikReinelt, Frictionless, Frictionless>(Model::Smooth, Flow::Extension),
-        mirror_distance::<KraynikReinelt, InfinitelyFrictional, InfinitelyFrictional>(Model::Gear, Flow::Extension),
-        mirror_distance::<KraynikReinelt, Ratchet<true>, Ratchet<false>>(Model::RatchetCw, Flow::Extension),
-        mirror_distance::<KraynikReinelt, Ratchet<false>, Ratchet<true>>(Model::RatchetCcw, Flow::Extension),
+        mirror_distance::<KraynikReinelt, Frictionless, Frictionless>(
+            Model::Smooth,
+            Flow::Extension,
+        ),
+        mirror_distance::<KraynikReinelt, InfinitelyFrictional, InfinitelyFrictional>(
+            Model::Gear,
+            Flow::Extension,
+        ),
+        mirror_distance::<KraynikReinelt, Ratchet<true>, Ratchet<false>>(
+            Model::RatchetCw,
+            Flow::Extension,
+        ),
+        mirror_distance::<KraynikReinelt, Ratchet<false>, Ratchet<true>>(
+            Model::RatchetCcw,
+            Flow::Extension,
+        ),
     ];
-    assert!(d.iter().all(|&x| x <= tol), "largest mirrored distance per model: {d:?}");
+    assert!(
+        d.iter().all(|&x| x <= tol),
+        "largest mirrored distance per model: {d:?}"
+    );
 }
-
 
 #[test]
 fn repulsive_contacts_and_approaching_pairs_give_positive_pressure() {
@@ -175,7 +235,9 @@ fn repulsive_contacts_and_approaching_pairs_give_positive_pressure() {
     let c = e.st.positions[0] + e.st.positions[1];
     e.st.positions[0] = c * 0.5 - n * 1.01;
     e.st.positions[1] = c * 0.5 + n * 1.01;
-    e.st.contacts.iter_mut().for_each(|c| *c = Default::default());
+    e.st.contacts
+        .iter_mut()
+        .for_each(|c| *c = Default::default());
     e.solve(None).expect("solve");
     let s = e.sample(None);
     // the solvent part 2E∞ is traceless, so the trace is the particles' alone

@@ -23,44 +23,94 @@ fn tmpdir(name: &str) -> std::path::PathBuf {
 
 #[test]
 fn same_seed_gives_bit_identical_output() {
-    for (model, flow) in [(Model::RatchetCw, Flow::Shear), (Model::Gear, Flow::Extension)] {
+    for (model, flow) in [
+        (Model::RatchetCw, Flow::Shear),
+        (Model::Gear, Flow::Extension),
+    ] {
         let scene = Scene::new(model, flow, 0.6, 1, 5, 100, 0.6);
-        let (d1, d2) = (tmpdir(&format!("same1{model}{flow}")), tmpdir(&format!("same2{model}{flow}")));
-        let o1 = RunOptions { out_dir: Some(d1.clone()), snapshot_strains: vec![0.3], ..Default::default() };
-        let o2 = RunOptions { out_dir: Some(d2.clone()), snapshot_strains: vec![0.3], ..Default::default() };
+        let (d1, d2) = (
+            tmpdir(&format!("same1{model}{flow}")),
+            tmpdir(&format!("same2{model}{flow}")),
+        );
+        let o1 = RunOptions {
+            out_dir: Some(d1.clone()),
+            snapshot_strains: vec![0.3],
+            ..Default::default()
+        };
+        let o2 = RunOptions {
+            out_dir: Some(d2.clone()),
+            snapshot_strains: vec![0.3],
+            ..Default::default()
+        };
         let a = run(&scene, &o1).expect("run");
         let b = run(&scene, &o2).expect("run");
         assert_eq!(bits(&a), bits(&b));
-        for f in ["timeseries.csv", "snapshot_0000.3000.xyz", "snapshot_0000.3000_contacts.csv"] {
-            let (x, y) = (std::fs::read(d1.join(f)).expect(f), std::fs::read(d2.join(f)).expect(f));
+        for f in [
+            "timeseries.csv",
+            "snapshot_0000.3000.xyz",
+            "snapshot_0000.3000_contacts.csv",
+        ] {
+            let (x, y) = (
+                std::fs::read(d1.join(f)).expect(f),
+                std::fs::read(d2.join(f)).expect(f),
+            );
             assert!(!x.is_empty() && x == y, "{f} differs");
         }
-        let other = run(&Scene { seed: 6, ..scene.clone() }, &RunOptions::default()).expect("run");
-        assert_ne!(bits(&a), bits(&other), "a different seed must give a different run");
+        let other = run(
+            &Scene {
+                seed: 6,
+                ..scene.clone()
+            },
+            &RunOptions::default(),
+        )
+        .expect("run");
+        assert_ne!(
+            bits(&a),
+            bits(&other),
+            "a different seed must give a different run"
+        );
     }
 }
 
 #[test]
 fn resumed_run_is_bit_identical_to_an_uninterrupted_one() {
-    for (model, flow) in [(Model::RatchetCcw, Flow::Shear), (Model::RatchetCw, Flow::Extension)] {
+    for (model, flow) in [
+        (Model::RatchetCcw, Flow::Shear),
+        (Model::RatchetCw, Flow::Extension),
+    ] {
         let mut scene = Scene::new(model, flow, 0.65, -1, 3, 100, 1.2);
         scene.average_from = 0.2;
         let reference = run(&scene, &RunOptions::default()).expect("run");
         let dir = tmpdir(&format!("resume{model}{flow}"));
-        let ck = Checkpointing { path: dir.join("state.ckpt"), every: 0.25 };
+        let ck = Checkpointing {
+            path: dir.join("state.ckpt"),
+            every: 0.25,
+        };
         let stop = AtomicBool::new(false);
         let progress = |p: oddflow_runner::Progress| {
             if p.strain > 0.7 {
                 stop.store(true, Ordering::Relaxed);
             }
         };
-        let opts = RunOptions { checkpoint: Some(ck.clone()), stop: Some(&stop), progress: Some(&progress), ..Default::default() };
+        let opts = RunOptions {
+            checkpoint: Some(ck.clone()),
+            stop: Some(&stop),
+            progress: Some(&progress),
+            ..Default::default()
+        };
         match run(&scene, &opts) {
             Err(RunError::Interrupted { strain }) => assert!(strain > 0.7 && strain < 1.2),
             other => panic!("expected an interruption, got {other:?}"),
         }
         assert!(ck.path.exists());
-        let resumed = run(&scene, &RunOptions { checkpoint: Some(ck), ..Default::default() }).expect("resume");
+        let resumed = run(
+            &scene,
+            &RunOptions {
+                checkpoint: Some(ck),
+                ..Default::default()
+            },
+        )
+        .expect("resume");
         assert_eq!(bits(&reference), bits(&resumed), "{model} {flow}");
     }
 }
@@ -77,7 +127,10 @@ fn dilute_limit_recovers_the_solvent() {
         excess.push(r.eta - 1.0);
     }
     assert!(excess[0] >= 0.0 && excess[0] < 0.3, "{excess:?}");
-    assert!(excess[1].abs() < 0.05 && excess[1] < excess[0].max(1e-3), "{excess:?}");
+    assert!(
+        excess[1].abs() < 0.05 && excess[1] < excess[0].max(1e-3),
+        "{excess:?}"
+    );
 }
 
 #[test]
@@ -96,7 +149,10 @@ fn overlap_and_stretch_stay_below_five_percent_at_phi_075() {
                 scene.numerics.kt = Some(5e5);
             }
             let r = run(&scene, &RunOptions::default()).expect("run");
-            report.push(format!("{model} {flow}: overlap {:.4} stretch {:.4} z {:.2}", r.max_overlap, r.max_stretch, r.z));
+            report.push(format!(
+                "{model} {flow}: overlap {:.4} stretch {:.4} z {:.2}",
+                r.max_overlap, r.max_stretch, r.z
+            ));
             assert!(r.max_overlap < 0.05 && r.max_stretch < 0.05, "{report:?}");
             assert!(r.z > 1.0, "{report:?}");
         }
@@ -107,21 +163,76 @@ fn overlap_and_stretch_stay_below_five_percent_at_phi_075() {
 fn bad_input_is_rejected_with_the_field_named() {
     let good = Scene::new(Model::Smooth, Flow::Shear, 0.5, 1, 1, 100, 1.0);
     let cases: Vec<(Scene, &str)> = vec![
-        (Scene { phi: 0.0, ..good.clone() }, "phi"),
-        (Scene { phi: 0.9, ..good.clone() }, "phi"),
-        (Scene { rate: 2, ..good.clone() }, "rate"),
-        (Scene { particles: 3, ..good.clone() }, "particles"),
-        (Scene { particles: 20, flow: Flow::Extension, phi: 0.7, ..good.clone() }, "particles"),
-        (Scene { strain: -1.0, ..good.clone() }, "strain"),
-        (Scene { numerics: oddflow_runner::Numerics { d_max: 0.0, ..Default::default() }, ..good.clone() }, "d_max"),
+        (
+            Scene {
+                phi: 0.0,
+                ..good.clone()
+            },
+            "phi",
+        ),
+        (
+            Scene {
+                phi: 0.9,
+                ..good.clone()
+            },
+            "phi",
+        ),
+        (
+            Scene {
+                rate: 2,
+                ..good.clone()
+            },
+            "rate",
+        ),
+        (
+            Scene {
+                particles: 3,
+                ..good.clone()
+            },
+            "particles",
+        ),
+        (
+            Scene {
+                particles: 20,
+                flow: Flow::Extension,
+                phi: 0.7,
+                ..good.clone()
+            },
+            "particles",
+        ),
+        (
+            Scene {
+                strain: -1.0,
+                ..good.clone()
+            },
+            "strain",
+        ),
+        (
+            Scene {
+                numerics: oddflow_runner::Numerics {
+                    d_max: 0.0,
+                    ..Default::default()
+                },
+                ..good.clone()
+            },
+            "d_max",
+        ),
     ];
     for (scene, field) in cases {
         match run(&scene, &RunOptions::default()) {
-            Err(RunError::InvalidScene(m)) => assert!(m.contains(field) && m.contains("allowed") || m.contains("need at least"), "{m}"),
+            Err(RunError::InvalidScene(m)) => assert!(
+                m.contains(field) && m.contains("allowed") || m.contains("need at least"),
+                "{m}"
+            ),
             other => panic!("{field}: expected InvalidScene, got {other:?}"),
         }
     }
-    assert!("ratchet-x".parse::<Model>().unwrap_err().contains("allowed"));
+    assert!(
+        "ratchet-x"
+            .parse::<Model>()
+            .unwrap_err()
+            .contains("allowed")
+    );
     assert!("couette".parse::<Flow>().unwrap_err().contains("allowed"));
     assert_eq!("ratchet-i".parse::<Model>(), Ok(Model::RatchetCw));
     assert_eq!("ratchet-ii".parse::<Model>(), Ok(Model::RatchetCcw));
@@ -134,7 +245,9 @@ fn blow_up_is_a_reported_failure_not_a_panic() {
     scene.numerics.kn = Some(1.0);
     scene.numerics.kt = Some(0.5);
     match run(&scene, &RunOptions::default()) {
-        Err(RunError::Diverged { strain, reason }) => assert!(strain > 0.0 && reason.contains("overlap"), "{reason}"),
+        Err(RunError::Diverged { strain, reason }) => {
+            assert!(strain > 0.0 && reason.contains("overlap"), "{reason}")
+        }
         other => panic!("expected a divergence, got {other:?}"),
     }
 }
