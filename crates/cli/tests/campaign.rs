@@ -219,6 +219,13 @@ fn kill_interrupt_and_rerun_reproduce_an_uninterrupted_run_bit_for_bit() {
         "SIGKILL should leave jobs running"
     );
     let left_checkpoints = checkpoints(&killed);
+    let status = run(oddflow().arg("status").arg("--db").arg(&killed));
+    assert_ok(&status);
+    let status = text(&status.stdout);
+    assert!(
+        status.contains("owner gone") && status.contains("idle (no live runner)"),
+        "{status}"
+    );
     let out = run(&mut campaign_cmd(&smoke(), &killed));
     assert_ok(&out);
     assert!(

@@ -42,8 +42,8 @@ pub use job::{JobSpec, Plan};
 pub use owner::{Lease, Owner};
 pub use scheduler::{Outcome, RunReport, RunnerOptions, checkpoint_dir, run_campaign};
 pub use store::{
-    CampaignStatus, Cell, ClaimedJob, Failure, Filter, QUANTITIES, Registration, SqliteStore,
-    Store, StoreOptions, StoreResult, Table, View,
+    CampaignStatus, Cell, ClaimedJob, Failure, Filter, QUANTITIES, Registration, RunningJob,
+    SqliteStore, Store, StoreOptions, StoreResult, Table, View,
 };
 pub use symmetry::Transform;
 pub use ui::{BarsReporter, LogReporter, Reporter};

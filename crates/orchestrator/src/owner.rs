@@ -18,7 +18,7 @@ pub struct Owner {
 }
 
 /// Owner columns of a running job, as stored.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Lease {
     /// Job id.
     pub job_id: String,

@@ -4,7 +4,8 @@
 
 use std::fmt::Write as _;
 
-use crate::store::{CampaignStatus, Cell, Filter, Store, StoreResult, Table, View};
+use crate::owner::{Owner, now};
+use crate::store::{CampaignStatus, Cell, Filter, RunningJob, Store, StoreResult, Table, View};
 
 /// Output format of `oddflow results`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -324,14 +325,15 @@ fn mirror_line(mirror: &Table, min_seeds: Option<i64>) -> String {
 }
 
 /// Estimated seconds until the campaign's remaining jobs finish, from the mean time of its
-/// finished jobs and the number of jobs running now (`None` when either is unknown).
-pub fn eta_seconds(s: &CampaignStatus) -> Option<f64> {
+/// finished jobs and the number of `workers` running its jobs now (`None` when either is
+/// unknown or zero).
+pub fn eta_seconds(s: &CampaignStatus, workers: i64) -> Option<f64> {
     let mean = s.mean_job_seconds?;
-    if s.running == 0 {
+    if workers <= 0 {
         return None;
     }
     let remaining = (s.pending + s.running) as f64 - s.running_fraction;
-    Some(remaining.max(0.0) * mean / s.running as f64)
+    Some(remaining.max(0.0) * mean / workers as f64)
 }
 
 fn duration(seconds: f64) -> String {
@@ -355,21 +357,59 @@ pub fn status(statuses: &[CampaignStatus]) -> String {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    let rows: Vec<Vec<String>> = statuses.iter().map(status_row).collect();
+    let me = Owner::current();
+    let t = now();
+    let rows: Vec<Vec<String>> = statuses.iter().map(|s| status_row(s, &me, t)).collect();
     let mut out = aligned(&header, &rows);
     for s in statuses {
         for (label, error) in &s.failures {
             let _ = writeln!(out, "failed in {}: {label}: {error}", s.campaign);
         }
+        for job in &s.running_jobs {
+            let _ = writeln!(
+                out,
+                "running in {}: {}",
+                s.campaign,
+                running_line(job, &me, t)
+            );
+        }
     }
     out
 }
 
-fn status_row(s: &CampaignStatus) -> Vec<String> {
-    let eta = match (eta_seconds(s), s.pending + s.running) {
+/// `<label> on <worker>: strain a/b, heartbeat N s ago`, flagged when its owner is gone
+/// (same host, process not alive) or its lease has expired.
+fn running_line(job: &RunningJob, me: &Owner, t: f64) -> String {
+    let age = (t - job.lease.heartbeat_at).max(0.0);
+    let gone = me.is_stale(&job.lease, t, STATUS_LEASE);
+    format!(
+        "{} on {}: strain {:.2}/{:.2}, heartbeat {} ago{}",
+        job.label,
+        job.worker,
+        job.strain,
+        job.total,
+        duration(age),
+        if gone {
+            " (owner gone: the next `oddflow campaign` re-queues it)"
+        } else {
+            ""
+        }
+    )
+}
+
+/// Lease timeout `status` assumes for jobs of other hosts (the `campaign` default).
+const STATUS_LEASE: std::time::Duration = std::time::Duration::from_secs(300);
+
+fn status_row(s: &CampaignStatus, me: &Owner, t: f64) -> Vec<String> {
+    let live = s
+        .running_jobs
+        .iter()
+        .filter(|j| !me.is_stale(&j.lease, t, STATUS_LEASE))
+        .count() as i64;
+    let eta = match (eta_seconds(s, live), s.pending + s.running) {
         (_, 0) => "finished".to_string(),
         (Some(t), _) => format!("~{}", duration(t)),
-        (None, _) if s.running == 0 => "idle (no runner)".to_string(),
+        (None, _) if live == 0 => "idle (no live runner)".to_string(),
         (None, _) => "unknown".to_string(),
     };
     vec![
@@ -429,7 +469,7 @@ mod tests {
             mean_job_seconds: Some(10.0),
             ..Default::default()
         };
-        assert_eq!(eta_seconds(&s), Some(20.0));
-        assert_eq!(eta_seconds(&CampaignStatus { running: 0, ..s }), None);
+        assert_eq!(eta_seconds(&s, 2), Some(20.0));
+        assert_eq!(eta_seconds(&s, 0), None);
     }
 }

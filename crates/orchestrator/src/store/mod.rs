@@ -85,6 +85,23 @@ pub struct CampaignStatus {
     pub running_fraction: f64,
     /// Failed jobs: (label, error).
     pub failures: Vec<(String, String)>,
+    /// Running jobs, with their owners' leases.
+    pub running_jobs: Vec<RunningJob>,
+}
+
+/// A job in state `running`, as `status` shows it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunningJob {
+    /// Job id and key fields.
+    pub label: String,
+    /// Worker that claimed it.
+    pub worker: String,
+    /// Strain reached at the last heartbeat.
+    pub strain: f64,
+    /// Total strain of the job.
+    pub total: f64,
+    /// Owner and heartbeat.
+    pub lease: Lease,
 }
 
 /// The storage interface of the orchestrator.

@@ -7,7 +7,8 @@ use sqlx::Row;
 use sqlx::sqlite::SqliteRow;
 
 use super::SqliteStore;
-use crate::store::{CampaignStatus, Cell, Filter, StoreResult, Table, View};
+use crate::owner::{Lease, Owner};
+use crate::store::{CampaignStatus, Cell, Filter, RunningJob, StoreResult, Table, View};
 
 pub(super) async fn status(
     store: &SqliteStore,
@@ -28,6 +29,7 @@ pub(super) async fn status(
         let mut s = status_counts(r).map_err(e())?;
         add_timing(store, &mut s).await?;
         s.failures = failures(store, &s.campaign).await?;
+        s.running_jobs = running_jobs(store, &s.campaign).await?;
         out.push(s);
     }
     Ok(out)
@@ -95,6 +97,57 @@ async fn failures(store: &SqliteStore, campaign: &str) -> StoreResult<Vec<(Strin
         })
         .collect::<Result<Vec<_>, sqlx::Error>>()
         .map_err(e())
+}
+
+async fn running_jobs(store: &SqliteStore, campaign: &str) -> StoreResult<Vec<RunningJob>> {
+    let e = || store.err("reading running jobs");
+    let rows = sqlx::query(
+        "SELECT j.id, j.model, j.flow, j.phi, j.sign, j.seed, j.worker, j.owner_host, j.owner_pid,
+                j.owner_start, j.heartbeat_at, COALESCE(j.progress, 0.0) AS progress,
+                json_extract(j.scene, '$.strain') AS total
+         FROM current_jobs j JOIN models m ON m.name = j.model JOIN flows f ON f.name = j.flow
+         WHERE j.campaign = ? AND j.state = 'running'
+         ORDER BY f.ord, m.ord, j.phi, j.sign DESC, j.seed",
+    )
+    .bind(campaign)
+    .fetch_all(&store.pool)
+    .await
+    .map_err(e())?;
+    rows.iter()
+        .map(running_job)
+        .collect::<Result<Vec<_>, sqlx::Error>>()
+        .map_err(e())
+}
+
+fn running_job(r: &SqliteRow) -> Result<RunningJob, sqlx::Error> {
+    let id: String = r.try_get("id")?;
+    let label = format!(
+        "{id} {} {} phi={} rate={:+} seed={}",
+        r.try_get::<String, _>("model")?,
+        r.try_get::<String, _>("flow")?,
+        r.try_get::<f64, _>("phi")?,
+        r.try_get::<i64, _>("sign")?,
+        r.try_get::<i64, _>("seed")?,
+    );
+    Ok(RunningJob {
+        label,
+        worker: r
+            .try_get::<Option<String>, _>("worker")?
+            .unwrap_or_default(),
+        strain: r.try_get("progress")?,
+        total: r.try_get::<Option<f64>, _>("total")?.unwrap_or(0.0),
+        lease: Lease {
+            job_id: id,
+            owner: Owner {
+                host: r
+                    .try_get::<Option<String>, _>("owner_host")?
+                    .unwrap_or_default(),
+                pid: r.try_get::<Option<i64>, _>("owner_pid")?.unwrap_or(0) as u32,
+                start: r.try_get::<Option<i64>, _>("owner_start")?.unwrap_or(0) as u64,
+            },
+            heartbeat_at: r.try_get::<Option<f64>, _>("heartbeat_at")?.unwrap_or(0.0),
+        },
+    })
 }
 
 /// How a column of a view becomes a cell.
