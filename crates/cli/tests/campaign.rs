@@ -544,3 +544,36 @@ fn results_and_status_filter_and_format() {
         text(&missing.stderr)
     );
 }
+
+#[test]
+fn derive_skips_mirror_images_and_says_so() {
+    let dir = temp_dir("derive");
+    let file = write_campaign(&dir, "der", "1");
+    let body = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&file, format!("symmetry = \"derive\"\n{body}")).unwrap();
+    let db = dir.join("db.sqlite");
+    let out = run(fake(&mut campaign_cmd(&file, &db), 5));
+    assert_ok(&out);
+    // smooth and ratchet-cw, both flows and signs: smooth − in shear, and smooth − and
+    // ratchet-cw − in extension, are mirror images of simulated points.
+    let stdout = text(&out.stdout);
+    assert!(
+        stdout.contains("8 jobs: 5 done, 0 failed, 3 skipped by symmetry (derived)"),
+        "{stdout}"
+    );
+    let derived = run(oddflow().arg("results").arg("--db").arg(&db).args([
+        "--format",
+        "csv",
+        "--quantity",
+        "lambda",
+        "--flow",
+        "shear",
+    ]));
+    assert_ok(&derived);
+    let csv = text(&derived.stdout);
+    assert!(
+        csv.lines()
+            .any(|l| l.starts_with("der,shear,smooth,0.5,-1,lambda,1,1,")),
+        "{csv}"
+    );
+}
