@@ -212,3 +212,74 @@ impl Solver {
         m
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oddflow_geometry::SplitMix64;
+
+    #[test]
+    fn sparse_assembly_matches_dense_and_solves() {
+        let mut rng = SplitMix64::new(1);
+        let pairs = [(0u32, 1u32), (0, 3), (1, 2), (2, 3)];
+        let images: Vec<PairImage> = pairs
+            .iter()
+            .map(|&(i, j)| PairImage {
+                i,
+                j,
+                shift: [0, 0],
+            })
+            .collect();
+        let mut s = Solver::new(4);
+        s.set_pattern(&images).expect("pattern");
+        let mut dense = vec![vec![0.0; 12]; 12];
+        for p in 0..4 {
+            for d in 0..DOF {
+                s.add_diagonal(p, d, 2.0);
+                dense[DOF * p + d][DOF * p + d] += 2.0;
+            }
+        }
+        for (k, &(i, j)) in pairs.iter().enumerate() {
+            // a random symmetric positive semi-definite 6×6 block: B Bᵀ
+            let b: Vec<f64> = (0..36).map(|_| rng.uniform() - 0.5).collect();
+            let mut m = [[0.0; 6]; 6];
+            for r in 0..6 {
+                for c in 0..6 {
+                    m[r][c] = (0..6).map(|q| b[6 * r + q] * b[6 * c + q]).sum();
+                }
+            }
+            s.add_pair(k, i as usize, j as usize, &m);
+            let idx = |l: usize| {
+                if l < 3 {
+                    DOF * i as usize + l
+                } else {
+                    DOF * j as usize + l - 3
+                }
+            };
+            for r in 0..6 {
+                for c in 0..6 {
+                    dense[idx(r)][idx(c)] += m[r][c];
+                }
+            }
+        }
+        let got = s.dense();
+        for r in 0..12 {
+            for c in 0..12 {
+                assert!(
+                    (got[r][c] - dense[r][c]).abs() < 1e-14,
+                    "({r}, {c}): {} vs {}",
+                    got[r][c],
+                    dense[r][c]
+                );
+            }
+        }
+        let rhs: Vec<f64> = (0..12).map(|k| k as f64 - 5.0).collect();
+        let mut x = rhs.clone();
+        s.factorise().expect("factor");
+        s.solve_in_place(&mut x);
+        for r in 0..12 {
+            let ax: f64 = (0..12).map(|c| dense[r][c] * x[c]).sum();
+            assert!((ax - rhs[r]).abs() < 1e-10, "row {r}: {ax} vs {}", rhs[r]);
+        }
+    }
+}
