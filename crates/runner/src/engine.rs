@@ -395,22 +395,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if midpoint {
             self.corrector(dt)?;
         }
-        if F::TANGENTIAL {
-            for k in 0..self.pairs.len() {
-                let c = self.st.contacts[k];
-                if c.active && c.stuck {
-                    let pr = self.pairs[k];
-                    let (slip, _) = self.relative_motion(
-                        &self.geo[k],
-                        pr.i as usize,
-                        pr.j as usize,
-                        gamma,
-                        spin,
-                    );
-                    self.st.contacts[k].stretch += slip * dt;
-                }
-            }
-        }
+        self.advance_stretches(dt, gamma, spin);
         for p in 0..self.radii.len() {
             let u = self.u(p);
             let x = self.st.positions[p];
@@ -444,22 +429,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.saved_stretch.clear();
         self.saved_stretch
             .extend(self.st.contacts.iter().map(|c| c.stretch));
-        if F::TANGENTIAL {
-            for k in 0..self.pairs.len() {
-                let c = self.st.contacts[k];
-                if c.active && c.stuck {
-                    let pr = self.pairs[k];
-                    let (slip, _) = self.relative_motion(
-                        &self.geo[k],
-                        pr.i as usize,
-                        pr.j as usize,
-                        gamma,
-                        spin,
-                    );
-                    self.st.contacts[k].stretch += slip * half;
-                }
-            }
-        }
+        self.advance_stretches(half, gamma, spin);
         self.midpoint.clear();
         for p in 0..self.radii.len() {
             let x = self.st.positions[p];
@@ -475,6 +445,23 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             c.stretch = s;
         }
         solved
+    }
+
+    /// Integrates the tangential stretch of stuck contacts over dt with the slip of the
+    /// current velocities and geometry (nothing for smooth particles).
+    fn advance_stretches(&mut self, dt: f64, gamma: Mat2, spin: f64) {
+        if !F::TANGENTIAL {
+            return;
+        }
+        for k in 0..self.pairs.len() {
+            let c = self.st.contacts[k];
+            if c.active && c.stuck {
+                let pr = self.pairs[k];
+                let (slip, _) =
+                    self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+                self.st.contacts[k].stretch += slip * dt;
+            }
+        }
     }
 
     fn needs_rebuild(&self, gamma: Mat2) -> bool {
