@@ -45,8 +45,12 @@ impl Val {
         Val { mean, se }
     }
 
-    /// a − b, errors in quadrature.
+    /// a − b, errors in quadrature. Bitwise identical values are the same data (a state
+    /// point derived from its mirror image): their difference is exactly zero, with no error.
     pub fn sub(self, b: Val) -> Val {
+        if self.mean.to_bits() == b.mean.to_bits() && self.se.to_bits() == b.se.to_bits() {
+            return Val::new(0.0, 0.0);
+        }
         Val::new(self.mean - b.mean, self.se.hypot(b.se))
     }
 

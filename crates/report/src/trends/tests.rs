@@ -371,3 +371,14 @@ fn extension_sign_convention_is_reported_not_checked() {
             .contains("ratchet I rises")
     );
 }
+
+#[test]
+fn identical_values_differ_by_exactly_zero() {
+    use super::checks::Val;
+    let a = Val::new(1.25, 0.1);
+    assert_eq!(a.sub(a), Val::new(0.0, 0.0));
+    let b = Val::new(1.25, 0.1000001);
+    let d = b.sub(a);
+    assert_eq!(d.mean, 0.0);
+    assert!((d.se - 0.1f64.hypot(0.1000001)).abs() < 1e-15);
+}
