@@ -11,7 +11,9 @@ use oddflow_geometry::{Mat2, Vec2};
 
 /// One pair (i < j) and the lattice image of j that interacts with i:
 /// r_ij = x_j + H·shift − x_i.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
 pub struct PairImage {
     /// Index of the first particle.
     pub i: u32,
@@ -26,6 +28,7 @@ pub struct PairImage {
 pub struct NeighbourGrid {
     bin_of: Vec<u32>,
     start: Vec<u32>,
+    fill: Vec<u32>,
     items: Vec<u32>,
 }
 
@@ -97,10 +100,11 @@ impl NeighbourGrid {
         }
         self.items.clear();
         self.items.resize(positions.len(), 0);
-        let mut fill = self.start.clone();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.start);
         for (p, &b) in self.bin_of.iter().enumerate() {
-            self.items[fill[b as usize] as usize] = p as u32;
-            fill[b as usize] += 1;
+            self.items[self.fill[b as usize] as usize] = p as u32;
+            self.fill[b as usize] += 1;
         }
         for (i, &xi) in positions.iter().enumerate() {
             let b = self.bin_of[i] as i64;

@@ -32,7 +32,7 @@ pub(crate) const OVERLAP_BOUND: f64 = 0.5;
 pub(crate) struct State<B> {
     pub(crate) cell: B,
     pub(crate) positions: Vec<Vec2>,
-    pub(crate) pairs: Vec<(u32, u32, [i32; 2])>,
+    pub(crate) pairs: Vec<PairImage>,
     pub(crate) contacts: Vec<ContactState>,
     pub(crate) strain: f64,
     pub(crate) steps: u64,
@@ -87,7 +87,9 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     pub(crate) radii: Vec<f64>,
     pub(crate) area: f64,
     pub(crate) st: State<B>,
-    pairs: Vec<PairImage>,
+    /// The pair list and contact states before the last rebuild (reused buffers).
+    old_pairs: Vec<PairImage>,
+    old_contacts: Vec<ContactState>,
     geo: Vec<PairGeometry>,
     /// Midpoint positions of the predictor–corrector (reused buffer).
     midpoint: Vec<Vec2>,
@@ -124,7 +126,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let mut e = Engine {
             scene: scene.clone(),
             area,
-            pairs: Vec::new(),
+            old_pairs: Vec::new(),
+            old_contacts: Vec::new(),
             geo: Vec::new(),
             midpoint: Vec::new(),
             saved_stretch: Vec::new(),
@@ -149,11 +152,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             e.rebuild()?;
             e.update_contacts();
         } else {
-            e.pairs =
-                e.st.pairs
-                    .iter()
-                    .map(|&(i, j, shift)| PairImage { i, j, shift })
-                    .collect();
             e.analyse()?;
         }
         Ok(e)
@@ -167,8 +165,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         for p in self.st.positions.iter_mut() {
             *p = wrap(h, hinv, *p);
         }
-        let old_pairs = std::mem::take(&mut self.pairs);
-        let old_states = std::mem::take(&mut self.st.contacts);
+        std::mem::swap(&mut self.old_pairs, &mut self.st.pairs);
+        std::mem::swap(&mut self.old_contacts, &mut self.st.contacts);
         let skin = self.scene.numerics.skin;
         let range = pair_range(self.scene.numerics.h_max);
         let t0 = Instant::now();
@@ -178,34 +176,33 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             &self.radii,
             self.max_range,
             |a, b| range(a, b) + skin,
-            &mut self.pairs,
+            &mut self.st.pairs,
         );
         self.profile.neighbour += t0.elapsed().as_secs_f64();
-        let mut contacts = Vec::with_capacity(self.pairs.len());
+        let (old_pairs, old_states) = (&self.old_pairs, &self.old_contacts);
+        self.st.contacts.clear();
         let mut k = 0;
-        for p in &self.pairs {
+        for p in &self.st.pairs {
             while k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) < (p.i, p.j) {
                 k += 1;
             }
             let carried = k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) == (p.i, p.j);
-            contacts.push(if carried {
+            self.st.contacts.push(if carried {
                 old_states[k]
             } else {
                 ContactState::default()
             });
         }
-        self.st.contacts = contacts;
-        self.st.pairs = self.pairs.iter().map(|p| (p.i, p.j, p.shift)).collect();
         self.st.drift.iter_mut().for_each(|d| *d = 0.0);
         self.st.affine_since = 0.0;
         // the pattern depends on which pairs are listed, not on their image shifts: an
         // unchanged list keeps its symbolic analysis
-        let same = old_pairs.len() == self.pairs.len()
+        let same = old_pairs.len() == self.st.pairs.len()
             && old_pairs
                 .iter()
-                .zip(&self.pairs)
+                .zip(&self.st.pairs)
                 .all(|(a, b)| (a.i, a.j) == (b.i, b.j));
-        if !same {
+        if !same || !self.solver.has_pattern() {
             self.analyse()?;
         }
         self.profile.rebuilds += 1;
@@ -214,7 +211,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     fn analyse(&mut self) -> Result<(), String> {
         let t0 = Instant::now();
-        self.solver.set_pattern(&self.pairs)?;
+        self.solver.set_pattern(&self.st.pairs)?;
         self.profile.symbolic += t0.elapsed().as_secs_f64();
         Ok(())
     }
@@ -276,8 +273,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let rhs = &mut self.vel;
         rhs.iter_mut().for_each(|v| *v = 0.0);
         self.geo.clear();
-        for k in 0..self.pairs.len() {
-            let pr = self.pairs[k];
+        for k in 0..self.st.pairs.len() {
+            let pr = self.st.pairs[k];
             let g = self.geometry(h, &pr);
             self.geo.push(g);
             let c = self.st.contacts[k];
@@ -372,7 +369,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             speed = speed.max(self.u(p).norm());
         }
         if F::TANGENTIAL {
-            for (k, pr) in self.pairs.iter().enumerate() {
+            for (k, pr) in self.st.pairs.iter().enumerate() {
                 if self.st.contacts[k].active {
                     let (slip, _) = self.relative_motion(
                         &self.geo[k],
@@ -453,10 +450,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if !F::TANGENTIAL {
             return;
         }
-        for k in 0..self.pairs.len() {
+        for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
             if c.active && c.stuck {
-                let pr = self.pairs[k];
+                let pr = self.st.pairs[k];
                 let (slip, _) =
                     self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
                 self.st.contacts[k].stretch += slip * dt;
@@ -478,8 +475,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let h = self.st.cell.basis();
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
-        for k in 0..self.pairs.len() {
-            let pr = self.pairs[k];
+        for k in 0..self.st.pairs.len() {
+            let pr = self.st.pairs[k];
             let g = self.geometry(h, &pr);
             let mut c = self.st.contacts[k];
             if g.gap > 0.0 {
@@ -506,7 +503,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let mut stress = oddflow_rheology::StressBySource::default();
         let (mut contacts, mut stuck) = (0usize, 0usize);
         let (mut max_overlap, mut max_stretch): (f64, f64) = (0.0, 0.0);
-        for (k, pr) in self.pairs.iter().enumerate() {
+        for (k, pr) in self.st.pairs.iter().enumerate() {
             let g = &self.geo[k];
             let c = &self.st.contacts[k];
             let Some((cs, cl)) = self.coefficients(g, c) else {
@@ -564,7 +561,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Largest overlap over current contacts (for the divergence check).
     pub(crate) fn max_overlap(&self) -> f64 {
         let h = self.st.cell.basis();
-        self.pairs
+        self.st
+            .pairs
             .iter()
             .zip(&self.st.contacts)
             .filter(|(_, c)| c.active)
@@ -591,7 +589,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     pub(crate) fn contact_list(&self) -> Vec<(usize, usize, Vec2, f64, f64, bool)> {
         let h = self.st.cell.basis();
         let mut out = Vec::new();
-        for (k, pr) in self.pairs.iter().enumerate() {
+        for (k, pr) in self.st.pairs.iter().enumerate() {
             let c = &self.st.contacts[k];
             if !c.active {
                 continue;

@@ -128,6 +128,11 @@ impl Solver {
         Ok(())
     }
 
+    /// Whether a pattern has been analysed.
+    pub(crate) fn has_pattern(&self) -> bool {
+        self.symbolic.is_some()
+    }
+
     /// Zeroes the values.
     pub(crate) fn clear(&mut self) {
         self.values.iter_mut().for_each(|v| *v = 0.0);
