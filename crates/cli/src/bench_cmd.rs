@@ -29,6 +29,19 @@ pub(crate) struct BenchArgs {
         default_value = "reference,skips,scaling,stability,front"
     )]
     sections: Vec<String>,
+    /// Particle numbers of the scaling section (comma separated; default by mode).
+    #[arg(long, value_delimiter = ',')]
+    sizes: Vec<usize>,
+    /// Restrict the cost–error front to these scenes (comma separated, as
+    /// model-flow-φ, e.g. smooth-shear-0.7); default: every scene of the mode.
+    #[arg(long, value_delimiter = ',')]
+    scenes: Vec<String>,
+    /// Strain of each cost–error run (default: 10 full, 6 quick).
+    #[arg(long)]
+    front_strain: Option<f64>,
+    /// Step sizes d_max of the cost–error front (comma separated; default by mode).
+    #[arg(long, value_delimiter = ',')]
+    d_values: Vec<f64>,
 }
 
 /// Reference code on this machine (its best single-core build, explicit Euler,
@@ -46,9 +59,15 @@ struct Timed {
 }
 
 impl Timed {
-    /// Wall seconds of the time loop (packing excluded) per unit strain.
+    /// CPU seconds of the time loop (packing excluded) per unit strain; wall seconds where
+    /// the platform reports no CPU time.
     fn seconds_per_strain(&self) -> f64 {
-        (self.result.wall_seconds - self.profile.packing) / self.result.strain
+        let cpu = self.profile.window_cpu_seconds;
+        if cpu.is_finite() {
+            cpu / self.result.strain
+        } else {
+            (self.result.wall_seconds - self.profile.packing) / self.result.strain
+        }
     }
     fn steps_per_strain(&self) -> f64 {
         self.result.steps as f64 / self.result.strain
@@ -149,7 +168,7 @@ fn reference(args: &BenchArgs) -> anyhow::Result<String> {
     }
     std::fs::write(args.out.join("reference.csv"), csv)?;
     out.push_str(
-        "\nCPU seconds are wall seconds of one single-threaded process (packing excluded).\n",
+        "\nCPU seconds are the CPU time of the single simulation thread over the time loop (packing excluded), read from the Linux scheduler statistics.\n",
     );
     Ok(out)
 }
@@ -214,13 +233,22 @@ fn skips(args: &BenchArgs) -> anyhow::Result<String> {
 }
 
 fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
-    let sizes: Vec<usize> = if args.quick {
+    let sizes: Vec<usize> = if !args.sizes.is_empty() {
+        args.sizes.clone()
+    } else if args.quick {
         vec![250, 500, 1000, 2000]
     } else {
-        vec![250, 500, 1000, 2000, 4000, 10000, 30000]
+        vec![250, 500, 1000, 2000, 3000, 4000, 10000, 30000]
     };
+    if let Some(bad) = sizes.iter().find(|&&n| !(60..=100_000).contains(&n)) {
+        anyhow::bail!("sizes: {bad} is out of range; allowed: 60 ..= 100000");
+    }
+    // Every size is timed over the same strain window, after the start-up transient.
+    let (from, strain) = if args.quick { (0.1, 0.3) } else { (0.5, 1.0) };
     let exe = std::env::current_exe()?;
-    let mut out = String::from("## Scaling with N (shear, φ = 0.70, Euler, d_max = 2e-3)\n\n");
+    let mut out = format!(
+        "## Scaling with N (shear, φ = 0.70, Euler, d_max = 2e-3, timed over strain {from} … {strain})\n\n"
+    );
     out.push_str("| model | N | steps per strain | s per strain | ms per step | peak memory (MiB) |\n|---|---|---|---|---|---|\n");
     let mut csv = String::from(
         "model,particles,steps_per_strain,seconds_per_strain,ms_per_step,peak_rss_mib\n",
@@ -230,7 +258,6 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
     for model in [Model::Smooth, Model::Gear] {
         let mut points = Vec::new();
         for &n in &sizes {
-            let strain = (if args.quick { 100.0 } else { 300.0 } / n as f64).clamp(0.02, 0.5);
             let output = std::process::Command::new(&exe)
                 .args([
                     "run",
@@ -250,6 +277,8 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
                     &n.to_string(),
                     "--strain",
                     &strain.to_string(),
+                    "--time-from",
+                    &from.to_string(),
                     "--json",
                     "--profile",
                 ])
@@ -263,9 +292,14 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
             let stdout = String::from_utf8(output.stdout)?;
             let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap_or("{}"))?;
             let profile: Profile = serde_json::from_value(v["profile"].clone())?;
-            let wall = v["wall_seconds"].as_f64().unwrap_or(f64::NAN) - profile.packing;
-            let steps = v["steps"].as_f64().unwrap_or(f64::NAN);
-            let (sps, sec) = (steps / strain, wall / strain);
+            let wall = if profile.window_cpu_seconds.is_finite() {
+                profile.window_cpu_seconds
+            } else {
+                profile.window_seconds
+            };
+            let steps = profile.window_steps as f64;
+            let window = strain - profile.window_from;
+            let (sps, sec) = (steps / window, wall / window);
             let mib = v["peak_rss_kib"].as_f64().unwrap_or(0.0) / 1024.0;
             writeln!(
                 out,
@@ -279,13 +313,21 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
             )?;
             points.push((n as f64, sec));
             if model == Model::Smooth
-                && (n == 2000 || n == 3000 || (args.quick && n == *sizes.last().unwrap_or(&0)))
+                && (n == 3000 || (breakdown.is_empty() && n == *sizes.last().unwrap_or(&0)))
             {
-                breakdown = phase_table(n, &profile, wall);
+                breakdown = phase_table(n, &profile, profile.window_seconds);
             }
         }
         let slope = log_log_slope(&points);
+        let upto: Vec<(f64, f64)> = points.iter().filter(|p| p.0 <= 10_000.0).cloned().collect();
         writeln!(out, "| {model} | log–log slope | {slope:.2} | | | |")?;
+        if upto.len() >= 2 && upto.len() < points.len() {
+            writeln!(
+                out,
+                "| {model} | slope for N ≤ 10000 | {:.2} | | | |",
+                log_log_slope(&upto)
+            )?;
+        }
         series.push(Series {
             label: format!("{model} (slope {slope:.2})"),
             points,
@@ -357,8 +399,48 @@ fn integrator_name(i: Integrator) -> &'static str {
     }
 }
 
+fn scene_key(model: Model, flow: Flow, phi: f64) -> String {
+    format!("{model}-{flow}-{phi}")
+}
+
+/// One run of the front: its setting and its timing, or why it failed.
+struct FrontRun {
+    integrator: Integrator,
+    d_max: f64,
+    outcome: Result<Timed, String>,
+}
+
+/// Weighted least-squares line y = a + b·x; returns (b, standard error of b).
+fn weighted_slope(points: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
+    let w: Vec<f64> = points.iter().map(|p| 1.0 / (p.2 * p.2)).collect();
+    if points.len() < 3 || w.iter().any(|w| !w.is_finite()) {
+        return None;
+    }
+    let sw: f64 = w.iter().sum();
+    let mx = points.iter().zip(&w).map(|(p, w)| w * p.0).sum::<f64>() / sw;
+    let my = points.iter().zip(&w).map(|(p, w)| w * p.1).sum::<f64>() / sw;
+    let sxx: f64 = points
+        .iter()
+        .zip(&w)
+        .map(|(p, w)| w * (p.0 - mx).powi(2))
+        .sum();
+    let sxy: f64 = points
+        .iter()
+        .zip(&w)
+        .map(|(p, w)| w * (p.0 - mx) * (p.1 - my))
+        .sum();
+    (sxx > 0.0).then(|| (sxy / sxx, (1.0 / sxx).sqrt()))
+}
+
 fn front(args: &BenchArgs) -> anyhow::Result<String> {
-    let (n, strain) = if args.quick { (250, 6.0) } else { (500, 20.0) };
+    let (n, mut strain) = if args.quick { (250, 6.0) } else { (500, 10.0) };
+    if let Some(s) = args.front_strain {
+        anyhow::ensure!(
+            s.is_finite() && s > 2.0,
+            "front-strain: {s} is out of range; allowed: > 2 (the average starts at strain 2)"
+        );
+        strain = s;
+    }
     let mut scenes: Vec<(Model, Flow, f64)> = if args.quick {
         vec![
             (Model::Smooth, Flow::Shear, 0.7),
@@ -375,109 +457,179 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
     if !args.quick {
         scenes.push((Model::Gear, Flow::Shear, 0.75));
     }
-    let d_values: &[f64] = if args.quick {
+    if !args.scenes.is_empty() {
+        let known: Vec<String> = scenes
+            .iter()
+            .map(|&(m, f, p)| scene_key(m, f, p))
+            .collect();
+        if let Some(bad) = args.scenes.iter().find(|s| !known.contains(s)) {
+            anyhow::bail!("scenes: unknown value {bad:?}; allowed: {}", known.join(", "));
+        }
+        scenes.retain(|&(m, f, p)| args.scenes.contains(&scene_key(m, f, p)));
+    }
+    if let Some(bad) = args.d_values.iter().find(|&&d| !(d > 5e-4 && d <= 0.05)) {
+        anyhow::bail!("d-values: {bad} is out of range; allowed: 5e-4 < d_max <= 0.05");
+    }
+    let d_values: &[f64] = if !args.d_values.is_empty() {
+        &args.d_values
+    } else if args.quick {
         &[4e-3, 2e-3, 1e-3]
     } else {
-        &[8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
+        &[1.6e-2, 8e-3, 4e-3, 2e-3, 1e-3]
     };
-    let mut settings = Vec::new();
-    for integrator in [
+    let integrators = [
         Integrator::Euler,
         Integrator::Midpoint,
         Integrator::ImplicitSprings,
-    ] {
-        for &d_max in d_values {
-            settings.push(Setting { integrator, d_max });
-        }
-    }
+    ];
     let reference_setting = Setting {
         integrator: Integrator::Midpoint,
-        d_max: if args.quick { 5e-4 } else { 2.5e-4 },
+        d_max: 5e-4,
     };
+    let seeds_per_point = 5.0f64;
     let mut out = format!(
         "## Cost against error (N = {n}, {strain} strain units, one fixed initial state per scene)\n\n"
     );
     out.push_str(&format!(
-        "Reference: {} with d_max = {}. Error (a): RMS deviation of η(γ) from the reference over the first strain unit, relative to its mean. Error (b): |η − η_ref| and |λ/η − (λ/η)_ref| over strain 2 … {strain}, against the combined standard error σ.\n\n",
+        "Reference: {} with d_max = {}. Error (a): RMS deviation of η(γ) from the reference over the first strain unit, relative to its mean. Error (b): |η − η_ref| and |λ/η − (λ/η)_ref| over strain 2 … {strain}, against the combined standard error σ of the two runs. Bias: the integration error of the steady state estimated from a weighted straight-line fit of η (and λ/η) against d_max over all step sizes of that integrator, b·d_max ± se(b)·d_max, compared with σ₅ = se_ref/√5, the standard error of a five-seed campaign point of this size and window.\n\n",
         integrator_name(reference_setting.integrator), reference_setting.d_max
     ));
-    out.push_str("| scene | integrator | d_max | s per strain | steps per strain | error (a) | η ± se | Δη/σ | λ/η ± se | Δ(λ/η)/σ |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    out.push_str("| scene | integrator | d_max | s per strain | steps per strain | error (a) | η ± se | Δη/σ | bias η / σ₅ | λ/η ± se | Δ(λ/η)/σ | bias λ/η / σ₅ |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let mut csv = String::from(
-        "model,flow,phi,integrator,d_max,seconds_per_strain,steps_per_strain,error_a,eta,eta_se,d_eta_sigma,loe,loe_se,d_loe_sigma\n",
+        "model,flow,phi,integrator,d_max,seconds_per_strain,steps_per_strain,error_a,eta,eta_se,d_eta_sigma,bias_eta,bias_eta_se,loe,loe_se,d_loe_sigma,bias_loe,bias_loe_se,failure\n",
     );
     let mut plot = Vec::new();
     let mut summary = String::from(
-        "\n### Order of convergence and cheapest accurate setting\n\n| scene | order (euler) | order (midpoint) | order (implicit-springs) | cheapest setting with |Δη| < σ and |Δ(λ/η)| < σ |\n|---|---|---|---|---|\n",
+        "\n### Order of convergence and cheapest accurate setting\n\n| scene | reference η | reference λ/η | order (euler) | order (midpoint) | order (implicit-springs) | cheapest setting with |bias| < σ₅ and |Δ| < 2σ in η and λ/η |\n|---|---|---|---|---|---|---|\n",
     );
     let dir = args.out.join("runs/front");
     for (model, flow, phi) in scenes {
-        let mk = |s: &Setting| {
+        let mk = |integrator: Integrator, d_max: f64| {
             let mut sc = scene(model, flow, phi, n, strain);
-            sc.numerics.integrator = s.integrator;
-            sc.numerics.d_max = s.d_max;
+            sc.numerics.integrator = integrator;
+            sc.numerics.d_max = d_max;
             sc
         };
-        let reference = timed(&mk(&reference_setting), BenchFlags::default(), &dir)?;
+        let label = format!("{model} {flow} φ={phi}");
+        eprintln!("front: {label}: reference");
+        let reference = match timed(
+            &mk(reference_setting.integrator, reference_setting.d_max),
+            BenchFlags::default(),
+            &dir,
+        ) {
+            Ok(t) => t,
+            Err(e) => {
+                writeln!(summary, "| {label} | reference failed: {e:#} | | | | | |")?;
+                continue;
+            }
+        };
+        let rr = &reference.result;
+        let sigma5 = (
+            rr.eta_se / seeds_per_point.sqrt(),
+            rr.lambda_over_eta_se / seeds_per_point.sqrt(),
+        );
         let mut orders = Vec::new();
         let mut cheapest: Option<(f64, String)> = None;
-        for integrator in [
-            Integrator::Euler,
-            Integrator::Midpoint,
-            Integrator::ImplicitSprings,
-        ] {
+        for integrator in integrators {
+            let mut runs = Vec::new();
+            for &d_max in d_values {
+                eprintln!("front: {label}: {} d_max = {d_max}", integrator_name(integrator));
+                let outcome = timed(&mk(integrator, d_max), BenchFlags::default(), &dir)
+                    .map_err(|e| format!("{e:#}"));
+                runs.push(FrontRun {
+                    integrator,
+                    d_max,
+                    outcome,
+                });
+            }
+            let fit = |f: &dyn Fn(&RunResult) -> (f64, f64)| {
+                let pts: Vec<(f64, f64, f64)> = runs
+                    .iter()
+                    .filter_map(|r| r.outcome.as_ref().ok().map(|t| (r.d_max, f(&t.result))))
+                    .map(|(d, (v, se))| (d, v, se))
+                    .collect();
+                weighted_slope(&pts)
+            };
+            let fit_eta = fit(&|r| (r.eta, r.eta_se));
+            let fit_loe = fit(&|r| (r.lambda_over_eta, r.lambda_over_eta_se));
             let mut errs = Vec::new();
             let mut points = Vec::new();
-            for s in settings.iter().filter(|s| s.integrator == integrator) {
-                let t = timed(&mk(s), BenchFlags::default(), &dir)?;
+            for run in &runs {
+                let name = integrator_name(run.integrator);
+                let t = match &run.outcome {
+                    Ok(t) => t,
+                    Err(e) => {
+                        let e = e.replace(['\n', ','], " ");
+                        writeln!(
+                            out,
+                            "| {label} | {name} | {} | failed: {e} | | | | | | | | |",
+                            run.d_max
+                        )?;
+                        writeln!(
+                            csv,
+                            "{model},{flow},{phi},{name},{},,,,,,,,,,,,,,{e}",
+                            run.d_max
+                        )?;
+                        continue;
+                    }
+                };
                 let ea = transient_error(&t.series, &reference.series);
                 let r = &t.result;
-                let rr = &reference.result;
                 let sig_eta = (r.eta_se.powi(2) + rr.eta_se.powi(2)).sqrt();
-                let sig_loe = (r.lambda_over_eta_se.powi(2) + rr.lambda_over_eta_se.powi(2)).sqrt();
+                let sig_loe =
+                    (r.lambda_over_eta_se.powi(2) + rr.lambda_over_eta_se.powi(2)).sqrt();
                 let (de, dl) = (
                     (r.eta - rr.eta).abs() / sig_eta,
                     (r.lambda_over_eta - rr.lambda_over_eta).abs() / sig_loe,
                 );
+                let (be, bse) = fit_eta.map_or((f64::NAN, f64::NAN), |(b, se)| {
+                    (b * run.d_max, se * run.d_max)
+                });
+                let (bl, blse) = fit_loe.map_or((f64::NAN, f64::NAN), |(b, se)| {
+                    (b * run.d_max, se * run.d_max)
+                });
                 let cost = t.seconds_per_strain();
                 writeln!(
                     out,
-                    "| {model} {flow} φ={phi} | {} | {} | {cost:.3} | {:.0} | {ea:.2e} | {:.2} ± {:.2} | {de:.1} | {:.4} ± {:.4} | {dl:.1} |",
-                    integrator_name(integrator),
-                    s.d_max,
+                    "| {label} | {name} | {} | {cost:.3} | {:.0} | {ea:.2e} | {:.2} ± {:.2} | {de:.1} | {:.1} ± {:.1} | {:.4} ± {:.4} | {dl:.1} | {:.1} ± {:.1} |",
+                    run.d_max,
                     t.steps_per_strain(),
                     r.eta,
                     r.eta_se,
+                    be / sigma5.0,
+                    bse / sigma5.0,
                     r.lambda_over_eta,
-                    r.lambda_over_eta_se
+                    r.lambda_over_eta_se,
+                    bl / sigma5.1,
+                    blse / sigma5.1,
                 )?;
                 writeln!(
                     csv,
-                    "{model},{flow},{phi},{},{},{cost:.5},{:.1},{ea:.4e},{:.5},{:.5},{de:.3},{:.6},{:.6},{dl:.3}",
-                    integrator_name(integrator),
-                    s.d_max,
+                    "{model},{flow},{phi},{name},{},{cost:.5},{:.1},{ea:.4e},{:.5},{:.5},{de:.3},{be:.5},{bse:.5},{:.6},{:.6},{dl:.3},{bl:.6},{blse:.6},",
+                    run.d_max,
                     t.steps_per_strain(),
                     r.eta,
                     r.eta_se,
                     r.lambda_over_eta,
                     r.lambda_over_eta_se
                 )?;
-                errs.push((s.d_max, ea));
+                errs.push((run.d_max, ea));
                 points.push((cost, ea.max(1e-12)));
-                if de < 1.0 && dl < 1.0 && cheapest.as_ref().is_none_or(|c| cost < c.0) {
+                let accurate = be.abs() < sigma5.0
+                    && bl.abs() < sigma5.1
+                    && de < 2.0
+                    && dl < 2.0;
+                if accurate && cheapest.as_ref().is_none_or(|c| cost < c.0) {
                     cheapest = Some((
                         cost,
-                        format!(
-                            "{} d_max = {} ({cost:.3} s per strain)",
-                            integrator_name(integrator),
-                            s.d_max
-                        ),
+                        format!("{name} d_max = {} ({cost:.3} s per strain)", run.d_max),
                     ));
                 }
             }
             orders.push(log_log_slope(
                 &errs
                     .iter()
-                    .filter(|e| e.1 > 0.0)
+                    .filter(|e| e.1 > 0.0 && e.1.is_finite())
                     .cloned()
                     .collect::<Vec<_>>(),
             ));
@@ -488,7 +640,11 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
         }
         writeln!(
             summary,
-            "| {model} {flow} φ={phi} | {:.2} | {:.2} | {:.2} | {} |",
+            "| {label} | {:.2} ± {:.2} | {:.4} ± {:.4} | {:.2} | {:.2} | {:.2} | {} |",
+            rr.eta,
+            rr.eta_se,
+            rr.lambda_over_eta,
+            rr.lambda_over_eta_se,
             orders[0],
             orders[1],
             orders[2],

@@ -76,6 +76,9 @@ pub(crate) struct RunArgs {
     /// Add the per-phase time profile and the peak memory to the JSON summary.
     #[arg(long)]
     profile: bool,
+    /// Open the profile's timed window at this strain (benchmarks; 0 times the whole run).
+    #[arg(long, default_value_t = 0.0)]
+    time_from: f64,
 }
 
 /// Peak resident memory of this process in KiB (Linux; 0 elsewhere).
@@ -259,7 +262,16 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
         progress: Some(&progress),
     };
     tracing::info!(model = %scene.model, flow = %scene.flow, phi = scene.phi, rate = scene.rate, seed = scene.seed, particles = scene.particles, "starting run");
-    let result = oddflow_runner::run_profiled(&scene, &opts, Default::default());
+    anyhow::ensure!(
+        args.time_from.is_finite() && args.time_from >= 0.0,
+        "time-from: {} is out of range; allowed: 0 <= time-from < strain",
+        args.time_from
+    );
+    let flags = oddflow_runner::BenchFlags {
+        time_from: args.time_from,
+        ..Default::default()
+    };
+    let result = oddflow_runner::run_profiled(&scene, &opts, flags);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

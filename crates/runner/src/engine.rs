@@ -69,16 +69,61 @@ pub struct Profile {
     pub analyses: u64,
     /// Numeric factorisations.
     pub factorisations: u64,
+    /// Strain at which the timed window opened (0: the whole run is timed).
+    #[serde(default)]
+    pub window_from: f64,
+    /// Wall seconds inside the timed window.
+    #[serde(default)]
+    pub window_seconds: f64,
+    /// Time steps inside the timed window.
+    #[serde(default)]
+    pub window_steps: u64,
+    /// CPU seconds of this thread inside the timed window (NaN where the platform does
+    /// not report them).
+    #[serde(default)]
+    pub window_cpu_seconds: f64,
+}
+
+/// CPU time consumed so far by the calling thread, in seconds (Linux scheduler
+/// statistics; None elsewhere). Benchmarks compare CPU time, which other processes on a
+/// shared machine perturb far less than wall time.
+pub fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+impl Profile {
+    /// Phase times and counts accumulated since `earlier` was taken.
+    pub fn since(&self, earlier: &Profile) -> Profile {
+        Profile {
+            neighbour: self.neighbour - earlier.neighbour,
+            symbolic: self.symbolic - earlier.symbolic,
+            assembly: self.assembly - earlier.assembly,
+            factorisation: self.factorisation - earlier.factorisation,
+            solve: self.solve - earlier.solve,
+            contact_update: self.contact_update - earlier.contact_update,
+            stress: self.stress - earlier.stress,
+            packing: self.packing,
+            rebuilds: self.rebuilds - earlier.rebuilds,
+            analyses: self.analyses - earlier.analyses,
+            factorisations: self.factorisations - earlier.factorisations,
+            ..*self
+        }
+    }
 }
 
 /// Switches that undo the work a scene can skip, so benchmarks can time the saving.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BenchFlags {
     /// Redo the symbolic analysis at every step, even when the pattern is unchanged.
     pub analyse_every_step: bool,
     /// Give smooth particles tangential stretch bookkeeping (a frictionless law that keeps
     /// the state anyway).
     pub tangential_for_smooth: bool,
+    /// Open the timed window of the profile at this strain (0: time the whole run), so
+    /// that runs of different sizes can be timed over the same strain window.
+    pub time_from: f64,
 }
 
 /// One scene in memory.

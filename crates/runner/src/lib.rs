@@ -19,7 +19,7 @@ pub use scene::{
     Flow, Integrator, Model, Numerics, PARTICLES_MIN, PHI_MAX, Scene, default_stiffness,
 };
 
-pub use engine::{BenchFlags, Profile};
+pub use engine::{BenchFlags, Profile, thread_cpu_seconds};
 use engine::{Engine, OVERLAP_BOUND, State};
 use oddflow_boundary::{Boundary, KR_HENCKY_PERIOD, KraynikReinelt, LeesEdwards, wrap};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
@@ -227,13 +227,26 @@ fn simulate<B: Cell, F: FrictionLaw>(
         None => initial_state::<B>(scene, &radii, side)?,
     };
     let packing_seconds = start.elapsed().as_secs_f64();
+    let cpu_after_packing = engine::thread_cpu_seconds();
     let diverged = |strain: f64, reason: String| RunError::Diverged { strain, reason };
     let mut engine =
         Engine::<B, F>::new(scene, radii, area, state).map_err(|r| diverged(0.0, r))?;
     engine.flags = flags;
     let every = opts.checkpoint.as_ref().map(|c| c.every);
     let total = scene.strain;
+    // (strain, wall seconds, CPU seconds, steps, phase profile) when the timed window opened
+    let mut mark: Option<(f64, f64, Option<f64>, u64, Profile)> = None;
     while engine.st.strain < total - 1e-12 {
+        if mark.is_none() && flags.time_from > 0.0 && engine.st.strain >= flags.time_from - 1e-12
+        {
+            mark = Some((
+                engine.st.strain,
+                start.elapsed().as_secs_f64(),
+                engine::thread_cpu_seconds(),
+                engine.st.steps,
+                engine.profile(),
+            ));
+        }
         if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             save_checkpoint(scene, &engine.st, opts)?;
             return Err(RunError::Interrupted {
@@ -296,9 +309,27 @@ fn simulate<B: Cell, F: FrictionLaw>(
     result.kt = kt;
     result.steps = engine.st.steps;
     result.wall_seconds = start.elapsed().as_secs_f64();
-    let profile = Profile {
-        packing: packing_seconds,
-        ..engine.profile()
+    let cpu_now = engine::thread_cpu_seconds();
+    let cpu_since = |then: Option<f64>| match (cpu_now, then) {
+        (Some(a), Some(b)) => a - b,
+        _ => f64::NAN,
+    };
+    let profile = match mark {
+        Some((strain, wall, cpu, steps, at)) => Profile {
+            window_cpu_seconds: cpu_since(cpu),
+            packing: packing_seconds,
+            window_from: strain,
+            window_seconds: result.wall_seconds - wall,
+            window_steps: engine.st.steps - steps,
+            ..engine.profile().since(&at)
+        },
+        None => Profile {
+            window_cpu_seconds: cpu_since(cpu_after_packing),
+            packing: packing_seconds,
+            window_seconds: result.wall_seconds - packing_seconds,
+            window_steps: engine.st.steps,
+            ..engine.profile()
+        },
     };
     tracing::debug!(?profile, "phase profile");
     if !result.eta.is_finite() {
