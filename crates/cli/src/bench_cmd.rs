@@ -432,6 +432,54 @@ fn weighted_slope(points: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
     (sxx > 0.0).then(|| (sxy / sxx, (1.0 / sxx).sqrt()))
 }
 
+/// Appends one run of the front to `front_runs.csv` as soon as it ends, so that an
+/// interrupted front keeps what it measured.
+fn log_front_run(
+    path: &Path,
+    key: &str,
+    role: &str,
+    integrator: Integrator,
+    d_max: f64,
+    outcome: &Result<Timed, String>,
+    reference: Option<&Timed>,
+) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let new = !path.exists();
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)?;
+    if new {
+        writeln!(
+            f,
+            "scene,role,integrator,d_max,cpu_seconds_per_strain,steps_per_strain,error_a,eta,eta_se,loe,loe_se,failure"
+        )?;
+    }
+    match outcome {
+        Ok(t) => {
+            let ea = reference.map_or(0.0, |r| transient_error(&t.series, &r.series));
+            writeln!(
+                f,
+                "{key},{role},{},{d_max},{:.5},{:.1},{ea:.4e},{:.5},{:.5},{:.6},{:.6},",
+                integrator_name(integrator),
+                t.seconds_per_strain(),
+                t.steps_per_strain(),
+                t.result.eta,
+                t.result.eta_se,
+                t.result.lambda_over_eta,
+                t.result.lambda_over_eta_se
+            )?;
+        }
+        Err(e) => writeln!(
+            f,
+            "{key},{role},{},{d_max},,,,,,,,{}",
+            integrator_name(integrator),
+            e.replace(['\n', ','], " ")
+        )?,
+    }
+    Ok(())
+}
+
 fn front(args: &BenchArgs) -> anyhow::Result<String> {
     let (n, mut strain) = if args.quick { (250, 6.0) } else { (500, 10.0) };
     if let Some(s) = args.front_strain {
@@ -512,11 +560,24 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
         };
         let label = format!("{model} {flow} φ={phi}");
         eprintln!("front: {label}: reference");
-        let reference = match timed(
+        let key = scene_key(model, flow, phi);
+        let runs_log = args.out.join("front_runs.csv");
+        let reference = timed(
             &mk(reference_setting.integrator, reference_setting.d_max),
             BenchFlags::default(),
             &dir,
-        ) {
+        )
+        .map_err(|e| format!("{e:#}"));
+        log_front_run(
+            &runs_log,
+            &key,
+            "reference",
+            reference_setting.integrator,
+            reference_setting.d_max,
+            &reference,
+            None,
+        )?;
+        let reference = match reference {
             Ok(t) => t,
             Err(e) => {
                 writeln!(summary, "| {label} | reference failed: {e:#} | | | | | |")?;
@@ -536,6 +597,15 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
                 eprintln!("front: {label}: {} d_max = {d_max}", integrator_name(integrator));
                 let outcome = timed(&mk(integrator, d_max), BenchFlags::default(), &dir)
                     .map_err(|e| format!("{e:#}"));
+                log_front_run(
+                    &runs_log,
+                    &key,
+                    "setting",
+                    integrator,
+                    d_max,
+                    &outcome,
+                    Some(&reference),
+                )?;
                 runs.push(FrontRun {
                     integrator,
                     d_max,

@@ -69,6 +69,9 @@ pub struct Profile {
     pub analyses: u64,
     /// Numeric factorisations.
     pub factorisations: u64,
+    /// Stored entries of the Cholesky factor at the end of the run.
+    #[serde(default)]
+    pub factor_entries: u64,
     /// Strain at which the timed window opened (0: the whole run is timed).
     #[serde(default)]
     pub window_from: f64,
@@ -620,6 +623,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         Profile {
             analyses: self.solver.analyses,
             factorisations: self.solver.factorisations,
+            factor_entries: self.solver.factor_len() as u64,
             ..self.profile
         }
     }

@@ -128,6 +128,11 @@ impl Solver {
         Ok(())
     }
 
+    /// Stored entries of the Cholesky factor of the current pattern.
+    pub(crate) fn factor_len(&self) -> usize {
+        self.symbolic.as_ref().map_or(0, |s| s.len_val())
+    }
+
     /// Whether a pattern has been analysed.
     pub(crate) fn has_pattern(&self) -> bool {
         self.symbolic.is_some()
