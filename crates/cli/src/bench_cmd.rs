@@ -22,7 +22,8 @@ pub(crate) struct BenchArgs {
     /// Output directory.
     #[arg(long, default_value = "target/bench")]
     out: PathBuf,
-    /// Sections to run (comma separated): front, scaling, skips, reference, stability.
+    /// Sections to run (comma separated): front, scaling, skips, reference, stability,
+    /// long (the long runs of the stability section alone).
     #[arg(
         long,
         value_delimiter = ',',
@@ -118,8 +119,12 @@ pub(crate) fn main(args: BenchArgs) -> anyhow::Result<()> {
             "scaling" => scaling(&args)?,
             "front" => front(&args)?,
             "stability" => crate::stability::section(args.quick, &args.out)?,
+            "long" => format!(
+                "## Long runs (ratchet I, φ = 0.6, N = 100)\n\n| case | outcome |\n|---|---|\n{}",
+                crate::stability::long_section(args.quick, &args.out)?
+            ),
             other => anyhow::bail!(
-                "sections: unknown value {other:?}; allowed: front, scaling, skips, reference, stability"
+                "sections: unknown value {other:?}; allowed: front, scaling, skips, reference, stability, long"
             ),
         };
         println!("{text}");
@@ -756,4 +761,48 @@ fn transient_error(series: &[(f64, f64)], reference: &[(f64, f64)]) -> f64 {
         .map(|(x, y)| (x.1 - y.1).powi(2))
         .sum();
     (ss / m as f64).sqrt() / scale
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_weighted_line_recovers_an_exact_slope_and_its_textbook_error() {
+        // y = 2 + 3x with unit errors at x = 0, 1, 2: b = 3, se(b) = 1/√Σ(x − x̄)² = 1/√2
+        let (b, se) = weighted_slope(&[(0.0, 2.0, 1.0), (1.0, 5.0, 1.0), (2.0, 8.0, 1.0)])
+            .expect("fit");
+        assert!((b - 3.0).abs() < 1e-12, "{b}");
+        assert!((se - 0.5f64.sqrt()).abs() < 1e-12, "{se}");
+        // a point with a huge error bar does not pull the line
+        let (b, _) = weighted_slope(&[
+            (0.0, 2.0, 1e-3),
+            (1.0, 5.0, 1e-3),
+            (2.0, 8.0, 1e-3),
+            (3.0, 100.0, 1e6),
+        ])
+        .expect("fit");
+        assert!((b - 3.0).abs() < 1e-6, "{b}");
+        // fewer than three points or a zero error give no fit
+        assert!(weighted_slope(&[(0.0, 1.0, 1.0), (1.0, 2.0, 1.0)]).is_none());
+        assert!(weighted_slope(&[(0.0, 1.0, 0.0), (1.0, 2.0, 1.0), (2.0, 3.0, 1.0)]).is_none());
+    }
+
+    #[test]
+    fn the_log_log_slope_of_a_power_law_is_its_exponent() {
+        let points: Vec<(f64, f64)> = [250.0, 1000.0, 4000.0, 10000.0]
+            .iter()
+            .map(|&n: &f64| (n, 0.3 * n.powf(1.3)))
+            .collect();
+        assert!((log_log_slope(&points) - 1.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_transient_error_is_zero_against_itself_and_relative_otherwise() {
+        let a: Vec<(f64, f64)> = (0..=20).map(|k| (0.1 * k as f64, 10.0)).collect();
+        assert_eq!(transient_error(&a, &a), 0.0);
+        let b: Vec<(f64, f64)> = a.iter().map(|p| (p.0, p.1 + 1.0)).collect();
+        // only samples up to strain 1 count; the offset is 10 % of the mean
+        assert!((transient_error(&b, &a) - 0.1).abs() < 1e-12);
+    }
 }

@@ -77,7 +77,14 @@ pub(crate) fn section(quick: bool, out: &Path) -> anyhow::Result<String> {
             outcome(&run(&sc, &RunOptions::default()))
         )?;
     }
+    s.push_str(&long_section(quick, out)?);
+    Ok(s)
+}
+
+/// The long runs alone (`--sections long`): rows of the stability table.
+pub(crate) fn long_section(quick: bool, out: &Path) -> anyhow::Result<String> {
     let long = if quick { 40.0 } else { 200.0 };
+    let mut s = String::new();
     for flow in [Flow::Extension, Flow::Shear] {
         writeln!(
             s,
@@ -94,6 +101,15 @@ fn long_run(flow: Flow, strain: f64, out: &Path) -> anyhow::Result<String> {
         ..Scene::new(Model::RatchetCw, flow, 0.6, 1, 3, 100, strain)
     };
     let whole = run(&sc, &RunOptions::default());
+    // the same run stopped at half the strain: its largest overlap against the whole run's
+    // tells whether overlaps grow over the second half
+    let first_half = run(
+        &Scene {
+            strain: 0.5 * strain,
+            ..sc.clone()
+        },
+        &RunOptions::default(),
+    );
     let path = out.join(format!("runs/stability-{flow}.ckpt"));
     let _ = std::fs::remove_file(&path);
     let stop = AtomicBool::new(false);
@@ -137,8 +153,17 @@ fn long_run(flow: Flow, strain: f64, out: &Path) -> anyhow::Result<String> {
         _ => false,
     };
     let interrupted = matches!(first, Err(RunError::Interrupted { .. }));
+    let growth = match (&first_half, &whole) {
+        (Ok(a), Ok(b)) => format!(
+            "max overlap over strain 5 … {}: {:.2e}, over 5 … {strain}: {:.2e}",
+            0.5 * strain,
+            a.max_overlap,
+            b.max_overlap
+        ),
+        _ => "half-length run failed".into(),
+    };
     Ok(format!(
-        "{}; interrupted half-way: {interrupted}; resumed result bit-identical: {same}",
+        "{}; {growth}; interrupted half-way: {interrupted}; resumed result bit-identical: {same}",
         outcome(&whole)
     ))
 }

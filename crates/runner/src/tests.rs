@@ -244,3 +244,36 @@ fn repulsive_contacts_and_approaching_pairs_give_positive_pressure() {
     assert!(s.stress.trace() < 0.0, "lubrication: {:?}", s.stress);
     assert_eq!(s.z, 0.0);
 }
+
+#[test]
+fn a_timed_window_counts_only_the_steps_after_its_start() {
+    use crate::{BenchFlags, RunOptions, run_profiled};
+    let scene = Scene::new(Model::Smooth, Flow::Shear, 0.5, 1, 1, 60, 0.3);
+    let (whole, p_whole) =
+        run_profiled(&scene, &RunOptions::default(), BenchFlags::default()).expect("run");
+    let flags = BenchFlags {
+        time_from: 0.1,
+        ..Default::default()
+    };
+    let (windowed, p) = run_profiled(&scene, &RunOptions::default(), flags).expect("run");
+    // timing changes nothing in the physics
+    assert_eq!(whole.eta.to_bits(), windowed.eta.to_bits());
+    assert_eq!(whole.steps, windowed.steps);
+    assert_eq!(p_whole.window_steps, whole.steps);
+    // independent count: step an engine as the run loop does until strain 0.1
+    let radii = packing::radii(scene.particles);
+    let area = packing::cell_area(&radii, scene.phi);
+    let st = initial_state::<LeesEdwards>(&scene, &radii, area.sqrt()).expect("state");
+    let mut e = Engine::<LeesEdwards, Frictionless>::new(&scene, radii, area, st).expect("engine");
+    while e.st.strain < 0.1 - 1e-12 {
+        let s = e.st.strain;
+        e.step(scene.strain - s).expect("step");
+    }
+    assert_eq!(p.window_steps, whole.steps - e.st.steps);
+    assert_eq!(p.window_from.to_bits(), e.st.strain.to_bits());
+    assert!(p.factorisations <= p_whole.factorisations);
+    assert!(p.window_seconds > 0.0 && p.window_seconds <= whole.wall_seconds);
+    if p.window_cpu_seconds.is_finite() {
+        assert!(p.window_cpu_seconds > 0.0);
+    }
+}
