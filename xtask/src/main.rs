@@ -8,7 +8,7 @@
 //!   subcommands.
 //! - `cargo xtask report [--db PATH] [--campaign C] [--out DIR] ...` runs
 //!   `cargo run --release -p oddflow -- report ...` (figures, tables, trend checks).
-//! - `cargo xtask bench [--quick] [--out DIR] [--sections ...]` runs
+//! - `cargo xtask bench [--quick] [--out DIR] [--sections ...] [--sizes ...] [--scenes ...]` runs
 //!   `cargo run --release -p oddflow -- bench ...` (tables, CSV and SVG under target/bench).
 
 use std::process::{Command, ExitCode};
@@ -24,7 +24,8 @@ tasks:
                  show job counts and an ETA
   report [--db PATH] [--campaign C] [--out DIR] [--no-snapshots]
                  write report.md/html, figures and tables (oddflow report --help for all flags)
-  bench [--quick] [--out DIR] [--sections reference,skips,scaling,stability,front]
+  bench [--quick] [--out DIR] [--sections reference,skips,scaling,stability,long,front]
+                 [--sizes N,...] [--scenes model-flow-phi,...] [--front-strain S] [--d-values D,...]
                  benchmarks: cost against error, scaling, skipped work, stability";
 
 fn main() -> ExitCode {

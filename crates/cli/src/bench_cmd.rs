@@ -43,6 +43,10 @@ pub(crate) struct BenchArgs {
     /// Step sizes d_max of the cost–error front (comma separated; default by mode).
     #[arg(long, value_delimiter = ',')]
     d_values: Vec<f64>,
+    /// Build the front's tables from these logged runs (front_runs.csv files of earlier
+    /// benches, comma separated) instead of running it.
+    #[arg(long, value_delimiter = ',')]
+    front_runs: Vec<PathBuf>,
 }
 
 /// Reference code on this machine (its best single-core build, explicit Euler,
@@ -391,11 +395,6 @@ fn log_log_slope(points: &[(f64, f64)]) -> f64 {
     num / den
 }
 
-struct Setting {
-    integrator: Integrator,
-    d_max: f64,
-}
-
 fn integrator_name(i: Integrator) -> &'static str {
     match i {
         Integrator::Euler => "euler",
@@ -406,35 +405,6 @@ fn integrator_name(i: Integrator) -> &'static str {
 
 fn scene_key(model: Model, flow: Flow, phi: f64) -> String {
     format!("{model}-{flow}-{phi}")
-}
-
-/// One run of the front: its setting and its timing, or why it failed.
-struct FrontRun {
-    integrator: Integrator,
-    d_max: f64,
-    outcome: Result<Timed, String>,
-}
-
-/// Weighted least-squares line y = a + b·x; returns (b, standard error of b).
-fn weighted_slope(points: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
-    let w: Vec<f64> = points.iter().map(|p| 1.0 / (p.2 * p.2)).collect();
-    if points.len() < 3 || w.iter().any(|w| !w.is_finite()) {
-        return None;
-    }
-    let sw: f64 = w.iter().sum();
-    let mx = points.iter().zip(&w).map(|(p, w)| w * p.0).sum::<f64>() / sw;
-    let my = points.iter().zip(&w).map(|(p, w)| w * p.1).sum::<f64>() / sw;
-    let sxx: f64 = points
-        .iter()
-        .zip(&w)
-        .map(|(p, w)| w * (p.0 - mx).powi(2))
-        .sum();
-    let sxy: f64 = points
-        .iter()
-        .zip(&w)
-        .map(|(p, w)| w * (p.0 - mx) * (p.1 - my))
-        .sum();
-    (sxx > 0.0).then(|| (sxy / sxx, (1.0 / sxx).sqrt()))
 }
 
 /// Appends one run of the front to `front_runs.csv` as soon as it ends, so that an
@@ -455,10 +425,7 @@ fn log_front_run(
         .append(true)
         .open(path)?;
     if new {
-        writeln!(
-            f,
-            "scene,role,integrator,d_max,cpu_seconds_per_strain,steps_per_strain,error_a,eta,eta_se,loe,loe_se,failure"
-        )?;
+        writeln!(f, "{FRONT_RUNS_HEADER}")?;
     }
     match outcome {
         Ok(t) => {
@@ -485,6 +452,56 @@ fn log_front_run(
     Ok(())
 }
 
+const FRONT_RUNS_HEADER: &str = "scene,role,integrator,d_max,cpu_seconds_per_strain,steps_per_strain,error_a,eta,eta_se,loe,loe_se,failure";
+
+/// One logged run of the front (a line of `front_runs.csv`).
+#[derive(Clone, Debug)]
+struct Record {
+    scene: String,
+    reference: bool,
+    integrator: String,
+    d_max: f64,
+    /// (cost, steps per strain, error (a), η, se, λ/η, se), or the failure.
+    values: Result<[f64; 7], String>,
+}
+
+fn read_records(path: &Path) -> anyhow::Result<Vec<Record>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("front-runs: cannot read {}", path.display()))?;
+    let mut out = Vec::new();
+    for (line_no, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        anyhow::ensure!(
+            f.len() == 12,
+            "front-runs: {} line {}: {} fields, expected 12 ({FRONT_RUNS_HEADER})",
+            path.display(),
+            line_no + 1,
+            f.len()
+        );
+        let num = |s: &str| -> anyhow::Result<f64> {
+            s.parse()
+                .with_context(|| format!("front-runs: {} line {}: {s:?}", path.display(), line_no + 1))
+        };
+        let values = if f[11].is_empty() {
+            let mut v = [0.0; 7];
+            for (k, x) in v.iter_mut().enumerate() {
+                *x = num(f[4 + k])?;
+            }
+            Ok(v)
+        } else {
+            Err(f[11].to_string())
+        };
+        out.push(Record {
+            scene: f[0].to_string(),
+            reference: f[1] == "reference",
+            integrator: f[2].to_string(),
+            d_max: num(f[3])?,
+            values,
+        });
+    }
+    Ok(out)
+}
+
 fn front(args: &BenchArgs) -> anyhow::Result<String> {
     let (n, mut strain) = if args.quick { (250, 6.0) } else { (500, 10.0) };
     if let Some(s) = args.front_strain {
@@ -493,6 +510,13 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
             "front-strain: {s} is out of range; allowed: > 2 (the average starts at strain 2)"
         );
         strain = s;
+    }
+    if !args.front_runs.is_empty() {
+        let mut records = Vec::new();
+        for p in &args.front_runs {
+            records.extend(read_records(p)?);
+        }
+        return front_tables(args, &records, None, None);
     }
     let mut scenes: Vec<(Model, Flow, f64)> = if args.quick {
         vec![
@@ -530,76 +554,30 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
     } else {
         &[1.6e-2, 8e-3, 4e-3, 2e-3, 1e-3]
     };
-    let integrators = [
-        Integrator::Euler,
-        Integrator::Midpoint,
-        Integrator::ImplicitSprings,
-    ];
-    let reference_setting = Setting {
-        integrator: Integrator::Midpoint,
-        d_max: 5e-4,
-    };
-    let seeds_per_point = 5.0f64;
-    let mut out = format!(
-        "## Cost against error (N = {n}, {strain} strain units, one fixed initial state per scene)\n\n"
-    );
-    out.push_str(&format!(
-        "Reference: {} with d_max = {}. Error (a): RMS deviation of η(γ) from the reference over the first strain unit, relative to its mean. Error (b): |η − η_ref| and |λ/η − (λ/η)_ref| over strain 2 … {strain}, against the combined standard error σ of the two runs. Bias: the integration error of the steady state estimated from a weighted straight-line fit of η (and λ/η) against d_max over all step sizes of that integrator, b·d_max ± se(b)·d_max, compared with σ₅ = se_ref/√5, the standard error of a five-seed campaign point of this size and window.\n\n",
-        integrator_name(reference_setting.integrator), reference_setting.d_max
-    ));
-    out.push_str("| scene | integrator | d_max | s per strain | steps per strain | error (a) | η ± se | Δη/σ | bias η / σ₅ | λ/η ± se | Δ(λ/η)/σ | bias λ/η / σ₅ |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-    let mut csv = String::from(
-        "model,flow,phi,integrator,d_max,seconds_per_strain,steps_per_strain,error_a,eta,eta_se,d_eta_sigma,bias_eta,bias_eta_se,loe,loe_se,d_loe_sigma,bias_loe,bias_loe_se,failure\n",
-    );
-    let mut plot = Vec::new();
-    let mut summary = String::from(
-        "\n### Order of convergence and cheapest accurate setting\n\n| scene | reference η | reference λ/η | order (euler) | order (midpoint) | order (implicit-springs) | cheapest setting with |bias| < σ₅ and |Δ| < 2σ in η and λ/η |\n|---|---|---|---|---|---|---|\n",
-    );
+    let (ref_integrator, ref_d) = (Integrator::Midpoint, 5e-4);
     let dir = args.out.join("runs/front");
-    for (model, flow, phi) in scenes {
+    let runs_log = args.out.join("front_runs.csv");
+    let _ = std::fs::remove_file(&runs_log);
+    for &(model, flow, phi) in &scenes {
         let mk = |integrator: Integrator, d_max: f64| {
             let mut sc = scene(model, flow, phi, n, strain);
             sc.numerics.integrator = integrator;
             sc.numerics.d_max = d_max;
             sc
         };
-        let label = format!("{model} {flow} φ={phi}");
-        eprintln!("front: {label}: reference");
         let key = scene_key(model, flow, phi);
-        let runs_log = args.out.join("front_runs.csv");
-        let reference = timed(
-            &mk(reference_setting.integrator, reference_setting.d_max),
-            BenchFlags::default(),
-            &dir,
-        )
-        .map_err(|e| format!("{e:#}"));
-        log_front_run(
-            &runs_log,
-            &key,
-            "reference",
-            reference_setting.integrator,
-            reference_setting.d_max,
-            &reference,
-            None,
-        )?;
-        let reference = match reference {
-            Ok(t) => t,
-            Err(e) => {
-                writeln!(summary, "| {label} | reference failed: {e:#} | | | | | |")?;
-                continue;
-            }
-        };
-        let rr = &reference.result;
-        let sigma5 = (
-            rr.eta_se / seeds_per_point.sqrt(),
-            rr.lambda_over_eta_se / seeds_per_point.sqrt(),
-        );
-        let mut orders = Vec::new();
-        let mut cheapest: Option<(f64, String)> = None;
-        for integrator in integrators {
-            let mut runs = Vec::new();
+        eprintln!("front: {key}: reference");
+        let reference = timed(&mk(ref_integrator, ref_d), BenchFlags::default(), &dir)
+            .map_err(|e| format!("{e:#}"));
+        log_front_run(&runs_log, &key, "reference", ref_integrator, ref_d, &reference, None)?;
+        let Ok(reference) = reference else { continue };
+        for integrator in [
+            Integrator::Euler,
+            Integrator::Midpoint,
+            Integrator::ImplicitSprings,
+        ] {
             for &d_max in d_values {
-                eprintln!("front: {label}: {} d_max = {d_max}", integrator_name(integrator));
+                eprintln!("front: {key}: {} d_max = {d_max}", integrator_name(integrator));
                 let outcome = timed(&mk(integrator, d_max), BenchFlags::default(), &dir)
                     .map_err(|e| format!("{e:#}"));
                 log_front_run(
@@ -611,93 +589,107 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
                     &outcome,
                     Some(&reference),
                 )?;
-                runs.push(FrontRun {
-                    integrator,
-                    d_max,
-                    outcome,
-                });
             }
-            let fit = |f: &dyn Fn(&RunResult) -> (f64, f64)| {
-                let pts: Vec<(f64, f64, f64)> = runs
-                    .iter()
-                    .filter_map(|r| r.outcome.as_ref().ok().map(|t| (r.d_max, f(&t.result))))
-                    .map(|(d, (v, se))| (d, v, se))
-                    .collect();
-                weighted_slope(&pts)
+        }
+    }
+    front_tables(args, &read_records(&runs_log)?, Some(n), Some(strain))
+}
+
+/// The front's tables (Markdown, CSV, SVG) from its logged runs.
+fn front_tables(
+    args: &BenchArgs,
+    records: &[Record],
+    n: Option<usize>,
+    strain: Option<f64>,
+) -> anyhow::Result<String> {
+    let seeds_per_point = 5.0f64;
+    let mut out = match (n, strain) {
+        (Some(n), Some(strain)) => format!(
+            "## Cost against error (N = {n}, {strain} strain units, one fixed initial state per scene)\n\n"
+        ),
+        _ => String::from("## Cost against error (from logged runs)\n\n"),
+    };
+    out.push_str("Reference: midpoint with d_max = 5e-4. Cost: CPU seconds per strain unit. Error (a): RMS deviation of η(γ) from the reference over the first strain unit, relative to its mean. Error (b): |η − η_ref| and |λ/η − (λ/η)_ref| over strain 2 … end, in units of the combined standard error σ of the two runs. σ₅ = se_ref/√5 is the standard error of a five-seed campaign point of this size and window; a single-seed comparison resolves differences down to σ ≈ √2·se ≈ 3σ₅ only.\n\n");
+    out.push_str("| scene | integrator | d_max | s per strain | steps per strain | error (a) | η ± se | Δη/σ | λ/η ± se | Δ(λ/η)/σ |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    let mut csv = String::from(
+        "scene,integrator,d_max,seconds_per_strain,steps_per_strain,error_a,eta,eta_se,d_eta_sigma,loe,loe_se,d_loe_sigma,failure\n",
+    );
+    let mut plot = Vec::new();
+    let mut summary = String::from(
+        "\n### Order of convergence and cheapest accurate setting\n\n| scene | reference η | reference λ/η | σ₅ (η) | order (euler) | order (midpoint) | order (implicit-springs) | cheapest setting with |Δ| < σ in η and λ/η, and |Δ| < 2σ at every smaller d_max of its integrator |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut scenes: Vec<&str> = Vec::new();
+    for r in records {
+        if !scenes.contains(&r.scene.as_str()) {
+            scenes.push(&r.scene);
+        }
+    }
+    for key in scenes {
+        let Some(reference) = records.iter().find(|r| r.scene == key && r.reference) else {
+            continue;
+        };
+        let rv = match &reference.values {
+            Ok(v) => *v,
+            Err(e) => {
+                writeln!(summary, "| {key} | reference failed: {e} | | | | | | |")?;
+                continue;
+            }
+        };
+        let sigma5 = (rv[4] / seeds_per_point.sqrt(), rv[6] / seeds_per_point.sqrt());
+        let mut orders = Vec::new();
+        let mut cheapest: Option<(f64, String)> = None;
+        for integrator in ["euler", "midpoint", "implicit-springs"] {
+            let runs: Vec<&Record> = records
+                .iter()
+                .filter(|r| r.scene == key && !r.reference && r.integrator == integrator)
+                .collect();
+            let sigmas = |v: &[f64; 7]| {
+                let de = (v[3] - rv[3]).abs() / (v[4].powi(2) + rv[4].powi(2)).sqrt();
+                let dl = (v[5] - rv[5]).abs() / (v[6].powi(2) + rv[6].powi(2)).sqrt();
+                (de, dl)
             };
-            let fit_eta = fit(&|r| (r.eta, r.eta_se));
-            let fit_loe = fit(&|r| (r.lambda_over_eta, r.lambda_over_eta_se));
             let mut errs = Vec::new();
             let mut points = Vec::new();
             for run in &runs {
-                let name = integrator_name(run.integrator);
-                let t = match &run.outcome {
-                    Ok(t) => t,
+                let v = match &run.values {
+                    Ok(v) => *v,
                     Err(e) => {
-                        let e = e.replace(['\n', ','], " ");
                         writeln!(
                             out,
-                            "| {label} | {name} | {} | failed: {e} | | | | | | | | |",
+                            "| {key} | {integrator} | {} | failed: {e} | | | | | | |",
                             run.d_max
                         )?;
-                        writeln!(
-                            csv,
-                            "{model},{flow},{phi},{name},{},,,,,,,,,,,,,,{e}",
-                            run.d_max
-                        )?;
+                        writeln!(csv, "{key},{integrator},{},,,,,,,,,,,{e}", run.d_max)?;
                         continue;
                     }
                 };
-                let ea = transient_error(&t.series, &reference.series);
-                let r = &t.result;
-                let sig_eta = (r.eta_se.powi(2) + rr.eta_se.powi(2)).sqrt();
-                let sig_loe =
-                    (r.lambda_over_eta_se.powi(2) + rr.lambda_over_eta_se.powi(2)).sqrt();
-                let (de, dl) = (
-                    (r.eta - rr.eta).abs() / sig_eta,
-                    (r.lambda_over_eta - rr.lambda_over_eta).abs() / sig_loe,
-                );
-                let (be, bse) = fit_eta.map_or((f64::NAN, f64::NAN), |(b, se)| {
-                    (b * run.d_max, se * run.d_max)
-                });
-                let (bl, blse) = fit_loe.map_or((f64::NAN, f64::NAN), |(b, se)| {
-                    (b * run.d_max, se * run.d_max)
-                });
-                let cost = t.seconds_per_strain();
+                let [cost, steps, ea, eta, eta_se, loe, loe_se] = v;
+                let (de, dl) = sigmas(&v);
                 writeln!(
                     out,
-                    "| {label} | {name} | {} | {cost:.3} | {:.0} | {ea:.2e} | {:.2} ± {:.2} | {de:.1} | {:.1} ± {:.1} | {:.4} ± {:.4} | {dl:.1} | {:.1} ± {:.1} |",
+                    "| {key} | {integrator} | {} | {cost:.3} | {steps:.0} | {ea:.2e} | {eta:.2} ± {eta_se:.2} | {de:.1} | {loe:.4} ± {loe_se:.4} | {dl:.1} |",
                     run.d_max,
-                    t.steps_per_strain(),
-                    r.eta,
-                    r.eta_se,
-                    be / sigma5.0,
-                    bse / sigma5.0,
-                    r.lambda_over_eta,
-                    r.lambda_over_eta_se,
-                    bl / sigma5.1,
-                    blse / sigma5.1,
                 )?;
                 writeln!(
                     csv,
-                    "{model},{flow},{phi},{name},{},{cost:.5},{:.1},{ea:.4e},{:.5},{:.5},{de:.3},{be:.5},{bse:.5},{:.6},{:.6},{dl:.3},{bl:.6},{blse:.6},",
-                    run.d_max,
-                    t.steps_per_strain(),
-                    r.eta,
-                    r.eta_se,
-                    r.lambda_over_eta,
-                    r.lambda_over_eta_se
+                    "{key},{integrator},{},{cost:.5},{steps:.1},{ea:.4e},{eta:.5},{eta_se:.5},{de:.3},{loe:.6},{loe_se:.6},{dl:.3},",
+                    run.d_max
                 )?;
                 errs.push((run.d_max, ea));
                 points.push((cost, ea.max(1e-12)));
-                let accurate = be.abs() < sigma5.0
-                    && bl.abs() < sigma5.1
-                    && de < 2.0
-                    && dl < 2.0;
+                // robust to a lucky coarse run: every finer step of this integrator must
+                // agree too (within 2σ), and none of them may have failed
+                let finer_agree = runs.iter().filter(|r| r.d_max < run.d_max).all(|r| {
+                    r.values.as_ref().is_ok_and(|w| {
+                        let (a, b) = sigmas(w);
+                        a < 2.0 && b < 2.0
+                    })
+                });
+                let accurate = de < 1.0 && dl < 1.0 && finer_agree;
                 if accurate && cheapest.as_ref().is_none_or(|c| cost < c.0) {
                     cheapest = Some((
                         cost,
-                        format!("{name} d_max = {} ({cost:.3} s per strain)", run.d_max),
+                        format!("{integrator} d_max = {} ({cost:.3} s per strain)", run.d_max),
                     ));
                 }
             }
@@ -709,17 +701,18 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
                     .collect::<Vec<_>>(),
             ));
             plot.push(Series {
-                label: format!("{model} {flow} {}", integrator_name(integrator)),
+                label: format!("{key} {integrator}"),
                 points,
             });
         }
         writeln!(
             summary,
-            "| {label} | {:.2} ± {:.2} | {:.4} ± {:.4} | {:.2} | {:.2} | {:.2} | {} |",
-            rr.eta,
-            rr.eta_se,
-            rr.lambda_over_eta,
-            rr.lambda_over_eta_se,
+            "| {key} | {:.2} ± {:.2} | {:.4} ± {:.4} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
+            rv[3],
+            rv[4],
+            rv[5],
+            rv[6],
+            sigma5.0,
             orders[0],
             orders[1],
             orders[2],
@@ -768,24 +761,25 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_weighted_line_recovers_an_exact_slope_and_its_textbook_error() {
-        // y = 2 + 3x with unit errors at x = 0, 1, 2: b = 3, se(b) = 1/√Σ(x − x̄)² = 1/√2
-        let (b, se) = weighted_slope(&[(0.0, 2.0, 1.0), (1.0, 5.0, 1.0), (2.0, 8.0, 1.0)])
-            .expect("fit");
-        assert!((b - 3.0).abs() < 1e-12, "{b}");
-        assert!((se - 0.5f64.sqrt()).abs() < 1e-12, "{se}");
-        // a point with a huge error bar does not pull the line
-        let (b, _) = weighted_slope(&[
-            (0.0, 2.0, 1e-3),
-            (1.0, 5.0, 1e-3),
-            (2.0, 8.0, 1e-3),
-            (3.0, 100.0, 1e6),
-        ])
-        .expect("fit");
-        assert!((b - 3.0).abs() < 1e-6, "{b}");
-        // fewer than three points or a zero error give no fit
-        assert!(weighted_slope(&[(0.0, 1.0, 1.0), (1.0, 2.0, 1.0)]).is_none());
-        assert!(weighted_slope(&[(0.0, 1.0, 0.0), (1.0, 2.0, 1.0), (2.0, 3.0, 1.0)]).is_none());
+    fn logged_runs_read_back_with_failures_kept() {
+        let dir = std::env::temp_dir().join(format!("oddflow-front-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("front_runs.csv");
+        std::fs::write(
+            &path,
+            format!(
+                "{FRONT_RUNS_HEADER}\nsmooth-shear-0.7,reference,midpoint,0.0005,12.9,7639.8,0.0e0,26.7,0.5,-0.09,0.02,\nsmooth-shear-0.7,setting,euler,0.016,,,,,,,,numerical failure at strain 1.0: overlap\n"
+            ),
+        )
+        .expect("write");
+        let r = read_records(&path).expect("read");
+        assert_eq!(r.len(), 2);
+        assert!(r[0].reference && r[0].values.as_ref().is_ok_and(|v| v[3] == 26.7));
+        assert!(r[1].values.as_ref().is_err_and(|e| e.contains("overlap")));
+        std::fs::write(&path, format!("{FRONT_RUNS_HEADER}\na,b,c\n")).expect("write");
+        let err = read_records(&path).unwrap_err().to_string();
+        assert!(err.contains("line 2") && err.contains("expected 12"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
