@@ -654,6 +654,8 @@ fn front_tables(
                 let v = match &run.values {
                     Ok(v) => *v,
                     Err(e) => {
+                        // the reason without the scene's debug dump
+                        let e = e.rsplit("}: ").next().unwrap_or(e);
                         writeln!(
                             out,
                             "| {key} | {integrator} | {} | failed: {e} | | | | | | |",

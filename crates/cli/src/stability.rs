@@ -42,7 +42,7 @@ pub(crate) fn section(quick: bool, out: &Path) -> anyhow::Result<String> {
         )?;
     }
     for (model, base) in [(Model::Smooth, 1e4), (Model::Gear, 3e4)] {
-        for factor in [0.1, 1.0, 10.0] {
+        for factor in [0.1, 1.0, 10.0, 100.0] {
             let mut sc = Scene {
                 average_from: 1.0,
                 ..Scene::new(
@@ -59,8 +59,9 @@ pub(crate) fn section(quick: bool, out: &Path) -> anyhow::Result<String> {
             sc.numerics.kt = Some(base * factor / 2.0);
             writeln!(
                 s,
-                "| {model}, φ = 0.7, k_n = {:.0e} | {} |",
+                "| {model}, φ = 0.7, k_n = {:.0e}, k_t = {:.0e} | {} |",
                 base * factor,
+                base * factor / 2.0,
                 outcome(&run(&sc, &RunOptions::default()))
             )?;
         }
