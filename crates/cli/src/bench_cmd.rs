@@ -479,8 +479,9 @@ fn read_records(path: &Path) -> anyhow::Result<Vec<Record>> {
             f.len()
         );
         let num = |s: &str| -> anyhow::Result<f64> {
-            s.parse()
-                .with_context(|| format!("front-runs: {} line {}: {s:?}", path.display(), line_no + 1))
+            s.parse().with_context(|| {
+                format!("front-runs: {} line {}: {s:?}", path.display(), line_no + 1)
+            })
         };
         let values = if f[11].is_empty() {
             let mut v = [0.0; 7];
@@ -535,12 +536,12 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
         scenes.push((Model::Gear, Flow::Shear, 0.75));
     }
     if !args.scenes.is_empty() {
-        let known: Vec<String> = scenes
-            .iter()
-            .map(|&(m, f, p)| scene_key(m, f, p))
-            .collect();
+        let known: Vec<String> = scenes.iter().map(|&(m, f, p)| scene_key(m, f, p)).collect();
         if let Some(bad) = args.scenes.iter().find(|s| !known.contains(s)) {
-            anyhow::bail!("scenes: unknown value {bad:?}; allowed: {}", known.join(", "));
+            anyhow::bail!(
+                "scenes: unknown value {bad:?}; allowed: {}",
+                known.join(", ")
+            );
         }
         scenes.retain(|&(m, f, p)| args.scenes.contains(&scene_key(m, f, p)));
     }
@@ -569,7 +570,15 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
         eprintln!("front: {key}: reference");
         let reference = timed(&mk(ref_integrator, ref_d), BenchFlags::default(), &dir)
             .map_err(|e| format!("{e:#}"));
-        log_front_run(&runs_log, &key, "reference", ref_integrator, ref_d, &reference, None)?;
+        log_front_run(
+            &runs_log,
+            &key,
+            "reference",
+            ref_integrator,
+            ref_d,
+            &reference,
+            None,
+        )?;
         let Ok(reference) = reference else { continue };
         for integrator in [
             Integrator::Euler,
@@ -577,7 +586,10 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
             Integrator::ImplicitSprings,
         ] {
             for &d_max in d_values {
-                eprintln!("front: {key}: {} d_max = {d_max}", integrator_name(integrator));
+                eprintln!(
+                    "front: {key}: {} d_max = {d_max}",
+                    integrator_name(integrator)
+                );
                 let outcome = timed(&mk(integrator, d_max), BenchFlags::default(), &dir)
                     .map_err(|e| format!("{e:#}"));
                 log_front_run(
@@ -635,7 +647,10 @@ fn front_tables(
                 continue;
             }
         };
-        let sigma5 = (rv[4] / seeds_per_point.sqrt(), rv[6] / seeds_per_point.sqrt());
+        let sigma5 = (
+            rv[4] / seeds_per_point.sqrt(),
+            rv[6] / seeds_per_point.sqrt(),
+        );
         let mut orders = Vec::new();
         let mut cheapest: Option<(f64, String)> = None;
         for integrator in ["euler", "midpoint", "implicit-springs"] {
@@ -691,7 +706,10 @@ fn front_tables(
                 if accurate && cheapest.as_ref().is_none_or(|c| cost < c.0) {
                     cheapest = Some((
                         cost,
-                        format!("{integrator} d_max = {} ({cost:.3} s per strain)", run.d_max),
+                        format!(
+                            "{integrator} d_max = {} ({cost:.3} s per strain)",
+                            run.d_max
+                        ),
                     ));
                 }
             }
@@ -780,7 +798,10 @@ mod tests {
         assert!(r[1].values.as_ref().is_err_and(|e| e.contains("overlap")));
         std::fs::write(&path, format!("{FRONT_RUNS_HEADER}\na,b,c\n")).expect("write");
         let err = read_records(&path).unwrap_err().to_string();
-        assert!(err.contains("line 2") && err.contains("expected 12"), "{err}");
+        assert!(
+            err.contains("line 2") && err.contains("expected 12"),
+            "{err}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 

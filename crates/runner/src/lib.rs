@@ -237,8 +237,7 @@ fn simulate<B: Cell, F: FrictionLaw>(
     // (strain, wall seconds, CPU seconds, steps, phase profile) when the timed window opened
     let mut mark: Option<(f64, f64, Option<f64>, u64, Profile)> = None;
     while engine.st.strain < total - 1e-12 {
-        if mark.is_none() && flags.time_from > 0.0 && engine.st.strain >= flags.time_from - 1e-12
-        {
+        if mark.is_none() && flags.time_from > 0.0 && engine.st.strain >= flags.time_from - 1e-12 {
             mark = Some((
                 engine.st.strain,
                 start.elapsed().as_secs_f64(),
