@@ -395,14 +395,6 @@ fn log_log_slope(points: &[(f64, f64)]) -> f64 {
     num / den
 }
 
-fn integrator_name(i: Integrator) -> &'static str {
-    match i {
-        Integrator::Euler => "euler",
-        Integrator::Midpoint => "midpoint",
-        Integrator::ImplicitSprings => "implicit-springs",
-    }
-}
-
 fn scene_key(model: Model, flow: Flow, phi: f64) -> String {
     format!("{model}-{flow}-{phi}")
 }
@@ -433,7 +425,7 @@ fn log_front_run(
             writeln!(
                 f,
                 "{key},{role},{},{d_max},{:.5},{:.1},{ea:.4e},{:.5},{:.5},{:.6},{:.6},",
-                integrator_name(integrator),
+                integrator.name(),
                 t.seconds_per_strain(),
                 t.steps_per_strain(),
                 t.result.eta,
@@ -445,7 +437,7 @@ fn log_front_run(
         Err(e) => writeln!(
             f,
             "{key},{role},{},{d_max},,,,,,,,{}",
-            integrator_name(integrator),
+            integrator.name(),
             e.replace(['\n', ','], " ")
         )?,
     }
@@ -580,16 +572,9 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
             None,
         )?;
         let Ok(reference) = reference else { continue };
-        for integrator in [
-            Integrator::Euler,
-            Integrator::Midpoint,
-            Integrator::ImplicitSprings,
-        ] {
+        for integrator in Integrator::ALL {
             for &d_max in d_values {
-                eprintln!(
-                    "front: {key}: {} d_max = {d_max}",
-                    integrator_name(integrator)
-                );
+                eprintln!("front: {key}: {} d_max = {d_max}", integrator.name());
                 let outcome = timed(&mk(integrator, d_max), BenchFlags::default(), &dir)
                     .map_err(|e| format!("{e:#}"));
                 log_front_run(
@@ -653,7 +638,7 @@ fn front_tables(
         );
         let mut orders = Vec::new();
         let mut cheapest: Option<(f64, String)> = None;
-        for integrator in ["euler", "midpoint", "implicit-springs"] {
+        for integrator in Integrator::ALL.map(Integrator::name) {
             let runs: Vec<&Record> = records
                 .iter()
                 .filter(|r| r.scene == key && !r.reference && r.integrator == integrator)

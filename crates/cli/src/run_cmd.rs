@@ -263,7 +263,7 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
     };
     tracing::info!(model = %scene.model, flow = %scene.flow, phi = scene.phi, rate = scene.rate, seed = scene.seed, particles = scene.particles, "starting run");
     anyhow::ensure!(
-        args.time_from.is_finite() && args.time_from >= 0.0,
+        args.time_from.is_finite() && args.time_from >= 0.0 && args.time_from < scene.strain,
         "time-from: {} is out of range; allowed: 0 <= time-from < strain",
         args.time_from
     );

@@ -90,7 +90,7 @@ pub struct Profile {
 /// CPU time consumed so far by the calling thread, in seconds (Linux scheduler
 /// statistics; None elsewhere). Benchmarks compare CPU time, which other processes on a
 /// shared machine perturb far less than wall time.
-pub fn thread_cpu_seconds() -> Option<f64> {
+pub(crate) fn thread_cpu_seconds() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
     Some(ns * 1e-9)
@@ -107,7 +107,6 @@ impl Profile {
             solve: self.solve - earlier.solve,
             contact_update: self.contact_update - earlier.contact_update,
             stress: self.stress - earlier.stress,
-            packing: self.packing,
             rebuilds: self.rebuilds - earlier.rebuilds,
             analyses: self.analyses - earlier.analyses,
             factorisations: self.factorisations - earlier.factorisations,

@@ -19,7 +19,7 @@ pub use scene::{
     Flow, Integrator, Model, Numerics, PARTICLES_MIN, PHI_MAX, Scene, default_stiffness,
 };
 
-pub use engine::{BenchFlags, Profile, thread_cpu_seconds};
+pub use engine::{BenchFlags, Profile};
 use engine::{Engine, OVERLAP_BOUND, State};
 use oddflow_boundary::{Boundary, KR_HENCKY_PERIOD, KraynikReinelt, LeesEdwards, wrap};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};

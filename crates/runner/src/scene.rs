@@ -128,14 +128,36 @@ pub enum Integrator {
     ImplicitSprings,
 }
 
+impl Integrator {
+    /// Every integrator, in the order the benchmarks list them.
+    pub const ALL: [Integrator; 3] = [
+        Integrator::Euler,
+        Integrator::Midpoint,
+        Integrator::ImplicitSprings,
+    ];
+
+    /// Name as used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Euler => "euler",
+            Integrator::Midpoint => "midpoint",
+            Integrator::ImplicitSprings => "implicit-springs",
+        }
+    }
+}
+
+impl std::fmt::Display for Integrator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl std::str::FromStr for Integrator {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "euler" => Ok(Integrator::Euler),
-            "midpoint" => Ok(Integrator::Midpoint),
-            "implicit-springs" => Ok(Integrator::ImplicitSprings),
-            _ => Err(format!(
+        match Integrator::ALL.into_iter().find(|i| i.name() == s) {
+            Some(i) => Ok(i),
+            None => Err(format!(
                 "integrator: unknown value {s:?}; allowed: euler, midpoint, implicit-springs"
             )),
         }
