@@ -253,19 +253,20 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
         anyhow::bail!("sizes: {bad} is out of range; allowed: 60 ..= 100000");
     }
     // Every size is timed over the same strain window, after the start-up transient.
-    let (from, strain) = if args.quick { (0.1, 0.3) } else { (0.5, 1.0) };
+    let (from, strain) = if args.quick { (0.1, 0.3) } else { (0.5, 1.5) };
     let exe = std::env::current_exe()?;
     let mut out = format!(
         "## Scaling with N (shear, φ = 0.70, Euler, d_max = 2e-3, timed over strain {from} … {strain})\n\n"
     );
-    out.push_str("| model | N | steps per strain | s per strain | ms per step | peak memory (MiB) |\n|---|---|---|---|---|---|\n");
+    out.push_str("| model | N | steps per strain | s per strain | ms per step | peak memory (MiB) | Mflop per factorisation | GFLOP/s in factorisation |\n|---|---|---|---|---|---|---|---|\n");
     let mut csv = String::from(
-        "model,particles,steps_per_strain,seconds_per_strain,ms_per_step,peak_rss_mib\n",
+        "model,particles,steps_per_strain,seconds_per_strain,ms_per_step,peak_rss_mib,factor_mflop,factor_gflops\n",
     );
     let mut series = Vec::new();
     let mut breakdown = String::new();
     for model in [Model::Smooth, Model::Gear] {
         let mut points = Vec::new();
+        let (mut per_step, mut flops) = (Vec::new(), Vec::new());
         for &n in &sizes {
             let output = std::process::Command::new(&exe)
                 .args([
@@ -310,17 +311,22 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
             let window = strain - profile.window_from;
             let (sps, sec) = (steps / window, wall / window);
             let mib = v["peak_rss_kib"].as_f64().unwrap_or(0.0) / 1024.0;
+            // flops of the last pattern's factorisation, against the mean time of one
+            let mflop = 1e-6 * profile.factor_flops;
+            let gflops = 1e-3 * mflop * profile.factorisations as f64 / profile.factorisation;
             writeln!(
                 out,
-                "| {model} | {n} | {sps:.0} | {sec:.3} | {:.3} | {mib:.0} |",
+                "| {model} | {n} | {sps:.0} | {sec:.3} | {:.3} | {mib:.0} | {mflop:.1} | {gflops:.2} |",
                 1e3 * wall / steps
             )?;
             writeln!(
                 csv,
-                "{model},{n},{sps:.1},{sec:.5},{:.5},{mib:.1}",
+                "{model},{n},{sps:.1},{sec:.5},{:.5},{mib:.1},{mflop:.3},{gflops:.3}",
                 1e3 * wall / steps
             )?;
             points.push((n as f64, sec));
+            per_step.push((n as f64, wall / steps));
+            flops.push((n as f64, profile.factor_flops));
             if model == Model::Smooth
                 && (n == 3000 || (breakdown.is_empty() && n == *sizes.last().unwrap_or(&0)))
             {
@@ -329,14 +335,20 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
         }
         let slope = log_log_slope(&points);
         let upto: Vec<(f64, f64)> = points.iter().filter(|p| p.0 <= 10_000.0).cloned().collect();
-        writeln!(out, "| {model} | log–log slope | {slope:.2} | | | |")?;
+        writeln!(out, "| {model} | log–log slope | {slope:.2} | | | | | |")?;
         if upto.len() >= 2 && upto.len() < points.len() {
             writeln!(
                 out,
-                "| {model} | slope for N ≤ 10000 | {:.2} | | | |",
+                "| {model} | slope for N ≤ 10000 | {:.2} | | | | | |",
                 log_log_slope(&upto)
             )?;
         }
+        writeln!(
+            out,
+            "| {model} | slopes of ms per step and of flop per factorisation | | | {:.2} | | {:.2} | |",
+            log_log_slope(&per_step),
+            log_log_slope(&flops)
+        )?;
         series.push(Series {
             label: format!("{model} (slope {slope:.2})"),
             points,

@@ -69,9 +69,13 @@ pub struct Profile {
     pub analyses: u64,
     /// Numeric factorisations.
     pub factorisations: u64,
-    /// Stored entries of the Cholesky factor at the end of the run.
+    /// Stored entries of the Cholesky factor at the end of the run (faer stores each
+    /// supernode as a dense block, so the upper triangles of its diagonal blocks count).
     #[serde(default)]
     pub factor_entries: u64,
+    /// Floating-point operations of one numeric factorisation at the end of the run.
+    #[serde(default)]
+    pub factor_flops: f64,
     /// Strain at which the timed window opened (0: the whole run is timed).
     #[serde(default)]
     pub window_from: f64,
@@ -623,6 +627,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             analyses: self.solver.analyses,
             factorisations: self.solver.factorisations,
             factor_entries: self.solver.factor_len() as u64,
+            factor_flops: self.solver.factor_flops(),
             ..self.profile
         }
     }

@@ -8,7 +8,7 @@ use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
@@ -131,6 +131,38 @@ impl Solver {
     /// Stored entries of the Cholesky factor of the current pattern.
     pub(crate) fn factor_len(&self) -> usize {
         self.symbolic.as_ref().map_or(0, |s| s.len_val())
+    }
+
+    /// Stored entries of each column of the Cholesky factor (diagonal included), from the
+    /// supernodal structure: column c of a supernode of width w has w − c entries in the
+    /// supernode's diagonal block and one per row below it.
+    fn factor_column_counts(&self) -> Vec<usize> {
+        let Some(SymbolicCholeskyRaw::Supernodal(s)) = self.symbolic.as_ref().map(|s| s.raw())
+        else {
+            return Vec::new();
+        };
+        let rows = s.col_ptr_for_row_idx();
+        let mut counts = Vec::with_capacity(self.n);
+        for (k, (&b, &e)) in s
+            .supernode_begin()
+            .iter()
+            .zip(s.supernode_end())
+            .enumerate()
+        {
+            let below = rows[k + 1] - rows[k];
+            counts.extend((0..e - b).map(|c| e - b - c + below));
+        }
+        counts
+    }
+
+    /// Floating-point operations of one numeric factorisation of the current pattern,
+    /// Σ_j c_j² over the factor's columns j with c_j stored entries each: the usual count
+    /// of a Cholesky factorisation (one multiply and one add per update entry).
+    pub(crate) fn factor_flops(&self) -> f64 {
+        self.factor_column_counts()
+            .iter()
+            .map(|&c| (c * c) as f64)
+            .sum()
     }
 
     /// Whether a pattern has been analysed.
@@ -290,6 +322,104 @@ mod tests {
         for r in 0..12 {
             let ax: f64 = (0..12).map(|c| dense[r][c] * x[c]).sum();
             assert!((ax - rhs[r]).abs() < 1e-10, "row {r}: {ax} vs {}", rhs[r]);
+        }
+    }
+
+    fn images(pairs: &[(u32, u32)]) -> Vec<PairImage> {
+        pairs
+            .iter()
+            .map(|&(i, j)| PairImage {
+                i,
+                j,
+                shift: [0, 0],
+            })
+            .collect()
+    }
+
+    /// Column counts of the Cholesky factor of the pattern in faer's order, by explicit
+    /// elimination on a dense boolean copy (small patterns only).
+    fn eliminated_counts(s: &Solver) -> Vec<usize> {
+        let n = s.n;
+        let mut a = vec![vec![false; n]; n];
+        for c in 0..n {
+            for k in s.col_ptr[c]..s.col_ptr[c + 1] {
+                let r = s.row_idx[k];
+                a[r][c] = true;
+                a[c][r] = true;
+            }
+        }
+        let fwd: Vec<usize> = match s.symbolic.as_ref().and_then(|x| x.perm()) {
+            Some(p) => p.arrays().0.to_vec(),
+            None => (0..n).collect(),
+        };
+        let mut b: Vec<Vec<bool>> = (0..n)
+            .map(|i| (0..n).map(|k| a[fwd[i]][fwd[k]]).collect())
+            .collect();
+        let mut counts = Vec::new();
+        for j in 0..n {
+            let below: Vec<usize> = (j + 1..n).filter(|&i| b[i][j]).collect();
+            for &r in &below {
+                for &q in &below {
+                    b[r][q] = true;
+                }
+            }
+            counts.push(1 + below.len());
+        }
+        counts
+    }
+
+    #[test]
+    fn factor_column_counts_match_an_explicit_elimination() {
+        // all pairs of five particles: a dense 15 × 15 factor, whose columns hold
+        // 15, 14, …, 1 entries, so Σ c² = 15·16·31/6
+        let all: Vec<(u32, u32)> = (0..5u32)
+            .flat_map(|i| (i + 1..5).map(move |j| (i, j)))
+            .collect();
+        let mut s = Solver::new(5);
+        s.set_pattern(&images(&all)).expect("pattern");
+        assert_eq!(s.factor_flops(), (15 * 16 * 31 / 6) as f64);
+        assert_eq!(s.factor_column_counts(), eliminated_counts(&s));
+        // a ring and a grid: faer's supernodes hold at least the entries the elimination
+        // creates (relaxed supernodes may store and compute explicit zeros), column by column
+        for np in [8u32, 16] {
+            let mut pairs: Vec<(u32, u32)> = if np == 8 {
+                (0..8u32)
+                    .map(|i| (i.min((i + 1) % 8), i.max((i + 1) % 8)))
+                    .collect()
+            } else {
+                let mut v = Vec::new();
+                for i in 0..16u32 {
+                    if i % 4 < 3 {
+                        v.push((i, i + 1));
+                    }
+                    if i < 12 {
+                        v.push((i, i + 4));
+                    }
+                }
+                v
+            };
+            pairs.sort();
+            let mut s = Solver::new(np as usize);
+            s.set_pattern(&images(&pairs)).expect("pattern");
+            let (got, exact) = (s.factor_column_counts(), eliminated_counts(&s));
+            assert_eq!(got.len(), exact.len());
+            assert!(
+                got.iter().zip(&exact).all(|(g, e)| g >= e),
+                "{got:?} against {exact:?}"
+            );
+            // and the supernode shapes they were read from are the ones faer stores:
+            // a dense block of width × (width + rows below) per supernode
+            let Some(SymbolicCholeskyRaw::Supernodal(sn)) = s.symbolic.as_ref().map(|x| x.raw())
+            else {
+                panic!("forced supernodal")
+            };
+            let stored: usize = (0..sn.n_supernodes())
+                .map(|k| {
+                    let w = sn.supernode_end()[k] - sn.supernode_begin()[k];
+                    w * got[sn.supernode_begin()[k]]
+                })
+                .sum();
+            assert_eq!(stored, s.factor_len());
         }
     }
 }
