@@ -33,6 +33,10 @@ pub(crate) struct BenchArgs {
     /// Particle numbers of the scaling section (comma separated; default by mode).
     #[arg(long, value_delimiter = ',')]
     sizes: Vec<usize>,
+    /// Times each scaling run is repeated; the fastest repeat is reported, with the
+    /// spread (default: 3 full, 1 quick).
+    #[arg(long)]
+    repeat: Option<usize>,
     /// Restrict the cost–error front to these scenes (comma separated, as
     /// model-flow-φ, e.g. smooth-shear-0.7); default: every scene of the mode.
     #[arg(long, value_delimiter = ',')]
@@ -258,70 +262,58 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
     let mut out = format!(
         "## Scaling with N (shear, φ = 0.70, Euler, d_max = 2e-3, timed over strain {from} … {strain})\n\n"
     );
-    out.push_str("| model | N | steps per strain | s per strain | ms per step | peak memory (MiB) | Mflop per factorisation | GFLOP/s in factorisation |\n|---|---|---|---|---|---|---|---|\n");
+    out.push_str("| model | N | steps per strain | s per strain | ms per step | slowest / fastest repeat | peak memory (MiB) | Mflop per factorisation | GFLOP/s in factorisation |\n|---|---|---|---|---|---|---|---|---|\n");
     let mut csv = String::from(
-        "model,particles,steps_per_strain,seconds_per_strain,ms_per_step,peak_rss_mib,factor_mflop,factor_gflops\n",
+        "model,particles,steps_per_strain,seconds_per_strain,ms_per_step,repeat_spread,peak_rss_mib,factor_mflop,factor_gflops\n",
     );
     let mut series = Vec::new();
     let mut breakdown = String::new();
+    let repeat = args.repeat.unwrap_or(if args.quick { 1 } else { 3 });
+    anyhow::ensure!(
+        (1..=20).contains(&repeat),
+        "repeat: {repeat} is out of range; allowed: 1 ..= 20"
+    );
     for model in [Model::Smooth, Model::Gear] {
         let mut points = Vec::new();
         let (mut per_step, mut flops) = (Vec::new(), Vec::new());
         for &n in &sizes {
-            let output = std::process::Command::new(&exe)
-                .args([
-                    "run",
-                    "--model",
-                    model.name(),
-                    "--flow",
-                    "shear",
-                    "--phi",
-                    "0.7",
-                    "--rate",
-                    "+1",
-                    "--seed",
-                    "1",
-                ])
-                .args([
-                    "--particles",
-                    &n.to_string(),
-                    "--strain",
-                    &strain.to_string(),
-                    "--time-from",
-                    &from.to_string(),
-                    "--json",
-                    "--profile",
-                ])
-                .env("ODDFLOW_LOG", "warn")
-                .output()?;
+            // the same run `repeat` times: identical trajectories (checked by their step
+            // counts), so only the machine's noise differs; the fastest one is kept
+            let mut runs = Vec::new();
+            for _ in 0..repeat {
+                runs.push(scaling_run(&exe, model, n, from, strain)?);
+            }
             anyhow::ensure!(
-                output.status.success(),
-                "scaling run N = {n} failed: {}",
-                String::from_utf8_lossy(&output.stderr)
+                runs.iter()
+                    .all(|r| r.0.window_steps == runs[0].0.window_steps),
+                "scaling N = {n}: repeats of one run took different numbers of steps ({:?})",
+                runs.iter().map(|r| r.0.window_steps).collect::<Vec<_>>()
             );
-            let stdout = String::from_utf8(output.stdout)?;
-            let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap_or("{}"))?;
-            let profile: Profile = serde_json::from_value(v["profile"].clone())?;
-            let wall = if profile.window_cpu_seconds.is_finite() {
-                profile.window_cpu_seconds
-            } else {
-                profile.window_seconds
+            let cpu = |p: &Profile| {
+                if p.window_cpu_seconds.is_finite() {
+                    p.window_cpu_seconds
+                } else {
+                    p.window_seconds
+                }
             };
+            runs.sort_by(|a, b| cpu(&a.0).total_cmp(&cpu(&b.0)));
+            let (profile, mib) = runs[0];
+            let spread = cpu(&runs[runs.len() - 1].0) / cpu(&profile);
+            let wall = cpu(&profile);
             let steps = profile.window_steps as f64;
             let window = strain - profile.window_from;
             let (sps, sec) = (steps / window, wall / window);
-            let mib = v["peak_rss_kib"].as_f64().unwrap_or(0.0) / 1024.0;
             // flops of the last pattern's factorisation, against the mean time of one
             let mflop = 1e-6 * profile.factor_flops;
             let gflops = 1e-3 * mflop * profile.factorisations as f64 / profile.factorisation;
             writeln!(
                 out,
-                "| {model} | {n} | {sps:.0} | {sec:.3} | {:.3} | {mib:.0} | {mflop:.1} | {gflops:.2} |",
+                "| {model} | {n} | {sps:.0} | {sec:.3} | {:.3} | {spread:.2} | {mib:.0} | {mflop:.1} | {gflops:.2} |",
                 1e3 * wall / steps
             )?;
             writeln!(
                 csv,
-                "{model},{n},{sps:.1},{sec:.5},{:.5},{mib:.1},{mflop:.3},{gflops:.3}",
+                "{model},{n},{sps:.1},{sec:.5},{:.5},{spread:.4},{mib:.1},{mflop:.3},{gflops:.3}",
                 1e3 * wall / steps
             )?;
             points.push((n as f64, sec));
@@ -333,21 +325,23 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
                 breakdown = phase_table(n, &profile, profile.window_seconds);
             }
         }
-        let slope = log_log_slope(&points);
+        let (slope, se) = log_log_fit(&points);
         let upto: Vec<(f64, f64)> = points.iter().filter(|p| p.0 <= 10_000.0).cloned().collect();
-        writeln!(out, "| {model} | log–log slope | {slope:.2} | | | | | |")?;
-        if upto.len() >= 2 && upto.len() < points.len() {
-            writeln!(
-                out,
-                "| {model} | slope for N ≤ 10000 | {:.2} | | | | | |",
-                log_log_slope(&upto)
-            )?;
-        }
         writeln!(
             out,
-            "| {model} | slopes of ms per step and of flop per factorisation | | | {:.2} | | {:.2} | |",
-            log_log_slope(&per_step),
-            log_log_slope(&flops)
+            "| {model} | log–log slope ± standard error | {slope:.2} ± {se:.2} | | | | | | |"
+        )?;
+        if upto.len() >= 3 && upto.len() < points.len() {
+            let (s, e) = log_log_fit(&upto);
+            writeln!(
+                out,
+                "| {model} | slope for N ≤ 10000 | {s:.2} ± {e:.2} | | | | | | |"
+            )?;
+        }
+        let ((ps, pe), (fs, fe)) = (log_log_fit(&per_step), log_log_fit(&flops));
+        writeln!(
+            out,
+            "| {model} | slopes of ms per step and of flop per factorisation | | | {ps:.2} ± {pe:.2} | | | {fs:.2} ± {fe:.2} | |"
         )?;
         series.push(Series {
             label: format!("{model} (slope {slope:.2})"),
@@ -362,6 +356,52 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
     out.push('\n');
     out.push_str(&breakdown);
     Ok(out)
+}
+
+/// One scaling run in its own process (so that its peak memory is its own): the profile of
+/// its timed window and its peak resident memory in MiB.
+fn scaling_run(
+    exe: &std::path::Path,
+    model: Model,
+    n: usize,
+    from: f64,
+    strain: f64,
+) -> anyhow::Result<(Profile, f64)> {
+    let output = std::process::Command::new(exe)
+        .args([
+            "run",
+            "--model",
+            model.name(),
+            "--flow",
+            "shear",
+            "--phi",
+            "0.7",
+            "--rate",
+            "+1",
+            "--seed",
+            "1",
+        ])
+        .args([
+            "--particles",
+            &n.to_string(),
+            "--strain",
+            &strain.to_string(),
+            "--time-from",
+            &from.to_string(),
+            "--json",
+            "--profile",
+        ])
+        .env("ODDFLOW_LOG", "warn")
+        .output()?;
+    anyhow::ensure!(
+        output.status.success(),
+        "scaling run N = {n} failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stdout = String::from_utf8(output.stdout)?;
+    let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap_or("{}"))?;
+    let profile: Profile = serde_json::from_value(v["profile"].clone())?;
+    Ok((profile, v["peak_rss_kib"].as_f64().unwrap_or(0.0) / 1024.0))
 }
 
 fn phase_table(n: usize, p: &Profile, wall: f64) -> String {
@@ -391,6 +431,26 @@ fn phase_table(n: usize, p: &Profile, wall: f64) -> String {
         100.0 * (wall - accounted) / wall
     ));
     s
+}
+
+/// Least-squares slope of ln y against ln x and its standard error (from the residuals,
+/// n − 2 degrees of freedom; NaN with fewer than three points).
+fn log_log_fit(points: &[(f64, f64)]) -> (f64, f64) {
+    let slope = log_log_slope(points);
+    let n = points.len() as f64;
+    let mx = points.iter().map(|p| p.0.ln()).sum::<f64>() / n;
+    let my = points.iter().map(|p| p.1.ln()).sum::<f64>() / n;
+    let sxx: f64 = points.iter().map(|p| (p.0.ln() - mx).powi(2)).sum();
+    let rss: f64 = points
+        .iter()
+        .map(|p| (p.1.ln() - my - slope * (p.0.ln() - mx)).powi(2))
+        .sum();
+    let se = if points.len() > 2 {
+        (rss / (n - 2.0) / sxx).sqrt()
+    } else {
+        f64::NAN
+    };
+    (slope, se)
 }
 
 fn log_log_slope(points: &[(f64, f64)]) -> f64 {
@@ -809,6 +869,23 @@ mod tests {
             .map(|&n: &f64| (n, 0.3 * n.powf(1.3)))
             .collect();
         assert!((log_log_slope(&points) - 1.3).abs() < 1e-12);
+        assert!(log_log_fit(&points).1 < 1e-7);
+    }
+
+    #[test]
+    fn the_slope_error_follows_from_the_residuals() {
+        // ln y = ln x + (r, −2r, r) at ln x = 0, 1, 2: the residuals are orthogonal to the
+        // line, so the slope is 1, the residual sum 6r² and Σ(ln x − mean)² = 2, giving a
+        // standard error √(6r² / (3 − 2) / 2) = √3 r
+        let r = 0.01;
+        let points: Vec<(f64, f64)> = [(0.0, r), (1.0, -2.0 * r), (2.0, r)]
+            .iter()
+            .map(|&(lx, d): &(f64, f64)| (lx.exp(), (lx + d).exp()))
+            .collect();
+        let (slope, se) = log_log_fit(&points);
+        assert!((slope - 1.0).abs() < 1e-12, "{slope}");
+        assert!((se - 3f64.sqrt() * r).abs() < 1e-12, "{se}");
+        assert!(log_log_fit(&points[..2]).1.is_nan());
     }
 
     #[test]
