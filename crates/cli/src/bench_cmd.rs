@@ -23,7 +23,8 @@ pub(crate) struct BenchArgs {
     #[arg(long, default_value = "target/bench")]
     out: PathBuf,
     /// Sections to run (comma separated): front, scaling, skips, reference, stability,
-    /// long (the long runs of the stability section alone).
+    /// long (the long runs of the stability section alone), seeds (five seeds at the
+    /// campaign default against five at the front's reference setting).
     #[arg(
         long,
         value_delimiter = ',',
@@ -125,6 +126,7 @@ pub(crate) fn main(args: BenchArgs) -> anyhow::Result<()> {
             "reference" => reference(&args)?,
             "skips" => skips(&args)?,
             "scaling" => scaling(&args)?,
+            "seeds" => seeds(&args)?,
             "front" => front(&args)?,
             "stability" => crate::stability::section(args.quick, &args.out)?,
             "long" => format!(
@@ -132,7 +134,7 @@ pub(crate) fn main(args: BenchArgs) -> anyhow::Result<()> {
                 crate::stability::long_section(args.quick, &args.out)?
             ),
             other => anyhow::bail!(
-                "sections: unknown value {other:?}; allowed: front, scaling, skips, reference, stability, long"
+                "sections: unknown value {other:?}; allowed: front, scaling, skips, reference, stability, long, seeds"
             ),
         };
         println!("{text}");
@@ -664,6 +666,184 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
     front_tables(args, &read_records(&runs_log)?, Some(n), Some(strain))
 }
 
+/// One run of the seeds section: η, λ/η and CPU seconds per strain, or why it failed.
+type SeedRun = Result<(f64, f64, f64), String>;
+
+/// Mean and standard error of the mean of independent values.
+fn mean_se(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, (var / n).sqrt())
+}
+
+/// The question a single-seed front cannot settle: is the steady-state error of the
+/// campaign default (explicit Euler, d_max = 2e-3) below the statistical error of a
+/// five-seed campaign point? Each scene runs five seeds at the default, at the midpoint
+/// scheme with d_max = 4e-3 and at the front's reference setting (midpoint, 5e-4); the
+/// seed means are compared with their standard errors from the spread over seeds. Runs go
+/// two at a time, one per core; CPU time is that of each run's own thread.
+fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
+    let (n, seeds) = if args.quick { (120, 2) } else { (500, 5) };
+    let strain = args
+        .front_strain
+        .unwrap_or(if args.quick { 4.0 } else { 8.0 });
+    anyhow::ensure!(
+        strain.is_finite() && strain > 2.0,
+        "front-strain: {strain} is out of range; allowed: > 2 (the average starts at strain 2)"
+    );
+    let known: Vec<(Model, Flow, f64)> = Model::ALL
+        .iter()
+        .flat_map(|&m| [(m, Flow::Shear, 0.7), (m, Flow::Extension, 0.7)])
+        .collect();
+    let scenes: Vec<(Model, Flow, f64)> = if args.scenes.is_empty() {
+        if args.quick {
+            vec![(Model::RatchetCcw, Flow::Shear, 0.7)]
+        } else {
+            vec![
+                (Model::RatchetCcw, Flow::Shear, 0.7),
+                (Model::RatchetCw, Flow::Shear, 0.7),
+            ]
+        }
+    } else {
+        let keys: Vec<String> = known.iter().map(|&(m, f, p)| scene_key(m, f, p)).collect();
+        if let Some(bad) = args.scenes.iter().find(|s| !keys.contains(s)) {
+            anyhow::bail!(
+                "scenes: unknown value {bad:?}; allowed: {}",
+                keys.join(", ")
+            );
+        }
+        known
+            .into_iter()
+            .filter(|&(m, f, p)| args.scenes.contains(&scene_key(m, f, p)))
+            .collect()
+    };
+    let settings = [
+        (Integrator::Euler, 2e-3, "campaign default"),
+        (Integrator::Midpoint, 4e-3, ""),
+        (Integrator::Midpoint, 5e-4, "reference"),
+    ];
+    let jobs: Vec<(usize, usize, u64)> = (0..scenes.len())
+        .flat_map(|a| (0..settings.len()).flat_map(move |b| (1..=seeds).map(move |s| (a, b, s))))
+        .collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done: std::sync::Mutex<Vec<Option<SeedRun>>> =
+        std::sync::Mutex::new(vec![None; jobs.len()]);
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                    let Some(&(a, b, seed)) = jobs.get(k) else {
+                        break;
+                    };
+                    let (model, flow, phi) = scenes[a];
+                    let (integrator, d_max, _) = settings[b];
+                    let mut sc = Scene::new(model, flow, phi, 1, seed, n, strain);
+                    sc.average_from = 2.0;
+                    sc.numerics.integrator = integrator;
+                    sc.numerics.d_max = d_max;
+                    eprintln!(
+                        "seeds: {} {} d_max = {d_max} seed {seed}",
+                        scene_key(model, flow, phi),
+                        integrator.name()
+                    );
+                    let out = run_profiled(&sc, &RunOptions::default(), BenchFlags::default())
+                        .map(|(r, p)| {
+                            let cpu = if p.window_cpu_seconds.is_finite() {
+                                p.window_cpu_seconds
+                            } else {
+                                r.wall_seconds - p.packing
+                            };
+                            (r.eta, r.lambda_over_eta, cpu / r.strain)
+                        })
+                        .map_err(|e| e.to_string());
+                    done.lock().expect("results lock")[k] = Some(out);
+                }
+            });
+        }
+    });
+    let done: Vec<SeedRun> = done
+        .into_inner()
+        .expect("results lock")
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err("not run".into())))
+        .collect();
+    let mut csv = String::from(
+        "scene,integrator,d_max,seed,eta,lambda_over_eta,cpu_seconds_per_strain,failure\n",
+    );
+    for (&(a, b, seed), r) in jobs.iter().zip(&done) {
+        let (m, f, p) = scenes[a];
+        let (integrator, d_max, _) = settings[b];
+        let key = scene_key(m, f, p);
+        match r {
+            Ok((eta, loe, cpu)) => writeln!(
+                csv,
+                "{key},{},{d_max},{seed},{eta:.5},{loe:.6},{cpu:.4},",
+                integrator.name()
+            )?,
+            Err(e) => writeln!(
+                csv,
+                "{key},{},{d_max},{seed},,,,{}",
+                integrator.name(),
+                e.replace([',', '\n'], " ")
+            )?,
+        }
+    }
+    std::fs::write(args.out.join("seeds.csv"), csv)?;
+    let mut out = format!(
+        "## Five seeds against the reference (N = {n}, {seeds} seeds, strain {strain}, averaged from 2)\n\n"
+    );
+    out.push_str("| scene | setting | η (mean ± se over seeds) | λ/η (mean ± se) | Δη / σ | Δ(λ/η) / σ | CPU s per strain | failed |\n|---|---|---|---|---|---|---|---|\n");
+    for (a, &(m, f, p)) in scenes.iter().enumerate() {
+        let stats: Vec<_> = (0..settings.len())
+            .map(|b| {
+                let ok: Vec<(f64, f64, f64)> = jobs
+                    .iter()
+                    .zip(&done)
+                    .filter(|((ja, jb, _), _)| *ja == a && *jb == b)
+                    .filter_map(|(_, r)| r.as_ref().ok().copied())
+                    .collect();
+                let failed = seeds as usize - ok.len();
+                let col =
+                    |i: usize| -> Vec<f64> { ok.iter().map(|r| [r.0, r.1, r.2][i]).collect() };
+                (
+                    mean_se(&col(0)),
+                    mean_se(&col(1)),
+                    mean_se(&col(2)).0,
+                    failed,
+                )
+            })
+            .collect();
+        let reference = stats[settings.len() - 1];
+        for (b, &(integrator, d_max, label)) in settings.iter().enumerate() {
+            let ((e, es), (l, ls), cpu, failed) = stats[b];
+            let z = |x: f64, sx: f64, r: f64, sr: f64| (x - r) / (sx * sx + sr * sr).sqrt();
+            let (ze, zl) = if b + 1 == settings.len() {
+                (String::new(), String::new())
+            } else {
+                (
+                    format!("{:+.1}", z(e, es, reference.0.0, reference.0.1)),
+                    format!("{:+.1}", z(l, ls, reference.1.0, reference.1.1)),
+                )
+            };
+            let label = if label.is_empty() {
+                String::new()
+            } else {
+                format!(" ({label})")
+            };
+            writeln!(
+                out,
+                "| {} | {} d_max = {d_max}{label} | {e:.2} ± {es:.2} | {l:.4} ± {ls:.4} | {ze} | {zl} | {cpu:.2} | {failed} |",
+                scene_key(m, f, p),
+                integrator.name()
+            )?;
+        }
+    }
+    out.push_str("\nσ combines the two standard errors of the means; each standard error is from the spread of the seed values, so it is the statistical error of a campaign point with this many seeds.\n");
+    Ok(out)
+}
+
 /// The front's tables (Markdown, CSV, SVG) from its logged runs.
 fn front_tables(
     args: &BenchArgs,
@@ -870,6 +1050,14 @@ mod tests {
             .collect();
         assert!((log_log_slope(&points) - 1.3).abs() < 1e-12);
         assert!(log_log_fit(&points).1 < 1e-7);
+    }
+
+    #[test]
+    fn mean_and_standard_error_of_known_values() {
+        // 1, 2, 3, 4: mean 2.5, sample variance 5/3, se = √(5/3/4)
+        let (m, se) = mean_se(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(m, 2.5);
+        assert!((se - (5.0f64 / 12.0).sqrt()).abs() < 1e-15);
     }
 
     #[test]
