@@ -120,7 +120,9 @@ impl std::fmt::Display for Flow {
 pub enum Integrator {
     /// Explicit Euler (the reference code's fast setting).
     Euler,
-    /// Midpoint predictor–corrector: two solves per step, second order.
+    /// Midpoint predictor–corrector: two solves per step; second order for smooth motion,
+    /// observed first order in dense scenes because contact events are resolved once per
+    /// step (docs/bench).
     Midpoint,
     /// Explicit Euler with the normal contact springs linearised implicitly in the solve:
     /// the stiffness k_n ā n n · dt is added to the resistance matrix, so steps are no
