@@ -24,8 +24,9 @@ tasks:
                  show job counts and an ETA
   report [--db PATH] [--campaign C] [--out DIR] [--no-snapshots]
                  write report.md/html, figures and tables (oddflow report --help for all flags)
-  bench [--quick] [--out DIR] [--sections reference,skips,scaling,stability,long,front]
-                 [--sizes N,...] [--scenes model-flow-phi,...] [--front-strain S] [--d-values D,...]
+  bench [--quick] [--out DIR] [--sections reference,skips,scaling,stability,long,front,seeds]
+                 [--sizes N,...] [--repeat K] [--scenes model-flow-phi,...] [--front-strain S]
+                 [--d-values D,...]
                  benchmarks: cost against error, scaling, skipped work, stability";
 
 fn main() -> ExitCode {

@@ -72,12 +72,7 @@ impl Timed {
     /// CPU seconds of the time loop (packing excluded) per unit strain; wall seconds where
     /// the platform reports no CPU time.
     fn seconds_per_strain(&self) -> f64 {
-        let cpu = self.profile.window_cpu_seconds;
-        if cpu.is_finite() {
-            cpu / self.result.strain
-        } else {
-            (self.result.wall_seconds - self.profile.packing) / self.result.strain
-        }
+        self.profile.window_time() / self.result.strain
     }
     fn steps_per_strain(&self) -> f64 {
         self.result.steps as f64 / self.result.strain
@@ -291,17 +286,10 @@ fn scaling(args: &BenchArgs) -> anyhow::Result<String> {
                 "scaling N = {n}: repeats of one run took different numbers of steps ({:?})",
                 runs.iter().map(|r| r.0.window_steps).collect::<Vec<_>>()
             );
-            let cpu = |p: &Profile| {
-                if p.window_cpu_seconds.is_finite() {
-                    p.window_cpu_seconds
-                } else {
-                    p.window_seconds
-                }
-            };
-            runs.sort_by(|a, b| cpu(&a.0).total_cmp(&cpu(&b.0)));
+            runs.sort_by(|a, b| a.0.window_time().total_cmp(&b.0.window_time()));
             let (profile, mib) = runs[0];
-            let spread = cpu(&runs[runs.len() - 1].0) / cpu(&profile);
-            let wall = cpu(&profile);
+            let spread = runs[runs.len() - 1].0.window_time() / profile.window_time();
+            let wall = profile.window_time();
             let steps = profile.window_steps as f64;
             let window = strain - profile.window_from;
             let (sps, sec) = (steps / window, wall / window);
@@ -473,6 +461,25 @@ fn scene_key(model: Model, flow: Flow, phi: f64) -> String {
     format!("{model}-{flow}-{phi}")
 }
 
+/// The scenes of `known` named in `--scenes`, in `known`'s order; an unknown name is an
+/// error that lists the allowed ones.
+fn select_scenes(
+    known: Vec<(Model, Flow, f64)>,
+    requested: &[String],
+) -> anyhow::Result<Vec<(Model, Flow, f64)>> {
+    let keys: Vec<String> = known.iter().map(|&(m, f, p)| scene_key(m, f, p)).collect();
+    if let Some(bad) = requested.iter().find(|s| !keys.contains(s)) {
+        anyhow::bail!(
+            "scenes: unknown value {bad:?}; allowed: {}",
+            keys.join(", ")
+        );
+    }
+    Ok(known
+        .into_iter()
+        .filter(|&(m, f, p)| requested.contains(&scene_key(m, f, p)))
+        .collect())
+}
+
 /// Appends one run of the front to `front_runs.csv` as soon as it ends, so that an
 /// interrupted front keeps what it measured.
 fn log_front_run(
@@ -602,14 +609,7 @@ fn front(args: &BenchArgs) -> anyhow::Result<String> {
         scenes.push((Model::Gear, Flow::Shear, 0.75));
     }
     if !args.scenes.is_empty() {
-        let known: Vec<String> = scenes.iter().map(|&(m, f, p)| scene_key(m, f, p)).collect();
-        if let Some(bad) = args.scenes.iter().find(|s| !known.contains(s)) {
-            anyhow::bail!(
-                "scenes: unknown value {bad:?}; allowed: {}",
-                known.join(", ")
-            );
-        }
-        scenes.retain(|&(m, f, p)| args.scenes.contains(&scene_key(m, f, p)));
+        scenes = select_scenes(scenes, &args.scenes)?;
     }
     if let Some(bad) = args.d_values.iter().find(|&&d| !(d > 5e-4 && d <= 0.05)) {
         anyhow::bail!("d-values: {bad} is out of range; allowed: 5e-4 < d_max <= 0.05");
@@ -706,17 +706,7 @@ fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
             ]
         }
     } else {
-        let keys: Vec<String> = known.iter().map(|&(m, f, p)| scene_key(m, f, p)).collect();
-        if let Some(bad) = args.scenes.iter().find(|s| !keys.contains(s)) {
-            anyhow::bail!(
-                "scenes: unknown value {bad:?}; allowed: {}",
-                keys.join(", ")
-            );
-        }
-        known
-            .into_iter()
-            .filter(|&(m, f, p)| args.scenes.contains(&scene_key(m, f, p)))
-            .collect()
+        select_scenes(known, &args.scenes)?
     };
     let settings = [
         (Integrator::Euler, 2e-3, "campaign default"),
@@ -749,14 +739,7 @@ fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
                         integrator.name()
                     );
                     let out = run_profiled(&sc, &RunOptions::default(), BenchFlags::default())
-                        .map(|(r, p)| {
-                            let cpu = if p.window_cpu_seconds.is_finite() {
-                                p.window_cpu_seconds
-                            } else {
-                                r.wall_seconds - p.packing
-                            };
-                            (r.eta, r.lambda_over_eta, cpu / r.strain)
-                        })
+                        .map(|(r, p)| (r.eta, r.lambda_over_eta, p.window_time() / r.strain))
                         .map_err(|e| e.to_string());
                     done.lock().expect("results lock")[k] = Some(out);
                 }

@@ -101,6 +101,16 @@ pub(crate) fn thread_cpu_seconds() -> Option<f64> {
 }
 
 impl Profile {
+    /// Seconds of the timed window: CPU seconds of the thread where the platform reports
+    /// them, wall seconds otherwise.
+    pub fn window_time(&self) -> f64 {
+        if self.window_cpu_seconds.is_finite() {
+            self.window_cpu_seconds
+        } else {
+            self.window_seconds
+        }
+    }
+
     /// Phase times and counts accumulated since `earlier` was taken.
     pub fn since(&self, earlier: &Profile) -> Profile {
         Profile {
