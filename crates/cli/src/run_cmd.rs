@@ -4,7 +4,7 @@
 use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use oddflow_runner::{Flow, Integrator, Model, Numerics, RunOptions, RunResult, Scene};
+use oddflow_runner::{Events, Flow, Integrator, Model, Numerics, RunOptions, RunResult, Scene};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -64,6 +64,10 @@ pub(crate) struct RunArgs {
     /// Integrator: euler, midpoint, implicit-springs.
     #[arg(long)]
     integrator: Option<String>,
+    /// When ratchet contacts decide to stick or slide: consistent (within the step, the
+    /// default of numerics revision 2) or lagged (previous step's velocities, revision 1).
+    #[arg(long)]
+    events: Option<String>,
     /// Lubrication regularisation δ.
     #[arg(long)]
     delta: Option<f64>,
@@ -174,6 +178,9 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
     }
     if let Some(i) = &args.integrator {
         n.integrator = i.parse::<Integrator>().map_err(anyhow::Error::msg)?;
+    }
+    if let Some(e) = &args.events {
+        n.events = e.parse::<Events>().map_err(anyhow::Error::msg)?;
     }
     Ok(scene)
 }

@@ -12,6 +12,13 @@ pub trait FrictionLaw: Copy + Send + Sync + Default + 'static {
     /// Whether the contact sticks (μ = ∞), given w = (U_j − U_i)·(e_z × n), the tangential
     /// relative velocity of the centres, and its previous state.
     fn sticks(w: f64, previous: bool) -> bool;
+    /// The decision variable χ·w of a switching law: the contact wants to stick while it
+    /// is positive and to slide while it is negative (w itself for non-switching laws,
+    /// which never consult it).
+    #[inline]
+    fn decision(w: f64) -> f64 {
+        w
+    }
 }
 
 /// Smooth particles, μ = 0.
@@ -54,6 +61,10 @@ impl<const CLOCKWISE: bool> FrictionLaw for Ratchet<CLOCKWISE> {
         } else {
             chi_w > 0.0
         }
+    }
+    #[inline]
+    fn decision(w: f64) -> f64 {
+        if CLOCKWISE { w } else { -w }
     }
 }
 

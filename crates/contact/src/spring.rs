@@ -22,6 +22,13 @@ pub struct ContactState {
     /// Tangential stretch ξ along t = e_z × n (in 2D the tangent plane is one line, so ξ
     /// stays tangent as n turns).
     pub stretch: f64,
+    /// Strain at which the teeth last engaged (bookkeeping of engagement lifetimes; it
+    /// does not enter the dynamics).
+    #[serde(default)]
+    pub engaged_strain: f64,
+    /// Step at which the teeth last engaged (bookkeeping, as `engaged_strain`).
+    #[serde(default)]
+    pub engaged_step: u64,
 }
 
 /// Spring force on i (the force on j is its negative) and the torques.
@@ -85,6 +92,7 @@ mod tests {
             active: true,
             stuck: true,
             stretch: 0.01,
+            ..Default::default()
         };
         let p = ContactParams { kn: 1e4, kt: 5e3 };
         let f = spring_force(&pair, &s, &p, true);

@@ -11,7 +11,7 @@
 //! moved half the skin or the cell basis was recombined.
 
 use crate::sampling::{Sample, Sampler};
-use crate::scene::{Integrator, Scene};
+use crate::scene::{Events, Integrator, Scene};
 use crate::solver::{DOF, Solver};
 use oddflow_boundary::{Boundary, NeighbourGrid, PairImage, wrap};
 use oddflow_contact::{
@@ -42,6 +42,80 @@ pub(crate) struct State<B> {
     pub(crate) sampler: Sampler,
     pub(crate) next_checkpoint: f64,
     pub(crate) next_snapshot: usize,
+    /// Engagement episodes of ratchet contacts that ended inside the averaging window.
+    #[serde(default)]
+    pub(crate) engagement: Engagement,
+}
+
+/// Number of log₂ buckets of the engagement-lifetime histogram (1, 2–3, 4–7, … steps).
+pub const LIFETIME_BUCKETS: usize = 16;
+
+/// Statistics of engagement episodes (a ratchet contact from the step its teeth engage to
+/// the step they let go, or the contact ends), counted when the episode ends at a strain
+/// inside the averaging window.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Engagement {
+    /// Episodes ended.
+    pub episodes: u64,
+    /// Sum of their lifetimes in steps.
+    pub steps: u64,
+    /// Sum of their lifetimes in strain.
+    pub strain: f64,
+    /// Episodes by lifetime in steps: bucket b holds lifetimes in [2^b, 2^(b+1)).
+    pub histogram: [u64; LIFETIME_BUCKETS],
+    /// Steps of the window in which at least one engaged contact was held on the
+    /// switching surface (α < 1), and the sum over steps of the number held.
+    pub held_steps: u64,
+    /// Sum over steps of the number of contacts held on the switching surface.
+    pub held_contacts: u64,
+    /// Extra triangular solves taken to make the engaged set consistent.
+    pub extra_solves: u64,
+    /// Steps whose consistency iteration stopped at its cap before converging.
+    pub unconverged_steps: u64,
+    /// Steps taken inside the window.
+    pub window_steps: u64,
+}
+
+impl Engagement {
+    /// The summary over a window of `strain` with `particles` particles.
+    pub(crate) fn summary(&self, particles: usize, strain: f64) -> crate::EngagementSummary {
+        let per = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
+        let episodes = self.episodes as f64;
+        let steps = self.window_steps as f64;
+        crate::EngagementSummary {
+            episodes: self.episodes,
+            lifetime_steps: per(self.steps as f64, episodes),
+            lifetime_strain: per(self.strain, episodes),
+            releases_per_particle_strain: per(episodes, particles as f64 * strain),
+            short_fraction: per((self.histogram[0] + self.histogram[1]) as f64, episodes),
+            held_per_step: per(self.held_contacts as f64, steps),
+            extra_solves_per_step: per(self.extra_solves as f64, steps),
+            unconverged_fraction: per(self.unconverged_steps as f64, steps),
+            histogram: self.histogram.to_vec(),
+        }
+    }
+
+    fn record(&mut self, steps: u64, strain: f64) {
+        self.episodes += 1;
+        self.steps += steps;
+        self.strain += strain;
+        let b = (63 - steps.max(1).leading_zeros() as usize).min(LIFETIME_BUCKETS - 1);
+        self.histogram[b] += 1;
+    }
+}
+
+/// Largest number of extra solves per step spent making the engaged set consistent.
+const CONSISTENCY_SOLVES: usize = 64;
+/// Tolerance on the decision variable χ·w (in a|ṡ|) of a contact held on the switching
+/// surface.
+const HOLD_TOLERANCE: f64 = 1e-9;
+
+/// One engaged contact whose full spring would reverse its decision variable, with the
+/// fraction α of its spring that is applied.
+#[derive(Clone, Copy, Debug)]
+struct Held {
+    k: usize,
+    alpha: f64,
 }
 
 /// Wall time per phase of the time loop and event counts, for the benchmark breakdown.
@@ -157,6 +231,13 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     /// Stretches at the start of a predictor–corrector step (reused buffer).
     saved_stretch: Vec<f64>,
     vel: Vec<f64>,
+    /// Contacts held on the switching surface in the current step (reused buffer).
+    held: Vec<Held>,
+    /// Velocities of the full-spring solve during the consistency pass (reused buffer).
+    scratch: Vec<f64>,
+    /// Responses to removing one held contact's spring (reused buffers).
+    responses: Vec<Vec<f64>>,
+    responses_used: Vec<Vec<f64>>,
     solver: Solver,
     grid: NeighbourGrid,
     contact: ContactParams,
@@ -193,6 +274,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             midpoint: Vec::new(),
             saved_stretch: Vec::new(),
             vel: vec![0.0; DOF * n],
+            held: Vec::new(),
+            scratch: Vec::new(),
+            responses: Vec::new(),
+            responses_used: Vec::new(),
             solver: Solver::new(n),
             grid: NeighbourGrid::new(),
             contact: ContactParams { kn, kt },
@@ -415,6 +500,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let implicit = integrator == Integrator::ImplicitSprings;
         let dt_implicit = (d_max / self.st.last_speed.max(1.0)).min(max_dt);
         self.solve(implicit.then_some(dt_implicit))?;
+        let consistent = F::SWITCHING && self.scene.numerics.events == Events::Consistent;
+        if consistent {
+            let t0 = Instant::now();
+            self.make_consistent()?;
+            self.profile.solve += t0.elapsed().as_secs_f64();
+        }
         if self.st.sampler.due(self.st.strain) {
             let t0 = Instant::now();
             let s = self.sample(implicit.then_some(dt_implicit));
@@ -476,6 +567,216 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         Ok(dt)
     }
 
+    /// Tangential spring load of contact k on the right side (force on i, torques on i
+    /// and j), scaled by `scale`, added to `rhs`.
+    fn add_tangential(&self, rhs: &mut [f64], k: usize, scale: f64) {
+        let pr = self.st.pairs[k];
+        let (i, j) = (pr.i as usize, pr.j as usize);
+        let s = spring_force(&self.geo[k], &self.st.contacts[k], &self.contact, true);
+        let f = s.tangential * scale;
+        rhs[DOF * i] += f.x;
+        rhs[DOF * i + 1] += f.y;
+        rhs[DOF * i + 2] += s.torque_i * scale;
+        rhs[DOF * j] -= f.x;
+        rhs[DOF * j + 1] -= f.y;
+        rhs[DOF * j + 2] += s.torque_j * scale;
+    }
+
+    /// Decision variable χ·w of contact k under the current velocities.
+    #[inline]
+    fn decision(&self, k: usize, gamma: Mat2, spin: f64) -> f64 {
+        let pr = self.st.pairs[k];
+        let (_, w) =
+            self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+        F::decision(w)
+    }
+
+    /// Makes the engaged set consistent with the velocities it produces (numerics
+    /// revision 2, [`Events::Consistent`]). On entry the velocities V₁ solve the system
+    /// with every engaged contact at its full spring. Engaged contacts whose decision
+    /// variable χ·w that solve makes negative are candidates to be held: each applies the
+    /// fraction α = 1 − β of its spring. χ·w is affine in β, d = d₁ + D β, with
+    /// D_kl = χ_k Δw_k under the response v_l = R⁻¹(−T_l) to removing contact l's spring
+    /// (one solve on the same factorisation per candidate). β solves the box
+    /// complementarity problem β ∈ [0, 1]: β_k = 0 ⇒ d_k ≥ 0, β_k = 1 ⇒ d_k ≤ 0, else
+    /// d_k = 0 (projected Gauss–Seidel on the small dense D), and V = V₁ + Σ β_l v_l.
+    /// Engaged contacts that V reverses join the candidates and the problem is solved
+    /// again. A held contact keeps its teeth engaged with the stretch α ξ, the load that
+    /// holds it on the switching surface; one with β = 1 lets go. Then free contacts
+    /// with χ·w > 0 engage from zero stretch (which leaves the velocities unchanged), and
+    /// engaged ones at zero stretch with χ·w < 0 let go.
+    fn make_consistent(&mut self) -> Result<(), String> {
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        let tol = HOLD_TOLERANCE;
+        let ndof = self.vel.len();
+        self.held.clear();
+        let mut base = std::mem::take(&mut self.scratch);
+        base.clear();
+        base.extend_from_slice(&self.vel);
+        let mut responses = std::mem::take(&mut self.responses);
+        let mut solves = 0usize;
+        let mut converged = true;
+        let mut d1: Vec<f64> = Vec::new();
+        let mut beta: Vec<f64> = Vec::new();
+        loop {
+            // candidates the current velocities reverse
+            let before = self.held.len();
+            for k in 0..self.st.pairs.len() {
+                let c = self.st.contacts[k];
+                if c.active && c.stuck && c.stretch != 0.0 && !self.held.iter().any(|h| h.k == k)
+                {
+                    let d = self.decision(k, gamma, spin);
+                    if d < -tol {
+                        self.held.push(Held { k, alpha: 1.0 });
+                    }
+                }
+            }
+            if self.held.len() == before {
+                break;
+            }
+            if solves + (self.held.len() - before) > CONSISTENCY_SOLVES {
+                self.held.truncate(before);
+                converged = false;
+                break;
+            }
+            for idx in before..self.held.len() {
+                let k = self.held[idx].k;
+                let mut v = responses.pop().unwrap_or_default();
+                v.clear();
+                v.resize(ndof, 0.0);
+                self.add_tangential(&mut v, k, -1.0);
+                self.solver.solve_in_place(&mut v);
+                if v.iter().any(|x| !x.is_finite()) {
+                    return Err("non-finite velocity from a consistency solve".into());
+                }
+                self.responses_used.push(v);
+                solves += 1;
+            }
+            // d₁ under the full springs (V₁ = base) and the response matrix D
+            std::mem::swap(&mut self.vel, &mut base);
+            d1.clear();
+            for h in &self.held {
+                d1.push(self.decision(h.k, gamma, spin));
+            }
+            std::mem::swap(&mut self.vel, &mut base);
+            let m = self.held.len();
+            let mut dm = vec![0.0; m * m];
+            for (r, h) in self.held.iter().enumerate() {
+                let pr = self.st.pairs[h.k];
+                let (i, j) = (pr.i as usize, pr.j as usize);
+                let t = self.geo[h.k].tangent();
+                for (l, v) in self.responses_used.iter().enumerate() {
+                    let du = Vec2::new(v[DOF * j] - v[DOF * i], v[DOF * j + 1] - v[DOF * i + 1]);
+                    dm[r * m + l] = F::decision(du.dot(t));
+                }
+            }
+            // projected Gauss–Seidel on the box problem
+            beta.resize(m, 0.0);
+            for _ in 0..500 {
+                let mut change: f64 = 0.0;
+                for r in 0..m {
+                    let diag = dm[r * m + r];
+                    let mut d = d1[r];
+                    for l in 0..m {
+                        d += dm[r * m + l] * beta[l];
+                    }
+                    let new = if diag > 0.0 {
+                        (beta[r] - d / diag).clamp(0.0, 1.0)
+                    } else {
+                        1.0
+                    };
+                    change = change.max((new - beta[r]).abs());
+                    beta[r] = new;
+                }
+                if change < 1e-13 {
+                    break;
+                }
+            }
+            // V = V₁ + Σ β_l v_l
+            self.vel.copy_from_slice(&base);
+            for (l, v) in self.responses_used.iter().enumerate() {
+                if beta[l] != 0.0 {
+                    for (x, y) in self.vel.iter_mut().zip(v) {
+                        *x += beta[l] * y;
+                    }
+                }
+            }
+            for (h, b) in self.held.iter_mut().zip(&beta) {
+                h.alpha = 1.0 - b;
+            }
+        }
+        responses.append(&mut self.responses_used);
+        self.responses = responses;
+        self.scratch = base;
+        if std::env::var_os("ODDFLOW_DEBUG_HOLD").is_some() && !self.held.is_empty() {
+            let worst = self
+                .held
+                .iter()
+                .map(|h| {
+                    let d = self.decision(h.k, gamma, spin);
+                    if h.alpha > 0.0 && h.alpha < 1.0 { d.abs() } else if h.alpha == 1.0 { (-d).max(0.0) } else { d.max(0.0) }
+                })
+                .fold(0.0, f64::max);
+            eprintln!("held {} solves {solves} converged {converged} worst {worst:.3e} alphas {:?}", self.held.len(), self.held.iter().map(|h| (h.alpha * 1000.0).round() / 1000.0).collect::<Vec<_>>());
+        }
+        let in_window = self.st.strain >= self.scene.average_from;
+        if in_window {
+            self.st.engagement.extra_solves += solves as u64;
+            if !converged {
+                self.st.engagement.unconverged_steps += 1;
+            }
+        }
+        // apply: held contacts keep the load that holds them, released ones let go
+        let mut held_now = 0u64;
+        for idx in 0..self.held.len() {
+            let h = self.held[idx];
+            if h.alpha == 1.0 {
+                continue;
+            }
+            let (strain, step) = (self.st.strain, self.st.steps);
+            let c = &mut self.st.contacts[h.k];
+            if h.alpha == 0.0 {
+                if in_window {
+                    self.st.engagement.record(step - c.engaged_step, strain - c.engaged_strain);
+                }
+                c.stuck = false;
+                c.stretch = 0.0;
+            } else {
+                c.stretch *= h.alpha;
+                held_now += 1;
+            }
+        }
+        if in_window && held_now > 0 {
+            self.st.engagement.held_steps += 1;
+            self.st.engagement.held_contacts += held_now;
+        }
+        // engagement of free contacts and release of unloaded ones
+        for k in 0..self.st.pairs.len() {
+            let c = self.st.contacts[k];
+            if !c.active || (c.stuck && c.stretch != 0.0) {
+                continue;
+            }
+            let pr = self.st.pairs[k];
+            let (_, w) =
+                self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+            let stuck = F::sticks(w, c.stuck);
+            if stuck != c.stuck {
+                let (strain, step) = (self.st.strain, self.st.steps);
+                let c = &mut self.st.contacts[k];
+                if stuck {
+                    c.engaged_step = step;
+                    c.engaged_strain = strain;
+                } else if in_window {
+                    self.st.engagement.record(step - c.engaged_step, strain - c.engaged_strain);
+                }
+                c.stuck = stuck;
+                c.stretch = 0.0;
+            }
+        }
+        Ok(())
+    }
+
     /// Midpoint predictor–corrector: moves to the half step with the predictor's
     /// velocities (contact states frozen, cell advanced without recombination), solves
     /// there, and leaves the corrector's velocities and geometry in place; positions and
@@ -530,18 +831,33 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         2.0 * max_drift + affine > self.scene.numerics.skin
     }
 
-    /// Contact formation and breaking at the new positions, and the ratchet rule with the
-    /// velocities of the step just taken.
+    /// Contact formation and breaking at the new positions. With [`Events::Lagged`] the
+    /// ratchet rule is applied here with the velocities of the step just taken; with
+    /// [`Events::Consistent`] a new contact starts free and the next step's solve decides.
     fn update_contacts(&mut self) {
         let h = self.st.cell.basis();
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
+        let consistent = self.scene.numerics.events == Events::Consistent;
+        let in_window = self.st.strain >= self.scene.average_from;
+        let (strain, step) = (self.st.strain, self.st.steps);
+        if F::SWITCHING && in_window {
+            self.st.engagement.window_steps += 1;
+        }
         for k in 0..self.st.pairs.len() {
             let pr = self.st.pairs[k];
             let g = self.geometry(h, &pr);
-            let mut c = self.st.contacts[k];
+            let old = self.st.contacts[k];
+            let mut c = old;
             if g.gap > 0.0 {
                 c = ContactState::default();
+            } else if F::SWITCHING && consistent {
+                if !c.active {
+                    c = ContactState {
+                        active: true,
+                        ..ContactState::default()
+                    };
+                }
             } else if F::TANGENTIAL {
                 let (_, w) = self.relative_motion(&g, pr.i as usize, pr.j as usize, gamma, spin);
                 let stuck = F::sticks(w, c.active && c.stuck);
@@ -552,6 +868,17 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 c.stuck = stuck;
             } else {
                 c.active = true;
+            }
+            if F::SWITCHING {
+                let (was, now) = (old.active && old.stuck, c.active && c.stuck);
+                if now && !was {
+                    c.engaged_step = step;
+                    c.engaged_strain = strain;
+                } else if was && !now && in_window {
+                    self.st
+                        .engagement
+                        .record(step - old.engaged_step, strain - old.engaged_strain);
+                }
             }
             self.st.contacts[k] = c;
         }

@@ -14,12 +14,13 @@ mod tests;
 
 pub use output::write_atomic;
 pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
-pub use result::{Progress, RunError, RunResult};
+pub use result::{EngagementSummary, Progress, RunError, RunResult};
 pub use scene::{
-    Flow, Integrator, Model, Numerics, PARTICLES_MIN, PHI_MAX, Scene, default_stiffness,
+    Events, Flow, Integrator, Model, NUMERICS_REVISION, Numerics, PARTICLES_MIN, PHI_MAX, Scene,
+    default_stiffness,
 };
 
-pub use engine::{BenchFlags, Profile};
+pub use engine::{BenchFlags, Engagement, Profile};
 use engine::{Engine, OVERLAP_BOUND, State};
 use oddflow_boundary::{Boundary, KR_HENCKY_PERIOD, KraynikReinelt, LeesEdwards, wrap};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
@@ -181,6 +182,7 @@ fn initial_state<B: Cell>(scene: &Scene, radii: &[f64], side: f64) -> Result<Sta
         sampler: Sampler::new(every, scene.average_from),
         next_checkpoint: 0.0,
         next_snapshot: 0,
+        engagement: Engagement::default(),
     })
 }
 
@@ -302,6 +304,12 @@ fn simulate<B: Cell, F: FrictionLaw>(
             average_from = scene.average_from,
             "run shorter than the averaging start: averaging from strain 0"
         );
+    }
+    if F::SWITCHING {
+        result.engagement = Some(engine.st.engagement.summary(
+            scene.particles,
+            total - scene.average_from.min(total),
+        ));
     }
     let (kn, kt) = scene.stiffness();
     result.kn = kn;

@@ -56,6 +56,34 @@ pub struct RunResult {
     pub samples: u64,
     /// Wall-clock seconds of this process's part of the run.
     pub wall_seconds: f64,
+    /// Engagement statistics of ratchet contacts over the averaging window (ratchets
+    /// only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub engagement: Option<EngagementSummary>,
+}
+
+/// How long ratchet teeth stay engaged, over the averaging window.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EngagementSummary {
+    /// Engagement episodes that ended in the window.
+    pub episodes: u64,
+    /// Mean lifetime of an episode, in steps.
+    pub lifetime_steps: f64,
+    /// Mean lifetime of an episode, in strain.
+    pub lifetime_strain: f64,
+    /// Episodes ended per particle per unit strain (the release rate).
+    pub releases_per_particle_strain: f64,
+    /// Fraction of episodes that lasted at most two steps.
+    pub short_fraction: f64,
+    /// Mean number of contacts held on the switching surface per step (0 with lagged
+    /// decisions).
+    pub held_per_step: f64,
+    /// Extra triangular solves per step spent on consistency (0 with lagged decisions).
+    pub extra_solves_per_step: f64,
+    /// Fraction of steps whose consistency iteration hit its cap.
+    pub unconverged_fraction: f64,
+    /// Episodes by lifetime in steps: entry b counts lifetimes in [2^b, 2^(b+1)).
+    pub histogram: Vec<u64>,
 }
 
 /// Why a run stopped without a result.

@@ -158,6 +158,7 @@ impl Sampler {
             average_from: from,
             samples: window.len() as u64,
             wall_seconds: 0.0,
+            engagement: None,
         };
         (result, short)
     }

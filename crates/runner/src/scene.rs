@@ -166,6 +166,69 @@ impl std::str::FromStr for Integrator {
     }
 }
 
+/// When a ratchet contact's stick/slide decision is taken (PHYSICS.md §3.2: "the engaged
+/// set should be consistent with the velocities it produces within a step").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Events {
+    /// Numerics revision 1: the decision uses the velocities of the previous step and a
+    /// switch resets the stretch. An engaged contact whose own spring reverses the
+    /// relative motion is released one step late and re-engaged one step late, so at the
+    /// step sizes in use it chatters with lifetimes of one or two steps and carries a
+    /// step-dependent fraction of its force (docs/physics-notes.md, "Engagement within
+    /// the step").
+    Lagged,
+    /// Numerics revision 2 (the default): the decision is taken with the velocities the
+    /// step itself produces. Free contacts whose motion engages the teeth engage at once;
+    /// an engaged contact whose full spring would reverse its decision variable χ·w is
+    /// held on the switching surface χ·w = 0 by the fraction α ∈ [0, 1] of its spring
+    /// that keeps it there (a Filippov sliding mode; A. F. Filippov, *Differential
+    /// Equations with Discontinuous Righthand Sides*, Kluwer 1988, §2.4), and lets go
+    /// only when even α = 0 leaves χ·w ≤ 0. The factorisation is reused for the extra
+    /// solves.
+    Consistent,
+}
+
+impl Events {
+    /// Every mode, oldest first.
+    pub const ALL: [Events; 2] = [Events::Lagged, Events::Consistent];
+
+    /// Name as used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Events::Lagged => "lagged",
+            Events::Consistent => "consistent",
+        }
+    }
+
+    /// What scenes stored before the field existed used.
+    fn legacy() -> Self {
+        Events::Lagged
+    }
+}
+
+impl std::fmt::Display for Events {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Events {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match Events::ALL.into_iter().find(|e| e.name() == s) {
+            Some(e) => Ok(e),
+            None => Err(format!(
+                "events: unknown value {s:?}; allowed: lagged, consistent"
+            )),
+        }
+    }
+}
+
+/// The numerics revision of the current defaults. Revision 1 took ratchet decisions with
+/// the previous step's velocities; revision 2 takes them consistently within the step.
+pub const NUMERICS_REVISION: u32 = 2;
+
 /// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
 /// small radius a, times in 1/|ṡ|, stiffnesses in F0/a with F0 = 6πη0a²|ṡ|).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -194,6 +257,22 @@ pub struct Numerics {
     /// particle has moved half of it. Default 0.1 (measured at N = 3000: a 0.4 skin saves
     /// symbolic analyses but costs more in fill than it saves, 25 % slower per step).
     pub skin: f64,
+    /// When ratchet contacts decide to stick or slide. Default `consistent` (numerics
+    /// revision 2); scenes stored without this field were run with `lagged` (revision 1)
+    /// and read back as such.
+    #[serde(default = "Events::legacy")]
+    pub events: Events,
+}
+
+impl Numerics {
+    /// The numerics revision these settings belong to: 1 for the lagged ratchet decision,
+    /// 2 for the decision consistent within the step.
+    pub fn revision(&self) -> u32 {
+        match self.events {
+            Events::Lagged => 1,
+            Events::Consistent => 2,
+        }
+    }
 }
 
 impl Default for Numerics {
@@ -208,6 +287,7 @@ impl Default for Numerics {
             integrator: Integrator::Euler,
             sample_every: 0.01,
             skin: 0.1,
+            events: Events::Consistent,
         }
     }
 }

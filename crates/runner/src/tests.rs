@@ -41,6 +41,7 @@ fn two_particle<B: Cell, F: FrictionLaw>(
         sampler: Sampler::new(1.0, 0.0),
         next_checkpoint: 0.0,
         next_snapshot: 0,
+        engagement: Default::default(),
     };
     Engine::new(&scene, vec![1.0, 1.0], side * side, state).expect("engine")
 }
