@@ -351,7 +351,7 @@ pub fn status(statuses: &[CampaignStatus]) -> String {
         return "no campaigns in this database\n".into();
     }
     let header: Vec<String> = [
-        "campaign", "revision", "symmetry", "jobs", "done", "derived", "running", "pending",
+        "campaign", "revision", "numerics", "symmetry", "jobs", "done", "derived", "running", "pending",
         "failed", "eta",
     ]
     .iter()
@@ -415,6 +415,7 @@ fn status_row(s: &CampaignStatus, me: &Owner, t: f64) -> Vec<String> {
     vec![
         s.campaign.clone(),
         s.revision.clone(),
+        s.numerics.clone(),
         s.symmetry.clone(),
         s.jobs.to_string(),
         s.done.to_string(),

@@ -578,9 +578,16 @@ fn parse_definition(
         particles: number("particles")? as usize,
         strain: number("strain")?,
         average_from: number("average_from")?,
-        numerics: json
-            .get("numerics")
-            .and_then(|v| serde_json::from_value(v.clone()).ok()),
+        // a definition stored before numerics revision 2 has no `events`: it ran lagged
+        numerics: json.get("numerics").and_then(|v| {
+            let mut v = v.clone();
+            if let Some(o) = v.as_object_mut() {
+                o.entry("events").or_insert_with(|| {
+                    serde_json::Value::from(oddflow_runner::Events::LEGACY.name())
+                });
+            }
+            serde_json::from_value(v).ok()
+        }),
         stiffness_entries: json
             .get("stiffness")
             .and_then(|v| v.as_array())

@@ -109,6 +109,21 @@ fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
     let rows: Vec<(&str, String)> = vec![
         ("campaign", n.name.clone()),
         ("revision", info.revision.clone()),
+        (
+            "numerics",
+            match &info.numerics {
+                Some(nu) => {
+                    let r = nu.revision();
+                    let old = if r == oddflow_runner::NUMERICS_REVISION {
+                        ""
+                    } else {
+                        " (old: queued before the current numerics revision)"
+                    };
+                    format!("revision {r}, ratchet decisions {}{old}", nu.events)
+                }
+                None => format!("revision {} (defaults)", oddflow_runner::NUMERICS_REVISION),
+            },
+        ),
         ("symmetry", info.symmetry.clone()),
         ("particles N", info.particles.to_string()),
         ("strain per run", num(info.strain)),

@@ -235,9 +235,8 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     held: Vec<Held>,
     /// Velocities of the full-spring solve during the consistency pass (reused buffer).
     scratch: Vec<f64>,
-    /// Responses to removing one held contact's spring (reused buffers).
-    responses: Vec<Vec<f64>>,
-    responses_used: Vec<Vec<f64>>,
+    /// Responses to removing each held contact's spring, one column each (reused buffer).
+    responses: Vec<f64>,
     solver: Solver,
     grid: NeighbourGrid,
     contact: ContactParams,
@@ -277,7 +276,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             held: Vec::new(),
             scratch: Vec::new(),
             responses: Vec::new(),
-            responses_used: Vec::new(),
             solver: Solver::new(n),
             grid: NeighbourGrid::new(),
             contact: ContactParams { kn, kt },
@@ -584,7 +582,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Decision variable χ·w of contact k under the current velocities.
     #[inline]
-    fn decision(&self, k: usize, gamma: Mat2, spin: f64) -> f64 {
+    pub(crate) fn decision(&self, k: usize, gamma: Mat2, spin: f64) -> f64 {
         let pr = self.st.pairs[k];
         let (_, w) =
             self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
@@ -605,7 +603,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// holds it on the switching surface; one with β = 1 lets go. Then free contacts
     /// with χ·w > 0 engage from zero stretch (which leaves the velocities unchanged), and
     /// engaged ones at zero stretch with χ·w < 0 let go.
-    fn make_consistent(&mut self) -> Result<(), String> {
+    pub(crate) fn make_consistent(&mut self) -> Result<(), String> {
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
         let tol = HOLD_TOLERANCE;
@@ -615,6 +613,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         base.clear();
         base.extend_from_slice(&self.vel);
         let mut responses = std::mem::take(&mut self.responses);
+        responses.clear();
         let mut solves = 0usize;
         let mut converged = true;
         let mut d1: Vec<f64> = Vec::new();
@@ -640,19 +639,20 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 converged = false;
                 break;
             }
+            // responses to removing each new candidate's spring, in one multi-column solve
+            let fresh = self.held.len() - before;
+            let start = responses.len();
+            responses.resize(start + fresh * ndof, 0.0);
             for idx in before..self.held.len() {
                 let k = self.held[idx].k;
-                let mut v = responses.pop().unwrap_or_default();
-                v.clear();
-                v.resize(ndof, 0.0);
-                self.add_tangential(&mut v, k, -1.0);
-                self.solver.solve_in_place(&mut v);
-                if v.iter().any(|x| !x.is_finite()) {
-                    return Err("non-finite velocity from a consistency solve".into());
-                }
-                self.responses_used.push(v);
-                solves += 1;
+                let at = start + (idx - before) * ndof;
+                self.add_tangential(&mut responses[at..at + ndof], k, -1.0);
             }
+            self.solver.solve_many_in_place(&mut responses[start..], fresh);
+            if responses[start..].iter().any(|x| !x.is_finite()) {
+                return Err("non-finite velocity from a consistency solve".into());
+            }
+            solves += fresh;
             // d₁ under the full springs (V₁ = base) and the response matrix D
             std::mem::swap(&mut self.vel, &mut base);
             d1.clear();
@@ -666,7 +666,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let pr = self.st.pairs[h.k];
                 let (i, j) = (pr.i as usize, pr.j as usize);
                 let t = self.geo[h.k].tangent();
-                for (l, v) in self.responses_used.iter().enumerate() {
+                for (l, v) in responses.chunks_exact(ndof).enumerate() {
                     let du = Vec2::new(v[DOF * j] - v[DOF * i], v[DOF * j + 1] - v[DOF * i + 1]);
                     dm[r * m + l] = F::decision(du.dot(t));
                 }
@@ -695,7 +695,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             }
             // V = V₁ + Σ β_l v_l
             self.vel.copy_from_slice(&base);
-            for (l, v) in self.responses_used.iter().enumerate() {
+            for (l, v) in responses.chunks_exact(ndof).enumerate() {
                 if beta[l] != 0.0 {
                     for (x, y) in self.vel.iter_mut().zip(v) {
                         *x += beta[l] * y;
@@ -706,7 +706,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 h.alpha = 1.0 - b;
             }
         }
-        responses.append(&mut self.responses_used);
         self.responses = responses;
         self.scratch = base;
         if std::env::var_os("ODDFLOW_DEBUG_HOLD").is_some() && !self.held.is_empty() {

@@ -202,9 +202,7 @@ impl Events {
     }
 
     /// What scenes stored before the field existed used.
-    fn legacy() -> Self {
-        Events::Lagged
-    }
+    pub const LEGACY: Events = Events::Lagged;
 }
 
 impl std::fmt::Display for Events {
@@ -258,9 +256,8 @@ pub struct Numerics {
     /// symbolic analyses but costs more in fill than it saves, 25 % slower per step).
     pub skin: f64,
     /// When ratchet contacts decide to stick or slide. Default `consistent` (numerics
-    /// revision 2); scenes stored without this field were run with `lagged` (revision 1)
-    /// and read back as such.
-    #[serde(default = "Events::legacy")]
+    /// revision 2). Scenes stored by a store before the field existed were run with
+    /// `lagged` (revision 1): read them with [`Scene::from_stored_json`].
     pub events: Events,
 }
 
@@ -430,6 +427,18 @@ impl Scene {
         range("numerics.sample_every", n.sample_every, 0.0, 10.0, true)?;
         range("numerics.skin", n.skin, 0.0, 5.0, false)?;
         Ok(())
+    }
+
+    /// A scene from the canonical JSON a store kept: a scene stored before numerics
+    /// revision 2 has no `numerics.events` and was run with [`Events::LEGACY`], while a
+    /// scene file or campaign written by hand that leaves it out takes today's default.
+    pub fn from_stored_json(text: &str) -> Result<Scene, serde_json::Error> {
+        let mut v: serde_json::Value = serde_json::from_str(text)?;
+        if let Some(n) = v.get_mut("numerics").and_then(|n| n.as_object_mut()) {
+            n.entry("events")
+                .or_insert_with(|| serde_json::Value::from(Events::LEGACY.name()));
+        }
+        serde_json::from_value(v)
     }
 
     /// The rate sign as a float, ṡ/|ṡ|.

@@ -31,6 +31,9 @@ pub(crate) struct Solver {
     symbolic: Option<SymbolicCholesky<usize>>,
     l_values: Vec<f64>,
     stack: MemBuffer,
+    /// Scratch of multi-column solves, and how many columns it holds.
+    many_stack: MemBuffer,
+    many_cols: usize,
     /// Symbolic analyses done so far.
     pub(crate) analyses: u64,
     /// Numeric factorisations done so far.
@@ -49,6 +52,8 @@ impl Solver {
             symbolic: None,
             l_values: Vec::new(),
             stack: MemBuffer::new(StackReq::EMPTY),
+            many_stack: MemBuffer::new(StackReq::EMPTY),
+            many_cols: 0,
             analyses: 0,
             factorisations: 0,
         }
@@ -121,6 +126,7 @@ impl Solver {
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
         ]);
         self.stack = MemBuffer::new(req);
+        self.many_cols = 0;
         self.l_values.clear();
         self.l_values.resize(symbolic.len_val(), 0.0);
         self.symbolic = Some(symbolic);
@@ -235,6 +241,25 @@ impl Solver {
         let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
         let stack = MemStack::new(&mut self.stack);
         let x = MatMut::from_column_major_slice_mut(rhs, self.n, 1);
+        llt.solve_in_place_with_conj(Conj::No, x, Par::Seq, stack);
+    }
+
+    /// Solves R X = B in place for `cols` right sides stored one after the other
+    /// (column-major), reading the factor once for all of them.
+    pub(crate) fn solve_many_in_place(&mut self, rhs: &mut [f64], cols: usize) {
+        let Some(symbolic) = self.symbolic.as_ref() else {
+            return;
+        };
+        if cols == 0 {
+            return;
+        }
+        if self.many_cols < cols {
+            self.many_stack = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(cols, Par::Seq));
+            self.many_cols = cols;
+        }
+        let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
+        let stack = MemStack::new(&mut self.many_stack);
+        let x = MatMut::from_column_major_slice_mut(rhs, self.n, cols);
         llt.solve_in_place_with_conj(Conj::No, x, Par::Seq, stack);
     }
 

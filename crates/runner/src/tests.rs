@@ -278,3 +278,142 @@ fn a_timed_window_counts_only_the_steps_after_its_start() {
         assert!(p.window_cpu_seconds > 0.0);
     }
 }
+
+/// The decision variable χ·w of the one contact of a two-particle engine, from a fresh
+/// solve with the contact in the given state.
+fn decision_with(
+    e: &mut Engine<LeesEdwards, Ratchet<false>>,
+    stuck: bool,
+    stretch: f64,
+) -> f64 {
+    let k = e.st.contacts.iter().position(|c| c.active).expect("contact");
+    e.st.contacts[k].stuck = stuck;
+    e.st.contacts[k].stretch = stretch;
+    e.solve(None).expect("solve");
+    let gamma = e.st.cell.velocity_gradient();
+    let spin = e.st.cell.background_spin();
+    e.decision(k, gamma, spin)
+}
+
+#[test]
+fn a_contact_its_own_spring_would_reverse_is_held_on_the_switching_surface() {
+    // Ratchet II under positive shear, contact along (1, −1): the approach engages the
+    // teeth (χ·w > 0 while free). A stretch of the right sign makes the spring reverse
+    // χ·w within the step; the consistent step holds the contact at χ·w = 0 with the
+    // fraction α of its spring given by two independent solves, free and full.
+    let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
+    let mut e = two_particle::<LeesEdwards, Ratchet<false>>(Flow::Shear, 1, Model::RatchetCcw, n);
+    let free = decision_with(&mut e, false, 0.0);
+    assert!(free > 0.0, "the approach engages ratchet II: χ·w = {free}");
+    // one sign of stretch adds to χ·w, the other reverses it
+    let (plus, minus) = (
+        decision_with(&mut e, true, 0.05),
+        decision_with(&mut e, true, -0.05),
+    );
+    let reversing = if plus < 0.0 { 0.05 } else { -0.05 };
+    let full = plus.min(minus);
+    assert!(full < 0.0 && plus.max(minus) > free, "χ·w: free {free}, ±0.05: {plus}, {minus}");
+    // χ·w is affine in the applied fraction of the spring
+    let alpha = free / (free - full);
+    assert!(alpha > 0.0 && alpha < 1.0);
+    let d = decision_with(&mut e, true, reversing);
+    assert!(d < 0.0);
+    e.make_consistent().expect("consistent");
+    let k = e.st.contacts.iter().position(|c| c.active).unwrap();
+    let c = e.st.contacts[k];
+    assert!(c.stuck, "a held contact keeps its teeth engaged");
+    assert!(
+        (c.stretch - alpha * reversing).abs() <= 1e-9 * reversing.abs(),
+        "held stretch {} against α ξ = {}",
+        c.stretch,
+        alpha * reversing
+    );
+    let gamma = e.st.cell.velocity_gradient();
+    let spin = e.st.cell.background_spin();
+    assert!(e.decision(k, gamma, spin).abs() <= 1e-9, "held on χ·w = 0");
+    // and the held stretch is exactly the state a fresh solve finds on the surface
+    assert!(decision_with(&mut e, true, alpha * reversing).abs() <= 1e-9);
+}
+
+#[test]
+fn the_lagged_decision_steps_with_an_engaged_contact_moving_against_its_teeth() {
+    // The same reversing stretch under numerics revision 1: the step is taken with the
+    // full spring and χ·w < 0, and the contact lets go only after it (a step late).
+    let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
+    let mut e = two_particle::<LeesEdwards, Ratchet<false>>(Flow::Shear, 1, Model::RatchetCcw, n);
+    e.scene.numerics.events = crate::Events::Lagged;
+    let reversing = if decision_with(&mut e, true, 0.05) < 0.0 { 0.05 } else { -0.05 };
+    let _ = decision_with(&mut e, true, reversing);
+    let k = e.st.contacts.iter().position(|c| c.active).unwrap();
+    e.step(1e-4).expect("step");
+    let c = e.st.contacts[k];
+    assert!(!c.stuck && c.stretch == 0.0, "released after the step");
+    // consistent: the same start stays engaged, held
+    let mut e = two_particle::<LeesEdwards, Ratchet<false>>(Flow::Shear, 1, Model::RatchetCcw, n);
+    let _ = decision_with(&mut e, true, reversing);
+    e.step(1e-4).expect("step");
+    let c = e.st.contacts[k];
+    assert!(c.stuck && c.stretch != 0.0 && c.stretch.abs() < reversing.abs());
+}
+
+#[test]
+fn consistent_steps_leave_no_engaged_contact_reversed_and_no_free_one_engaging() {
+    for lagged in [false, true] {
+        let mut scene = Scene::new(Model::RatchetCcw, Flow::Shear, 0.7, 1, 5, 120, 1.0);
+        scene.average_from = 0.0;
+        if lagged {
+            scene.numerics.events = crate::Events::Lagged;
+        }
+        let radii = packing::radii(scene.particles);
+        let area = packing::cell_area(&radii, scene.phi);
+        let st = initial_state::<LeesEdwards>(&scene, &radii, area.sqrt()).expect("state");
+        let mut e =
+            Engine::<LeesEdwards, Ratchet<false>>::new(&scene, radii, area, st).expect("engine");
+        let (mut reversed, mut engaging) = (0usize, 0usize);
+        for _ in 0..400 {
+            e.solve(None).expect("solve");
+            if !lagged {
+                e.make_consistent().expect("consistent");
+            }
+            let gamma = e.st.cell.velocity_gradient();
+            let spin = e.st.cell.background_spin();
+            for (k, c) in e.st.contacts.iter().enumerate() {
+                if !c.active {
+                    continue;
+                }
+                let d = e.decision(k, gamma, spin);
+                if c.stuck && c.stretch != 0.0 && d < -1e-9 {
+                    reversed += 1;
+                }
+                if !c.stuck && d > 1e-9 {
+                    engaging += 1;
+                }
+            }
+            let s = e.st.strain;
+            e.step(1.0 - s).expect("step");
+        }
+        if lagged {
+            assert!(reversed > 0 && engaging > 0, "lagged: {reversed} reversed, {engaging} engaging");
+        } else {
+            assert_eq!((reversed, engaging), (0, 0));
+            assert!(e.st.engagement.held_contacts > 0, "some contacts were held");
+        }
+    }
+}
+
+#[test]
+fn scenes_stored_without_the_events_field_read_back_as_numerics_revision_one() {
+    let scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 1, 100, 2.0);
+    assert_eq!(scene.numerics.events, crate::Events::Consistent);
+    assert_eq!(scene.numerics.revision(), crate::NUMERICS_REVISION);
+    let text = serde_json::to_string(&scene).unwrap();
+    assert_eq!(Scene::from_stored_json(&text).unwrap(), scene);
+    let mut v = serde_json::to_value(&scene).unwrap();
+    v["numerics"].as_object_mut().unwrap().remove("events");
+    let old = Scene::from_stored_json(&v.to_string()).unwrap();
+    assert_eq!(old.numerics.events, crate::Events::Lagged);
+    assert_eq!(old.numerics.revision(), 1);
+    // written by hand without the field: today's default
+    let by_hand: Scene = serde_json::from_value(v).unwrap();
+    assert_eq!(by_hand.numerics.events, crate::Events::Consistent);
+}

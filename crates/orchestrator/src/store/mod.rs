@@ -67,6 +67,9 @@ pub struct CampaignStatus {
     pub revision: String,
     /// Symmetry mode of the current revision.
     pub symmetry: String,
+    /// Numerics revisions of the current jobs' scenes (see `oddflow_runner::Events`),
+    /// e.g. "2", or "1 (old)" for a campaign queued before revision 2, "1+2" when mixed.
+    pub numerics: String,
     /// All jobs.
     pub jobs: i64,
     /// Waiting to run.
@@ -178,4 +181,36 @@ pub trait Store: Send + Sync + 'static {
     /// Rows of one of the aggregate views, sorted, filtered.
     fn table(&self, view: View, filter: &Filter)
     -> impl Future<Output = StoreResult<Table>> + Send;
+}
+
+/// The numerics label of a campaign from the distinct `numerics.events` values of its
+/// jobs (comma separated): the revision numbers, "(old)" when none is current.
+pub fn numerics_label(events: &str) -> String {
+    let mut revs: Vec<u32> = events
+        .split(',')
+        .filter(|e| !e.is_empty())
+        .filter_map(|e| e.parse::<oddflow_runner::Events>().ok())
+        .map(|e| oddflow_runner::Numerics { events: e, ..Default::default() }.revision())
+        .collect();
+    revs.sort_unstable();
+    revs.dedup();
+    if revs.is_empty() {
+        return "-".into();
+    }
+    let list: Vec<String> = revs.iter().map(|r| r.to_string()).collect();
+    let current = revs.contains(&oddflow_runner::NUMERICS_REVISION);
+    format!("{}{}", list.join("+"), if current { "" } else { " (old)" })
+}
+
+#[cfg(test)]
+mod numerics_tests {
+    use super::numerics_label;
+
+    #[test]
+    fn campaigns_queued_before_revision_two_are_labelled_old() {
+        assert_eq!(numerics_label("lagged"), "1 (old)");
+        assert_eq!(numerics_label("consistent"), "2");
+        assert_eq!(numerics_label("consistent,lagged"), "1+2");
+        assert_eq!(numerics_label(""), "-");
+    }
 }

@@ -231,7 +231,7 @@ pub(super) async fn claim(
         let Some((id, scene_json)) = next_pending(store, campaign).await? else {
             return Ok(None);
         };
-        let scene: Scene = serde_json::from_str(&scene_json)
+        let scene = Scene::from_stored_json(&scene_json)
             .map_err(|e| store.corrupt(format!("job {id}: scene does not parse: {e}")))?;
         if let Some(attempt) = try_claim(store, &id, owner, worker).await? {
             return Ok(Some(ClaimedJob {
