@@ -20,17 +20,23 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run one scene and print its steady-state summary.
+    #[command(allow_negative_numbers = true)]
     Run(run_cmd::RunArgs),
     /// Benchmarks: cost against error, scaling, skipped work, reference comparison.
+    #[command(allow_negative_numbers = true)]
     Bench(bench_cmd::BenchArgs),
     // Campaign orchestration (campaign_cmd.rs).
     /// Run every job of a campaign file (resumable), then print its summary.
+    #[command(allow_negative_numbers = true)]
     Campaign(campaign_cmd::CampaignArgs),
     /// Print aggregate results of a database (table, csv or json).
+    #[command(allow_negative_numbers = true)]
     Results(campaign_cmd::ResultsArgs),
     /// Show job counts, failures and an ETA per campaign.
+    #[command(allow_negative_numbers = true)]
     Status(campaign_cmd::StatusArgs),
     /// Write the report: figures, tables and the paper's trends checked against the data.
+    #[command(allow_negative_numbers = true)]
     Report(oddflow_report::cli::ReportArgs),
 }
 

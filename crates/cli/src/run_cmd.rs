@@ -4,7 +4,7 @@
 use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use oddflow_runner::{Events, Flow, Integrator, Model, Numerics, RunOptions, RunResult, Scene};
+use oddflow_runner::{Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, RunOptions, RunResult, Scene};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -25,12 +25,12 @@ pub(crate) struct RunArgs {
     /// Sign of the rate: +1 or -1.
     #[arg(long, allow_hyphen_values = true)]
     rate: Option<String>,
-    /// Seed of the initial configuration.
+    /// Seed of the initial configuration (0 … 2^64 − 1).
     #[arg(long, default_value_t = 1)]
-    seed: u64,
+    seed: i128,
     /// Number of particles N.
     #[arg(long)]
-    particles: Option<usize>,
+    particles: Option<i128>,
     /// Total strain.
     #[arg(long)]
     strain: Option<f64>,
@@ -105,6 +105,24 @@ fn parse_rate(s: &str) -> anyhow::Result<i32> {
     }
 }
 
+/// A whole number from the command line in the range of `T`, or an error that names the
+/// field and the range (clap would only say "invalid digit" for a negative number).
+fn whole<T: TryFrom<i128> + Into<u128> + Copy>(field: &str, v: i128, lo: T, hi: T) -> anyhow::Result<T> {
+    match T::try_from(v) {
+        Ok(x) if x.into() >= lo.into() && x.into() <= hi.into() => Ok(x),
+        _ => bail!(
+            "{field} = {v}: allowed range is [{}, {}]",
+            lo.into(),
+            hi.into()
+        ),
+    }
+}
+
+fn particles(v: i128) -> anyhow::Result<usize> {
+    let n = whole::<u64>("particles", v, PARTICLES_MIN as u64, 200_000)?;
+    Ok(n as usize)
+}
+
 fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
     let mut scene = match &args.scene {
         Some(path) => {
@@ -124,8 +142,8 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
                 flow: Flow::Shear,
                 phi: args.phi.ok_or_else(|| need("phi"))?,
                 rate: parse_rate(args.rate.as_deref().ok_or_else(|| need("rate"))?)?,
-                seed: args.seed,
-                particles: args.particles.ok_or_else(|| need("particles"))?,
+                seed: whole::<u64>("seed", args.seed, 0, u64::MAX)?,
+                particles: particles(args.particles.ok_or_else(|| need("particles"))?)?,
                 strain: args.strain.ok_or_else(|| need("strain"))?,
                 average_from: 3.0,
                 init_mirror: false,
@@ -151,7 +169,7 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
             scene.rate = parse_rate(r)?;
         }
         if let Some(v) = args.particles {
-            scene.particles = v;
+            scene.particles = particles(v)?;
         }
         if let Some(v) = args.strain {
             scene.strain = v;

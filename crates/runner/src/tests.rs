@@ -4,7 +4,7 @@
 use crate::engine::{Engine, State};
 use crate::sampling::Sampler;
 use crate::{Cell, Flow, Model, Scene, initial_state, packing};
-use oddflow_boundary::{KraynikReinelt, LeesEdwards, minimal_image};
+use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards, minimal_image};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
 use oddflow_geometry::Vec2;
 

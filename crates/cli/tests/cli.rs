@@ -1,0 +1,64 @@
+//! The command-line contract of `oddflow run`: bad numbers, negative ones included, are
+//! refused with the field's name and its allowed range, and exit non-zero.
+
+use std::process::Command;
+
+fn run_with(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_oddflow"))
+        .arg("run")
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const BASE: [&str; 12] = [
+    "--model", "smooth", "--flow", "shear", "--phi", "0.5", "--rate", "+1", "--particles", "60",
+    "--strain", "0.01",
+];
+
+fn with(flag: &str, value: &str) -> Vec<String> {
+    let mut v: Vec<String> = BASE.iter().map(|s| s.to_string()).collect();
+    match v.iter().position(|a| a == flag) {
+        Some(i) => v[i + 1] = value.to_string(),
+        None => {
+            v.push(flag.to_string());
+            v.push(value.to_string());
+        }
+    }
+    v
+}
+
+#[test]
+fn negative_numbers_are_refused_by_range_naming_the_field() {
+    for (flag, value, field) in [
+        ("--phi", "-0.2", "phi = -0.2: allowed range is (0, 0.8]"),
+        ("--strain", "-3", "strain = -3: allowed range is (0, 100000]"),
+        ("--particles", "-5", "particles = -5: allowed range is [4, 200000]"),
+        ("--seed", "-1", "seed = -1: allowed range is [0, 18446744073709551615]"),
+        ("--d-max", "-0.001", "numerics.d_max = -0.001: allowed range is (0, 0.1]"),
+        ("--kn", "-10", "numerics.kn = -10: allowed range is (0, 1000000000]"),
+    ] {
+        let args = with(flag, value);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (ok, stderr) = run_with(&args);
+        assert!(!ok, "{flag} {value} was accepted");
+        assert!(
+            stderr.contains(field),
+            "{flag} {value}: expected {field:?} in\n{stderr}"
+        );
+        assert!(!stderr.contains("unexpected argument"), "{stderr}");
+    }
+}
+
+#[test]
+fn unknown_events_mode_names_the_allowed_values() {
+    let args = with("--events", "sometimes");
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (ok, stderr) = run_with(&args);
+    assert!(!ok);
+    assert!(stderr.contains("allowed: lagged, consistent"), "{stderr}");
+}
