@@ -29,6 +29,10 @@ pub struct ContactState {
     /// Step at which the teeth last engaged (bookkeeping, as `engaged_strain`).
     #[serde(default)]
     pub engaged_step: u64,
+    /// Surface slip of the last step while stuck, 0 when it was not (bookkeeping of how
+    /// often the stretch increment reverses from one step to the next).
+    #[serde(default)]
+    pub last_slip: f64,
 }
 
 /// Spring force on i (the force on j is its negative) and the torques.

@@ -74,6 +74,12 @@ pub struct Engagement {
     pub unconverged_steps: u64,
     /// Steps taken inside the window.
     pub window_steps: u64,
+    /// Steps of stuck contacts that were stuck the step before too.
+    #[serde(default)]
+    pub stuck_steps: u64,
+    /// Of those, steps whose surface slip had the opposite sign the step before.
+    #[serde(default)]
+    pub slip_reversals: u64,
 }
 
 impl Engagement {
@@ -91,6 +97,7 @@ impl Engagement {
             held_per_step: per(self.held_contacts as f64, steps),
             extra_solves_per_step: per(self.extra_solves as f64, steps),
             unconverged_fraction: per(self.unconverged_steps as f64, steps),
+            slip_reversal_fraction: per(self.slip_reversals as f64, self.stuck_steps as f64),
             histogram: self.histogram.to_vec(),
         }
     }
@@ -392,6 +399,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             .then(|| coefficients(hhat.max(0.0), self.scene.numerics.delta))
     }
 
+    /// Whether the tangential springs of stuck contacts are implicit in the solve.
+    #[inline]
+    fn implicit_tangential(&self) -> bool {
+        self.scene.numerics.integrator == Integrator::ImplicitContacts
+    }
+
     /// Stiffness added to the squeeze block by the implicit springs, κ = dt k_n ā.
     #[inline]
     fn implicit_stiffness(&self, g: &PairGeometry, dt: f64) -> f64 {
@@ -436,6 +449,23 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 f_i += s.normal + s.tangential;
                 t_i += s.torque_i;
                 t_j += s.torque_j;
+                if let (Some(dt), true, true) = (dt_implicit, F::TANGENTIAL && c.stuck, self.implicit_tangential()) {
+                    // backward Euler on the tangential spring: the force of the stretch at
+                    // the end of the step, k_t ā (ξ + dt (s·V + s₀)) along t
+                    let kt = dt * self.contact.kt * g.mean_radius();
+                    let t = g.tangent();
+                    let sv = [-t.x, -t.y, -g.radius_i, t.x, t.y, -g.radius_j];
+                    for r in 0..6 {
+                        for q in 0..6 {
+                            m[r][q] += kt * sv[r] * sv[q];
+                        }
+                    }
+                    let s0 = gamma.apply(g.separation).dot(t)
+                        - (g.radius_i + g.radius_j) * self.st.cell.background_spin();
+                    f_i += t * (kt * s0);
+                    t_i += g.radius_i * kt * s0;
+                    t_j += g.radius_j * kt * s0;
+                }
                 if let Some(dt) = dt_implicit {
                     let kappa = self.implicit_stiffness(&g, dt);
                     let n = g.normal;
@@ -495,7 +525,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// One time step; returns its length.
     pub(crate) fn step(&mut self, max_dt: f64) -> Result<f64, String> {
         let (d_max, integrator) = (self.scene.numerics.d_max, self.scene.numerics.integrator);
-        let implicit = integrator == Integrator::ImplicitSprings;
+        let implicit = matches!(
+            integrator,
+            Integrator::ImplicitSprings | Integrator::ImplicitContacts
+        );
         let dt_implicit = (d_max / self.st.last_speed.max(1.0)).min(max_dt);
         self.solve(implicit.then_some(dt_implicit))?;
         let consistent = F::SWITCHING && self.scene.numerics.events == Events::Consistent;
@@ -542,7 +575,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if midpoint {
             self.corrector(dt)?;
         }
-        self.advance_stretches(dt, gamma, spin);
+        self.advance_stretches(dt, gamma, spin, true);
         for p in 0..self.radii.len() {
             let u = self.u(p);
             let x = self.st.positions[p];
@@ -787,7 +820,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.saved_stretch.clear();
         self.saved_stretch
             .extend(self.st.contacts.iter().map(|c| c.stretch));
-        self.advance_stretches(half, gamma, spin);
+        self.advance_stretches(half, gamma, spin, false);
         self.midpoint.clear();
         for p in 0..self.radii.len() {
             let x = self.st.positions[p];
@@ -807,17 +840,30 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Integrates the tangential stretch of stuck contacts over dt with the slip of the
     /// current velocities and geometry (nothing for smooth particles).
-    fn advance_stretches(&mut self, dt: f64, gamma: Mat2, spin: f64) {
+    /// With `count`, also records how often a stuck contact's slip reverses from one step
+    /// to the next (the signature of a tangential spring integrated at its stability edge).
+    fn advance_stretches(&mut self, dt: f64, gamma: Mat2, spin: f64, count: bool) {
         if !F::TANGENTIAL {
             return;
         }
+        let count = count && self.st.strain >= self.scene.average_from;
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
             if c.active && c.stuck {
                 let pr = self.st.pairs[k];
                 let (slip, _) =
                     self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
-                self.st.contacts[k].stretch += slip * dt;
+                if count && c.last_slip != 0.0 {
+                    self.st.engagement.stuck_steps += 1;
+                    if slip * c.last_slip < 0.0 {
+                        self.st.engagement.slip_reversals += 1;
+                    }
+                }
+                let c = &mut self.st.contacts[k];
+                c.stretch += slip * dt;
+                c.last_slip = slip;
+            } else if c.last_slip != 0.0 {
+                self.st.contacts[k].last_slip = 0.0;
             }
         }
     }
@@ -840,7 +886,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let consistent = self.scene.numerics.events == Events::Consistent;
         let in_window = self.st.strain >= self.scene.average_from;
         let (strain, step) = (self.st.strain, self.st.steps);
-        if F::SWITCHING && in_window {
+        if F::TANGENTIAL && in_window {
             self.st.engagement.window_steps += 1;
         }
         for k in 0..self.st.pairs.len() {
@@ -916,6 +962,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     let n = g.normal;
                     let dv = self.u(j) - self.u(i) + gamma.apply(g.separation);
                     force += n * (self.implicit_stiffness(g, dt) * n.dot(dv));
+                    if F::TANGENTIAL && c.stuck && self.implicit_tangential() {
+                        let (slip, _) =
+                            self.relative_motion(g, i, j, gamma, self.st.cell.background_spin());
+                        force += g.tangent() * (dt * self.contact.kt * g.mean_radius() * slip);
+                    }
                 }
                 stress.add(StressSource::Contact, s + g.separation.sym_outer(force));
             } else {

@@ -305,7 +305,7 @@ fn simulate<B: Cell, F: FrictionLaw>(
             "run shorter than the averaging start: averaging from strain 0"
         );
     }
-    if F::SWITCHING {
+    if F::TANGENTIAL {
         result.engagement = Some(engine.st.engagement.summary(
             scene.particles,
             total - scene.average_from.min(total),

@@ -56,8 +56,8 @@ pub struct RunResult {
     pub samples: u64,
     /// Wall-clock seconds of this process's part of the run.
     pub wall_seconds: f64,
-    /// Engagement statistics of ratchet contacts over the averaging window (ratchets
-    /// only).
+    /// Engagement statistics of frictional contacts over the averaging window (gear and
+    /// ratchets).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub engagement: Option<EngagementSummary>,
 }
@@ -82,6 +82,11 @@ pub struct EngagementSummary {
     pub extra_solves_per_step: f64,
     /// Fraction of steps whose consistency iteration hit its cap.
     pub unconverged_fraction: f64,
+    /// Fraction of steps of stuck contacts (stuck the step before too) whose surface slip
+    /// reversed sign from the step before: near 0 for a resolved trajectory, near 1 for a
+    /// tangential spring oscillating at the stability edge of the explicit step.
+    #[serde(default)]
+    pub slip_reversal_fraction: f64,
     /// Episodes by lifetime in steps: entry b counts lifetimes in [2^b, 2^(b+1)).
     pub histogram: Vec<u64>,
 }

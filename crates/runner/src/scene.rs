@@ -128,14 +128,23 @@ pub enum Integrator {
     /// the stiffness k_n ā n n · dt is added to the resistance matrix, so steps are no
     /// longer limited by the spring relaxation time.
     ImplicitSprings,
+    /// Explicit Euler with the normal and the tangential contact springs linearised
+    /// implicitly (backward Euler on the springs): the tangential spring of a stuck
+    /// contact adds dt k_t ā s sᵀ to the resistance matrix, s the map from velocities to
+    /// surface slip, so its force is that of the stretch at the end of the step. The
+    /// explicit tangential spring oscillates with period two once dt k_t ā exceeds the
+    /// pair's tangential resistance (which d_max = 2e-3 does at φ ≥ 0.6); this one does
+    /// not (docs/physics-notes.md, "Engagement within the step").
+    ImplicitContacts,
 }
 
 impl Integrator {
     /// Every integrator, in the order the benchmarks list them.
-    pub const ALL: [Integrator; 3] = [
+    pub const ALL: [Integrator; 4] = [
         Integrator::Euler,
         Integrator::Midpoint,
         Integrator::ImplicitSprings,
+        Integrator::ImplicitContacts,
     ];
 
     /// Name as used in scene files and on the command line.
@@ -144,6 +153,7 @@ impl Integrator {
             Integrator::Euler => "euler",
             Integrator::Midpoint => "midpoint",
             Integrator::ImplicitSprings => "implicit-springs",
+            Integrator::ImplicitContacts => "implicit-contacts",
         }
     }
 }
@@ -160,7 +170,7 @@ impl std::str::FromStr for Integrator {
         match Integrator::ALL.into_iter().find(|i| i.name() == s) {
             Some(i) => Ok(i),
             None => Err(format!(
-                "integrator: unknown value {s:?}; allowed: euler, midpoint, implicit-springs"
+                "integrator: unknown value {s:?}; allowed: euler, midpoint, implicit-springs, implicit-contacts"
             )),
         }
     }
