@@ -61,7 +61,8 @@ pub(crate) struct RunArgs {
     /// Step control d_max (largest displacement per step).
     #[arg(long)]
     d_max: Option<f64>,
-    /// Integrator: euler, midpoint, implicit-springs.
+    /// Integrator: euler, midpoint, implicit-springs, implicit-contacts (default: euler for
+    /// smooth and gear, implicit-contacts for the ratchets).
     #[arg(long)]
     integrator: Option<String>,
     /// When ratchet contacts decide to stick or slide: consistent (within the step, the
@@ -124,16 +125,22 @@ fn particles(v: i128) -> anyhow::Result<usize> {
 }
 
 fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
+    let mut integrator_given = false;
     let mut scene = match &args.scene {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("reading scene file {}", path.display()))?;
-            if path.extension().is_some_and(|e| e == "toml") {
-                toml_scene(&text).with_context(|| format!("parsing {}", path.display()))?
+            let value = if path.extension().is_some_and(|e| e == "toml") {
+                toml_to_json(&text).with_context(|| format!("parsing {}", path.display()))?
             } else {
                 serde_json::from_str(&text)
                     .with_context(|| format!("parsing {}", path.display()))?
-            }
+            };
+            integrator_given = value
+                .get("numerics")
+                .and_then(|n| n.get("integrator"))
+                .is_some();
+            serde_json::from_value(value).with_context(|| format!("parsing {}", path.display()))?
         }
         None => {
             let need = |name: &str| anyhow::anyhow!("--{name} is required (or give --scene FILE)");
@@ -196,16 +203,13 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
     }
     if let Some(i) = &args.integrator {
         n.integrator = i.parse::<Integrator>().map_err(anyhow::Error::msg)?;
+    } else if !integrator_given {
+        n.integrator = Integrator::default_for(scene.model);
     }
     if let Some(e) = &args.events {
         n.events = e.parse::<Events>().map_err(anyhow::Error::msg)?;
     }
     Ok(scene)
-}
-
-fn toml_scene(text: &str) -> anyhow::Result<Scene> {
-    let value: serde_json::Value = toml_to_json(text)?;
-    Ok(serde_json::from_value(value)?)
 }
 
 fn toml_to_json(text: &str) -> anyhow::Result<serde_json::Value> {

@@ -77,6 +77,9 @@ pub struct Engagement {
     /// Steps of stuck contacts that were stuck the step before too.
     #[serde(default)]
     pub stuck_steps: u64,
+    /// Projected Gauss–Seidel sweeps of the consistency pass (whole run).
+    #[serde(default)]
+    pub pgs_sweeps: u64,
     /// Of those, steps whose surface slip had the opposite sign the step before.
     #[serde(default)]
     pub slip_reversals: u64,
@@ -98,6 +101,7 @@ impl Engagement {
             extra_solves_per_step: per(self.extra_solves as f64, steps),
             unconverged_fraction: per(self.unconverged_steps as f64, steps),
             slip_reversal_fraction: per(self.slip_reversals as f64, self.stuck_steps as f64),
+            pgs_sweeps_per_step: per(self.pgs_sweeps as f64, steps),
             histogram: self.histogram.to_vec(),
         }
     }
@@ -707,6 +711,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             // projected Gauss–Seidel on the box problem
             beta.resize(m, 0.0);
             for _ in 0..500 {
+                self.st.engagement.pgs_sweeps += 1;
                 let mut change: f64 = 0.0;
                 for r in 0..m {
                     let diag = dm[r * m + r];

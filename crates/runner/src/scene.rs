@@ -139,6 +139,17 @@ pub enum Integrator {
 }
 
 impl Integrator {
+    /// The default integrator of a model (numerics revision 2): explicit Euler for smooth
+    /// and gear-like particles, [`Integrator::ImplicitContacts`] for the ratchets, whose
+    /// stick/slide decision the explicit tangential spring's period-two oscillation at
+    /// d_max = 2e-3 corrupts (docs/bench/events.md).
+    pub fn default_for(model: Model) -> Integrator {
+        match model {
+            Model::Smooth | Model::Gear => Integrator::Euler,
+            Model::RatchetCw | Model::RatchetCcw => Integrator::ImplicitContacts,
+        }
+    }
+
     /// Every integrator, in the order the benchmarks list them.
     pub const ALL: [Integrator; 4] = [
         Integrator::Euler,
@@ -256,7 +267,9 @@ pub struct Numerics {
     /// Step control: the largest displacement per step (relative to the flow), in a.
     /// Default 2e-3.
     pub d_max: f64,
-    /// Time integrator. Default explicit Euler.
+    /// Time integrator. `Numerics::default()` says explicit Euler; scenes built for a
+    /// model ([`Scene::new`], campaigns and `oddflow run` that do not name one) take
+    /// [`Integrator::default_for`] the model.
     pub integrator: Integrator,
     /// Strain between two stress samples. Default 0.01.
     pub sample_every: f64,
@@ -380,7 +393,10 @@ impl Scene {
             strain,
             average_from: 3.0,
             init_mirror: false,
-            numerics: Numerics::default(),
+            numerics: Numerics {
+                integrator: Integrator::default_for(model),
+                ..Numerics::default()
+            },
         }
     }
 

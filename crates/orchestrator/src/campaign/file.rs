@@ -24,6 +24,10 @@ pub struct CampaignFile {
     pub checkpoint_every: Option<f64>,
     /// Numerical parameters, the runner's `Numerics` field by field.
     pub numerics: Option<Numerics>,
+    /// Whether `[numerics]` names an integrator; when it does not, each model gets
+    /// `Integrator::default_for` (set by `Campaign::from_toml`).
+    #[serde(skip)]
+    pub integrator_given: bool,
     /// Per-φ spring constants, `[[stiffness]]` tables.
     #[serde(default)]
     pub stiffness: Vec<StiffnessFile>,

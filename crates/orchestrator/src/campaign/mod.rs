@@ -11,7 +11,7 @@ pub use stiffness::Stiffness;
 
 use std::path::Path;
 
-use oddflow_runner::{Flow, Model, Numerics, Scene};
+use oddflow_runner::{Flow, Integrator, Model, Numerics, Scene};
 use serde::Serialize;
 
 use crate::error::CampaignError;
@@ -64,6 +64,9 @@ pub struct Campaign {
     pub average_from: f64,
     /// Numerical parameters shared by all runs (before the stiffness table).
     pub numerics: Numerics,
+    /// Whether `numerics.integrator` was set by the file; otherwise each model runs with
+    /// `Integrator::default_for(model)`.
+    pub integrator_given: bool,
     /// Per-φ stiffness entries.
     pub stiffness: Vec<Stiffness>,
     /// Simulate or derive mirror images.
@@ -90,7 +93,12 @@ impl Campaign {
             file: file.to_owned(),
             message,
         };
-        let raw: CampaignFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        let mut raw: CampaignFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        let table: toml::Table = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        raw.integrator_given = table
+            .get("numerics")
+            .and_then(|n| n.get("integrator"))
+            .is_some();
         Campaign::from_file(raw).map_err(err)
     }
 
@@ -111,6 +119,7 @@ impl Campaign {
             strain: raw.strain,
             average_from: raw.average_from.unwrap_or(3.0),
             numerics,
+            integrator_given: raw.integrator_given,
             symmetry: check_symmetry(raw.symmetry.as_deref())?,
             checkpoint_every: check_checkpoint_every(raw.checkpoint_every)?,
             jobs: Vec::new(),
@@ -175,6 +184,9 @@ impl Campaign {
         let mut scene = Scene::new(model, flow, phi, rate, seed, self.particles, self.strain);
         scene.average_from = self.average_from;
         scene.numerics = self.numerics.clone();
+        if !self.integrator_given {
+            scene.numerics.integrator = Integrator::default_for(model);
+        }
         if let Some(entry) = self.stiffness.iter().find(|s| s.applies(phi, model)) {
             scene.numerics.kn = Some(entry.kn);
             scene.numerics.kt = entry.kt;
