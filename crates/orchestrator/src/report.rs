@@ -295,6 +295,9 @@ fn mirror_line(mirror: &Table, min_seeds: Option<i64>) -> String {
     let Some((worst, row)) = zs.iter().max_by(|a, b| a.0.total_cmp(&b.0)) else {
         return "mirror consistency: no mirror pair simulated on both sides with two or more seeds\n".into();
     };
+    // pairs whose partner started from the mirrored configuration agree exactly
+    let exact = zs.iter().filter(|(z, _)| *z == 0.0).count();
+    let statistical = zs.len() - exact;
     let beyond = zs.iter().filter(|(z, _)| *z > 3.0).count();
     let text = |name: &str| {
         mirror
@@ -304,13 +307,24 @@ fn mirror_line(mirror: &Table, min_seeds: Option<i64>) -> String {
             .unwrap_or_default()
     };
     let caveat = match min_seeds {
-        Some(n) if n < 5 => {
+        Some(n) if n < 5 && statistical > 0 => {
             format!(" [only {n} seeds per point: the standard errors, and so z, are rough]")
         }
         _ => String::new(),
     };
+    let exact_text = if exact > 0 {
+        format!("{exact} exact (partner started from the mirrored configuration: difference 0); ")
+    } else {
+        String::new()
+    };
+    if statistical == 0 {
+        return format!(
+            "mirror consistency: {} comparisons, all exact (every partner started from the mirrored configuration: difference 0)\n",
+            zs.len()
+        );
+    }
     format!(
-        "mirror consistency: {} comparisons, {beyond} beyond 3 standard errors; largest |z| = {worst:.2} \
+        "mirror consistency: {} comparisons, {exact_text}{statistical} between independent runs, {beyond} of them beyond 3 standard errors; largest |z| = {worst:.2} \
          ({} {} {}{} vs {}{} phi={}, {}){caveat}\n",
         zs.len(),
         text("flow"),

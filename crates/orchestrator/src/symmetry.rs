@@ -67,6 +67,23 @@ pub fn images(flow: Flow, model: Model, sign: i32) -> Vec<(Model, i32, Transform
     out
 }
 
+/// Whether the job (flow, model, sign) of a `symmetry = "simulate"` grid starts from the
+/// mirror image of its seed's configuration: when its reflection partner is in the grid
+/// and ranks before it. The partner then follows the exact mirror image of its trajectory
+/// (bit for bit, tests `mirror_image_runs_follow_each_other_in_*`), so the
+/// mirror-consistency check of the pair is exact instead of statistical. Rotation partners
+/// in extension stay independent runs.
+pub fn starts_mirrored(flow: Flow, model: Model, sign: i32, models: &[Model], signs: &[i32]) -> bool {
+    let partner = match flow {
+        Flow::Shear => (model.mirror(), -sign),
+        Flow::Extension => (model.mirror(), sign),
+    };
+    partner != (model, sign)
+        && models.contains(&partner.0)
+        && signs.contains(&partner.1)
+        && rank(partner.0, partner.1) < rank(model, sign)
+}
+
 /// Preference of a state point as the simulated member of its mirror set (lower first).
 fn rank(model: Model, sign: i32) -> usize {
     let m = Model::ALL

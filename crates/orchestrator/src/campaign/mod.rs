@@ -148,7 +148,15 @@ impl Campaign {
                 for &phi in &self.phi {
                     for &rate in &self.rates {
                         for &seed in &self.seeds {
-                            let scene = self.scene(model, flow, phi, rate, seed)?;
+                            let mut scene = self.scene(model, flow, phi, rate, seed)?;
+                            scene.init_mirror = self.symmetry == Symmetry::Simulate
+                                && crate::symmetry::starts_mirrored(
+                                    flow,
+                                    model,
+                                    rate,
+                                    &self.models,
+                                    &self.rates,
+                                );
                             if jobs.is_empty() {
                                 self.check_window()?;
                             }
