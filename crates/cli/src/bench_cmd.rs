@@ -7,7 +7,7 @@
 use crate::svg::{Series, log_log_plot};
 use anyhow::Context;
 use clap::Args;
-use oddflow_runner::{
+use oddflow_runner::{Events, 
     BenchFlags, Flow, Integrator, Model, Profile, RunOptions, RunResult, Scene, run_profiled,
 };
 use std::fmt::Write as _;
@@ -678,9 +678,11 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
 }
 
 /// The question a single-seed front cannot settle: is the steady-state error of the
-/// campaign default (explicit Euler, d_max = 2e-3) below the statistical error of a
-/// five-seed campaign point? Each scene runs five seeds at the default, at the midpoint
-/// scheme with d_max = 4e-3 and at the front's reference setting (midpoint, 5e-4); the
+/// campaign default (numerics revision 2: the model's default integrator at d_max = 2e-3,
+/// ratchet decisions consistent within the step) below the statistical error of a
+/// five-seed campaign point? Each scene runs five seeds at the default, at the revision 1
+/// default (explicit Euler, lagged decisions) and at the reference (explicit Euler,
+/// consistent, d_max = 5e-4); the
 /// seed means are compared with their standard errors from the spread over seeds. Runs go
 /// two at a time, one per core; CPU time is that of each run's own thread.
 fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
@@ -695,6 +697,11 @@ fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
     let known: Vec<(Model, Flow, f64)> = Model::ALL
         .iter()
         .flat_map(|&m| [(m, Flow::Shear, 0.7), (m, Flow::Extension, 0.7)])
+        .chain(
+            [Model::Gear, Model::RatchetCw, Model::RatchetCcw]
+                .into_iter()
+                .flat_map(|m| [(m, Flow::Shear, 0.75), (m, Flow::Extension, 0.75)]),
+        )
         .collect();
     let scenes: Vec<(Model, Flow, f64)> = if args.scenes.is_empty() {
         if args.quick {
@@ -708,11 +715,13 @@ fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
     } else {
         select_scenes(known, &args.scenes)?
     };
+    // (integrator, None = the model's default; d_max; ratchet decisions; label)
     let settings = [
-        (Integrator::Euler, 2e-3, "campaign default"),
-        (Integrator::Midpoint, 4e-3, ""),
-        (Integrator::Midpoint, 5e-4, "reference"),
+        (None, 2e-3, Events::Consistent, "campaign default, numerics revision 2"),
+        (Some(Integrator::Euler), 2e-3, Events::Lagged, "revision 1 default"),
+        (Some(Integrator::Euler), 5e-4, Events::Consistent, "reference"),
     ];
+    let integrator_of = |b: usize, model: Model| settings[b].0.unwrap_or(Integrator::default_for(model));
     let jobs: Vec<(usize, usize, u64)> = (0..scenes.len())
         .flat_map(|a| (0..settings.len()).flat_map(move |b| (1..=seeds).map(move |s| (a, b, s))))
         .collect();
@@ -728,11 +737,13 @@ fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
                         break;
                     };
                     let (model, flow, phi) = scenes[a];
-                    let (integrator, d_max, _) = settings[b];
+                    let (_, d_max, events, _) = settings[b];
+                    let integrator = integrator_of(b, model);
                     let mut sc = Scene::new(model, flow, phi, 1, seed, n, strain);
                     sc.average_from = 2.0;
                     sc.numerics.integrator = integrator;
                     sc.numerics.d_max = d_max;
+                    sc.numerics.events = events;
                     eprintln!(
                         "seeds: {} {} d_max = {d_max} seed {seed}",
                         scene_key(model, flow, phi),
@@ -753,21 +764,22 @@ fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
         .map(|r| r.unwrap_or_else(|| Err("not run".into())))
         .collect();
     let mut csv = String::from(
-        "scene,integrator,d_max,seed,eta,lambda_over_eta,cpu_seconds_per_strain,failure\n",
+        "scene,integrator,events,d_max,seed,eta,lambda_over_eta,cpu_seconds_per_strain,failure\n",
     );
     for (&(a, b, seed), r) in jobs.iter().zip(&done) {
         let (m, f, p) = scenes[a];
-        let (integrator, d_max, _) = settings[b];
+        let (_, d_max, events, _) = settings[b];
+        let integrator = integrator_of(b, m);
         let key = scene_key(m, f, p);
         match r {
             Ok((eta, loe, cpu)) => writeln!(
                 csv,
-                "{key},{},{d_max},{seed},{eta:.5},{loe:.6},{cpu:.4},",
+                "{key},{},{events},{d_max},{seed},{eta:.5},{loe:.6},{cpu:.4},",
                 integrator.name()
             )?,
             Err(e) => writeln!(
                 csv,
-                "{key},{},{d_max},{seed},,,,{}",
+                "{key},{},{events},{d_max},{seed},,,,{}",
                 integrator.name(),
                 e.replace([',', '\n'], " ")
             )?,
@@ -799,7 +811,8 @@ fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
             })
             .collect();
         let reference = stats[settings.len() - 1];
-        for (b, &(integrator, d_max, label)) in settings.iter().enumerate() {
+        for (b, &(_, d_max, events, label)) in settings.iter().enumerate() {
+            let integrator = integrator_of(b, m);
             let ((e, es), (l, ls), cpu, failed) = stats[b];
             let z = |x: f64, sx: f64, r: f64, sr: f64| (x - r) / (sx * sx + sr * sr).sqrt();
             let (ze, zl) = if b + 1 == settings.len() {
@@ -817,7 +830,7 @@ fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
             };
             writeln!(
                 out,
-                "| {} | {} d_max = {d_max}{label} | {e:.2} ± {es:.2} | {l:.4} ± {ls:.4} | {ze} | {zl} | {cpu:.2} | {failed} |",
+                "| {} | {} {events} d_max = {d_max}{label} | {e:.2} ± {es:.2} | {l:.4} ± {ls:.4} | {ze} | {zl} | {cpu:.2} | {failed} |",
                 scene_key(m, f, p),
                 integrator.name()
             )?;
