@@ -62,3 +62,29 @@ fn unknown_events_mode_names_the_allowed_values() {
     assert!(!ok);
     assert!(stderr.contains("allowed: lagged, consistent"), "{stderr}");
 }
+
+#[test]
+fn json_summary_is_the_last_line_and_names_its_fields_and_numerics() {
+    let out = Command::new(env!("CARGO_BIN_EXE_oddflow"))
+        .args([
+            "run", "--model", "ratchet-ccw", "--flow", "shear", "--phi", "0.5", "--rate", "-1",
+            "--particles", "60", "--strain", "0.2", "--average-from", "0.1", "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let last = stdout.lines().last().expect("a last line");
+    let v: serde_json::Value = serde_json::from_str(last).expect("JSON on the last line");
+    for field in [
+        "eta", "eta_se", "lambda", "lambda_over_eta", "theta", "n1", "psi1", "p", "z",
+        "stuck_fraction", "max_overlap", "max_stretch", "kn", "kt", "steps", "strain",
+        "samples",
+    ] {
+        assert!(v.get(field).is_some(), "missing {field} in {last}");
+    }
+    assert!(v["eta"].as_f64().unwrap() > 1.0);
+    // ratchet results carry their engagement statistics
+    let e = &v["engagement"];
+    assert!(e["lifetime_steps"].is_number() && e["histogram"].is_array(), "{last}");
+}

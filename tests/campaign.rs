@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use sqlx::sqlite::{SqliteConnectOptions, SqlitePool};
 
-const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+const WORKSPACE: &str = env!("CARGO_MANIFEST_DIR");
 
 /// A fresh directory for one test.
 fn temp_dir(name: &str) -> PathBuf {
