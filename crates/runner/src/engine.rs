@@ -248,6 +248,8 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     scratch: Vec<f64>,
     /// Responses to removing each held contact's spring, one column each (reused buffer).
     responses: Vec<f64>,
+    /// Surface-slip mobility sᵀ M⁻¹ s of each active contact's pair block (implicit-stretch).
+    mobility: Vec<f64>,
     solver: Solver,
     grid: NeighbourGrid,
     contact: ContactParams,
@@ -287,6 +289,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             held: Vec::new(),
             scratch: Vec::new(),
             responses: Vec::new(),
+            mobility: Vec::new(),
             solver: Solver::new(n),
             grid: NeighbourGrid::new(),
             contact: ContactParams { kn, kt },
@@ -403,6 +406,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             .then(|| coefficients(hhat.max(0.0), self.scene.numerics.delta))
     }
 
+    /// Whether stretches advance linearly implicitly in their own pair's resistance.
+    #[inline]
+    fn implicit_stretch(&self) -> bool {
+        self.scene.numerics.integrator == Integrator::ImplicitStretch
+    }
+
     /// Whether the tangential springs of stuck contacts are implicit in the solve.
     #[inline]
     fn implicit_tangential(&self) -> bool {
@@ -434,6 +443,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let rhs = &mut self.vel;
         rhs.iter_mut().for_each(|v| *v = 0.0);
         self.geo.clear();
+        if F::TANGENTIAL && self.implicit_stretch() {
+            self.mobility.clear();
+            self.mobility.resize(self.st.pairs.len(), 0.0);
+        }
         for k in 0..self.st.pairs.len() {
             let pr = self.st.pairs[k];
             let g = self.geometry(h, &pr);
@@ -485,6 +498,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     // the affine part of the relative motion loads the spring too
                     f_i += n * (kappa * n.dot(gamma.apply(g.separation)));
                 }
+            }
+            if F::TANGENTIAL && c.active && self.implicit_stretch() {
+                self.mobility[k] = slip_mobility(&m, &g);
             }
             self.solver.add_pair(k, i, j, &m);
             let rhs = &mut self.vel;
@@ -852,12 +868,17 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             return;
         }
         let count = count && self.st.strain >= self.scene.average_from;
+        let local = self.implicit_stretch();
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
             if c.active && c.stuck {
                 let pr = self.st.pairs[k];
-                let (slip, _) =
+                let (mut slip, _) =
                     self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+                if local {
+                    let kt = self.contact.kt * self.geo[k].mean_radius();
+                    slip /= 1.0 + dt * kt * self.mobility[k];
+                }
                 if count && c.last_slip != 0.0 {
                     self.st.engagement.stuck_steps += 1;
                     if slip * c.last_slip < 0.0 {
@@ -1052,4 +1073,47 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         out
     }
+}
+
+/// Surface-slip mobility sᵀ M⁻¹ s of a contact's pair block M (6×6, in the order
+/// [U_i, Ω_i, U_j, Ω_j]) with each particle's Stokes drag added, s the map from the two
+/// particles' velocities to the surface slip. Small dense Cholesky.
+fn slip_mobility(m: &[[f64; 6]; 6], g: &PairGeometry) -> f64 {
+    let (ai, aj) = (g.radius_i, g.radius_j);
+    let mut a = *m;
+    let drag = [ai, ai, (4.0 / 3.0) * ai * ai * ai, aj, aj, (4.0 / 3.0) * aj * aj * aj];
+    for (r, d) in drag.iter().enumerate() {
+        a[r][r] += d;
+    }
+    let t = g.tangent();
+    let s = [-t.x, -t.y, -ai, t.x, t.y, -aj];
+    // Cholesky a = L Lᵀ, then y = L⁻¹ s and sᵀ a⁻¹ s = |y|²
+    let mut l = [[0.0f64; 6]; 6];
+    for r in 0..6 {
+        for c in 0..=r {
+            let mut v = a[r][c];
+            for q in 0..c {
+                v -= l[r][q] * l[c][q];
+            }
+            if r == c {
+                if v <= 0.0 {
+                    return 0.0;
+                }
+                l[r][r] = v.sqrt();
+            } else {
+                l[r][c] = v / l[c][c];
+            }
+        }
+    }
+    let mut y = [0.0f64; 6];
+    let mut norm = 0.0;
+    for r in 0..6 {
+        let mut v = s[r];
+        for q in 0..r {
+            v -= l[r][q] * y[q];
+        }
+        y[r] = v / l[r][r];
+        norm += y[r] * y[r];
+    }
+    norm
 }

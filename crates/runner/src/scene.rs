@@ -136,6 +136,14 @@ pub enum Integrator {
     /// pair's tangential resistance (which d_max = 2e-3 does at φ ≥ 0.6); this one does
     /// not (docs/physics-notes.md, "Engagement within the step").
     ImplicitContacts,
+    /// Explicit Euler, with the stretch of each stuck contact advanced linearly
+    /// implicitly in its own pair's resistance: ξ ← ξ + dt·slip/(1 + dt k_t ā μ), μ the
+    /// surface-slip mobility of the pair block with the two particles' drag
+    /// (sᵀ M⁻¹ s). Forces stay explicit, so the consistent decision stays exact; the
+    /// local factor removes the period-two overshoot of the stretch (μ bounds the network's
+    /// own slip mobility from above, so the update is monotone). First order, and the plain
+    /// Euler update as dt → 0.
+    ImplicitStretch,
 }
 
 impl Integrator {
@@ -151,11 +159,12 @@ impl Integrator {
     }
 
     /// Every integrator, in the order the benchmarks list them.
-    pub const ALL: [Integrator; 4] = [
+    pub const ALL: [Integrator; 5] = [
         Integrator::Euler,
         Integrator::Midpoint,
         Integrator::ImplicitSprings,
         Integrator::ImplicitContacts,
+        Integrator::ImplicitStretch,
     ];
 
     /// Name as used in scene files and on the command line.
@@ -165,6 +174,7 @@ impl Integrator {
             Integrator::Midpoint => "midpoint",
             Integrator::ImplicitSprings => "implicit-springs",
             Integrator::ImplicitContacts => "implicit-contacts",
+            Integrator::ImplicitStretch => "implicit-stretch",
         }
     }
 }
@@ -181,7 +191,7 @@ impl std::str::FromStr for Integrator {
         match Integrator::ALL.into_iter().find(|i| i.name() == s) {
             Some(i) => Ok(i),
             None => Err(format!(
-                "integrator: unknown value {s:?}; allowed: euler, midpoint, implicit-springs, implicit-contacts"
+                "integrator: unknown value {s:?}; allowed: euler, midpoint, implicit-springs, implicit-contacts, implicit-stretch"
             )),
         }
     }
