@@ -61,8 +61,8 @@ pub(crate) struct RunArgs {
     /// Step control d_max (largest displacement per step).
     #[arg(long)]
     d_max: Option<f64>,
-    /// Integrator: euler, midpoint, implicit-springs, implicit-contacts (default: euler for
-    /// smooth and gear, implicit-contacts for the ratchets).
+    /// Integrator: euler, midpoint, implicit-springs, implicit-contacts, implicit-stretch
+    /// (default: euler for smooth and gear, implicit-stretch for the ratchets).
     #[arg(long)]
     integrator: Option<String>,
     /// When ratchet contacts decide to stick or slide: consistent (within the step, the

@@ -1117,3 +1117,39 @@ fn slip_mobility(m: &[[f64; 6]; 6], g: &PairGeometry) -> f64 {
     }
     norm
 }
+
+#[cfg(test)]
+mod mobility_tests {
+    use super::slip_mobility;
+    use oddflow_geometry::{PairGeometry, Vec2};
+
+    #[test]
+    fn slip_mobility_of_free_drag_is_the_sum_of_the_particle_mobilities() {
+        // no pair block: the surface slip (U_j − U_i)·t − a_i Ω_i − a_j Ω_j under a unit
+        // tangential force pair has mobility 1/a_i + 1/a_j (translation) plus
+        // a_i²/(4a_i³/3) + a_j²/(4a_j³/3) (rotation)
+        let g = PairGeometry::new(1.0, 1.4, Vec2::new(1.7, 1.2));
+        let mu = slip_mobility(&[[0.0; 6]; 6], &g);
+        let expect = 1.0 + 1.0 / 1.4 + 0.75 + 0.75 / 1.4;
+        assert!((mu - expect).abs() < 1e-12 * expect, "{mu} vs {expect}");
+    }
+
+    #[test]
+    fn a_resisting_pair_block_lowers_the_slip_mobility() {
+        // a tangential dashpot on the slip itself: M = c s sᵀ, so by Sherman–Morrison
+        // μ = μ₀/(1 + c μ₀) with μ₀ the free-drag mobility
+        let g = PairGeometry::new(1.0, 1.0, Vec2::new(0.0, 2.0));
+        let t = g.tangent();
+        let s = [-t.x, -t.y, -1.0, t.x, t.y, -1.0];
+        let c = 7.0;
+        let mut m = [[0.0; 6]; 6];
+        for r in 0..6 {
+            for q in 0..6 {
+                m[r][q] = c * s[r] * s[q];
+            }
+        }
+        let mu0 = slip_mobility(&[[0.0; 6]; 6], &g);
+        let mu = slip_mobility(&m, &g);
+        assert!((mu - mu0 / (1.0 + c * mu0)).abs() < 1e-12, "{mu} vs {}", mu0 / (1.0 + c * mu0));
+    }
+}

@@ -148,13 +148,13 @@ pub enum Integrator {
 
 impl Integrator {
     /// The default integrator of a model (numerics revision 2): explicit Euler for smooth
-    /// and gear-like particles, [`Integrator::ImplicitContacts`] for the ratchets, whose
+    /// and gear-like particles, [`Integrator::ImplicitStretch`] for the ratchets, whose
     /// stick/slide decision the explicit tangential spring's period-two oscillation at
     /// d_max = 2e-3 corrupts (docs/bench/events.md).
     pub fn default_for(model: Model) -> Integrator {
         match model {
             Model::Smooth | Model::Gear => Integrator::Euler,
-            Model::RatchetCw | Model::RatchetCcw => Integrator::ImplicitContacts,
+            Model::RatchetCw | Model::RatchetCcw => Integrator::ImplicitStretch,
         }
     }
 
