@@ -1,7 +1,9 @@
 //! Whole runs through the public entry point: determinism, bit-identical resume from a
 //! checkpoint, the dilute limit, overlap and stretch bounds at φ = 0.75, and input errors.
 
-use oddflow_runner::{Checkpointing, Flow, Model, RunError, RunOptions, RunResult, Scene, run};
+use oddflow_runner::{
+    Checkpointing, Events, Flow, Integrator, Model, RunError, RunOptions, RunResult, Scene, run,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 fn without_time(mut r: RunResult) -> RunResult {
@@ -74,14 +76,23 @@ fn same_seed_gives_bit_identical_output() {
 
 #[test]
 fn resumed_run_is_bit_identical_to_an_uninterrupted_one() {
-    for (model, flow) in [
-        (Model::RatchetCcw, Flow::Shear),
-        (Model::RatchetCw, Flow::Extension),
-    ] {
+    // every integrator with the consistent decision, the lagged one, and the other flow
+    let mut cases: Vec<(Model, Flow, Option<Integrator>, Events)> = Integrator::ALL
+        .into_iter()
+        .map(|i| (Model::RatchetCcw, Flow::Shear, Some(i), Events::Consistent))
+        .collect();
+    cases.push((Model::RatchetCcw, Flow::Shear, Some(Integrator::Euler), Events::Lagged));
+    cases.push((Model::RatchetCw, Flow::Extension, None, Events::Consistent));
+    for (model, flow, integrator, events) in cases {
         let mut scene = Scene::new(model, flow, 0.65, -1, 3, 100, 1.2);
         scene.average_from = 0.2;
+        if let Some(i) = integrator {
+            scene.numerics.integrator = i;
+        }
+        scene.numerics.events = events;
+        let flow = format!("{flow} {} {events}", scene.numerics.integrator);
         let reference = run(&scene, &RunOptions::default()).expect("run");
-        let dir = tmpdir(&format!("resume{model}{flow}"));
+        let dir = tmpdir(&format!("resume{model}{}", flow.replace(' ', "-")));
         let ck = Checkpointing {
             path: dir.join("state.ckpt"),
             every: 0.25,
