@@ -218,3 +218,26 @@ async fn read_only_commands_do_not_create_a_database() {
     assert!(matches!(err, OrchestratorError::NoDatabase { .. }), "{err}");
     assert!(!db.exists());
 }
+
+#[tokio::test]
+async fn campaigns_queued_before_numerics_revision_two_stay_queryable_and_labelled_old() {
+    let db = temp_db("store-numerics-revision");
+    let store = open(&db).await;
+    let c = campaign("old", r#""ratchet-cw""#, r#""shear""#, "1", "1, 2", "");
+    store.register(&c, None).await.unwrap();
+    finish_all(&store, "old", fake_result).await;
+    // what a store written before revision 2 holds: scenes without numerics.events
+    sqlx::query("UPDATE jobs SET scene = json_remove(scene, '$.numerics.events')")
+        .execute(store.pool())
+        .await
+        .unwrap();
+    let status = store.status(Some("old")).await.unwrap();
+    assert_eq!(status[0].numerics, "1 (old)");
+    assert_eq!(status[0].done, 2, "old results stay queryable");
+    let n = scalar_i64(
+        &store,
+        "SELECT COUNT(*) FROM aggregates WHERE campaign = 'old'",
+    )
+    .await;
+    assert!(n > 0);
+}
