@@ -21,7 +21,8 @@ run_one() {
   out=$("$BIN" run --model "$model" --flow "$flow" --phi "$phi" --rate +1 \
         --seed "$seed" --particles "${PARTICLES:-500}" --strain 8 --average-from 2 \
         --events "$events" --integrator "$integrator" --d-max "$dmax" --json --profile 2>/dev/null | tail -1)
-  printf '{"key":"%s","result":%s}\n' "$1" "$out" >> docs/bench/events/runs.jsonl
+  # a run that failed or was killed prints no summary and is not logged (it runs again)
+  [ -n "$out" ] && printf '{"key":"%s","result":%s}\n' "$1" "$out" >> docs/bench/events/runs.jsonl
 }
 export BIN="$bin"
 export -f run_one
