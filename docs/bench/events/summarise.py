@@ -21,10 +21,15 @@ def mean_se(v):
     se = math.sqrt(sum((x - m) ** 2 for x in v) / (n - 1) / n) if n > 1 else float("nan")
     return m, se
 
-LABEL = {
-    ("lagged", "euler", 0.002): "revision 1 default: lagged, Euler 2e-3",
-    ("consistent", "implicit-stretch", 0.002): "revision 2 default: consistent, implicit-stretch 2e-3",
-}
+def label(model, s):
+    ratchet = model.startswith("ratchet")
+    if s == ("lagged", "euler", 0.002):
+        return "revision 1 default: lagged, Euler 2e-3"
+    if ratchet and s == ("consistent", "implicit-stretch", 0.002):
+        return "revision 2 default: consistent, implicit-stretch 2e-3"
+    if not ratchet and s == ("consistent", "euler", 0.002):
+        return "default (revisions 1 and 2 alike without ratchet decisions): Euler 2e-3"
+    return f"{s[0]}, {s[1]} {s[2]:g}"
 REFS = [("consistent", "euler", 0.0005), ("consistent", "implicit-stretch", 0.0005)]
 
 out = []
@@ -57,12 +62,12 @@ for scene in sorted(runs):
             dz = f"{de:+.1f}", f"{dl:+.1f}"
         else:
             dz = ("reference", "reference") if s == ref else ("", "")
-        label = LABEL.get(s, f"{s[0]}, {s[1]} {s[2]:g}")
-        out.append(f"| {name} | {label} | {n} | {eta[0]:.2f} ± {eta[1]:.2f} | {dz[0]} | {loe[0]:.4f} ± {loe[1]:.4f} | {dz[1]} | {cpu:.2f} | {steps:.0f} |")
+        label_ = label(scene[0], s)
+        out.append(f"| {name} | {label_} | {n} | {eta[0]:.2f} ± {eta[1]:.2f} | {dz[0]} | {loe[0]:.4f} ± {loe[1]:.4f} | {dz[1]} | {cpu:.2f} | {steps:.0f} |")
         e = [r.get("engagement") or {} for r in rs]
         f = lambda k: sum(x.get(k, float("nan")) for x in e) / len(e)
         sr = f("slip_reversal_fraction")
-        diag.append(f"| {name} | {label} | {f('lifetime_steps'):.0f} | {f('short_fraction'):.2f} | {'' if math.isnan(sr) else f'{sr:.2f}'} | {f('held_per_step'):.2f} | {f('extra_solves_per_step'):.2f} |")
+        diag.append(f"| {name} | {label_} | {f('lifetime_steps'):.0f} | {f('short_fraction'):.2f} | {'' if math.isnan(sr) else f'{sr:.2f}'} | {f('held_per_step'):.2f} | {f('extra_solves_per_step'):.2f} |")
     new, old = ("consistent", "implicit-stretch", 0.002), ("lagged", "euler", 0.002)
     if new in stats and old in stats:
         ratios.append(f"| {name} | {stats[new][3] / stats[old][3]:.2f} | {stats[new][4] / stats[old][4]:.2f} |")
