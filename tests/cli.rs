@@ -16,8 +16,18 @@ fn run_with(args: &[&str]) -> (bool, String) {
 }
 
 const BASE: [&str; 12] = [
-    "--model", "smooth", "--flow", "shear", "--phi", "0.5", "--rate", "+1", "--particles", "60",
-    "--strain", "0.01",
+    "--model",
+    "smooth",
+    "--flow",
+    "shear",
+    "--phi",
+    "0.5",
+    "--rate",
+    "+1",
+    "--particles",
+    "60",
+    "--strain",
+    "0.01",
 ];
 
 fn with(flag: &str, value: &str) -> Vec<String> {
@@ -36,11 +46,31 @@ fn with(flag: &str, value: &str) -> Vec<String> {
 fn negative_numbers_are_refused_by_range_naming_the_field() {
     for (flag, value, field) in [
         ("--phi", "-0.2", "phi = -0.2: allowed range is (0, 0.8]"),
-        ("--strain", "-3", "strain = -3: allowed range is (0, 100000]"),
-        ("--particles", "-5", "particles = -5: allowed range is [4, 200000]"),
-        ("--seed", "-1", "seed = -1: allowed range is [0, 18446744073709551615]"),
-        ("--d-max", "-0.001", "numerics.d_max = -0.001: allowed range is (0, 0.1]"),
-        ("--kn", "-10", "numerics.kn = -10: allowed range is (0, 1000000000]"),
+        (
+            "--strain",
+            "-3",
+            "strain = -3: allowed range is (0, 100000]",
+        ),
+        (
+            "--particles",
+            "-5",
+            "particles = -5: allowed range is [4, 200000]",
+        ),
+        (
+            "--seed",
+            "-1",
+            "seed = -1: allowed range is [0, 18446744073709551615]",
+        ),
+        (
+            "--d-max",
+            "-0.001",
+            "numerics.d_max = -0.001: allowed range is (0, 0.1]",
+        ),
+        (
+            "--kn",
+            "-10",
+            "numerics.kn = -10: allowed range is (0, 1000000000]",
+        ),
     ] {
         let args = with(flag, value);
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -67,18 +97,50 @@ fn unknown_events_mode_names_the_allowed_values() {
 fn json_summary_is_the_last_line_and_names_its_fields_and_numerics() {
     let out = Command::new(env!("CARGO_BIN_EXE_oddflow"))
         .args([
-            "run", "--model", "ratchet-ccw", "--flow", "shear", "--phi", "0.5", "--rate", "-1",
-            "--particles", "60", "--strain", "0.2", "--average-from", "0.1", "--json",
+            "run",
+            "--model",
+            "ratchet-ccw",
+            "--flow",
+            "shear",
+            "--phi",
+            "0.5",
+            "--rate",
+            "-1",
+            "--particles",
+            "60",
+            "--strain",
+            "0.2",
+            "--average-from",
+            "0.1",
+            "--json",
         ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let last = stdout.lines().last().expect("a last line");
     let v: serde_json::Value = serde_json::from_str(last).expect("JSON on the last line");
     for field in [
-        "eta", "eta_se", "lambda", "lambda_over_eta", "theta", "n1", "psi1", "p", "z",
-        "stuck_fraction", "max_overlap", "max_stretch", "kn", "kt", "steps", "strain",
+        "eta",
+        "eta_se",
+        "lambda",
+        "lambda_over_eta",
+        "theta",
+        "n1",
+        "psi1",
+        "p",
+        "z",
+        "stuck_fraction",
+        "max_overlap",
+        "max_stretch",
+        "kn",
+        "kt",
+        "steps",
+        "strain",
         "samples",
     ] {
         assert!(v.get(field).is_some(), "missing {field} in {last}");
@@ -86,5 +148,8 @@ fn json_summary_is_the_last_line_and_names_its_fields_and_numerics() {
     assert!(v["eta"].as_f64().unwrap() > 1.0);
     // ratchet results carry their engagement statistics
     let e = &v["engagement"];
-    assert!(e["lifetime_steps"].is_number() && e["histogram"].is_array(), "{last}");
+    assert!(
+        e["lifetime_steps"].is_number() && e["histogram"].is_array(),
+        "{last}"
+    );
 }

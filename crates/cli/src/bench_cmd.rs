@@ -7,8 +7,9 @@
 use crate::svg::{Series, log_log_plot};
 use anyhow::Context;
 use clap::Args;
-use oddflow_runner::{Events, 
-    BenchFlags, Flow, Integrator, Model, Profile, RunOptions, RunResult, Scene, run_profiled,
+use oddflow_runner::{
+    BenchFlags, Events, Flow, Integrator, Model, Profile, RunOptions, RunResult, Scene,
+    run_profiled,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -717,11 +718,27 @@ fn seeds(args: &BenchArgs) -> anyhow::Result<String> {
     };
     // (integrator, None = the model's default; d_max; ratchet decisions; label)
     let settings = [
-        (None, 2e-3, Events::Consistent, "campaign default, numerics revision 2"),
-        (Some(Integrator::Euler), 2e-3, Events::Lagged, "revision 1 default"),
-        (Some(Integrator::Euler), 5e-4, Events::Consistent, "reference"),
+        (
+            None,
+            2e-3,
+            Events::Consistent,
+            "campaign default, numerics revision 2",
+        ),
+        (
+            Some(Integrator::Euler),
+            2e-3,
+            Events::Lagged,
+            "revision 1 default",
+        ),
+        (
+            Some(Integrator::Euler),
+            5e-4,
+            Events::Consistent,
+            "reference",
+        ),
     ];
-    let integrator_of = |b: usize, model: Model| settings[b].0.unwrap_or(Integrator::default_for(model));
+    let integrator_of =
+        |b: usize, model: Model| settings[b].0.unwrap_or(Integrator::default_for(model));
     let jobs: Vec<(usize, usize, u64)> = (0..scenes.len())
         .flat_map(|a| (0..settings.len()).flat_map(move |b| (1..=seeds).map(move |s| (a, b, s))))
         .collect();

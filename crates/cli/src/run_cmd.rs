@@ -4,7 +4,9 @@
 use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use oddflow_runner::{Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, RunOptions, RunResult, Scene};
+use oddflow_runner::{
+    Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, RunOptions, RunResult, Scene,
+};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -106,22 +108,17 @@ fn parse_rate(s: &str) -> anyhow::Result<i32> {
     }
 }
 
-/// A whole number from the command line in the range of `T`, or an error that names the
-/// field and the range (clap would only say "invalid digit" for a negative number).
-fn whole<T: TryFrom<i128> + Into<u128> + Copy>(field: &str, v: i128, lo: T, hi: T) -> anyhow::Result<T> {
-    match T::try_from(v) {
-        Ok(x) if x.into() >= lo.into() && x.into() <= hi.into() => Ok(x),
-        _ => bail!(
-            "{field} = {v}: allowed range is [{}, {}]",
-            lo.into(),
-            hi.into()
-        ),
+/// A whole number from the command line in [lo, hi], or an error that names the field
+/// and the range (clap would only say "invalid digit" for a negative number).
+fn whole(field: &str, v: i128, lo: u64, hi: u64) -> anyhow::Result<u64> {
+    match u64::try_from(v) {
+        Ok(x) if (lo..=hi).contains(&x) => Ok(x),
+        _ => bail!("{field} = {v}: allowed range is [{lo}, {hi}]"),
     }
 }
 
 fn particles(v: i128) -> anyhow::Result<usize> {
-    let n = whole::<u64>("particles", v, PARTICLES_MIN as u64, 200_000)?;
-    Ok(n as usize)
+    Ok(whole("particles", v, PARTICLES_MIN as u64, 200_000)? as usize)
 }
 
 fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
@@ -149,7 +146,7 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
                 flow: Flow::Shear,
                 phi: args.phi.ok_or_else(|| need("phi"))?,
                 rate: parse_rate(args.rate.as_deref().ok_or_else(|| need("rate"))?)?,
-                seed: whole::<u64>("seed", args.seed, 0, u64::MAX)?,
+                seed: whole("seed", args.seed, 0, u64::MAX)?,
                 particles: particles(args.particles.ok_or_else(|| need("particles"))?)?,
                 strain: args.strain.ok_or_else(|| need("strain"))?,
                 average_from: 3.0,

@@ -145,7 +145,7 @@ fn long_run(flow: Flow, strain: f64, out: &Path) -> anyhow::Result<String> {
             let strip = |r: &RunResult| {
                 serde_json::to_string(&RunResult {
                     wall_seconds: 0.0,
-            engagement: None,
+                    engagement: None,
                     ..r.clone()
                 })
                 .unwrap_or_default()

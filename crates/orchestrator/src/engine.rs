@@ -147,6 +147,6 @@ pub fn fake_result(scene: &Scene) -> RunResult {
         average_from: scene.average_from,
         samples: 100,
         wall_seconds: 0.0,
-            engagement: None,
+        engagement: None,
     }
 }

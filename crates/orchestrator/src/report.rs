@@ -365,8 +365,8 @@ pub fn status(statuses: &[CampaignStatus]) -> String {
         return "no campaigns in this database\n".into();
     }
     let header: Vec<String> = [
-        "campaign", "revision", "numerics", "symmetry", "jobs", "done", "derived", "running", "pending",
-        "failed", "eta",
+        "campaign", "revision", "numerics", "symmetry", "jobs", "done", "derived", "running",
+        "pending", "failed", "eta",
     ]
     .iter()
     .map(|s| s.to_string())

@@ -73,7 +73,13 @@ pub fn images(flow: Flow, model: Model, sign: i32) -> Vec<(Model, i32, Transform
 /// (bit for bit, tests `mirror_image_runs_follow_each_other_in_*`), so the
 /// mirror-consistency check of the pair is exact instead of statistical. Rotation partners
 /// in extension stay independent runs.
-pub fn starts_mirrored(flow: Flow, model: Model, sign: i32, models: &[Model], signs: &[i32]) -> bool {
+pub fn starts_mirrored(
+    flow: Flow,
+    model: Model,
+    sign: i32,
+    models: &[Model],
+    signs: &[i32],
+) -> bool {
     let partner = match flow {
         Flow::Shear => (model.mirror(), -sign),
         Flow::Extension => (model.mirror(), sign),

@@ -63,9 +63,6 @@ pub struct Engagement {
     pub strain: f64,
     /// Episodes by lifetime in steps: bucket b holds lifetimes in [2^b, 2^(b+1)).
     pub histogram: [u64; LIFETIME_BUCKETS],
-    /// Steps of the window in which at least one engaged contact was held on the
-    /// switching surface (α < 1), and the sum over steps of the number held.
-    pub held_steps: u64,
     /// Sum over steps of the number of contacts held on the switching surface.
     pub held_contacts: u64,
     /// Extra triangular solves taken to make the engaged set consistent.
@@ -104,6 +101,11 @@ impl Engagement {
             pgs_sweeps_per_step: per(self.pgs_sweeps as f64, steps),
             histogram: self.histogram.to_vec(),
         }
+    }
+
+    /// Ends the engagement episode of contact state `c` at (`step`, `strain`).
+    fn end(&mut self, c: &ContactState, step: u64, strain: f64) {
+        self.record(step - c.engaged_step, strain - c.engaged_strain);
     }
 
     fn record(&mut self, steps: u64, strain: f64) {
@@ -242,8 +244,10 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     /// Stretches at the start of a predictor–corrector step (reused buffer).
     saved_stretch: Vec<f64>,
     vel: Vec<f64>,
-    /// Contacts held on the switching surface in the current step (reused buffer).
+    /// Contacts held on the switching surface in the current step, and which pairs they
+    /// are (reused buffers).
     held: Vec<Held>,
+    is_held: Vec<bool>,
     /// Velocities of the full-spring solve during the consistency pass (reused buffer).
     scratch: Vec<f64>,
     /// Responses to removing each held contact's spring, one column each (reused buffer).
@@ -287,6 +291,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             saved_stretch: Vec::new(),
             vel: vec![0.0; DOF * n],
             held: Vec::new(),
+            is_held: Vec::new(),
             scratch: Vec::new(),
             responses: Vec::new(),
             mobility: Vec::new(),
@@ -466,12 +471,16 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 f_i += s.normal + s.tangential;
                 t_i += s.torque_i;
                 t_j += s.torque_j;
-                if let (Some(dt), true, true) = (dt_implicit, F::TANGENTIAL && c.stuck, self.implicit_tangential()) {
+                if let (Some(dt), true, true) = (
+                    dt_implicit,
+                    F::TANGENTIAL && c.stuck,
+                    self.implicit_tangential(),
+                ) {
                     // backward Euler on the tangential spring: the force of the stretch at
                     // the end of the step, k_t ā (ξ + dt (s·V + s₀)) along t
                     let kt = dt * self.contact.kt * g.mean_radius();
                     let t = g.tangent();
-                    let sv = [-t.x, -t.y, -g.radius_i, t.x, t.y, -g.radius_j];
+                    let sv = slip_map(&g);
                     for r in 0..6 {
                         for q in 0..6 {
                             m[r][q] += kt * sv[r] * sv[q];
@@ -637,8 +646,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     #[inline]
     pub(crate) fn decision(&self, k: usize, gamma: Mat2, spin: f64) -> f64 {
         let pr = self.st.pairs[k];
-        let (_, w) =
-            self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+        let (_, w) = self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
         F::decision(w)
     }
 
@@ -662,6 +670,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let tol = HOLD_TOLERANCE;
         let ndof = self.vel.len();
         self.held.clear();
+        self.is_held.clear();
+        self.is_held.resize(self.st.pairs.len(), false);
         let mut base = std::mem::take(&mut self.scratch);
         base.clear();
         base.extend_from_slice(&self.vel);
@@ -676,11 +686,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let before = self.held.len();
             for k in 0..self.st.pairs.len() {
                 let c = self.st.contacts[k];
-                if c.active && c.stuck && c.stretch != 0.0 && !self.held.iter().any(|h| h.k == k)
-                {
+                if c.active && c.stuck && c.stretch != 0.0 && !self.is_held[k] {
                     let d = self.decision(k, gamma, spin);
                     if d < -tol {
                         self.held.push(Held { k, alpha: 1.0 });
+                        self.is_held[k] = true;
                     }
                 }
             }
@@ -701,7 +711,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let at = start + (idx - before) * ndof;
                 self.add_tangential(&mut responses[at..at + ndof], k, -1.0);
             }
-            self.solver.solve_many_in_place(&mut responses[start..], fresh);
+            self.solver
+                .solve_many_in_place(&mut responses[start..], fresh);
             if responses[start..].iter().any(|x| !x.is_finite()) {
                 return Err("non-finite velocity from a consistency solve".into());
             }
@@ -762,17 +773,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         self.responses = responses;
         self.scratch = base;
-        if std::env::var_os("ODDFLOW_DEBUG_HOLD").is_some() && !self.held.is_empty() {
-            let worst = self
-                .held
-                .iter()
-                .map(|h| {
-                    let d = self.decision(h.k, gamma, spin);
-                    if h.alpha > 0.0 && h.alpha < 1.0 { d.abs() } else if h.alpha == 1.0 { (-d).max(0.0) } else { d.max(0.0) }
-                })
-                .fold(0.0, f64::max);
-            eprintln!("held {} solves {solves} converged {converged} worst {worst:.3e} alphas {:?}", self.held.len(), self.held.iter().map(|h| (h.alpha * 1000.0).round() / 1000.0).collect::<Vec<_>>());
-        }
         let in_window = self.st.strain >= self.scene.average_from;
         if in_window {
             self.st.engagement.extra_solves += solves as u64;
@@ -791,7 +791,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let c = &mut self.st.contacts[h.k];
             if h.alpha == 0.0 {
                 if in_window {
-                    self.st.engagement.record(step - c.engaged_step, strain - c.engaged_strain);
+                    self.st.engagement.end(c, step, strain);
                 }
                 c.stuck = false;
                 c.stretch = 0.0;
@@ -800,8 +800,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 held_now += 1;
             }
         }
-        if in_window && held_now > 0 {
-            self.st.engagement.held_steps += 1;
+        if in_window {
             self.st.engagement.held_contacts += held_now;
         }
         // engagement of free contacts and release of unloaded ones
@@ -821,7 +820,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     c.engaged_step = step;
                     c.engaged_strain = strain;
                 } else if in_window {
-                    self.st.engagement.record(step - c.engaged_step, strain - c.engaged_strain);
+                    self.st.engagement.end(c, step, strain);
                 }
                 c.stuck = stuck;
                 c.stretch = 0.0;
@@ -946,9 +945,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     c.engaged_step = step;
                     c.engaged_strain = strain;
                 } else if was && !now && in_window {
-                    self.st
-                        .engagement
-                        .record(step - old.engaged_step, strain - old.engaged_strain);
+                    self.st.engagement.end(&old, step, strain);
                 }
             }
             self.st.contacts[k] = c;
@@ -1075,18 +1072,32 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     }
 }
 
+/// The row s that maps a pair's velocities [U_i, Ω_i, U_j, Ω_j] to the surface slip
+/// (U_j − U_i)·t − a_i Ω_i − a_j Ω_j, t = e_z × n.
+#[inline]
+fn slip_map(g: &PairGeometry) -> [f64; 6] {
+    let t = g.tangent();
+    [-t.x, -t.y, -g.radius_i, t.x, t.y, -g.radius_j]
+}
+
 /// Surface-slip mobility sᵀ M⁻¹ s of a contact's pair block M (6×6, in the order
 /// [U_i, Ω_i, U_j, Ω_j]) with each particle's Stokes drag added, s the map from the two
 /// particles' velocities to the surface slip. Small dense Cholesky.
 fn slip_mobility(m: &[[f64; 6]; 6], g: &PairGeometry) -> f64 {
     let (ai, aj) = (g.radius_i, g.radius_j);
     let mut a = *m;
-    let drag = [ai, ai, (4.0 / 3.0) * ai * ai * ai, aj, aj, (4.0 / 3.0) * aj * aj * aj];
+    let drag = [
+        ai,
+        ai,
+        (4.0 / 3.0) * ai * ai * ai,
+        aj,
+        aj,
+        (4.0 / 3.0) * aj * aj * aj,
+    ];
     for (r, d) in drag.iter().enumerate() {
         a[r][r] += d;
     }
-    let t = g.tangent();
-    let s = [-t.x, -t.y, -ai, t.x, t.y, -aj];
+    let s = slip_map(g);
     // Cholesky a = L Lᵀ, then y = L⁻¹ s and sᵀ a⁻¹ s = |y|²
     let mut l = [[0.0f64; 6]; 6];
     for r in 0..6 {
@@ -1150,6 +1161,10 @@ mod mobility_tests {
         }
         let mu0 = slip_mobility(&[[0.0; 6]; 6], &g);
         let mu = slip_mobility(&m, &g);
-        assert!((mu - mu0 / (1.0 + c * mu0)).abs() < 1e-12, "{mu} vs {}", mu0 / (1.0 + c * mu0));
+        assert!(
+            (mu - mu0 / (1.0 + c * mu0)).abs() < 1e-12,
+            "{mu} vs {}",
+            mu0 / (1.0 + c * mu0)
+        );
     }
 }

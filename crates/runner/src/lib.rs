@@ -20,7 +20,7 @@ pub use scene::{
     default_stiffness,
 };
 
-pub use engine::{BenchFlags, Engagement, Profile};
+pub use engine::{BenchFlags, Profile};
 use engine::{Engine, OVERLAP_BOUND, State};
 use oddflow_boundary::{Boundary, KR_HENCKY_PERIOD, KraynikReinelt, LeesEdwards, wrap};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
@@ -182,7 +182,7 @@ fn initial_state<B: Cell>(scene: &Scene, radii: &[f64], side: f64) -> Result<Sta
         sampler: Sampler::new(every, scene.average_from),
         next_checkpoint: 0.0,
         next_snapshot: 0,
-        engagement: Engagement::default(),
+        engagement: engine::Engagement::default(),
     })
 }
 
@@ -306,10 +306,12 @@ fn simulate<B: Cell, F: FrictionLaw>(
         );
     }
     if F::TANGENTIAL {
-        result.engagement = Some(engine.st.engagement.summary(
-            scene.particles,
-            total - scene.average_from.min(total),
-        ));
+        result.engagement = Some(
+            engine
+                .st
+                .engagement
+                .summary(scene.particles, total - scene.average_from.min(total)),
+        );
     }
     let (kn, kt) = scene.stiffness();
     result.kn = kn;

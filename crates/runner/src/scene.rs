@@ -234,6 +234,14 @@ impl Events {
 
     /// What scenes stored before the field existed used.
     pub const LEGACY: Events = Events::Lagged;
+
+    /// The numerics revision this mode belongs to: 1 lagged, 2 consistent.
+    pub fn revision(self) -> u32 {
+        match self {
+            Events::Lagged => 1,
+            Events::Consistent => 2,
+        }
+    }
 }
 
 impl std::fmt::Display for Events {
@@ -298,10 +306,7 @@ impl Numerics {
     /// The numerics revision these settings belong to: 1 for the lagged ratchet decision,
     /// 2 for the decision consistent within the step.
     pub fn revision(&self) -> u32 {
-        match self.events {
-            Events::Lagged => 1,
-            Events::Consistent => 2,
-        }
+        self.events.revision()
     }
 }
 

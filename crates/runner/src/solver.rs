@@ -254,7 +254,8 @@ impl Solver {
             return;
         }
         if self.many_cols < cols {
-            self.many_stack = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(cols, Par::Seq));
+            self.many_stack =
+                MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(cols, Par::Seq));
             self.many_cols = cols;
         }
         let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.l_values);

@@ -281,12 +281,12 @@ fn a_timed_window_counts_only_the_steps_after_its_start() {
 
 /// The decision variable χ·w of the one contact of a two-particle engine, from a fresh
 /// solve with the contact in the given state.
-fn decision_with(
-    e: &mut Engine<LeesEdwards, Ratchet<false>>,
-    stuck: bool,
-    stretch: f64,
-) -> f64 {
-    let k = e.st.contacts.iter().position(|c| c.active).expect("contact");
+fn decision_with(e: &mut Engine<LeesEdwards, Ratchet<false>>, stuck: bool, stretch: f64) -> f64 {
+    let k =
+        e.st.contacts
+            .iter()
+            .position(|c| c.active)
+            .expect("contact");
     e.st.contacts[k].stuck = stuck;
     e.st.contacts[k].stretch = stretch;
     e.solve(None).expect("solve");
@@ -312,7 +312,10 @@ fn a_contact_its_own_spring_would_reverse_is_held_on_the_switching_surface() {
     );
     let reversing = if plus < 0.0 { 0.05 } else { -0.05 };
     let full = plus.min(minus);
-    assert!(full < 0.0 && plus.max(minus) > free, "χ·w: free {free}, ±0.05: {plus}, {minus}");
+    assert!(
+        full < 0.0 && plus.max(minus) > free,
+        "χ·w: free {free}, ±0.05: {plus}, {minus}"
+    );
     // χ·w is affine in the applied fraction of the spring
     let alpha = free / (free - full);
     assert!(alpha > 0.0 && alpha < 1.0);
@@ -342,7 +345,11 @@ fn the_lagged_decision_steps_with_an_engaged_contact_moving_against_its_teeth() 
     let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
     let mut e = two_particle::<LeesEdwards, Ratchet<false>>(Flow::Shear, 1, Model::RatchetCcw, n);
     e.scene.numerics.events = crate::Events::Lagged;
-    let reversing = if decision_with(&mut e, true, 0.05) < 0.0 { 0.05 } else { -0.05 };
+    let reversing = if decision_with(&mut e, true, 0.05) < 0.0 {
+        0.05
+    } else {
+        -0.05
+    };
     let _ = decision_with(&mut e, true, reversing);
     let k = e.st.contacts.iter().position(|c| c.active).unwrap();
     e.step(1e-4).expect("step");
@@ -393,7 +400,10 @@ fn consistent_steps_leave_no_engaged_contact_reversed_and_no_free_one_engaging()
             e.step(1.0 - s).expect("step");
         }
         if lagged {
-            assert!(reversed > 0 && engaging > 0, "lagged: {reversed} reversed, {engaging} engaging");
+            assert!(
+                reversed > 0 && engaging > 0,
+                "lagged: {reversed} reversed, {engaging} engaging"
+            );
         } else {
             assert_eq!((reversed, engaging), (0, 0));
             assert!(e.st.engagement.held_contacts > 0, "some contacts were held");

@@ -81,7 +81,12 @@ fn resumed_run_is_bit_identical_to_an_uninterrupted_one() {
         .into_iter()
         .map(|i| (Model::RatchetCcw, Flow::Shear, Some(i), Events::Consistent))
         .collect();
-    cases.push((Model::RatchetCcw, Flow::Shear, Some(Integrator::Euler), Events::Lagged));
+    cases.push((
+        Model::RatchetCcw,
+        Flow::Shear,
+        Some(Integrator::Euler),
+        Events::Lagged,
+    ));
     cases.push((Model::RatchetCw, Flow::Extension, None, Events::Consistent));
     for (model, flow, integrator, events) in cases {
         let mut scene = Scene::new(model, flow, 0.65, -1, 3, 100, 1.2);

@@ -190,7 +190,7 @@ pub fn numerics_label(events: &str) -> String {
         .split(',')
         .filter(|e| !e.is_empty())
         .filter_map(|e| e.parse::<oddflow_runner::Events>().ok())
-        .map(|e| oddflow_runner::Numerics { events: e, ..Default::default() }.revision())
+        .map(oddflow_runner::Events::revision)
         .collect();
     revs.sort_unstable();
     revs.dedup();
