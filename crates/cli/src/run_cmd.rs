@@ -5,7 +5,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oddflow_runner::{
-    Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, RunOptions, RunResult, Scene,
+    Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, Rule, RunOptions, RunResult, Scene,
 };
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -15,9 +15,23 @@ use std::sync::atomic::AtomicBool;
 /// Flags of `oddflow run`.
 #[derive(Args, Debug)]
 pub(crate) struct RunArgs {
-    /// Friction model: smooth, gear, ratchet-cw (ratchet-i), ratchet-ccw (ratchet-ii).
+    /// Friction model: smooth, gear, ratchet-cw (ratchet-i), ratchet-ccw (ratchet-ii),
+    /// coulomb (finite symmetric friction, with --mu).
     #[arg(long)]
     model: Option<String>,
+    /// Friction coefficient of the coulomb model.
+    #[arg(long)]
+    mu: Option<f64>,
+    /// Ratchets: friction coefficient of engaged teeth (default inf).
+    #[arg(long)]
+    mu_lock: Option<f64>,
+    /// Ratchets: friction coefficient of free teeth (default 0).
+    #[arg(long)]
+    mu_free: Option<f64>,
+    /// Ratchets: when teeth engage and let go: centre (default), slip, one-way,
+    /// centre-hold.
+    #[arg(long)]
+    rule: Option<String>,
     /// Flow: shear or extension.
     #[arg(long)]
     flow: Option<String>,
@@ -151,6 +165,10 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
                 strain: args.strain.ok_or_else(|| need("strain"))?,
                 average_from: 3.0,
                 init_mirror: false,
+                mu: None,
+                mu_lock: None,
+                mu_free: None,
+                rule: Rule::Centre,
                 numerics: Numerics::default(),
             }
             .with_model_flow(
@@ -183,6 +201,19 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
         scene.average_from = v;
     }
     scene.init_mirror |= args.init_mirror;
+    if args.mu.is_some() {
+        scene.mu = args.mu;
+    }
+    // ∞ engaged and 0 free are the ratchets' defaults, written as absent
+    if let Some(v) = args.mu_lock {
+        scene.mu_lock = (v != f64::INFINITY).then_some(v);
+    }
+    if let Some(v) = args.mu_free {
+        scene.mu_free = (v != 0.0).then_some(v);
+    }
+    if let Some(r) = &args.rule {
+        scene.rule = r.parse::<Rule>().map_err(anyhow::Error::msg)?;
+    }
     let n = &mut scene.numerics;
     n.kn = args.kn.or(n.kn);
     n.kt = args.kt.or(n.kt);
@@ -228,8 +259,17 @@ impl WithModelFlow for Scene {
 
 fn print_summary(scene: &Scene, r: &RunResult) {
     println!(
-        "oddflow run: {} in {}, phi = {}, rate = {:+}, seed = {}, N = {}",
-        scene.model, scene.flow, scene.phi, scene.rate, scene.seed, scene.particles
+        "oddflow run: {}{} in {}, phi = {}, rate = {:+}, seed = {}, N = {}",
+        scene.model,
+        match scene.variant() {
+            v if v.is_empty() => String::new(),
+            v => format!(" ({v})"),
+        },
+        scene.flow,
+        scene.phi,
+        scene.rate,
+        scene.seed,
+        scene.particles
     );
     println!(
         "  averaged over strain {} .. {} ({} samples), {} steps, {:.1} s",

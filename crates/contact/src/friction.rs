@@ -27,6 +27,9 @@ pub struct Frictionless;
 /// Gear-like particles, μ = ∞.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct InfinitelyFrictional;
+/// Symmetric Coulomb friction: contacts stick like gear-like ones, and the engine caps
+/// their spring at μ|F_n| (μ is a per-scene number, so it is not part of the type).
+pub type Coulomb = InfinitelyFrictional;
 /// Ratchets: `CLOCKWISE = true` is ratchet I (χ = +1), `false` ratchet II (χ = −1).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Ratchet<const CLOCKWISE: bool>;

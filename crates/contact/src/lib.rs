@@ -9,5 +9,9 @@
 mod friction;
 mod spring;
 
-pub use friction::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet, STICK_THRESHOLD};
-pub use spring::{ContactParams, ContactState, SpringForce, dashpot_coefficients, spring_force};
+pub use friction::{
+    Coulomb, FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet, STICK_THRESHOLD,
+};
+pub use spring::{
+    ContactParams, ContactState, SpringForce, coulomb_cap, dashpot_coefficients, spring_force,
+};

@@ -91,6 +91,7 @@ pub fn model_label(model: Model) -> &'static str {
         Model::Gear => "gear",
         Model::RatchetCw => "ratchet I",
         Model::RatchetCcw => "ratchet II",
+        Model::Coulomb => "Coulomb",
     }
 }
 

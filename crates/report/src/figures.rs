@@ -28,6 +28,10 @@ pub fn model_style(model: Model) -> SeriesStyle {
             color: RGBColor(44, 160, 44),
             marker: Marker::TriangleDown,
         },
+        Model::Coulomb => SeriesStyle {
+            color: RGBColor(140, 86, 75),
+            marker: Marker::Diamond,
+        },
     }
 }
 

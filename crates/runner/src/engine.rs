@@ -11,11 +11,11 @@
 //! moved half the skin or the cell basis was recombined.
 
 use crate::sampling::{Sample, Sampler};
-use crate::scene::{Events, Integrator, Scene};
+use crate::scene::{Events, Integrator, Rule, Scene};
 use crate::solver::{DOF, Solver};
 use oddflow_boundary::{Boundary, NeighbourGrid, PairImage, wrap};
 use oddflow_contact::{
-    ContactParams, ContactState, FrictionLaw, dashpot_coefficients, spring_force,
+    ContactParams, ContactState, FrictionLaw, coulomb_cap, dashpot_coefficients, spring_force,
 };
 use oddflow_geometry::{Mat2, PairGeometry, Sym2, Vec2};
 use oddflow_lubrication::{PairVelocity, coefficients, pair_resistance};
@@ -257,6 +257,11 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     solver: Solver,
     grid: NeighbourGrid,
     contact: ContactParams,
+    /// Friction coefficients of engaged (sticking) and free contacts (∞ gear-like, 0
+    /// frictionless), and the ratchets' engagement rule.
+    mu_lock: f64,
+    mu_free: f64,
+    rule: Rule,
     dashpot: (f64, f64),
     max_range: f64,
     pub(crate) profile: Profile,
@@ -298,6 +303,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             solver: Solver::new(n),
             grid: NeighbourGrid::new(),
             contact: ContactParams { kn, kt },
+            mu_lock: scene.friction_coefficients().0,
+            mu_free: scene.friction_coefficients().1,
+            rule: scene.rule,
             dashpot: dashpot_coefficients(kn, num.tau_n, num.delta),
             max_range: 2.0 * amax * (1.0 + 0.5 * num.h_max) + num.skin,
             profile: Profile::default(),
@@ -429,6 +437,25 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         dt * self.contact.kn * g.mean_radius()
     }
 
+    /// Whether an active contact carries a tangential spring: gear-like and Coulomb
+    /// contacts always, ratchet contacts while engaged, and free ones too when μ_free > 0.
+    #[inline]
+    fn spring_on(&self, c: &ContactState) -> bool {
+        F::TANGENTIAL && (c.stuck || self.mu_free > 0.0)
+    }
+
+    /// Stretch a ratchet contact keeps when its teeth let go: none without free friction,
+    /// else the part of ξ inside the free teeth's Coulomb cone at the current gap.
+    #[inline]
+    fn free_stretch(&self, k: usize) -> f64 {
+        let c = &self.st.contacts[k];
+        if self.mu_free == 0.0 {
+            return 0.0;
+        }
+        let cap = self.mu_free * self.contact.kn * (-self.geo[k].gap).max(0.0) / self.contact.kt;
+        c.stretch.clamp(-cap, cap)
+    }
+
     /// Assembles and solves for the velocities at the current positions. `dt_implicit` is
     /// the step over which contact springs are linearised (None: explicit springs).
     pub(crate) fn solve(&mut self, dt_implicit: Option<f64>) -> Result<(), String> {
@@ -467,15 +494,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let mut f_i = sr.force_i;
             let (mut t_i, mut t_j) = (sr.torque_i, sr.torque_j);
             if c.active {
-                let s = spring_force(&g, &c, &self.contact, F::TANGENTIAL);
+                let s = spring_force(&g, &c, &self.contact, self.spring_on(&c));
                 f_i += s.normal + s.tangential;
                 t_i += s.torque_i;
                 t_j += s.torque_j;
-                if let (Some(dt), true, true) = (
-                    dt_implicit,
-                    F::TANGENTIAL && c.stuck,
-                    self.implicit_tangential(),
-                ) {
+                if let (Some(dt), true, true) =
+                    (dt_implicit, self.spring_on(&c), self.implicit_tangential())
+                {
                     // backward Euler on the tangential spring: the force of the stretch at
                     // the end of the step, k_t ā (ξ + dt (s·V + s₀)) along t
                     let kt = dt * self.contact.kt * g.mean_radius();
@@ -627,12 +652,17 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         Ok(dt)
     }
 
-    /// Tangential spring load of contact k on the right side (force on i, torques on i
-    /// and j), scaled by `scale`, added to `rhs`.
+    /// Tangential load of contact k's engaged teeth on the right side (force on i,
+    /// torques on i and j): the spring of the stretch beyond what free teeth keep,
+    /// scaled by `scale`, added to `rhs`.
     fn add_tangential(&self, rhs: &mut [f64], k: usize, scale: f64) {
         let pr = self.st.pairs[k];
         let (i, j) = (pr.i as usize, pr.j as usize);
-        let s = spring_force(&self.geo[k], &self.st.contacts[k], &self.contact, true);
+        let excess = ContactState {
+            stretch: self.st.contacts[k].stretch - self.free_stretch(k),
+            ..self.st.contacts[k]
+        };
+        let s = spring_force(&self.geo[k], &excess, &self.contact, true);
         let f = s.tangential * scale;
         rhs[DOF * i] += f.x;
         rhs[DOF * i + 1] += f.y;
@@ -642,12 +672,46 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         rhs[DOF * j + 2] += s.torque_j * scale;
     }
 
-    /// Decision variable χ·w of contact k under the current velocities.
+    /// Decision variable of contact k under the current velocities: χ·w for rules that
+    /// engage on the centres' motion, χ times the surface slip for those that engage on
+    /// the slip.
     #[inline]
     pub(crate) fn decision(&self, k: usize, gamma: Mat2, spin: f64) -> f64 {
         let pr = self.st.pairs[k];
-        let (_, w) = self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
-        F::decision(w)
+        let (slip, w) =
+            self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
+        F::decision(if self.rule.engages_on_slip() { slip } else { w })
+    }
+
+    /// (surface slip, centres' tangential relative velocity w) of contact k under the
+    /// current velocities and the geometry of the last solve.
+    #[cfg(test)]
+    pub(crate) fn motion(&self, k: usize) -> (f64, f64) {
+        let pr = self.st.pairs[k];
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin)
+    }
+
+    /// Gap h of contact k at the current positions.
+    #[cfg(test)]
+    pub(crate) fn gap(&self, k: usize) -> f64 {
+        self.geometry(self.st.cell.basis(), &self.st.pairs[k]).gap
+    }
+
+    /// Change of contact k's decision variable under a velocity response `v` (no affine
+    /// part: the decision variable is affine in the responses' weights).
+    #[inline]
+    fn decision_response(&self, v: &[f64], k: usize) -> f64 {
+        let pr = self.st.pairs[k];
+        let (i, j) = (pr.i as usize, pr.j as usize);
+        let g = &self.geo[k];
+        let du = Vec2::new(v[DOF * j] - v[DOF * i], v[DOF * j + 1] - v[DOF * i + 1]);
+        let mut x = du.dot(g.tangent());
+        if self.rule.engages_on_slip() {
+            x -= g.radius_i * v[DOF * i + 2] + g.radius_j * v[DOF * j + 2];
+        }
+        F::decision(x)
     }
 
     /// Makes the engaged set consistent with the velocities it produces (numerics
@@ -681,12 +745,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let mut converged = true;
         let mut d1: Vec<f64> = Vec::new();
         let mut beta: Vec<f64> = Vec::new();
-        loop {
+        // teeth that hold until their spring unloads are never held on a switching surface
+        let hold = !self.rule.releases_on_unload();
+        while hold {
             // candidates the current velocities reverse
             let before = self.held.len();
             for k in 0..self.st.pairs.len() {
                 let c = self.st.contacts[k];
-                if c.active && c.stuck && c.stretch != 0.0 && !self.is_held[k] {
+                if c.active && c.stuck && c.stretch != self.free_stretch(k) && !self.is_held[k] {
                     let d = self.decision(k, gamma, spin);
                     if d < -tol {
                         self.held.push(Held { k, alpha: 1.0 });
@@ -727,12 +793,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let m = self.held.len();
             let mut dm = vec![0.0; m * m];
             for (r, h) in self.held.iter().enumerate() {
-                let pr = self.st.pairs[h.k];
-                let (i, j) = (pr.i as usize, pr.j as usize);
-                let t = self.geo[h.k].tangent();
                 for (l, v) in responses.chunks_exact(ndof).enumerate() {
-                    let du = Vec2::new(v[DOF * j] - v[DOF * i], v[DOF * j + 1] - v[DOF * i + 1]);
-                    dm[r * m + l] = F::decision(du.dot(t));
+                    dm[r * m + l] = self.decision_response(v, h.k);
                 }
             }
             // projected Gauss–Seidel on the box problem
@@ -788,31 +850,32 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 continue;
             }
             let (strain, step) = (self.st.strain, self.st.steps);
+            let free = self.free_stretch(h.k);
             let c = &mut self.st.contacts[h.k];
             if h.alpha == 0.0 {
                 if in_window {
                     self.st.engagement.end(c, step, strain);
                 }
                 c.stuck = false;
-                c.stretch = 0.0;
+                c.stretch = free;
             } else {
-                c.stretch *= h.alpha;
+                c.stretch = free + h.alpha * (c.stretch - free);
                 held_now += 1;
             }
         }
         if in_window {
             self.st.engagement.held_contacts += held_now;
         }
-        // engagement of free contacts and release of unloaded ones
+        // engagement of free contacts, and (rules that let go on reversal) release of
+        // engaged ones that carry no load of their own
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
-            if !c.active || (c.stuck && c.stretch != 0.0) {
+            if !c.active || (c.stuck && (!hold || c.stretch != self.free_stretch(k))) {
                 continue;
             }
-            let pr = self.st.pairs[k];
-            let (_, w) =
-                self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
-            let stuck = F::sticks(w, c.stuck);
+            // sticks() reads the chirality itself, so undo it on the decision variable
+            let x = F::decision(self.decision(k, gamma, spin));
+            let stuck = F::sticks(x, c.stuck);
             if stuck != c.stuck {
                 let (strain, step) = (self.st.strain, self.st.steps);
                 let c = &mut self.st.contacts[k];
@@ -823,7 +886,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     self.st.engagement.end(c, step, strain);
                 }
                 c.stuck = stuck;
-                c.stretch = 0.0;
+                if self.mu_free == 0.0 {
+                    c.stretch = 0.0;
+                }
             }
         }
         Ok(())
@@ -860,17 +925,21 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Integrates the tangential stretch of stuck contacts over dt with the slip of the
     /// current velocities and geometry (nothing for smooth particles).
-    /// With `count`, also records how often a stuck contact's slip reverses from one step
-    /// to the next (the signature of a tangential spring integrated at its stability edge).
-    fn advance_stretches(&mut self, dt: f64, gamma: Mat2, spin: f64, count: bool) {
+    /// With `full` (the step itself, not the predictor's half step), also records how
+    /// often a stuck contact's slip reverses from one step to the next (the signature of a
+    /// tangential spring integrated at its stability edge), and lets go of engaged teeth
+    /// whose spring has unloaded, χ·ξ < 0, under the rules that hold until then.
+    fn advance_stretches(&mut self, dt: f64, gamma: Mat2, spin: f64, full: bool) {
         if !F::TANGENTIAL {
             return;
         }
-        let count = count && self.st.strain >= self.scene.average_from;
+        let in_window = self.st.strain >= self.scene.average_from;
+        let count = full && in_window;
+        let unload = full && F::SWITCHING && self.rule.releases_on_unload();
         let local = self.implicit_stretch();
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
-            if c.active && c.stuck {
+            if c.active && self.spring_on(&c) {
                 let pr = self.st.pairs[k];
                 let (mut slip, _) =
                     self.relative_motion(&self.geo[k], pr.i as usize, pr.j as usize, gamma, spin);
@@ -887,6 +956,18 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let c = &mut self.st.contacts[k];
                 c.stretch += slip * dt;
                 c.last_slip = slip;
+                if unload && c.stuck && F::decision(c.stretch) < 0.0 && F::decision(slip) <= 0.0 {
+                    // the teeth have unloaded and the surfaces move with them: they let
+                    // go; free teeth keep what their own friction holds (capped at the
+                    // new gap by update_contacts)
+                    if in_window {
+                        self.st.engagement.end(c, self.st.steps, self.st.strain);
+                    }
+                    c.stuck = false;
+                    if self.mu_free == 0.0 {
+                        c.stretch = 0.0;
+                    }
+                }
             } else if c.last_slip != 0.0 {
                 self.st.contacts[k].last_slip = 0.0;
             }
@@ -939,6 +1020,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             } else {
                 c.active = true;
             }
+            if F::TANGENTIAL && c.active {
+                let mu = if c.stuck { self.mu_lock } else { self.mu_free };
+                coulomb_cap(&mut c, mu, g.gap, &self.contact);
+            }
             if F::SWITCHING {
                 let (was, now) = (old.active && old.stuck, c.active && c.stuck);
                 if now && !was {
@@ -979,13 +1064,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 stuck += usize::from(c.stuck);
                 max_overlap = max_overlap.max(-g.gap);
                 max_stretch = max_stretch.max(c.stretch.abs());
-                let f = spring_force(g, c, &self.contact, F::TANGENTIAL);
+                let f = spring_force(g, c, &self.contact, self.spring_on(c));
                 let mut force = f.normal + f.tangential;
                 if let Some(dt) = dt_implicit {
                     let n = g.normal;
                     let dv = self.u(j) - self.u(i) + gamma.apply(g.separation);
                     force += n * (self.implicit_stiffness(g, dt) * n.dot(dv));
-                    if F::TANGENTIAL && c.stuck && self.implicit_tangential() {
+                    if self.spring_on(c) && self.implicit_tangential() {
                         let (slip, _) =
                             self.relative_motion(g, i, j, gamma, self.st.cell.background_spin());
                         force += g.tangent() * (dt * self.contact.kt * g.mean_radius() * slip);
@@ -1058,7 +1143,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 continue;
             }
             let g = self.geometry(h, pr);
-            let f = spring_force(&g, c, &self.contact, F::TANGENTIAL);
+            let f = spring_force(&g, c, &self.contact, self.spring_on(c));
             out.push((
                 pr.i as usize,
                 pr.j as usize,

@@ -6,6 +6,8 @@ mod engine;
 mod output;
 mod packing;
 mod result;
+#[cfg(test)]
+mod rule_tests;
 mod sampling;
 mod scene;
 mod solver;
@@ -16,14 +18,14 @@ pub use output::write_atomic;
 pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{EngagementSummary, Progress, RunError, RunResult};
 pub use scene::{
-    Events, Flow, Integrator, Model, NUMERICS_REVISION, Numerics, PARTICLES_MIN, PHI_MAX, Scene,
-    default_stiffness,
+    Events, Flow, Integrator, MU_MAX, Model, NUMERICS_REVISION, Numerics, PARTICLES_MIN, PHI_MAX,
+    Rule, Scene, default_stiffness,
 };
 
 pub use engine::{BenchFlags, Profile};
 use engine::{Engine, OVERLAP_BOUND, State};
 use oddflow_boundary::{Boundary, KR_HENCKY_PERIOD, KraynikReinelt, LeesEdwards, wrap};
-use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
+use oddflow_contact::{Coulomb, FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
 use oddflow_geometry::{Mat2, Vec2};
 use oddflow_rheology::FlowBasis;
 use sampling::Sampler;
@@ -101,6 +103,7 @@ fn with_friction<B: Cell>(
         Model::Gear => simulate::<B, InfinitelyFrictional>(scene, opts, flags),
         Model::RatchetCw => simulate::<B, Ratchet<true>>(scene, opts, flags),
         Model::RatchetCcw => simulate::<B, Ratchet<false>>(scene, opts, flags),
+        Model::Coulomb => simulate::<B, Coulomb>(scene, opts, flags),
     }
 }
 

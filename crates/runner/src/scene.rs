@@ -18,15 +18,27 @@ pub enum Model {
     /// Ratchet II, anticlockwise teeth, chirality χ = −1.
     #[serde(alias = "ratchet-ii")]
     RatchetCcw,
+    /// Symmetric Coulomb friction with a finite coefficient μ (the scene's `mu`): the
+    /// tangential spring is capped at μ|F_n| and the contact slides beyond it.
+    Coulomb,
 }
 
 impl Model {
-    /// All four models, in the order tables list them.
+    /// The paper's four models, in the order tables list them.
     pub const ALL: [Model; 4] = [
         Model::Smooth,
         Model::Gear,
         Model::RatchetCw,
         Model::RatchetCcw,
+    ];
+
+    /// Every model: the paper's four and finite Coulomb friction.
+    pub const EVERY: [Model; 5] = [
+        Model::Smooth,
+        Model::Gear,
+        Model::RatchetCw,
+        Model::RatchetCcw,
+        Model::Coulomb,
     ];
 
     /// Name as written in campaign files and on the command line.
@@ -36,7 +48,13 @@ impl Model {
             Model::Gear => "gear",
             Model::RatchetCw => "ratchet-cw",
             Model::RatchetCcw => "ratchet-ccw",
+            Model::Coulomb => "coulomb",
         }
+    }
+
+    /// Whether the model is a ratchet (its teeth engage and let go).
+    pub fn ratchet(self) -> bool {
+        matches!(self, Model::RatchetCw | Model::RatchetCcw)
     }
 
     /// The model a reflection maps this one onto (the two ratchets swap).
@@ -62,8 +80,9 @@ impl std::str::FromStr for Model {
             "gear" => Ok(Model::Gear),
             "ratchet-cw" | "ratchet-i" => Ok(Model::RatchetCw),
             "ratchet-ccw" | "ratchet-ii" => Ok(Model::RatchetCcw),
+            "coulomb" => Ok(Model::Coulomb),
             _ => Err(format!(
-                "model: unknown value {s:?}; allowed: smooth, gear, ratchet-cw (ratchet-i), ratchet-ccw (ratchet-ii)"
+                "model: unknown value {s:?}; allowed: smooth, gear, ratchet-cw (ratchet-i), ratchet-ccw (ratchet-ii), coulomb"
             )),
         }
     }
@@ -114,6 +133,88 @@ impl std::fmt::Display for Flow {
     }
 }
 
+/// When the teeth of a ratchet contact engage and when they let go (PHYSICS.md §3.2 and
+/// docs/physics-notes.md, "Engagement rules"). A rule has two parts:
+/// - **engage**, when a free contact's teeth catch: on the centres' relative tangential
+///   velocity, χ·w > 0 with w = (U_j − U_i)·t (`centre`), or on the surface slip velocity,
+///   χ·ẋ_s > 0 with ẋ_s = w − a_i Ω_i − a_j Ω_j, rotations included (`slip`);
+/// - **release**, when engaged teeth let go: as soon as the engage condition fails
+///   (`reverse`, held on its switching surface by the fraction of the spring that keeps it
+///   there, see [`Events::Consistent`]), or only once the spring has unloaded, χ·ξ ≤ 0
+///   (`unload`: loaded interlocking teeth hold whatever the motion; precisely, they let go
+///   at the end of a step that leaves χ·ξ < 0 with the surfaces slipping with the teeth,
+///   χ·ẋ_s ≤ 0, so that teeth still being loaded from a stretch their free friction
+///   left, μ_free > 0, hold).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Rule {
+    /// Engage on the centres' motion, release on its reversal (numerics revisions 1 and 2).
+    #[default]
+    Centre,
+    /// Engage on the surface slip, release on its reversal: the paper's wording, teeth
+    /// frictional or not as the particle "slides parallel or anti-parallel to its tooth
+    /// direction at the contact point".
+    Slip,
+    /// Engage on the surface slip, release once the spring has unloaded.
+    OneWay,
+    /// Engage on the centres' motion, release once the spring has unloaded.
+    CentreHold,
+}
+
+impl Rule {
+    /// Every rule, in the order tables list them.
+    pub const ALL: [Rule; 4] = [Rule::Centre, Rule::Slip, Rule::OneWay, Rule::CentreHold];
+
+    /// Name as used in scene files, campaign files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Rule::Centre => "centre",
+            Rule::Slip => "slip",
+            Rule::OneWay => "one-way",
+            Rule::CentreHold => "centre-hold",
+        }
+    }
+
+    /// Whether the teeth engage on the surface slip (rotations included) rather than on
+    /// the centres' relative motion.
+    pub fn engages_on_slip(self) -> bool {
+        matches!(self, Rule::Slip | Rule::OneWay)
+    }
+
+    /// Whether engaged teeth hold until their spring unloads rather than letting go as
+    /// soon as the motion reverses.
+    pub fn releases_on_unload(self) -> bool {
+        matches!(self, Rule::OneWay | Rule::CentreHold)
+    }
+
+    fn is_default(&self) -> bool {
+        *self == Rule::Centre
+    }
+}
+
+impl std::fmt::Display for Rule {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Rule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match Rule::ALL.into_iter().find(|r| r.name() == s) {
+            Some(r) => Ok(r),
+            None => Err(format!(
+                "rule: unknown value {s:?}; allowed: centre, slip, one-way, centre-hold"
+            )),
+        }
+    }
+}
+
+/// Largest finite friction coefficient accepted (μ beyond it is written as absent, ∞).
+pub const MU_MAX: f64 = 1e6;
+
 /// Time integrator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -153,7 +254,7 @@ impl Integrator {
     /// d_max = 2e-3 corrupts (docs/bench/events.md).
     pub fn default_for(model: Model) -> Integrator {
         match model {
-            Model::Smooth | Model::Gear => Integrator::Euler,
+            Model::Smooth | Model::Gear | Model::Coulomb => Integrator::Euler,
             Model::RatchetCw | Model::RatchetCcw => Integrator::ImplicitStretch,
         }
     }
@@ -331,7 +432,8 @@ impl Default for Numerics {
 /// k_n = 1e4 for smooth particles; for frictional models (1e4, 5e3) up to φ = 0.5,
 /// (3e4, 1.5e4) up to φ = 0.7 and (1e5, 5e4) above — except gear particles above
 /// φ = 0.725, at frictional jamming, which need (3e5, 1.5e5) to keep the largest overlap
-/// and stretch near 5 % of a (measured: 7 % and 6 % at 1e5, N = 200).
+/// and stretch near 5 % of a (measured: 7 % and 6 % at 1e5, N = 200). Finite Coulomb
+/// friction takes the gear-like table, as the reference runs do.
 pub fn default_stiffness(model: Model, phi: f64) -> (f64, f64) {
     if !model.frictional() {
         return (1e4, 0.0);
@@ -340,7 +442,7 @@ pub fn default_stiffness(model: Model, phi: f64) -> (f64, f64) {
         (1e4, 5e3)
     } else if phi <= 0.725 {
         (3e4, 1.5e4)
-    } else if model == Model::Gear {
+    } else if matches!(model, Model::Gear | Model::Coulomb) {
         (3e5, 1.5e5)
     } else {
         (1e5, 5e4)
@@ -372,6 +474,19 @@ pub struct Scene {
     /// y → −y in extension, cell included).
     #[serde(default)]
     pub init_mirror: bool,
+    /// Friction coefficient μ of the `coulomb` model (required there, refused elsewhere).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu: Option<f64>,
+    /// Ratchets: friction coefficient while the teeth are engaged; absent is μ = ∞.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_lock: Option<f64>,
+    /// Ratchets: friction coefficient while the teeth are free; absent is μ = 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_free: Option<f64>,
+    /// Ratchets: when the teeth engage and let go. Absent is `centre`, so scenes written
+    /// before the field existed keep their canonical JSON and their job hashes.
+    #[serde(default, skip_serializing_if = "Rule::is_default")]
+    pub rule: Rule,
     /// Numerical parameters.
     #[serde(default)]
     pub numerics: Numerics,
@@ -388,7 +503,7 @@ pub const PHI_MAX: f64 = 0.80;
 pub const PARTICLES_MIN: usize = 4;
 
 impl Scene {
-    /// A scene with default numerics.
+    /// A scene with default numerics (and μ = 1 for the `coulomb` model).
     pub fn new(
         model: Model,
         flow: Flow,
@@ -408,6 +523,12 @@ impl Scene {
             strain,
             average_from: 3.0,
             init_mirror: false,
+            // the reference code's usual coefficient; the command line and campaigns ask
+            // for it explicitly
+            mu: (model == Model::Coulomb).then_some(1.0),
+            mu_lock: None,
+            mu_free: None,
+            rule: Rule::Centre,
             numerics: Numerics {
                 integrator: Integrator::default_for(model),
                 ..Numerics::default()
@@ -467,7 +588,98 @@ impl Scene {
         range("numerics.d_max", n.d_max, 0.0, 0.1, true)?;
         range("numerics.sample_every", n.sample_every, 0.0, 10.0, true)?;
         range("numerics.skin", n.skin, 0.0, 5.0, false)?;
+        self.validate_friction()
+    }
+
+    fn validate_friction(&self) -> Result<(), String> {
+        let coefficient = |field: &str, v: Option<f64>| match v {
+            Some(mu) if !(mu.is_finite() && (0.0..=MU_MAX).contains(&mu)) => Err(format!(
+                "{field} = {mu}: allowed range is [0, {MU_MAX}] (leave it out for the default)"
+            )),
+            _ => Ok(()),
+        };
+        coefficient("mu", self.mu)?;
+        coefficient("mu_lock", self.mu_lock)?;
+        coefficient("mu_free", self.mu_free)?;
+        let model = self.model;
+        match (model, self.mu) {
+            (Model::Coulomb, None) => {
+                return Err(
+                    "mu: required for model coulomb, a friction coefficient in [0, 1000000]".into(),
+                );
+            }
+            (Model::Coulomb, Some(_)) | (_, None) => {}
+            (m, Some(_)) => {
+                return Err(format!(
+                    "mu: only for model coulomb (model = {m}); ratchets take mu_lock and mu_free"
+                ));
+            }
+        }
+        if !model.ratchet() {
+            if self.mu_lock.is_some() || self.mu_free.is_some() {
+                return Err(format!(
+                    "mu_lock, mu_free: only for the ratchets (model = {model})"
+                ));
+            }
+            if self.rule != Rule::Centre {
+                return Err(format!(
+                    "rule = {}: only for the ratchets (model = {model})",
+                    self.rule
+                ));
+            }
+            return Ok(());
+        }
+        let (lock, free) = self.friction_coefficients();
+        if free > lock {
+            return Err(format!(
+                "mu_free = {free}: allowed range is [0, mu_lock = {lock}] (free teeth cannot hold more than engaged ones)"
+            ));
+        }
+        let default_rule_or_consistent =
+            self.rule == Rule::Centre && free == 0.0 || self.numerics.events == Events::Consistent;
+        if !default_rule_or_consistent {
+            return Err(format!(
+                "numerics.events = {}: rule = {}, mu_free = {free} need events = \"consistent\"",
+                self.numerics.events, self.rule
+            ));
+        }
         Ok(())
+    }
+
+    /// (μ engaged, μ free) of the scene's contacts: (0, 0) smooth, (∞, ∞) gear, (μ, μ)
+    /// Coulomb, (`mu_lock` or ∞, `mu_free` or 0) for the ratchets.
+    pub fn friction_coefficients(&self) -> (f64, f64) {
+        match self.model {
+            Model::Smooth => (0.0, 0.0),
+            Model::Gear => (f64::INFINITY, f64::INFINITY),
+            Model::Coulomb => {
+                let mu = self.mu.unwrap_or(0.0);
+                (mu, mu)
+            }
+            Model::RatchetCw | Model::RatchetCcw => (
+                self.mu_lock.unwrap_or(f64::INFINITY),
+                self.mu_free.unwrap_or(0.0),
+            ),
+        }
+    }
+
+    /// The friction variant beyond the model, as a short label: empty for the defaults,
+    /// else e.g. `"slip"`, `"one-way mu_lock=1"`, `"mu=1"`. Campaigns file results by it.
+    pub fn variant(&self) -> String {
+        let mut parts = Vec::new();
+        if self.rule != Rule::Centre {
+            parts.push(self.rule.name().to_owned());
+        }
+        for (key, v) in [
+            ("mu", self.mu),
+            ("mu_lock", self.mu_lock),
+            ("mu_free", self.mu_free),
+        ] {
+            if let Some(v) = v {
+                parts.push(format!("{key}={v}"));
+            }
+        }
+        parts.join(" ")
     }
 
     /// A scene from the canonical JSON a store kept: a scene stored before numerics

@@ -8,7 +8,7 @@ use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards, minimal_image};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
 use oddflow_geometry::Vec2;
 
-fn advance<B: Cell, F: FrictionLaw>(e: &mut Engine<B, F>, to: f64) {
+pub(crate) fn advance<B: Cell, F: FrictionLaw>(e: &mut Engine<B, F>, to: f64) {
     while e.st.strain < to - 1e-12 {
         let s = e.st.strain;
         e.step(to - s).expect("step");
@@ -16,14 +16,26 @@ fn advance<B: Cell, F: FrictionLaw>(e: &mut Engine<B, F>, to: f64) {
 }
 
 /// Two unit disks touching along `n` (slight overlap) in the middle of a large cell.
-fn two_particle<B: Cell, F: FrictionLaw>(
+pub(crate) fn two_particle<B: Cell, F: FrictionLaw>(
     flow: Flow,
     rate: i32,
     model: Model,
     n: Vec2,
 ) -> Engine<B, F> {
+    two_particle_with(flow, rate, model, n, |_| {})
+}
+
+/// [`two_particle`] with the scene adjusted by `edit` (rule, friction coefficients).
+pub(crate) fn two_particle_with<B: Cell, F: FrictionLaw>(
+    flow: Flow,
+    rate: i32,
+    model: Model,
+    n: Vec2,
+    edit: impl FnOnce(&mut Scene),
+) -> Engine<B, F> {
     let mut scene = Scene::new(model, flow, 0.01, rate, 1, 2, 1.0);
     scene.numerics.kt = Some(5e3);
+    edit(&mut scene);
     let side = 60.0;
     let cell = B::build(side, f64::from(rate), false);
     let centre = cell.basis().apply(Vec2::new(0.01, 0.02));
@@ -62,7 +74,7 @@ fn stuck_after_one_step<B: Cell, F: FrictionLaw>(
     c.stuck
 }
 
-fn cases() -> Vec<(Flow, i32, Vec2, f64)> {
+pub(crate) fn cases() -> Vec<(Flow, i32, Vec2, f64)> {
     // (flow, rate sign, normal, sign of w = (Γ r)·t for the affine approach)
     let d = |deg: f64| Vec2::new(deg.to_radians().cos(), deg.to_radians().sin());
     vec![
