@@ -504,7 +504,9 @@ fn results_and_status_filter_and_format() {
     assert_ok(&csv);
     let csv = text(&csv.stdout);
     assert!(
-        csv.starts_with("campaign,flow,model,phi,quantity,n_plus,n_minus,n_derived,even,odd,se\n"),
+        csv.starts_with(
+            "campaign,flow,model,variant,phi,quantity,n_plus,n_minus,n_derived,even,odd,se\n"
+        ),
         "{csv}"
     );
     assert_eq!(csv.lines().count(), 1 + 4);
@@ -573,7 +575,7 @@ fn derive_skips_mirror_images_and_says_so() {
     let csv = text(&derived.stdout);
     assert!(
         csv.lines()
-            .any(|l| l.starts_with("der,shear,smooth,0.5,-1,lambda,1,1,")),
+            .any(|l| l.starts_with("der,shear,smooth,,0.5,-1,lambda,1,1,")),
         "{csv}"
     );
 }

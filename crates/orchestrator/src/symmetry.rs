@@ -99,12 +99,17 @@ fn rank(model: Model, sign: i32) -> usize {
     2 * m + usize::from(sign < 0)
 }
 
-/// Where a job sits in the grid: (flow, φ bits, rate sign, seed); the model is kept apart.
-type Point = (Flow, u64, i32, u64);
+/// Where a job sits in the grid: (flow, φ bits, rate sign, seed, friction variant); the
+/// model is kept apart. A reflection keeps the variant (the rule and the friction
+/// coefficients are the same for both chiralities).
+type Point = (Flow, u64, i32, u64, String);
 
 fn point(job: &JobSpec) -> (Point, Model) {
     let s = &job.scene;
-    ((s.flow, s.phi.to_bits(), s.rate, s.seed), s.model)
+    (
+        (s.flow, s.phi.to_bits(), s.rate, s.seed, s.variant()),
+        s.model,
+    )
 }
 
 /// Marks each job that a symmetry maps from another job of the same campaign as
@@ -122,7 +127,7 @@ pub fn plan_derived(jobs: &mut [JobSpec]) -> Result<(), String> {
         let best = images(job.scene.flow, model, job.scene.rate)
             .into_iter()
             .filter_map(|(m, s, t)| {
-                let key = (p.0, p.1, s, p.3);
+                let key = (p.0, p.1, s, p.3, p.4.clone());
                 index.get(&(key, m)).map(|&i| (rank(m, s), i, t))
             })
             .min_by_key(|c| c.0);

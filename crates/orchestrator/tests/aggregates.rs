@@ -18,7 +18,7 @@ fn values(s: &Scene) -> (f64, f64) {
         (Model::RatchetCw, _) => ([4.0, 5.0, 6.0][i], [0.3, 0.2, 0.25][i]),
         (Model::RatchetCcw, 1) => ([4.0, 6.0, 5.0][i], [-0.3, -0.1, -0.2][i]),
         (Model::RatchetCcw, _) => ([3.0, 3.0, 3.0][i], [-0.1, -0.3, -0.2][i]),
-        (Model::Gear, _) => (1.0, 0.0),
+        (Model::Gear | Model::Coulomb, _) => (1.0, 0.0),
     }
 }
 

@@ -90,6 +90,9 @@ pub struct StiffnessRow {
 pub struct Database {
     pool: SqlitePool,
     path: PathBuf,
+    /// The friction variant whose rows are read (empty: the defaults), or `None` for a
+    /// database written before variants existed (every row is the default then).
+    variant: Option<String>,
 }
 
 impl Database {
@@ -114,12 +117,62 @@ impl Database {
                 context: "opening read-only".into(),
                 source,
             })?;
-        let db = Database {
+        let mut db = Database {
             pool,
             path: path.to_owned(),
+            variant: None,
         };
         db.check_schema().await?;
+        let has_variants: i64 = sqlx::query_scalar(
+            "SELECT COUNT(*) FROM pragma_table_info('aggregates') WHERE name = 'variant'",
+        )
+        .fetch_one(&db.pool)
+        .await
+        .map_err(db.err("reading the schema"))?;
+        if has_variants > 0 {
+            db.variant = Some(String::new());
+        }
         Ok(db)
+    }
+
+    /// Reads the rows of friction variant `variant` (e.g. `"slip"`; empty for the
+    /// defaults) from now on. A database without variants has only the default.
+    pub fn select_variant(&mut self, variant: &str) {
+        if self.variant.is_some() {
+            self.variant = Some(variant.to_owned());
+        }
+    }
+
+    /// The friction variants of a campaign that have results, defaults (empty) first.
+    pub async fn variants(&self, campaign: &str) -> Result<Vec<String>, ReportError> {
+        if self.variant.is_none() {
+            return Ok(vec![String::new()]);
+        }
+        sqlx::query_scalar(
+            "SELECT DISTINCT variant FROM aggregates WHERE campaign = ? ORDER BY variant",
+        )
+        .bind(campaign)
+        .fetch_all(&self.pool)
+        .await
+        .map_err(self.err("reading the friction variants"))
+    }
+
+    /// `sql` restricted to the selected variant: `WHERE campaign = ?` (or
+    /// `j.campaign = ?`) gains `AND variant = ?`, bound second.
+    fn scoped(&self, sql: &str) -> String {
+        if self.variant.is_none() {
+            return sql.to_owned();
+        }
+        sql.replacen(
+            "WHERE j.campaign = ?",
+            "WHERE j.campaign = ? AND j.variant = ?",
+            1,
+        )
+        .replacen(
+            "WHERE campaign = ?",
+            "WHERE campaign = ? AND variant = ?",
+            1,
+        )
     }
 
     /// The database file.
@@ -270,11 +323,11 @@ impl Database {
         campaign: &str,
         context: &str,
     ) -> Result<Vec<SqliteRow>, ReportError> {
-        sqlx::query(sql)
-            .bind(campaign)
-            .fetch_all(&self.pool)
-            .await
-            .map_err(self.err(context))
+        let mut q = sqlx::query(sqlx::AssertSqlSafe(self.scoped(sql))).bind(campaign);
+        if let Some(v) = &self.variant {
+            q = q.bind(v.clone());
+        }
+        q.fetch_all(&self.pool).await.map_err(self.err(context))
     }
 
     /// The `aggregates` view of a campaign.
@@ -447,17 +500,21 @@ impl Database {
         phi: f64,
     ) -> Result<Option<Scene>, ReportError> {
         let ctx = "reading a stored scene";
-        let text: Option<String> = sqlx::query_scalar(
+        let sql = self.scoped(
             "SELECT scene FROM current_jobs WHERE campaign = ? AND model = ? AND flow = ?
              ORDER BY ABS(phi - ?), sign DESC, seed LIMIT 1",
-        )
-        .bind(campaign)
-        .bind(model.name())
-        .bind(flow.name())
-        .bind(phi)
-        .fetch_optional(&self.pool)
-        .await
-        .map_err(self.err(ctx))?;
+        );
+        let mut q = sqlx::query_scalar(sqlx::AssertSqlSafe(sql)).bind(campaign);
+        if let Some(v) = &self.variant {
+            q = q.bind(v.clone());
+        }
+        let text: Option<String> = q
+            .bind(model.name())
+            .bind(flow.name())
+            .bind(phi)
+            .fetch_optional(&self.pool)
+            .await
+            .map_err(self.err(ctx))?;
         text.map(|t| {
             serde_json::from_str(&t).map_err(|e| {
                 self.corrupt(format!(

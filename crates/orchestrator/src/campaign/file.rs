@@ -31,6 +31,22 @@ pub struct CampaignFile {
     /// Per-φ spring constants, `[[stiffness]]` tables.
     #[serde(default)]
     pub stiffness: Vec<StiffnessFile>,
+    /// Friction variants of the ratchets, `[[friction]]` tables: every ratchet job of the
+    /// grid runs once per entry. Absent: the default (rule centre, μ_lock = ∞, μ_free = 0).
+    #[serde(default)]
+    pub friction: Vec<FrictionFile>,
+}
+
+/// One `[[friction]]` entry: the scene keys of a ratchet friction variant.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionFile {
+    /// Engagement rule: centre (default), slip, one-way, centre-hold.
+    pub rule: Option<String>,
+    /// Friction coefficient of engaged teeth; absent or `inf` is μ = ∞.
+    pub mu_lock: Option<f64>,
+    /// Friction coefficient of free teeth; absent is 0.
+    pub mu_free: Option<f64>,
 }
 
 /// `[grid]`: every combination of these is one job.
@@ -47,6 +63,9 @@ pub struct GridFile {
     pub rates: Vec<i64>,
     /// Seeds of the initial configurations.
     pub seeds: Vec<i64>,
+    /// Friction coefficients μ of the `coulomb` model (required when it is in `models`).
+    #[serde(default)]
+    pub mu: Vec<f64>,
 }
 
 /// One `[[stiffness]]` entry: the spring constants at one φ, optionally for some models only.

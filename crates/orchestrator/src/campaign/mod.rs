@@ -6,12 +6,12 @@
 mod file;
 mod stiffness;
 
-pub use file::{CampaignFile, GridFile, StiffnessFile};
+pub use file::{CampaignFile, FrictionFile, GridFile, StiffnessFile};
 pub use stiffness::Stiffness;
 
 use std::path::Path;
 
-use oddflow_runner::{Flow, Integrator, Model, Numerics, Scene};
+use oddflow_runner::{Flow, Integrator, Model, Numerics, Rule, Scene};
 use serde::Serialize;
 
 use crate::error::CampaignError;
@@ -73,8 +73,40 @@ pub struct Campaign {
     pub symmetry: Symmetry,
     /// Strain between two checkpoints.
     pub checkpoint_every: f64,
+    /// Friction variants of the ratchets (one default entry when the file has none; left
+    /// out of the definition then, so campaigns written before the field keep their
+    /// revision).
+    #[serde(skip_serializing_if = "Friction::only_default")]
+    pub friction: Vec<Friction>,
+    /// Friction coefficients of the `coulomb` model.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub mu: Vec<f64>,
     #[serde(skip)]
     jobs: Vec<JobSpec>,
+}
+
+/// A checked ratchet friction variant: the scene's `rule`, `mu_lock` and `mu_free`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Friction {
+    /// Engagement rule.
+    pub rule: Rule,
+    /// μ of engaged teeth; `None` is ∞.
+    pub mu_lock: Option<f64>,
+    /// μ of free teeth; `None` is 0.
+    pub mu_free: Option<f64>,
+}
+
+impl Friction {
+    fn only_default(v: &[Friction]) -> bool {
+        v == [Friction::DEFAULT]
+    }
+
+    /// The default variant.
+    pub const DEFAULT: Friction = Friction {
+        rule: Rule::Centre,
+        mu_lock: None,
+        mu_free: None,
+    };
 }
 
 impl Campaign {
@@ -122,8 +154,11 @@ impl Campaign {
             integrator_given: raw.integrator_given,
             symmetry: check_symmetry(raw.symmetry.as_deref())?,
             checkpoint_every: check_checkpoint_every(raw.checkpoint_every)?,
+            friction: check_friction(&raw.friction)?,
+            mu: raw.grid.mu.clone(),
             jobs: Vec::new(),
         };
+        check_mu(&campaign.models, &campaign.mu)?;
         campaign.jobs = campaign.expand()?;
         if campaign.symmetry == Symmetry::Derive {
             plan_derived(&mut campaign.jobs)?;
@@ -131,7 +166,8 @@ impl Campaign {
         Ok(campaign)
     }
 
-    /// Every job of the grid, in the order flows × models × φ × rates × seeds.
+    /// Every job of the grid, in the order flows × models × friction variants (μ for
+    /// `coulomb`) × φ × rates × seeds.
     pub fn jobs(&self) -> &[JobSpec] {
         &self.jobs
     }
@@ -145,28 +181,43 @@ impl Campaign {
         let mut jobs = Vec::new();
         for &flow in &self.flows {
             for &model in &self.models {
-                for &phi in &self.phi {
-                    for &rate in &self.rates {
-                        for &seed in &self.seeds {
-                            let mut scene = self.scene(model, flow, phi, rate, seed)?;
-                            scene.init_mirror = self.symmetry == Symmetry::Simulate
-                                && crate::symmetry::starts_mirrored(
-                                    flow,
-                                    model,
-                                    rate,
-                                    &self.models,
-                                    &self.rates,
+                for variant in self.variants(model) {
+                    for &phi in &self.phi {
+                        for &rate in &self.rates {
+                            for &seed in &self.seeds {
+                                let mut scene =
+                                    self.scene(model, flow, phi, rate, seed, &variant)?;
+                                scene.init_mirror = self.symmetry == Symmetry::Simulate
+                                    && crate::symmetry::starts_mirrored(
+                                        flow,
+                                        model,
+                                        rate,
+                                        &self.models,
+                                        &self.rates,
+                                    );
+                                if jobs.is_empty() {
+                                    self.check_window()?;
+                                }
+                                jobs.push(
+                                    JobSpec::new(&self.name, scene).map_err(|e| e.to_string())?,
                                 );
-                            if jobs.is_empty() {
-                                self.check_window()?;
                             }
-                            jobs.push(JobSpec::new(&self.name, scene).map_err(|e| e.to_string())?);
                         }
                     }
                 }
             }
         }
         Ok(jobs)
+    }
+
+    /// The friction variants a model runs with: the `[[friction]]` entries for the
+    /// ratchets, one per μ for `coulomb`, and none beyond the model for the others.
+    fn variants(&self, model: Model) -> Vec<Variant> {
+        match model {
+            m if m.ratchet() => self.friction.iter().map(|&f| Variant::Ratchet(f)).collect(),
+            Model::Coulomb => self.mu.iter().map(|&mu| Variant::Coulomb(mu)).collect(),
+            _ => vec![Variant::None],
+        }
     }
 
     fn check_window(&self) -> Result<(), String> {
@@ -188,8 +239,18 @@ impl Campaign {
         phi: f64,
         rate: i32,
         seed: u64,
+        variant: &Variant,
     ) -> Result<Scene, String> {
         let mut scene = Scene::new(model, flow, phi, rate, seed, self.particles, self.strain);
+        match *variant {
+            Variant::Ratchet(f) => {
+                scene.rule = f.rule;
+                scene.mu_lock = f.mu_lock;
+                scene.mu_free = f.mu_free;
+            }
+            Variant::Coulomb(mu) => scene.mu = Some(mu),
+            Variant::None => {}
+        }
         scene.average_from = self.average_from;
         scene.numerics = self.numerics.clone();
         if !self.integrator_given {
@@ -206,6 +267,66 @@ impl Campaign {
         scene.validate()?;
         Ok(scene)
     }
+}
+
+/// The friction beyond the model of one job.
+enum Variant {
+    None,
+    Ratchet(Friction),
+    Coulomb(f64),
+}
+
+fn check_friction(entries: &[FrictionFile]) -> Result<Vec<Friction>, String> {
+    if entries.is_empty() {
+        return Ok(vec![Friction::DEFAULT]);
+    }
+    let mut out = Vec::with_capacity(entries.len());
+    for (i, e) in entries.iter().enumerate() {
+        let rule = match &e.rule {
+            Some(r) => r
+                .parse::<Rule>()
+                .map_err(|m| format!("friction[{i}].{m}"))?,
+            None => Rule::Centre,
+        };
+        let coefficient = |key: &str, v: Option<f64>, default: f64| match v {
+            None => Ok(None),
+            Some(x) if x == default => Ok(None),
+            Some(x) if x.is_finite() && (0.0..=oddflow_runner::MU_MAX).contains(&x) => Ok(Some(x)),
+            Some(x) => Err(format!(
+                "friction[{i}].{key} = {x}: allowed range is [0, {}] or inf",
+                oddflow_runner::MU_MAX
+            )),
+        };
+        let f = Friction {
+            rule,
+            mu_lock: coefficient("mu_lock", e.mu_lock, f64::INFINITY)?,
+            mu_free: coefficient("mu_free", e.mu_free, 0.0)?,
+        };
+        if out.contains(&f) {
+            return Err(format!("friction[{i}]: the same variant appears twice"));
+        }
+        out.push(f);
+    }
+    Ok(out)
+}
+
+fn check_mu(models: &[Model], mu: &[f64]) -> Result<(), String> {
+    let coulomb = models.contains(&Model::Coulomb);
+    if coulomb && mu.is_empty() {
+        return Err("grid.mu = []: model coulomb needs a non-empty list of friction coefficients in [0, 1000000]".into());
+    }
+    if !coulomb && !mu.is_empty() {
+        return Err("grid.mu: only for model coulomb (ratchets take [[friction]] entries)".into());
+    }
+    for (i, &m) in mu.iter().enumerate() {
+        if !(m.is_finite() && (0.0..=oddflow_runner::MU_MAX).contains(&m)) {
+            return Err(format!(
+                "grid.mu[{i}] = {m}: allowed range is [0, {}]",
+                oddflow_runner::MU_MAX
+            ));
+        }
+    }
+    distinct("grid.mu", mu)
 }
 
 fn check_name(name: &str) -> Result<String, String> {
@@ -262,7 +383,7 @@ fn check_models(values: &[String]) -> Result<Vec<Model>, String> {
     parse_list(
         "grid.models",
         values,
-        "smooth, gear, ratchet-cw, ratchet-ccw",
+        "smooth, gear, ratchet-cw, ratchet-ccw, coulomb",
     )
 }
 

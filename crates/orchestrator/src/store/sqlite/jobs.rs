@@ -92,13 +92,14 @@ async fn insert_job(
         ),
     };
     let r = sqlx::query(
-        "INSERT OR IGNORE INTO jobs (id, campaign, model, flow, phi, sign, seed, params_hash, scene, state,
-                                     derived_from, transform, odd_parity, created_at)
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        "INSERT OR IGNORE INTO jobs (id, campaign, model, variant, flow, phi, sign, seed, params_hash, scene,
+                                     state, derived_from, transform, odd_parity, created_at)
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
     )
     .bind(&job.id)
     .bind(&job.campaign)
     .bind(s.model.name())
+    .bind(s.variant())
     .bind(s.flow.name())
     .bind(s.phi)
     .bind(s.rate)

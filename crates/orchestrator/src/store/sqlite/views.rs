@@ -182,18 +182,18 @@ fn view_sql(view: View) -> ViewSql {
         View::Aggregates => ViewSql {
             sql: "SELECT v.* FROM aggregates v JOIN flows f ON f.name = v.flow JOIN models m ON m.name = v.model
                   JOIN quantities q ON q.name = v.quantity WHERE {filter}
-                  ORDER BY v.campaign, f.ord, m.ord, v.phi, v.sign DESC, q.ord",
+                  ORDER BY v.campaign, f.ord, m.ord, v.variant, v.phi, v.sign DESC, q.ord",
             columns: &[
-                ("campaign", Text), ("flow", Text), ("model", Text), ("phi", Coord), ("sign", Sign),
+                ("campaign", Text), ("flow", Text), ("model", Text), ("variant", Text), ("phi", Coord), ("sign", Sign),
                 ("quantity", Text), ("n", Int), ("n_derived", Int), ("mean", Value), ("se", Sqrt("se2")),
             ],
         },
         View::RateParity => ViewSql {
             sql: "SELECT v.* FROM rate_parity v JOIN flows f ON f.name = v.flow JOIN models m ON m.name = v.model
                   JOIN quantities q ON q.name = v.quantity WHERE {filter}
-                  ORDER BY v.campaign, f.ord, m.ord, v.phi, q.ord",
+                  ORDER BY v.campaign, f.ord, m.ord, v.variant, v.phi, q.ord",
             columns: &[
-                ("campaign", Text), ("flow", Text), ("model", Text), ("phi", Coord), ("quantity", Text),
+                ("campaign", Text), ("flow", Text), ("model", Text), ("variant", Text), ("phi", Coord), ("quantity", Text),
                 ("n_plus", Int), ("n_minus", Int), ("n_derived", Int), ("even", Value), ("odd", Value),
                 ("se", Sqrt("se2")),
             ],
@@ -201,9 +201,9 @@ fn view_sql(view: View) -> ViewSql {
         View::ChiralityParity => ViewSql {
             sql: "SELECT v.* FROM chirality_parity v JOIN flows f ON f.name = v.flow
                   JOIN quantities q ON q.name = v.quantity WHERE {filter}
-                  ORDER BY v.campaign, f.ord, v.phi, v.sign DESC, q.ord",
+                  ORDER BY v.campaign, f.ord, v.variant, v.phi, v.sign DESC, q.ord",
             columns: &[
-                ("campaign", Text), ("flow", Text), ("phi", Coord), ("sign", Sign), ("quantity", Text),
+                ("campaign", Text), ("flow", Text), ("variant", Text), ("phi", Coord), ("sign", Sign), ("quantity", Text),
                 ("n_cw", Int), ("n_ccw", Int), ("n_derived", Int), ("even", Value), ("odd", Value),
                 ("se", Sqrt("se2")),
             ],
@@ -211,9 +211,9 @@ fn view_sql(view: View) -> ViewSql {
         View::Mirror => ViewSql {
             sql: "SELECT v.* FROM mirror_consistency v JOIN flows f ON f.name = v.flow
                   JOIN models m ON m.name = v.model_a JOIN quantities q ON q.name = v.quantity WHERE {filter}
-                  ORDER BY v.campaign, f.ord, v.relation, m.ord, v.sign_a DESC, v.phi, q.ord",
+                  ORDER BY v.campaign, f.ord, v.variant, v.relation, m.ord, v.sign_a DESC, v.phi, q.ord",
             columns: &[
-                ("campaign", Text), ("flow", Text), ("relation", Text), ("model_a", Text), ("sign_a", Sign),
+                ("campaign", Text), ("flow", Text), ("variant", Text), ("relation", Text), ("model_a", Text), ("sign_a", Sign),
                 ("model_b", Text), ("sign_b", Sign), ("phi", Coord), ("quantity", Text), ("parity", Sign),
                 ("mean_a", Value), ("mean_b", Value), ("discrepancy", Value), ("se", Sqrt("se2")), ("z", Z),
             ],
@@ -221,9 +221,9 @@ fn view_sql(view: View) -> ViewSql {
         View::Runs => ViewSql {
             sql: "SELECT v.* FROM job_quantities v JOIN flows f ON f.name = v.flow JOIN models m ON m.name = v.model
                   JOIN quantities q ON q.name = v.quantity WHERE {filter}
-                  ORDER BY v.campaign, f.ord, m.ord, v.phi, v.sign DESC, v.seed, q.ord",
+                  ORDER BY v.campaign, f.ord, m.ord, v.variant, v.phi, v.sign DESC, v.seed, q.ord",
             columns: &[
-                ("campaign", Text), ("flow", Text), ("model", Text), ("phi", Coord), ("sign", Sign),
+                ("campaign", Text), ("flow", Text), ("model", Text), ("variant", Text), ("phi", Coord), ("sign", Sign),
                 ("seed", Int), ("quantity", Text), ("derived", Int), ("value", Value), ("job_id", Text),
             ],
         },
