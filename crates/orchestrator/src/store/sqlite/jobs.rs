@@ -245,6 +245,9 @@ pub(super) async fn claim(
     }
 }
 
+/// The next pending job of a campaign: lowest seed first, then grid order, so that a
+/// campaign stopped part-way has every state point at its first seeds rather than some
+/// state points at all of them.
 async fn next_pending(
     store: &SqliteStore,
     campaign: &str,
@@ -254,7 +257,7 @@ async fn next_pending(
          WHERE j.campaign = ?1 AND j.state = 'pending'
            AND j.id IN (SELECT cj.job_id FROM campaign_jobs cj JOIN campaigns c
                         ON c.name = cj.campaign AND c.revision = cj.revision WHERE c.name = ?1)
-         ORDER BY j.rowid LIMIT 1",
+         ORDER BY j.seed, j.rowid LIMIT 1",
     )
     .bind(campaign)
     .fetch_optional(&store.pool)
