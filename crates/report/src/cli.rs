@@ -33,6 +33,11 @@ pub struct ReportArgs {
     /// Rate sign of the plotted values: 1 (the paper's convention) or -1.
     #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = sign)]
     pub rate: i32,
+    /// Write the rules page instead (OUT/rules.md): every friction variant of the
+    /// campaign (default campaign "rules") side by side, with the trends under each of
+    /// the paper's open conventions.
+    #[arg(long)]
+    pub rules: bool,
 }
 
 fn positive(s: &str) -> Result<f64, String> {
@@ -70,6 +75,19 @@ impl ReportArgs {
 
 /// Runs `oddflow report` and prints what it wrote and the trend outcomes.
 pub fn main(args: ReportArgs) -> Result<(), ReportError> {
+    if args.rules {
+        let campaign = args.campaign.as_deref().unwrap_or("rules");
+        let files = crate::rules::generate(&args.db, campaign, &args.out)?;
+        println!(
+            "campaign {campaign}: wrote {} files to {}",
+            files.len(),
+            args.out.display()
+        );
+        if let Some(f) = files.first() {
+            println!("  {}", f.display());
+        }
+        return Ok(());
+    }
     let summary = generate(&args.options())?;
     println!(
         "campaign {}: wrote {} files to {}",

@@ -461,6 +461,60 @@ impl Database {
         Ok(out)
     }
 
+    /// Engagement statistics at +ṡ, means over seeds, per (variant, flow, model, φ) of
+    /// every variant; a derived job takes its source's (the statistics are even under
+    /// the symmetries).
+    pub async fn engagement(
+        &self,
+        campaign: &str,
+    ) -> Result<
+        std::collections::BTreeMap<(String, Flow, Model, i64), crate::rules::ContactStats>,
+        ReportError,
+    > {
+        let ctx = "reading the engagement statistics";
+        if self.variant.is_none() {
+            return Ok(Default::default());
+        }
+        let rows = sqlx::query(
+            "SELECT j.variant, j.flow, j.model, j.phi, r.result_json FROM current_jobs j
+             JOIN results r ON r.job_id = (CASE WHEN j.state = 'derived' THEN j.derived_from ELSE j.id END)
+             WHERE j.campaign = ? AND j.sign = 1 AND j.state IN ('done', 'derived')
+             ORDER BY j.id",
+        )
+        .bind(campaign)
+        .fetch_all(&self.pool)
+        .await
+        .map_err(self.err(ctx))?;
+        let mut out: std::collections::BTreeMap<_, crate::rules::ContactStats> = Default::default();
+        for r in &rows {
+            let model: Model = self.parse(r, "model", ctx)?;
+            let flow: Flow = self.parse(r, "flow", ctx)?;
+            let phi: f64 = self.get(r, "phi", ctx)?;
+            let variant: String = self.get(r, "variant", ctx)?;
+            let json: String = self.get(r, "result_json", ctx)?;
+            let v: serde_json::Value = serde_json::from_str(&json)
+                .map_err(|e| self.corrupt(format!("result_json: {e}")))?;
+            let Some(e) = v.get("engagement").filter(|e| !e.is_null()) else {
+                continue;
+            };
+            let num = |k: &str| e.get(k).and_then(|x| x.as_f64()).unwrap_or(0.0);
+            let s = out
+                .entry((variant, flow, model, (phi * 1e9).round() as i64))
+                .or_default();
+            s.n += 1;
+            s.lifetime_strain += num("lifetime_strain");
+            s.releases += num("releases_per_particle_strain");
+            s.held_per_step += num("held_per_step");
+        }
+        for s in out.values_mut() {
+            let n = f64::from(s.n.max(1));
+            s.lifetime_strain /= n;
+            s.releases /= n;
+            s.held_per_step /= n;
+        }
+        Ok(out)
+    }
+
     /// Spring constants and contact bounds of the finished runs, per (flow, model, φ).
     pub async fn stiffness(&self, campaign: &str) -> Result<Vec<StiffnessRow>, ReportError> {
         let ctx = "reading the spring constants of the results";

@@ -25,6 +25,7 @@ mod figures;
 mod format;
 pub mod plot;
 mod report;
+pub mod rules;
 pub mod snapshot;
 pub mod trends;
 
