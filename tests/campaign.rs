@@ -579,3 +579,102 @@ fn derive_skips_mirror_images_and_says_so() {
         "{csv}"
     );
 }
+
+#[test]
+fn friction_variants_run_side_by_side_and_the_rules_page_compares_them() {
+    let dir = temp_dir("variants");
+    let file = dir.join("v.toml");
+    let body = r#"name = "v"
+symmetry = "derive"
+particles = 60
+strain = 1.0
+average_from = 0.5
+
+[grid]
+models = ["smooth", "ratchet-cw", "ratchet-ccw", "coulomb"]
+flows = ["shear"]
+phi = [0.5, 0.7]
+rates = [1]
+seeds = [1, 2]
+mu = [1.0]
+
+[[friction]]
+rule = "centre"
+
+[[friction]]
+rule = "one-way"
+mu_lock = 1.0
+"#;
+    std::fs::write(&file, body).unwrap();
+    let db = dir.join("db.sqlite");
+    let out = run(fake(&mut campaign_cmd(&file, &db), 5));
+    assert_ok(&out);
+    // smooth and coulomb once each, the two ratchets once per variant: 6 models-variants
+    // × 2 φ × 2 seeds
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("24 jobs: 24 done"), "{stdout}");
+    let csv = run(oddflow().args(["results", "--db"]).arg(&db).args([
+        "--format",
+        "csv",
+        "--quantity",
+        "eta",
+    ]));
+    assert_ok(&csv);
+    let csv = text(&csv.stdout);
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    // one row per (model, variant, φ), two seeds each: variants are never pooled
+    assert_eq!(rows.len(), 12, "{csv}");
+    assert!(rows.iter().all(|r| r[7] == "2"), "{csv}");
+    let variants: std::collections::BTreeSet<(&str, &str)> =
+        rows.iter().map(|r| (r[2], r[3])).collect();
+    assert_eq!(
+        variants.into_iter().collect::<Vec<_>>(),
+        [
+            ("coulomb", "mu=1"),
+            ("ratchet-ccw", ""),
+            ("ratchet-ccw", "one-way mu_lock=1"),
+            ("ratchet-cw", ""),
+            ("ratchet-cw", "one-way mu_lock=1"),
+            ("smooth", ""),
+        ]
+    );
+    // a bad entry is refused with its index, the field and the allowed values
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        body.replace("rule = \"one-way\"", "rule = \"sideways\""),
+    )
+    .unwrap();
+    let out = run(fake(&mut campaign_cmd(&bad, &db), 5));
+    assert!(!out.status.success());
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("friction[1].rule") && err.contains("one-way"),
+        "{err}"
+    );
+    // the rules page: one trend row per variant and convention
+    let page_dir = dir.join("page");
+    let out = run(oddflow()
+        .args(["report", "--rules", "--campaign", "v", "--db"])
+        .arg(&db)
+        .arg("--out")
+        .arg(&page_dir));
+    assert_ok(&out);
+    let page = std::fs::read_to_string(page_dir.join("rules.md")).unwrap();
+    for v in ["centre", "one-way mu_lock=1"] {
+        for c in [
+            "λ as ours, I = cw",
+            "λ reversed, I = cw",
+            "λ as ours, I = ccw",
+            "λ reversed, I = ccw",
+        ] {
+            let row = format!("| {v} | {c} |");
+            assert_eq!(page.matches(&row).count(), 1, "{row} in\n{page}");
+        }
+    }
+    assert!(page_dir.join("figures/rules/rules_shear_eta.svg").exists());
+}

@@ -85,6 +85,75 @@ fn negative_numbers_are_refused_by_range_naming_the_field() {
 }
 
 #[test]
+fn friction_flags_are_refused_by_range_and_by_model() {
+    let ratchet = |extra: &[&str]| {
+        let mut v = with("--model", "ratchet-cw");
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    for (args, expect) in [
+        (
+            ratchet(&["--mu-lock", "-1"]),
+            "mu_lock = -1: allowed range is [0, 1000000]",
+        ),
+        (
+            ratchet(&["--mu-free", "-0.5"]),
+            "mu_free = -0.5: allowed range is [0, 1000000]",
+        ),
+        (
+            ratchet(&["--mu-lock", "0.5", "--mu-free", "1"]),
+            "mu_free = 1: allowed range is [0, mu_lock = 0.5]",
+        ),
+        (
+            ratchet(&["--rule", "sideways"]),
+            "allowed: centre, slip, one-way, centre-hold",
+        ),
+        (
+            ratchet(&["--rule", "slip", "--events", "lagged"]),
+            "need events = \"consistent\"",
+        ),
+        (with("--model", "coulomb"), "mu: required for model coulomb"),
+        (
+            {
+                let mut v = with("--model", "coulomb");
+                v.extend(["--mu".to_string(), "-2".to_string()]);
+                v
+            },
+            "mu = -2: allowed range is [0, 1000000]",
+        ),
+        (
+            {
+                let mut v = with("--model", "gear");
+                v.extend(["--mu".to_string(), "1".to_string()]);
+                v
+            },
+            "mu: only for model coulomb",
+        ),
+        (
+            {
+                let mut v = with("--model", "smooth");
+                v.extend(["--rule".to_string(), "slip".to_string()]);
+                v
+            },
+            "rule = slip: only for the ratchets",
+        ),
+    ] {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (ok, stderr) = run_with(&args);
+        assert!(!ok, "{args:?} was accepted");
+        assert!(
+            stderr.contains(expect),
+            "{args:?}: expected {expect:?} in\n{stderr}"
+        );
+    }
+    // the defaults written out are accepted (inf engaged, 0 free)
+    let args = ratchet(&["--mu-lock", "inf", "--mu-free", "0", "--rule", "centre"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (ok, stderr) = run_with(&args);
+    assert!(ok, "{stderr}");
+}
+
+#[test]
 fn unknown_events_mode_names_the_allowed_values() {
     let args = with("--events", "sometimes");
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
