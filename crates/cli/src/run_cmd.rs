@@ -100,6 +100,17 @@ pub(crate) struct RunArgs {
     /// Open the profile's timed window at this strain (benchmarks; 0 times the whole run).
     #[arg(long, default_value_t = 0.0)]
     time_from: f64,
+    /// Threads of this run: the sparse factorisation and solves run in parallel (1: all
+    /// on one core). Results are bit-identical for a given count.
+    #[arg(long, default_value_t = 1)]
+    threads: i128,
+}
+
+/// The thread count of a run: at least 1, at most the cores (a larger count only adds
+/// overhead and would make a timing meaningless).
+fn threads(v: i128) -> anyhow::Result<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
+    Ok(whole("threads", v, 1, cores.max(1))? as usize)
 }
 
 /// Peak resident memory of this process in KiB (Linux; 0 elsewhere).
@@ -326,6 +337,7 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
         checkpoint: None,
         stop: Some(&stop),
         progress: Some(&progress),
+        threads: threads(args.threads)?,
     };
     tracing::info!(model = %scene.model, flow = %scene.flow, phi = scene.phi, rate = scene.rate, seed = scene.seed, particles = scene.particles, "starting run");
     anyhow::ensure!(

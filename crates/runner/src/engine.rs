@@ -276,11 +276,23 @@ fn pair_range(h_max: f64) -> impl Fn(f64, f64) -> f64 {
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// A new engine from an initial state (pairs are rebuilt when the state has none).
+    #[cfg(test)]
     pub(crate) fn new(
         scene: &Scene,
         radii: Vec<f64>,
         area: f64,
+        st: State<B>,
+    ) -> Result<Self, String> {
+        Self::with_threads(scene, radii, area, st, 1)
+    }
+
+    /// [`Engine::new`] with the factorisation and solves on `threads` rayon tasks.
+    pub(crate) fn with_threads(
+        scene: &Scene,
+        radii: Vec<f64>,
+        area: f64,
         mut st: State<B>,
+        threads: usize,
     ) -> Result<Self, String> {
         let (kn, kt) = scene.stiffness();
         let n = radii.len();
@@ -300,7 +312,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             scratch: Vec::new(),
             responses: Vec::new(),
             mobility: Vec::new(),
-            solver: Solver::new(n),
+            solver: Solver::with_threads(n, threads),
             grid: NeighbourGrid::new(),
             contact: ContactParams { kn, kt },
             mu_lock: scene.friction_coefficients().0,

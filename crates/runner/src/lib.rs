@@ -57,6 +57,11 @@ pub struct RunOptions<'a> {
     pub stop: Option<&'a AtomicBool>,
     /// Called every few steps with the strain reached.
     pub progress: Option<&'a (dyn Fn(Progress) + Sync)>,
+    /// Threads of one run (0 or 1: sequential). With more, the numeric factorisation and
+    /// the triangular solves run on a rayon pool of that size; everything else stays on
+    /// the calling thread. Results are bit-identical for a given thread count and, as
+    /// measured, across thread counts (test `results_are_bit_identical_for_a_thread_count`).
+    pub threads: usize,
 }
 
 /// Runs one scene to its total strain.
@@ -72,10 +77,18 @@ pub fn run_profiled(
     flags: BenchFlags,
 ) -> Result<(RunResult, Profile), RunError> {
     scene.validate().map_err(RunError::InvalidScene)?;
-    match scene.flow {
+    let go = || match scene.flow {
         Flow::Shear => with_friction::<LeesEdwards>(scene, opts, flags),
         Flow::Extension => with_friction::<KraynikReinelt>(scene, opts, flags),
+    };
+    if opts.threads <= 1 {
+        return go();
     }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+        .map_err(|e| RunError::InvalidScene(format!("threads = {}: {e}", opts.threads)))?;
+    pool.install(go)
 }
 
 /// A frictionless law that still keeps tangential state (benchmarks only).
@@ -234,8 +247,8 @@ fn simulate<B: Cell, F: FrictionLaw>(
     let packing_seconds = start.elapsed().as_secs_f64();
     let cpu_after_packing = engine::thread_cpu_seconds();
     let diverged = |strain: f64, reason: String| RunError::Diverged { strain, reason };
-    let mut engine =
-        Engine::<B, F>::new(scene, radii, area, state).map_err(|r| diverged(0.0, r))?;
+    let mut engine = Engine::<B, F>::with_threads(scene, radii, area, state, opts.threads)
+        .map_err(|r| diverged(0.0, r))?;
     engine.flags = flags;
     let every = opts.checkpoint.as_ref().map(|c| c.every);
     let total = scene.strain;

@@ -34,6 +34,9 @@ pub(crate) struct Solver {
     /// Scratch of multi-column solves, and how many columns it holds.
     many_stack: MemBuffer,
     many_cols: usize,
+    /// Parallelism of the numeric factorisation and the solves: sequential, or faer's
+    /// rayon-parallel supernodal kernels on the calling thread pool.
+    par: Par,
     /// Symbolic analyses done so far.
     pub(crate) analyses: u64,
     /// Numeric factorisations done so far.
@@ -41,8 +44,19 @@ pub(crate) struct Solver {
 }
 
 impl Solver {
+    #[cfg(test)]
     pub(crate) fn new(particles: usize) -> Self {
+        Solver::with_threads(particles, 1)
+    }
+
+    /// A solver whose factorisation and solves use `threads` rayon tasks (1: sequential).
+    pub(crate) fn with_threads(particles: usize, threads: usize) -> Self {
         Solver {
+            par: if threads > 1 {
+                Par::rayon(threads)
+            } else {
+                Par::Seq
+            },
             n: particles * DOF,
             col_ptr: Vec::new(),
             row_idx: Vec::new(),
@@ -122,8 +136,8 @@ impl Solver {
             factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, params)
                 .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
         let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+            symbolic.factorize_numeric_llt_scratch::<f64>(self.par, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, self.par),
         ]);
         self.stack = MemBuffer::new(req);
         self.many_cols = 0;
@@ -224,7 +238,7 @@ impl Solver {
                 a,
                 Side::Upper,
                 LltRegularization::default(),
-                Par::Seq,
+                self.par,
                 stack,
                 Default::default(),
             )
@@ -241,7 +255,7 @@ impl Solver {
         let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
         let stack = MemStack::new(&mut self.stack);
         let x = MatMut::from_column_major_slice_mut(rhs, self.n, 1);
-        llt.solve_in_place_with_conj(Conj::No, x, Par::Seq, stack);
+        llt.solve_in_place_with_conj(Conj::No, x, self.par, stack);
     }
 
     /// Solves R X = B in place for `cols` right sides stored one after the other
@@ -255,13 +269,13 @@ impl Solver {
         }
         if self.many_cols < cols {
             self.many_stack =
-                MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(cols, Par::Seq));
+                MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(cols, self.par));
             self.many_cols = cols;
         }
         let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
         let stack = MemStack::new(&mut self.many_stack);
         let x = MatMut::from_column_major_slice_mut(rhs, self.n, cols);
-        llt.solve_in_place_with_conj(Conj::No, x, Par::Seq, stack);
+        llt.solve_in_place_with_conj(Conj::No, x, self.par, stack);
     }
 
     /// Dense copy of R (tests only: small systems).

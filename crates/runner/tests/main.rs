@@ -344,3 +344,30 @@ fn gear_past_frictional_jamming_ends_cleanly() {
         }
     }
 }
+
+#[test]
+fn results_are_bit_identical_for_a_thread_count() {
+    // The factorisation and the solves run on a rayon pool of the given size. Measured
+    // here: the bits agree for one thread count, run twice, and across counts 1, 2 and 3
+    // at N = 1500 (faer's parallel kernels do not reorder the sums they split, in the
+    // version in use); a faer release that did would fail this test first.
+    let mut scene = Scene::new(Model::RatchetCcw, Flow::Shear, 0.7, 1, 2, 1500, 0.05);
+    scene.average_from = 0.01;
+    let with = |threads: usize| {
+        run(
+            &scene,
+            &RunOptions {
+                threads,
+                ..Default::default()
+            },
+        )
+        .expect("run")
+    };
+    let one = with(1);
+    let two = with(2);
+    let two_again = with(2);
+    assert_eq!(bits(&two), bits(&two_again), "two threads, twice");
+    assert_eq!(bits(&one), bits(&two), "one thread against two");
+    let three = with(3);
+    assert_eq!(bits(&one), bits(&three), "one thread against three");
+}
