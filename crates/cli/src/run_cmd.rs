@@ -78,7 +78,7 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     d_max: Option<f64>,
     /// Integrator: euler, midpoint, implicit-springs, implicit-contacts, implicit-stretch
-    /// (default: euler for smooth and gear, implicit-stretch for the ratchets).
+    /// (default: euler for smooth particles, implicit-stretch for every frictional model).
     #[arg(long)]
     integrator: Option<String>,
     /// When ratchet contacts decide to stick or slide: consistent (within the step, the

@@ -248,14 +248,23 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    /// The default integrator of a model (numerics revision 2): explicit Euler for smooth
-    /// and gear-like particles, [`Integrator::ImplicitStretch`] for the ratchets, whose
-    /// stick/slide decision the explicit tangential spring's period-two oscillation at
-    /// d_max = 2e-3 corrupts (docs/bench/events.md).
+    /// The default integrator of a model: explicit Euler for smooth particles, and
+    /// [`Integrator::ImplicitStretch`] for every model with tangential springs. The
+    /// explicit tangential spring oscillates with period two at d_max = 2e-3: for the
+    /// ratchets that corrupts the stick/slide decision (docs/bench/events.md); with
+    /// finite friction the oscillating spring keeps hitting its Coulomb cone and slides,
+    /// and μ = 1 at φ = 0.75 gave η = 48 (Euler, 94 % of stuck steps reversing their slip)
+    /// against 407 ± 26 (implicit-stretch, 2 % reversing) and 425 ± 31 (implicit-stretch
+    /// at d_max = 5e-4), one seed, N = 500 (docs/results/rules.md). Gear-like particles
+    /// were Euler until this change (five seeds at φ = 0.70: Euler −1.3σ₅,
+    /// implicit-stretch +0.6σ₅ against the fine-step reference, at 0.81× the CPU).
+    /// Scenes record their integrator, so stored runs keep what they ran with.
     pub fn default_for(model: Model) -> Integrator {
         match model {
-            Model::Smooth | Model::Gear | Model::Coulomb => Integrator::Euler,
-            Model::RatchetCw | Model::RatchetCcw => Integrator::ImplicitStretch,
+            Model::Smooth => Integrator::Euler,
+            Model::Gear | Model::Coulomb | Model::RatchetCw | Model::RatchetCcw => {
+                Integrator::ImplicitStretch
+            }
         }
     }
 
