@@ -25,7 +25,8 @@ pub(crate) struct BenchArgs {
     out: PathBuf,
     /// Sections to run (comma separated): front, scaling, skips, reference, stability,
     /// long (the long runs of the stability section alone), seeds (five seeds at the
-    /// campaign default against five at the front's reference setting).
+    /// campaign default against five at the front's reference setting), threads (one run
+    /// on 1 and 2 threads: speed-up, efficiency, serial fraction and Amdahl's bound).
     #[arg(
         long,
         value_delimiter = ',',
@@ -123,6 +124,7 @@ pub(crate) fn main(args: BenchArgs) -> anyhow::Result<()> {
             "skips" => skips(&args)?,
             "scaling" => scaling(&args)?,
             "seeds" => seeds(&args)?,
+            "threads" => threads(&args)?,
             "front" => front(&args)?,
             "stability" => crate::stability::section(args.quick, &args.out)?,
             "long" => format!(
@@ -130,7 +132,7 @@ pub(crate) fn main(args: BenchArgs) -> anyhow::Result<()> {
                 crate::stability::long_section(args.quick, &args.out)?
             ),
             other => anyhow::bail!(
-                "sections: unknown value {other:?}; allowed: front, scaling, skips, reference, stability, long, seeds"
+                "sections: unknown value {other:?}; allowed: front, scaling, skips, reference, stability, long, seeds, threads"
             ),
         };
         println!("{text}");
@@ -358,6 +360,17 @@ fn scaling_run(
     from: f64,
     strain: f64,
 ) -> anyhow::Result<(Profile, f64)> {
+    threaded_run(exe, model, n, from, strain, 1)
+}
+
+fn threaded_run(
+    exe: &std::path::Path,
+    model: Model,
+    n: usize,
+    from: f64,
+    strain: f64,
+    threads: usize,
+) -> anyhow::Result<(Profile, f64)> {
     let output = std::process::Command::new(exe)
         .args([
             "run",
@@ -379,6 +392,8 @@ fn scaling_run(
             &strain.to_string(),
             "--time-from",
             &from.to_string(),
+            "--threads",
+            &threads.to_string(),
             "--json",
             "--profile",
         ])
@@ -393,6 +408,69 @@ fn scaling_run(
     let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap_or("{}"))?;
     let profile: Profile = serde_json::from_value(v["profile"].clone())?;
     Ok((profile, v["peak_rss_kib"].as_f64().unwrap_or(0.0) / 1024.0))
+}
+
+/// One large run on 1 and 2 threads (smooth, shear, φ = 0.7): wall time per step inside
+/// the same strain window, fastest of the repeats, runs alternating so that drift of the
+/// machine hits both counts alike. The parallel part is the numeric factorisation and
+/// the triangular solves (faer's rayon kernels); everything else runs on one thread, and
+/// its share of the one-thread step is the serial fraction s of Amdahl's law,
+/// S(p) ≤ 1/(s + (1 − s)/p).
+fn threads(args: &BenchArgs) -> anyhow::Result<String> {
+    let exe = std::env::current_exe()?;
+    let sizes = if !args.sizes.is_empty() {
+        args.sizes.clone()
+    } else if args.quick {
+        vec![1000, 3000]
+    } else {
+        vec![3000, 10000, 30000]
+    };
+    let repeat = args.repeat.unwrap_or(if args.quick { 1 } else { 2 });
+    let mut md = String::from(
+        "## One run on several threads
+
+Smooth particles, shear, φ = 0.7, seed 1; wall seconds per step in the window after the first 0.02 strain (fastest of the repeats, 1- and 2-thread runs alternating). Parallel: the numeric factorisation and the triangular solves (faer's rayon kernels). Serial: neighbour search, symbolic analysis, assembly, contact update, stress. s is the serial share of the one-thread step; Amdahl's bound 1/(s + (1 − s)/p) assumes the parallel part scales perfectly, the measured bound uses the parallel part's own 2-thread speed-up.
+
+| N | steps | 1 thread ms/step | 2 threads ms/step | speed-up | efficiency | parallel part speed-up | s | bound p = 8 | bound p = 32 |
+|---|---|---|---|---|---|---|---|---|---|
+",
+    );
+    for n in sizes {
+        // the window: enough steps for a stable mean at each size
+        let strain = if n >= 20000 { 0.04 } else if n >= 5000 { 0.06 } else { 0.12 };
+        let from = 0.02;
+        let mut best: [Option<Profile>; 2] = [None, None];
+        for _ in 0..repeat {
+            for (slot, t) in [(0usize, 1usize), (1, 2)] {
+                let (p, _) = threaded_run(&exe, Model::Smooth, n, from, strain, t)?;
+                let per = |p: &Profile| p.window_seconds / p.window_steps.max(1) as f64;
+                if best[slot].as_ref().is_none_or(|b| per(&p) < per(b)) {
+                    best[slot] = Some(p);
+                }
+            }
+        }
+        let (Some(one), Some(two)) = (&best[0], &best[1]) else {
+            continue;
+        };
+        let ms = |p: &Profile| 1e3 * p.window_seconds / p.window_steps.max(1) as f64;
+        // phase times of the profile cover the timed window
+        let parallel = |p: &Profile| p.factorisation + p.solve;
+        let s_frac = (1.0 - parallel(one) / one.window_seconds).clamp(0.0, 1.0);
+        let par_speedup = parallel(one) / parallel(two).max(1e-12);
+        let amdahl = |p: f64| 1.0 / (s_frac + (1.0 - s_frac) / p);
+        let speedup = ms(one) / ms(two);
+        md.push_str(&format!(
+            "| {n} | {} | {:.2} | {:.2} | {speedup:.2} | {:.0} % | {par_speedup:.2} | {s_frac:.2} | {:.2} | {:.2} |\n",
+            one.window_steps,
+            ms(one),
+            ms(two),
+            50.0 * speedup,
+            amdahl(8.0),
+            amdahl(32.0)
+        ));
+    }
+    md.push_str("\nSerial today, with the plan for each: assembly and the per-pair resistance blocks (compute the blocks in parallel into a per-pair buffer, scatter in pair order so the sums keep their order), neighbour search (bin in parallel, merge the per-cell lists in cell order), contact update and motion (per-pair and per-particle, independent), stress at samples (per-pair stresslets summed in pair order). The symbolic analysis (AMD) stays serial; it runs only at rebuilds.\n");
+    Ok(md)
 }
 
 fn phase_table(n: usize, p: &Profile, wall: f64) -> String {
