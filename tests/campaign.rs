@@ -678,3 +678,24 @@ mu_lock = 1.0
     }
     assert!(page_dir.join("figures/rules/rules_shear_eta.svg").exists());
 }
+
+#[test]
+fn threads_per_job_beyond_the_cores_is_refused_before_the_database_is_touched() {
+    let dir = temp_dir("threads");
+    let file = write_campaign(&dir, "t", "1");
+    let db = dir.join("db.sqlite");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let too_many = (cores + 1).to_string();
+    let out = run(fake(&mut campaign_cmd(&file, &db), 5).args(["--threads-per-job", &too_many]));
+    assert!(!out.status.success());
+    let err = text(&out.stderr);
+    assert!(err.contains("threads-per-job") && err.contains("--oversubscribe"), "{err}");
+    assert!(!db.exists());
+    // asked for: it runs, and gives what one thread per job gives
+    let out = run(fake(&mut campaign_cmd(&file, &db), 5).args([
+        "--threads-per-job",
+        &too_many,
+        "--oversubscribe",
+    ]));
+    assert_ok(&out);
+}

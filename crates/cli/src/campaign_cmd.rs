@@ -45,6 +45,13 @@ pub(crate) struct CampaignArgs {
     /// Jobs run at the same time (one core each).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..))]
     workers: u16,
+    /// Threads of each job (its sparse factorisation and solves run in parallel).
+    /// workers × threads-per-job may not exceed the cores unless --oversubscribe.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+    threads_per_job: u16,
+    /// Allow workers × threads-per-job beyond the cores.
+    #[arg(long)]
+    oversubscribe: bool,
     /// Run the campaign's failed jobs again.
     #[arg(long)]
     retry_failed: bool,
@@ -128,10 +135,16 @@ pub(crate) fn main_campaign(args: CampaignArgs) -> anyhow::Result<()> {
 }
 
 async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
+    let (workers, threads) = (usize::from(args.workers), usize::from(args.threads_per_job));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    anyhow::ensure!(
+        args.oversubscribe || threads == 1 || workers * threads <= cores,
+        "workers = {workers}, threads-per-job = {threads}: {} threads on {cores} cores; allowed: workers × threads-per-job ≤ {cores} (or pass --oversubscribe)",
+        workers * threads
+    );
     let store = Arc::new(open(&args.db, args.busy_timeout, true).await?);
     let stop = Arc::new(AtomicBool::new(false));
     spawn_interrupt_handler(stop.clone());
-    let workers = usize::from(args.workers);
     let bars = match args.progress {
         ProgressMode::Auto => std::io::stderr().is_terminal(),
         ProgressMode::Bars => true,
@@ -144,6 +157,7 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
     };
     let mut opts = RunnerOptions::for_database(&args.db);
     opts.workers = workers;
+    opts.threads_per_job = threads;
     opts.retry_failed = args.retry_failed;
     opts.engine = Engine::from_env();
     if opts.engine != Engine::Real {

@@ -29,6 +29,9 @@ use crate::ui::Reporter;
 pub struct RunnerOptions {
     /// Jobs run at the same time.
     pub workers: usize,
+    /// Threads of each job's factorisation and solves (1: one core per job). Results do
+    /// not depend on it.
+    pub threads_per_job: usize,
     /// Put failed jobs back to `pending` first.
     pub retry_failed: bool,
     /// Directory of the checkpoint files (`<job id>.ckpt`).
@@ -48,6 +51,7 @@ impl RunnerOptions {
     pub fn for_database(db: &Path) -> RunnerOptions {
         RunnerOptions {
             workers: 2,
+            threads_per_job: 1,
             retry_failed: false,
             checkpoint_dir: checkpoint_dir(db),
             engine: Engine::Real,
@@ -361,6 +365,7 @@ async fn execute<S: Store>(
     let (engine, scene, id) = (ctx.opts.engine, job.scene.clone(), job.id.clone());
     let (stop, reporter, progress) = (ctx.stop.clone(), ctx.reporter.clone(), ctx.progress.clone());
     let every = ctx.checkpoint_every;
+    let threads = ctx.opts.threads_per_job;
     tokio::task::spawn_blocking(move || {
         let on_progress = |p: Progress| {
             set_progress(&progress, &id, Some(p.strain));
@@ -373,6 +378,7 @@ async fn execute<S: Store>(
             }),
             stop: Some(&stop),
             progress: Some(&on_progress),
+            threads,
             ..RunOptions::default()
         };
         engine.run(&scene, &opts)
