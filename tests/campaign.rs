@@ -691,7 +691,7 @@ fn threads_per_job_beyond_the_cores_is_refused_before_the_database_is_touched() 
     let err = text(&out.stderr);
     assert!(err.contains("threads-per-job") && err.contains("--oversubscribe"), "{err}");
     assert!(!db.exists());
-    // asked for: it runs, and gives what one thread per job gives
+    // asked for explicitly, it runs
     let out = run(fake(&mut campaign_cmd(&file, &db), 5).args([
         "--threads-per-job",
         &too_many,
