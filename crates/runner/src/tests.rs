@@ -285,7 +285,8 @@ fn a_timed_window_counts_only_the_steps_after_its_start() {
     assert_eq!(p.window_steps, whole.steps - e.st.steps);
     assert_eq!(p.window_from.to_bits(), e.st.strain.to_bits());
     assert!(p.factorisations <= p_whole.factorisations);
-    assert!(p.window_seconds > 0.0 && p.window_seconds <= whole.wall_seconds);
+    // the window is part of its own run (never compared with another run's time)
+    assert!(p.window_seconds > 0.0 && p.window_seconds <= windowed.wall_seconds);
     if p.window_cpu_seconds.is_finite() {
         assert!(p.window_cpu_seconds > 0.0);
     }
