@@ -689,7 +689,10 @@ fn threads_per_job_beyond_the_cores_is_refused_before_the_database_is_touched() 
     let out = run(fake(&mut campaign_cmd(&file, &db), 5).args(["--threads-per-job", &too_many]));
     assert!(!out.status.success());
     let err = text(&out.stderr);
-    assert!(err.contains("threads-per-job") && err.contains("--oversubscribe"), "{err}");
+    assert!(
+        err.contains("threads-per-job") && err.contains("--oversubscribe"),
+        "{err}"
+    );
     assert!(!db.exists());
     // asked for explicitly, it runs
     let out = run(fake(&mut campaign_cmd(&file, &db), 5).args([

@@ -437,7 +437,13 @@ Smooth particles, shear, φ = 0.7, seed 1; wall seconds per step in the window a
     );
     for n in sizes {
         // the window: enough steps for a stable mean at each size
-        let strain = if n >= 20000 { 0.04 } else if n >= 5000 { 0.06 } else { 0.12 };
+        let strain = if n >= 20000 {
+            0.04
+        } else if n >= 5000 {
+            0.06
+        } else {
+            0.12
+        };
         let from = 0.02;
         let mut best: [Option<Profile>; 2] = [None, None];
         for _ in 0..repeat {
