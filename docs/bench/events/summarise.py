@@ -28,7 +28,9 @@ def label(model, s):
     if ratchet and s == ("consistent", "implicit-stretch", 0.002):
         return "revision 2 default: consistent, implicit-stretch 2e-3"
     if not ratchet and s == ("consistent", "euler", 0.002):
-        return "default (revisions 1 and 2 alike without ratchet decisions): Euler 2e-3"
+        return "earlier default (no ratchet decisions): Euler 2e-3"
+    if not ratchet and s == ("consistent", "implicit-stretch", 0.002):
+        return "default now (implicit-stretch for every frictional model): implicit-stretch 2e-3"
     return f"{s[0]}, {s[1]} {s[2]:g}"
 REFS = [("consistent", "euler", 0.0005), ("consistent", "implicit-stretch", 0.0005)]
 
