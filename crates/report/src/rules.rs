@@ -158,13 +158,14 @@ fn parts(a: &Aggregates, flow: Flow, phi: f64, q: Quantity) -> Option<(f64, f64,
     Some((0.5 * (i.mean + ii.mean), 0.5 * (i.mean - ii.mean), se))
 }
 
+/// Variant styles, none of them smooth's blue or gear's grey.
 const PALETTE: [(u8, u8, u8, Marker); 6] = [
     (214, 39, 40, Marker::Circle),
-    (31, 119, 180, Marker::Square),
+    (148, 103, 189, Marker::Square),
     (44, 160, 44, Marker::TriangleUp),
-    (148, 103, 189, Marker::TriangleDown),
-    (255, 127, 14, Marker::Diamond),
-    (140, 86, 75, Marker::Star),
+    (255, 127, 14, Marker::TriangleDown),
+    (227, 119, 194, Marker::Diamond),
+    (188, 189, 34, Marker::Star),
 ];
 
 fn style(i: usize) -> SeriesStyle {
@@ -186,6 +187,7 @@ pub fn figures(data: &RulesData) -> Vec<Figure> {
             Quantity::LambdaOverEta,
             Quantity::Theta,
             Quantity::Psi1Half,
+            Quantity::StuckFraction,
         ] {
             if flow == Flow::Extension && q == Quantity::Psi1Half {
                 continue;
@@ -259,7 +261,54 @@ pub fn figures(data: &RulesData) -> Vec<Figure> {
             });
         }
     }
+    out.push(lifetime_figure(data));
     out
+}
+
+/// Mean lifetime of an engagement (in strain) against φ in shear, ratchet I and II of
+/// every variant.
+fn lifetime_figure(data: &RulesData) -> Figure {
+    let mut panels = Vec::new();
+    for (title, model) in [
+        ("ratchet I (cw)", Model::RatchetCw),
+        ("ratchet II (ccw)", Model::RatchetCcw),
+    ] {
+        let series = data
+            .variants
+            .iter()
+            .enumerate()
+            .map(|(k, (v, _))| Series {
+                label: variant_name(v),
+                style: style(k),
+                points: data
+                    .contacts
+                    .iter()
+                    .filter(|((var, flow, m, _), _)| {
+                        var == v && *flow == Flow::Shear && *m == model
+                    })
+                    .map(|((_, _, _, phi), st)| Point {
+                        x: *phi as f64 * 1e-9,
+                        y: st.lifetime_strain,
+                        se: None,
+                    })
+                    .collect(),
+            })
+            .filter(|s| !s.points.is_empty())
+            .collect();
+        panels.push(Panel {
+            title: format!("engagement lifetime, {title} (shear, ṡ > 0)"),
+            x_label: "areal fraction φ".into(),
+            y_label: "mean lifetime (strain)".into(),
+            log_y: true,
+            series,
+        });
+    }
+    Figure {
+        name: "rules_shear_lifetime".into(),
+        title: "How long engaged teeth hold, per rule".into(),
+        caption: "Mean strain from engagement to release in shear at ṡ > 0, mean over seeds, per rule; log scale.".into(),
+        panels,
+    }
 }
 
 /// Where the odd part of λ/η in shear changes sign: pairs of neighbouring φ whose odd
