@@ -146,6 +146,8 @@ fn long_run(flow: Flow, strain: f64, out: &Path) -> anyhow::Result<String> {
                 serde_json::to_string(&RunResult {
                     wall_seconds: 0.0,
                     engagement: None,
+                    fabric_d: 0.0,
+                    fabric_g: 0.0,
                     ..r.clone()
                 })
                 .unwrap_or_default()

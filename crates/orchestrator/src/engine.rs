@@ -148,5 +148,7 @@ pub fn fake_result(scene: &Scene) -> RunResult {
         samples: 100,
         wall_seconds: 0.0,
         engagement: None,
+        fabric_d: 0.0,
+        fabric_g: 0.0,
     }
 }

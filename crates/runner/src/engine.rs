@@ -1055,6 +1055,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let gamma = self.st.cell.velocity_gradient();
         let mut stress = oddflow_rheology::StressBySource::default();
         let (mut contacts, mut stuck) = (0usize, 0usize);
+        let mut fabric = Sym2::ZERO;
         let (mut max_overlap, mut max_stretch): (f64, f64) = (0.0, 0.0);
         for (k, pr) in self.st.pairs.iter().enumerate() {
             let g = &self.geo[k];
@@ -1073,6 +1074,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let s = res.stresslet(g.normal, &v, e);
             if c.active {
                 contacts += 1;
+                fabric += g.normal.sym_outer(g.normal);
                 stuck += usize::from(c.stuck);
                 max_overlap = max_overlap.max(-g.gap);
                 max_stretch = max_stretch.max(c.stretch.abs());
@@ -1113,6 +1115,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             max_overlap,
             max_stretch,
             dt: 0.0,
+            fabric: if contacts > 0 {
+                fabric * (1.0 / contacts as f64)
+            } else {
+                Sym2::ZERO
+            },
         }
     }
 

@@ -60,6 +60,15 @@ pub struct RunResult {
     /// ratchets).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub engagement: Option<EngagementSummary>,
+    /// Contact fabric F = ⟨n n⟩ projected on the flow: F:D̂/sgn(ṡ), negative when
+    /// contacts gather along the compression axis (mean over the window; 0 without
+    /// contacts).
+    #[serde(default)]
+    pub fabric_d: f64,
+    /// F:Ĝ/sgn(ṡ): the fabric's rotation off the compression axis, odd under a
+    /// reflection like λ.
+    #[serde(default)]
+    pub fabric_g: f64,
 }
 
 /// How long ratchet teeth stay engaged, over the averaging window.

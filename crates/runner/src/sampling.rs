@@ -16,6 +16,9 @@ pub(crate) struct Sample {
     pub(crate) max_overlap: f64,
     pub(crate) max_stretch: f64,
     pub(crate) dt: f64,
+    /// Fabric ⟨n n⟩ over the active contacts (zero without contacts).
+    #[serde(default)]
+    pub(crate) fabric: Sym2,
 }
 
 /// Samples so far and the averages over the window.
@@ -111,7 +114,7 @@ impl Sampler {
             .iter()
             .filter(|s| s.strain >= from - 1e-12)
             .collect();
-        let mut acc: [BlockAverage; 9] = Default::default();
+        let mut acc: [BlockAverage; 11] = Default::default();
         let (mut max_overlap, mut max_stretch): (f64, f64) = (0.0, 0.0);
         for s in &window {
             let r = Rheology::of(s.stress, basis, rate);
@@ -125,13 +128,15 @@ impl Sampler {
                 r.pressure,
                 s.z,
                 s.stuck_fraction,
+                fabric_part(s.fabric, basis, rate).0,
+                fabric_part(s.fabric, basis, rate).1,
             ]) {
                 a.push(v);
             }
             max_overlap = max_overlap.max(s.max_overlap);
             max_stretch = max_stretch.max(s.max_stretch);
         }
-        let [eta, lambda, loe, sxx, sxy, syy, p, z, stuck] = acc.map(|a| a.estimate());
+        let [eta, lambda, loe, sxx, sxy, syy, p, z, stuck, fd, fg] = acc.map(|a| a.estimate());
         let n1 = sxx.mean - syy.mean;
         let result = RunResult {
             eta: eta.mean,
@@ -159,7 +164,56 @@ impl Sampler {
             samples: window.len() as u64,
             wall_seconds: 0.0,
             engagement: None,
+            fabric_d: fd.mean,
+            fabric_g: fg.mean,
         };
         (result, short)
+    }
+}
+
+/// The fabric's projections (F:D̂, F:Ĝ)/sgn(ṡ): taken relative to the rate's sign, as η
+/// and λ are, so that they do not flip with the rate; F:Ĝ is odd under a reflection.
+fn fabric_part(f: Sym2, basis: &FlowBasis, rate: f64) -> (f64, f64) {
+    let r = Rheology::of(f, basis, rate.signum());
+    // Rheology divides by 2ṡ: η = F:D̂/(2 sgn ṡ), λ = F:Ĝ/(2 sgn ṡ)
+    (2.0 * r.eta, 2.0 * r.lambda)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fabric_part;
+    use oddflow_geometry::{Sym2, Vec2};
+    use oddflow_rheology::FlowBasis;
+
+    fn nn(n: Vec2) -> Sym2 {
+        let n = n * (1.0 / n.norm());
+        n.sym_outer(n)
+    }
+
+    #[test]
+    fn fabric_projections_follow_the_compression_axis_and_the_mirror() {
+        let basis = FlowBasis::shear();
+        // every contact along the compression axis of positive shear, e_con = (1, −1)/√2:
+        // F:D̂ = (n·e_ext)² − (n·e_con)² = −1, F:Ĝ = 2 (n·e_ext)(n·e_con) = 0
+        let (d, g) = fabric_part(nn(Vec2::new(1.0, -1.0)), &basis, 1.0);
+        assert!((d + 1.0).abs() < 1e-15 && g.abs() < 1e-15, "{d} {g}");
+        // at negative rate the compression axis is (1, 1)/√2: the same −1, relative to
+        // the rate's sign
+        let (d, g) = fabric_part(nn(Vec2::new(1.0, 1.0)), &basis, -1.0);
+        assert!((d + 1.0).abs() < 1e-15 && g.abs() < 1e-15, "{d} {g}");
+        // isotropic fabric: nothing
+        let iso = Sym2::new(0.5, 0.0, 0.5);
+        let (d, g) = fabric_part(iso, &basis, 1.0);
+        assert!(d.abs() < 1e-15 && g.abs() < 1e-15);
+        // contacts turned off the compression axis: the reflection x → −x with ṡ → −ṡ
+        // keeps F:D̂ and flips F:Ĝ
+        let n = Vec2::new(0.3f64.cos(), -(0.3f64.sin()));
+        let (d1, g1) = fabric_part(nn(n), &basis, 1.0);
+        let (d2, g2) = fabric_part(nn(Vec2::new(-n.x, n.y)), &basis, -1.0);
+        assert!(g1.abs() > 0.1, "{g1}");
+        assert!(
+            (d1 - d2).abs() < 1e-15 && (g1 + g2).abs() < 1e-15,
+            "{d1} {d2} {g1} {g2}"
+        );
     }
 }

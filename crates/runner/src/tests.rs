@@ -440,3 +440,14 @@ fn scenes_stored_without_the_events_field_read_back_as_numerics_revision_one() {
     let by_hand: Scene = serde_json::from_value(v).unwrap();
     assert_eq!(by_hand.numerics.events, crate::Events::Consistent);
 }
+
+#[test]
+fn the_fabric_of_one_contact_is_its_normal_squared() {
+    let n = Vec2::new(0.6, -0.8);
+    let mut e = two_particle::<LeesEdwards, Frictionless>(Flow::Shear, 1, Model::Smooth, n);
+    e.solve(None).expect("solve");
+    let f = e.sample(None).fabric;
+    for (got, want) in [(f.xx, 0.36), (f.xy, -0.48), (f.yy, 0.64)] {
+        assert!((got - want).abs() < 1e-12, "{f:?}");
+    }
+}
