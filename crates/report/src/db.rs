@@ -461,9 +461,10 @@ impl Database {
         Ok(out)
     }
 
-    /// Engagement statistics at +ṡ, means over seeds, per (variant, flow, model, φ) of
-    /// every variant; a derived job takes its source's (the statistics are even under
-    /// the symmetries).
+    /// Engagement statistics and contact fabric at +ṡ, means over seeds, per (variant,
+    /// flow, model, φ) of every variant; a derived job takes its source's (the
+    /// engagement statistics and F:D̂ are even under the symmetries, F:Ĝ takes the
+    /// job's odd parity).
     pub async fn engagement(
         &self,
         campaign: &str,
@@ -476,7 +477,7 @@ impl Database {
             return Ok(Default::default());
         }
         let rows = sqlx::query(
-            "SELECT j.variant, j.flow, j.model, j.phi, r.result_json FROM current_jobs j
+            "SELECT j.variant, j.flow, j.model, j.phi, j.odd_parity, r.result_json FROM current_jobs j
              JOIN results r ON r.job_id = (CASE WHEN j.state = 'derived' THEN j.derived_from ELSE j.id END)
              WHERE j.campaign = ? AND j.sign = 1 AND j.state IN ('done', 'derived')
              ORDER BY j.id",
@@ -492,6 +493,8 @@ impl Database {
             let phi: f64 = self.get(r, "phi", ctx)?;
             let variant: String = self.get(r, "variant", ctx)?;
             let json: String = self.get(r, "result_json", ctx)?;
+            // the fabric's F:Ĝ is odd: a job filled from its mirror image takes the sign
+            let parity = self.get::<i64>(r, "odd_parity", ctx)? as f64;
             let v: serde_json::Value = serde_json::from_str(&json)
                 .map_err(|e| self.corrupt(format!("result_json: {e}")))?;
             let Some(e) = v.get("engagement").filter(|e| !e.is_null()) else {
@@ -505,12 +508,23 @@ impl Database {
             s.lifetime_strain += num("lifetime_strain");
             s.releases += num("releases_per_particle_strain");
             s.held_per_step += num("held_per_step");
+            if let (Some(d), Some(g)) = (
+                v.get("fabric_d").and_then(|x| x.as_f64()),
+                v.get("fabric_g").and_then(|x| x.as_f64()),
+            ) {
+                s.n_fabric += 1;
+                s.fabric_d += d;
+                s.fabric_g += parity * g;
+            }
         }
         for s in out.values_mut() {
             let n = f64::from(s.n.max(1));
             s.lifetime_strain /= n;
             s.releases /= n;
             s.held_per_step /= n;
+            let nf = f64::from(s.n_fabric.max(1));
+            s.fabric_d /= nf;
+            s.fabric_g /= nf;
         }
         Ok(out)
     }

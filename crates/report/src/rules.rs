@@ -42,6 +42,12 @@ pub struct ContactStats {
     pub releases: f64,
     /// Contacts held on their switching surface per step.
     pub held_per_step: f64,
+    /// Seeds whose result has the contact fabric (runs before it existed do not).
+    pub n_fabric: u32,
+    /// Fabric F:D̂/sgn(ṡ) (negative: contacts along the compression axis).
+    pub fabric_d: f64,
+    /// Fabric F:Ĝ/sgn(ṡ) (odd under a reflection).
+    pub fabric_g: f64,
 }
 
 /// Display name of a variant label (`""` is the default rule).
@@ -439,11 +445,11 @@ pub fn page(data: &RulesData, figures: &[Figure]) -> String {
     // contact statistics
     let _ = writeln!(
         s,
-        "\n## Contact statistics in shear (ṡ > 0)\n\nEngaged fraction: fraction of contacts with engaged teeth (time average). Lifetime: mean strain from engagement to release. Releases: engagements ended per particle and unit strain. I / II.\n"
+        "\n## Contact statistics in shear (ṡ > 0)\n\nEngaged fraction: fraction of contacts with engaged teeth (time average). Lifetime: mean strain from engagement to release. Releases: engagements ended per particle and unit strain. Fabric: F = ⟨n n⟩ over contacts projected as F:Ĝ, its rotation off the compression axis (mean over the seeds whose runs recorded it, their number in brackets). I / II.\n"
     );
     let _ = writeln!(
         s,
-        "| rule | φ | Z (I / II) | engaged fraction (I / II) | lifetime (I / II) | releases (I / II) | odd λ/η |\n|---|---|---|---|---|---|---|"
+        "| rule | φ | Z (I / II) | engaged fraction (I / II) | lifetime (I / II) | releases (I / II) | fabric F:Ĝ (I / II) | odd λ/η |\n|---|---|---|---|---|---|---|---|"
     );
     for (v, a) in &data.variants {
         for &p in &phis {
@@ -461,12 +467,21 @@ pub fn page(data: &RulesData, figures: &[Figure]) -> String {
                 ),
                 _ => ("–".into(), "–".into()),
             };
+            let fabric = match (ci, cii) {
+                (Some(x), Some(y)) if x.n_fabric > 0 && y.n_fabric > 0 => format!(
+                    "{:.4} / {:.4} [{}]",
+                    x.fabric_g,
+                    y.fabric_g,
+                    x.n_fabric.min(y.n_fabric)
+                ),
+                _ => "–".into(),
+            };
             let odd = parts(a, Flow::Shear, p, Quantity::LambdaOverEta)
                 .map(|(_, o, se)| fmt_est(o, se))
                 .unwrap_or_else(|| "–".into());
             let _ = writeln!(
                 s,
-                "| {} | {p} | {} | {} | {life} | {rel} | {odd} |",
+                "| {} | {p} | {} | {} | {life} | {rel} | {fabric} | {odd} |",
                 variant_name(v),
                 pair(Quantity::Z),
                 pair(Quantity::StuckFraction)
