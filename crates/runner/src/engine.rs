@@ -295,6 +295,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         threads: usize,
     ) -> Result<Self, String> {
         let (kn, kt) = scene.stiffness();
+        let (mu_lock, mu_free) = scene.friction_coefficients();
         let n = radii.len();
         let num = &scene.numerics;
         let amax = radii.iter().cloned().fold(0.0, f64::max);
@@ -315,8 +316,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             solver: Solver::with_threads(n, threads),
             grid: NeighbourGrid::new(),
             contact: ContactParams { kn, kt },
-            mu_lock: scene.friction_coefficients().0,
-            mu_free: scene.friction_coefficients().1,
+            mu_lock,
+            mu_free,
             rule: scene.rule,
             dashpot: dashpot_coefficients(kn, num.tau_n, num.delta),
             max_range: 2.0 * amax * (1.0 + 0.5 * num.h_max) + num.skin,

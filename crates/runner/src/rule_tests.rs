@@ -3,9 +3,9 @@
 //! mirror identity bit for bit, and every spring stays inside its Coulomb cone.
 
 use crate::engine::Engine;
-use crate::tests::{advance, cases, two_particle_with};
+use crate::tests::{cases, mirror_distance_with, two_particle_with};
 use crate::{Cell, Flow, Model, Rule, Scene, initial_state, packing};
-use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards, minimal_image};
+use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards};
 use oddflow_contact::{Coulomb, FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
 use oddflow_geometry::Vec2;
 
@@ -279,37 +279,13 @@ fn dense_runs_keep_each_rules_engaged_set_and_every_spring_inside_its_cone() {
     }
 }
 
-/// Largest distance between a run and its mirror image (ratchet I at −ṡ against ratchet
-/// II at +ṡ in shear, I against II at the same ṡ in extension) after one strain unit.
+/// Largest distance between ratchet II at +ṡ and its mirror image (ratchet I at −ṡ in
+/// shear, at the same ṡ in extension) after one strain unit, both adjusted by `edit`.
 fn mirror_distance<B: Cell, F: FrictionLaw, G: FrictionLaw>(
     flow: Flow,
     edit: impl Fn(&mut Scene),
 ) -> f64 {
-    let mut scene = Scene::new(Model::RatchetCcw, flow, 0.7, 1, 11, 120, 1.0);
-    edit(&mut scene);
-    let mut mirrored = scene.clone();
-    mirrored.model = Model::RatchetCw;
-    mirrored.init_mirror = true;
-    if flow == Flow::Shear {
-        mirrored.rate = -1;
-    }
-    let radii = packing::radii(scene.particles);
-    let area = packing::cell_area(&radii, scene.phi);
-    let a = initial_state::<B>(&scene, &radii, area.sqrt()).expect("state");
-    let b = initial_state::<B>(&mirrored, &radii, area.sqrt()).expect("state");
-    let mut ea = Engine::<B, F>::new(&scene, radii.clone(), area, a).expect("engine");
-    let mut eb = Engine::<B, G>::new(&mirrored, radii, area, b).expect("engine");
-    advance(&mut ea, 1.0);
-    advance(&mut eb, 1.0);
-    assert_eq!(ea.st.steps, eb.st.steps);
-    let h = eb.st.cell.basis();
-    let hinv = h.inverse();
-    ea.st
-        .positions
-        .iter()
-        .zip(&eb.st.positions)
-        .map(|(&xa, &xb)| minimal_image(h, hinv, B::mirror(xa) - xb).norm())
-        .fold(0.0, f64::max)
+    mirror_distance_with::<B, F, G>(Model::RatchetCcw, flow, edit)
 }
 
 #[test]

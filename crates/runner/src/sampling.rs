@@ -118,6 +118,7 @@ impl Sampler {
         let (mut max_overlap, mut max_stretch): (f64, f64) = (0.0, 0.0);
         for s in &window {
             let r = Rheology::of(s.stress, basis, rate);
+            let (fd, fg) = fabric_part(s.fabric, basis, rate);
             for (a, v) in acc.iter_mut().zip([
                 r.eta,
                 r.lambda,
@@ -128,8 +129,8 @@ impl Sampler {
                 r.pressure,
                 s.z,
                 s.stuck_fraction,
-                fabric_part(s.fabric, basis, rate).0,
-                fabric_part(s.fabric, basis, rate).1,
+                fd,
+                fg,
             ]) {
                 a.push(v);
             }

@@ -158,7 +158,18 @@ fn stuck_contacts_build_stretch_and_sliding_ones_do_not() {
 /// between mirrored positions. Every operation on the trajectory is odd under the
 /// reflection (wrapping rounds to the centred cell), so the two agree bit for bit.
 fn mirror_distance<B: Cell, F: FrictionLaw, G: FrictionLaw>(model: Model, flow: Flow) -> f64 {
-    let scene = Scene::new(model, flow, 0.7, 1, 11, 120, 1.0);
+    mirror_distance_with::<B, F, G>(model, flow, |_| {})
+}
+
+/// [`mirror_distance`] with both scenes adjusted by `edit` (rule, friction coefficients)
+/// before the mirror image is taken.
+pub(crate) fn mirror_distance_with<B: Cell, F: FrictionLaw, G: FrictionLaw>(
+    model: Model,
+    flow: Flow,
+    edit: impl Fn(&mut Scene),
+) -> f64 {
+    let mut scene = Scene::new(model, flow, 0.7, 1, 11, 120, 1.0);
+    edit(&mut scene);
     let mut mirrored = scene.clone();
     mirrored.model = model.mirror();
     mirrored.init_mirror = true;
@@ -174,6 +185,7 @@ fn mirror_distance<B: Cell, F: FrictionLaw, G: FrictionLaw>(model: Model, flow: 
     advance(&mut ea, 1.0);
     advance(&mut eb, 1.0);
     assert!((ea.st.strain - eb.st.strain).abs() < 1e-9);
+    assert_eq!(ea.st.steps, eb.st.steps);
     let h = eb.st.cell.basis();
     let hinv = h.inverse();
     ea.st
