@@ -14,8 +14,8 @@ use clap::{Args, ValueEnum};
 use indicatif::MultiProgress;
 use oddflow_orchestrator::report::{self, Format};
 use oddflow_orchestrator::{
-    BarsReporter, Campaign, Engine, Filter, LogReporter, Reporter, RunnerOptions, SqliteStore,
-    Store, StoreOptions, View, run_campaign,
+    BarsReporter, Campaign, DbStore, Engine, Filter, LogReporter, PgOptions, Reporter,
+    RunnerOptions, Store, StoreOptions, View, is_postgres_url, run_campaign,
 };
 use oddflow_runner::Flow;
 
@@ -38,10 +38,14 @@ pub(crate) enum ProgressMode {
 pub(crate) struct CampaignArgs {
     /// Campaign file (TOML), e.g. campaigns/smoke.toml.
     file: PathBuf,
-    /// SQLite database; created with its directory if missing. Checkpoints go to
-    /// `checkpoints/<file stem>/` beside it.
+    /// Database: a SQLite file (created with its directory if missing; checkpoints go to
+    /// `checkpoints/<file stem>/` beside it) or a `postgres://user@host/db` URL.
     #[arg(long, default_value = DEFAULT_DB)]
-    db: PathBuf,
+    db: String,
+    /// Checkpoint directory [default: beside a SQLite file; results/checkpoints/pg-<db>
+    /// for PostgreSQL].
+    #[arg(long)]
+    checkpoints: Option<PathBuf>,
     /// Jobs run at the same time (one core each).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..))]
     workers: u16,
@@ -61,6 +65,9 @@ pub(crate) struct CampaignArgs {
     /// Seconds without heartbeat after which a job running on another host is re-queued.
     #[arg(long, default_value_t = 300.0)]
     lease_timeout: f64,
+    /// Seconds between heartbeats.
+    #[arg(long, default_value_t = 5.0)]
+    heartbeat: f64,
     /// Progress display.
     #[arg(long, value_enum, default_value_t = ProgressMode::Auto)]
     progress: ProgressMode,
@@ -69,9 +76,9 @@ pub(crate) struct CampaignArgs {
 /// Flags of `oddflow results`.
 #[derive(Args, Debug)]
 pub(crate) struct ResultsArgs {
-    /// SQLite database.
+    /// Database: a SQLite file or a `postgres://` URL.
     #[arg(long, default_value = DEFAULT_DB)]
-    db: PathBuf,
+    db: String,
     /// Only this campaign.
     #[arg(long)]
     campaign: Option<String>,
@@ -96,18 +103,22 @@ pub(crate) struct ResultsArgs {
 /// Flags of `oddflow status`.
 #[derive(Args, Debug)]
 pub(crate) struct StatusArgs {
-    /// SQLite database.
+    /// Database: a SQLite file or a `postgres://` URL.
     #[arg(long, default_value = DEFAULT_DB)]
-    db: PathBuf,
+    db: String,
     /// Only this campaign.
     #[arg(long)]
     campaign: Option<String>,
     /// Seconds to wait for a database locked by another process.
     #[arg(long, default_value_t = 30.0)]
     busy_timeout: f64,
+    /// Lease timeout of the workers (seconds): a job whose heartbeat is older is shown
+    /// as abandoned.
+    #[arg(long, default_value_t = 300.0)]
+    lease_timeout: f64,
 }
 
-fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+pub(crate) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -115,17 +126,48 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
         .context("starting the async runtime")
 }
 
-fn seconds(flag: &str, value: f64) -> anyhow::Result<Duration> {
+pub(crate) fn seconds(flag: &str, value: f64) -> anyhow::Result<Duration> {
     Duration::try_from_secs_f64(value)
         .map_err(|_| anyhow::anyhow!("--{flag} = {value}: allowed: seconds >= 0"))
 }
 
-async fn open(db: &Path, busy_timeout: f64, create: bool) -> anyhow::Result<SqliteStore> {
+/// Opens the store `db` names: a SQLite file (`create`: make it if missing) or a
+/// PostgreSQL URL.
+pub(crate) async fn open(db: &str, busy_timeout: f64, create: bool) -> anyhow::Result<DbStore> {
     let opts = StoreOptions {
         busy_timeout: seconds("busy-timeout", busy_timeout)?,
         create,
     };
-    Ok(SqliteStore::open(db, &opts).await?)
+    let pg = PgOptions {
+        op_timeout: seconds("busy-timeout", busy_timeout)?.max(Duration::from_secs(1)),
+        ..PgOptions::default()
+    };
+    Ok(DbStore::open(db, &opts, &pg).await?)
+}
+
+/// Progress reporter: bars on a terminal (or when asked), log lines otherwise.
+pub(crate) fn reporter(mode: ProgressMode, workers: usize) -> Arc<dyn Reporter> {
+    let bars = match mode {
+        ProgressMode::Auto => std::io::stderr().is_terminal(),
+        ProgressMode::Bars => true,
+        ProgressMode::Plain => false,
+    };
+    if bars {
+        Arc::new(BarsReporter::new(MultiProgress::new(), workers))
+    } else {
+        Arc::new(LogReporter)
+    }
+}
+
+/// The engine the runs use (the tests' stand-in when `ODDFLOW_FAKE_ENGINE=1`).
+pub(crate) fn engine() -> Engine {
+    let engine = Engine::from_env();
+    if engine != Engine::Real {
+        tracing::warn!(
+            "ODDFLOW_FAKE_ENGINE=1: the stand-in engine of the tests runs; results are fake"
+        );
+    }
+    engine
 }
 
 /// `oddflow campaign FILE`: runs every pending job, then prints the summary.
@@ -145,27 +187,23 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
     let store = Arc::new(open(&args.db, args.busy_timeout, true).await?);
     let stop = Arc::new(AtomicBool::new(false));
     spawn_interrupt_handler(stop.clone());
-    let bars = match args.progress {
-        ProgressMode::Auto => std::io::stderr().is_terminal(),
-        ProgressMode::Bars => true,
-        ProgressMode::Plain => false,
-    };
-    let reporter: Arc<dyn Reporter> = if bars {
-        Arc::new(BarsReporter::new(MultiProgress::new(), workers))
-    } else {
-        Arc::new(LogReporter)
-    };
-    let mut opts = RunnerOptions::for_database(&args.db);
+    let reporter = reporter(args.progress, workers);
+    let mut opts = RunnerOptions::for_database(Path::new(&args.db));
+    opts.checkpoint_dir = args
+        .checkpoints
+        .clone()
+        .unwrap_or_else(|| store.default_checkpoints());
     opts.workers = workers;
     opts.threads_per_job = threads;
     opts.retry_failed = args.retry_failed;
-    opts.engine = Engine::from_env();
-    if opts.engine != Engine::Real {
-        tracing::warn!(
-            "ODDFLOW_FAKE_ENGINE=1: the stand-in engine of the tests runs; results are fake"
-        );
-    }
+    opts.engine = engine();
     opts.lease_timeout = seconds("lease-timeout", args.lease_timeout)?;
+    opts.heartbeat_every = positive_seconds("heartbeat", args.heartbeat)?;
+    if is_postgres_url(&args.db) {
+        // Other hosts share the server: ride out its restarts and re-queue their
+        // abandoned jobs, as workers do.
+        opts.db_retry = Duration::from_secs(600);
+    }
     let report = run_campaign(
         store.clone(),
         &campaign,
@@ -211,19 +249,37 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// First Ctrl-C: stop cleanly (checkpoint, back to pending). Second: quit at once; the
-/// jobs left `running` are re-queued by the next start.
-fn spawn_interrupt_handler(stop: Arc<AtomicBool>) {
+/// A duration flag that must be positive.
+pub(crate) fn positive_seconds(flag: &str, value: f64) -> anyhow::Result<Duration> {
+    match Duration::try_from_secs_f64(value) {
+        Ok(d) if value > 0.0 => Ok(d),
+        _ => bail!("--{flag} = {value}: allowed: seconds > 0"),
+    }
+}
+
+/// First Ctrl-C or SIGTERM (Slurm's time limit, `scancel`): stop cleanly (checkpoint,
+/// back to pending). A second one: quit at once; the jobs left `running` are re-queued
+/// by the next start, or by another worker once their lease runs out.
+pub(crate) fn spawn_interrupt_handler(stop: Arc<AtomicBool>) {
     tokio::spawn(async move {
-        if tokio::signal::ctrl_c().await.is_err() {
+        let mut term =
+            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
+        let mut signal = async || match term.as_mut() {
+            Some(t) => tokio::select! {
+                r = tokio::signal::ctrl_c() => r.is_ok(),
+                r = t.recv() => r.is_some(),
+            },
+            None => tokio::signal::ctrl_c().await.is_ok(),
+        };
+        if !signal().await {
             return;
         }
         eprintln!(
-            "interrupt: stopping; running jobs write a checkpoint (Ctrl-C again quits at once)"
+            "interrupt: stopping; running jobs write a checkpoint and go back to pending (interrupt again to quit at once)"
         );
         stop.store(true, Ordering::Relaxed);
-        if tokio::signal::ctrl_c().await.is_ok() {
-            eprintln!("second interrupt: quitting now; the next run re-queues the unfinished jobs");
+        if signal().await {
+            eprintln!("second interrupt: quitting now; the unfinished jobs are re-queued later");
             std::process::exit(130);
         }
     });
@@ -263,9 +319,10 @@ pub(crate) fn main_status(args: StatusArgs) -> anyhow::Result<()> {
         if let Some(c) = &args.campaign
             && statuses.is_empty()
         {
-            bail!("campaign {c:?} is not in {}", args.db.display());
+            bail!("campaign {c:?} is not in {}", store.location());
         }
-        print!("{}", report::status(&statuses));
+        let lease = seconds("lease-timeout", args.lease_timeout)?;
+        print!("{}", report::status_with_lease(&statuses, lease));
         Ok(())
     })
 }

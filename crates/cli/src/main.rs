@@ -3,6 +3,7 @@
 
 mod bench_cmd;
 mod campaign_cmd;
+mod cluster_cmd;
 mod run_cmd;
 mod stability;
 mod svg;
@@ -38,6 +39,15 @@ enum Command {
     /// Write the report: figures, tables and the paper's trends checked against the data.
     #[command(allow_negative_numbers = true)]
     Report(oddflow_report::cli::ReportArgs),
+    /// Serve registered campaigns from a shared database until no job is left.
+    #[command(allow_negative_numbers = true)]
+    Worker(cluster_cmd::WorkerArgs),
+    /// Copy campaigns between databases (SQLite and PostgreSQL, either way), bit for bit.
+    #[command(allow_negative_numbers = true)]
+    Export(cluster_cmd::ExportArgs),
+    /// Register a campaign and write (or submit) a Slurm job array of workers.
+    #[command(allow_negative_numbers = true)]
+    Slurm(cluster_cmd::SlurmArgs),
 }
 
 fn init_tracing() {
@@ -61,7 +71,10 @@ fn main() -> std::process::ExitCode {
         Command::Campaign(args) => campaign_cmd::main_campaign(args),
         Command::Results(args) => campaign_cmd::main_results(args),
         Command::Status(args) => campaign_cmd::main_status(args),
-        Command::Report(args) => oddflow_report::cli::main(args).map_err(Into::into),
+        Command::Report(args) => cluster_cmd::main_report(args),
+        Command::Worker(args) => cluster_cmd::main_worker(args),
+        Command::Export(args) => cluster_cmd::main_export(args),
+        Command::Slurm(args) => cluster_cmd::main_slurm(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

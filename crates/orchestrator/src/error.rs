@@ -86,6 +86,14 @@ pub enum OrchestratorError {
         /// What does not parse.
         message: String,
     },
+    /// A database server did not answer within the operation's deadline.
+    #[error("database {location} did not answer within {seconds} s (server down or network cut?)")]
+    Unreachable {
+        /// The redacted location of the server.
+        location: String,
+        /// The deadline.
+        seconds: f64,
+    },
     /// A command-line option has a value that is not allowed.
     #[error("{0}")]
     InvalidOption(String),
@@ -99,5 +107,37 @@ impl OrchestratorError {
     pub fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> OrchestratorError {
         let path = path.into();
         move |source| OrchestratorError::Io { path, source }
+    }
+
+    /// Whether the failure may go away by itself: the database server restarting or
+    /// unreachable, a connection dropped, a lock held too long. A worker waits and retries
+    /// these; every other error is reported at once.
+    pub fn is_transient(&self) -> bool {
+        match self {
+            OrchestratorError::Unreachable { .. } | OrchestratorError::Locked { .. } => true,
+            OrchestratorError::Database { source, .. } => transient_sqlx(source),
+            OrchestratorError::Migrate {
+                source: sqlx::migrate::MigrateError::Execute(e),
+                ..
+            } => transient_sqlx(e),
+            _ => false,
+        }
+    }
+}
+
+/// Connection-level failures, and the server's "shutting down", "starting up" and
+/// "connection" error classes (SQLSTATE 57P01-57P03, 08xxx).
+fn transient_sqlx(e: &sqlx::Error) -> bool {
+    match e {
+        sqlx::Error::Io(_)
+        | sqlx::Error::PoolTimedOut
+        | sqlx::Error::PoolClosed
+        | sqlx::Error::WorkerCrashed
+        | sqlx::Error::Protocol(_)
+        | sqlx::Error::Tls(_) => true,
+        sqlx::Error::Database(d) => d.code().is_some_and(|c| {
+            c.starts_with("57P") || c.starts_with("08") || c == "40001" || c == "40P01"
+        }),
+        _ => false,
     }
 }

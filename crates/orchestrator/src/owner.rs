@@ -9,7 +9,8 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 /// Identity of an orchestrator process.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Owner {
-    /// Host name (`/proc/sys/kernel/hostname`, else `$HOSTNAME`, else `"localhost"`).
+    /// Host name (`$ODDFLOW_HOST`, else `/proc/sys/kernel/hostname`, else `$HOSTNAME`,
+    /// else `"localhost"`).
     pub host: String,
     /// Process id.
     pub pid: u32,
@@ -69,7 +70,14 @@ pub fn now() -> f64 {
         .unwrap_or(0.0)
 }
 
+/// `$ODDFLOW_HOST` when set (hosts that share a name, e.g. containers or network
+/// namespaces of one machine, must be told apart), else the kernel's host name.
 fn host_name() -> String {
+    if let Ok(h) = std::env::var("ODDFLOW_HOST")
+        && !h.trim().is_empty()
+    {
+        return h.trim().to_owned();
+    }
     std::fs::read_to_string("/proc/sys/kernel/hostname")
         .ok()
         .map(|s| s.trim().to_owned())

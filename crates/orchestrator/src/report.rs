@@ -359,8 +359,15 @@ fn duration(seconds: f64) -> String {
     }
 }
 
-/// The `status` report: one line per campaign, then its failed jobs.
+/// The `status` report: one line per campaign, then its failed jobs, its running jobs
+/// and the workers running them. A job of another host counts as abandoned once its
+/// heartbeat is older than the default lease (300 s); see [`status_with_lease`].
 pub fn status(statuses: &[CampaignStatus]) -> String {
+    status_with_lease(statuses, STATUS_LEASE)
+}
+
+/// [`status`] with the workers' lease timeout.
+pub fn status_with_lease(statuses: &[CampaignStatus], lease: std::time::Duration) -> String {
     if statuses.is_empty() {
         return "no campaigns in this database\n".into();
     }
@@ -373,7 +380,10 @@ pub fn status(statuses: &[CampaignStatus]) -> String {
     .collect();
     let me = Owner::current();
     let t = now();
-    let rows: Vec<Vec<String>> = statuses.iter().map(|s| status_row(s, &me, t)).collect();
+    let rows: Vec<Vec<String>> = statuses
+        .iter()
+        .map(|s| status_row(s, &me, t, lease))
+        .collect();
     let mut out = aligned(&header, &rows);
     for s in statuses {
         for (label, error) in &s.failures {
@@ -384,18 +394,47 @@ pub fn status(statuses: &[CampaignStatus]) -> String {
                 out,
                 "running in {}: {}",
                 s.campaign,
-                running_line(job, &me, t)
+                running_line(job, &me, t, lease)
             );
         }
+    }
+    out.push_str(&workers_lines(statuses, t));
+    out
+}
+
+/// One line per worker process (host, pid) with running jobs: how many, and the age of
+/// its freshest heartbeat.
+fn workers_lines(statuses: &[CampaignStatus], t: f64) -> String {
+    let mut workers: Vec<(String, u32, usize, f64)> = Vec::new();
+    for job in statuses.iter().flat_map(|s| &s.running_jobs) {
+        let o = &job.lease.owner;
+        let age = (t - job.lease.heartbeat_at).max(0.0);
+        match workers.iter_mut().find(|w| w.0 == o.host && w.1 == o.pid) {
+            Some(w) => {
+                w.2 += 1;
+                w.3 = w.3.min(age);
+            }
+            None => workers.push((o.host.clone(), o.pid, 1, age)),
+        }
+    }
+    workers.sort_by(|a, b| (&a.0, a.1).cmp(&(&b.0, b.1)));
+    let mut out = String::new();
+    for (host, pid, jobs, age) in workers {
+        let _ = writeln!(
+            out,
+            "worker {host} pid {pid}: {jobs} running job{}, heartbeat {} ago",
+            if jobs == 1 { "" } else { "s" },
+            duration(age)
+        );
     }
     out
 }
 
 /// `<label> on <worker>: strain a/b, heartbeat N s ago`, flagged when its owner is gone
 /// (same host, process not alive) or its lease has expired.
-fn running_line(job: &RunningJob, me: &Owner, t: f64) -> String {
+fn running_line(job: &RunningJob, me: &Owner, t: f64, lease: std::time::Duration) -> String {
     let age = (t - job.lease.heartbeat_at).max(0.0);
-    let gone = me.is_stale(&job.lease, t, STATUS_LEASE);
+    let gone = me.is_stale(&job.lease, t, lease);
     format!(
         "{} on {}: strain {:.2}/{:.2}, heartbeat {} ago{}",
         job.label,
@@ -404,7 +443,7 @@ fn running_line(job: &RunningJob, me: &Owner, t: f64) -> String {
         job.total,
         duration(age),
         if gone {
-            " (owner gone: the next `oddflow campaign` re-queues it)"
+            " (lease expired or owner gone: the next worker or `oddflow campaign` re-queues it)"
         } else {
             ""
         }
@@ -414,11 +453,11 @@ fn running_line(job: &RunningJob, me: &Owner, t: f64) -> String {
 /// Lease timeout `status` assumes for jobs of other hosts (the `campaign` default).
 const STATUS_LEASE: std::time::Duration = std::time::Duration::from_secs(300);
 
-fn status_row(s: &CampaignStatus, me: &Owner, t: f64) -> Vec<String> {
+fn status_row(s: &CampaignStatus, me: &Owner, t: f64, lease: std::time::Duration) -> Vec<String> {
     let live = s
         .running_jobs
         .iter()
-        .filter(|j| !me.is_stale(&j.lease, t, STATUS_LEASE))
+        .filter(|j| !me.is_stale(&j.lease, t, lease))
         .count() as i64;
     let eta = match (eta_seconds(s, live), s.pending + s.running) {
         (_, 0) => "finished".to_string(),

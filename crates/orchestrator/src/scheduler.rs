@@ -4,8 +4,15 @@
 //! refreshes the leases. Async code only schedules and writes to the store; the engine is
 //! CPU-bound and never runs on the async threads.
 //!
-//! Stopping: setting the stop flag (Ctrl-C) makes every running engine write a checkpoint
-//! and return `Interrupted`; those jobs go back to `pending` and no new job is claimed.
+//! Stopping: setting the stop flag (Ctrl-C, SIGTERM) makes every running engine write a
+//! checkpoint and return `Interrupted`; those jobs go back to `pending` and no new job is
+//! claimed.
+//!
+//! Workers ([`run_worker`]) serve campaigns that are already registered, on any number of
+//! hosts sharing one database. They ride out a database that restarts or a network that
+//! drops (transient errors are retried for [`RunnerOptions::db_retry`]), re-queue jobs
+//! whose lease ran out, and by default stay until their campaign has neither pending nor
+//! running jobs, so that a job orphaned by a dead host is picked up by a live one.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -44,6 +51,12 @@ pub struct RunnerOptions {
     pub heartbeat_every: Duration,
     /// Retries of a job after retryable (I/O) errors before it is marked failed.
     pub max_retries: u32,
+    /// How long a transient database failure (server restarting, network cut) is retried
+    /// before the run gives up; zero reports it at once.
+    pub db_retry: Duration,
+    /// When nothing is pending, wait while other processes still run jobs of the campaign
+    /// (they may die and leave them to us) instead of exiting.
+    pub linger: bool,
 }
 
 impl RunnerOptions {
@@ -58,6 +71,8 @@ impl RunnerOptions {
             lease_timeout: Duration::from_secs(300),
             heartbeat_every: Duration::from_secs(5),
             max_retries: 2,
+            db_retry: Duration::ZERO,
+            linger: false,
         }
     }
 }
@@ -95,7 +110,7 @@ pub enum Outcome {
 }
 
 /// What a campaign run did.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct RunReport {
     /// Registration of the campaign's jobs.
     pub registration: Registration,
@@ -150,26 +165,139 @@ pub async fn run_campaign<S: Store>(
     stop: Arc<AtomicBool>,
     reporter: Arc<dyn Reporter>,
 ) -> StoreResult<RunReport> {
+    check_workers(&opts)?;
+    let registration = store.register(campaign, source_file).await?;
+    let every = campaign.checkpoint_every;
+    let mut report = work(store, &campaign.name, every, opts, stop, reporter).await?;
+    report.registration = registration;
+    Ok(report)
+}
+
+/// Serves the jobs of registered campaigns (`campaign`, or every campaign with work left
+/// when `None`) until none is left or a stop is requested. The registration in the report
+/// is that of the last campaign served (empty jobs count: nothing was registered).
+pub async fn run_worker<S: Store>(
+    store: Arc<S>,
+    campaign: Option<&str>,
+    opts: RunnerOptions,
+    stop: Arc<AtomicBool>,
+    reporter: Arc<dyn Reporter>,
+) -> StoreResult<RunReport> {
+    check_workers(&opts)?;
+    let mut total = RunReport::default();
+    loop {
+        let statuses = retrying(&opts, &stop, "reading campaign status", || {
+            store.status(campaign)
+        })
+        .await?;
+        if let Some(c) = campaign
+            && statuses.is_empty()
+        {
+            return Err(OrchestratorError::InvalidOption(format!(
+                "campaign = {c:?}: not registered in this database; run `oddflow campaign FILE --db ...` or `oddflow slurm FILE --db ...` first"
+            )));
+        }
+        let Some(next) = statuses
+            .iter()
+            .find(|s| s.pending > 0 || (opts.linger && s.running > 0))
+        else {
+            return Ok(total);
+        };
+        let every = next.checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY);
+        let (name, o) = (next.campaign.clone(), opts.clone());
+        let r = work(
+            store.clone(),
+            &name,
+            every,
+            o,
+            stop.clone(),
+            reporter.clone(),
+        )
+        .await?;
+        total.requeued += r.requeued;
+        total.reset_failed += r.reset_failed;
+        total.completed += r.completed;
+        total.failed += r.failed;
+        total.registration.revision = next.revision.clone();
+        if r.interrupted {
+            total.interrupted = true;
+            return Ok(total);
+        }
+    }
+}
+
+/// Checkpoint interval (strain) of a campaign whose stored definition lacks one.
+const DEFAULT_CHECKPOINT_EVERY: f64 = 0.5;
+
+fn check_workers(opts: &RunnerOptions) -> StoreResult<()> {
     if opts.workers == 0 {
         return Err(OrchestratorError::InvalidOption(
             "workers = 0: allowed: 1 or more".into(),
         ));
     }
-    let registration = store.register(campaign, source_file).await?;
+    Ok(())
+}
+
+/// Retries a store operation on transient errors (database restarting or unreachable)
+/// for up to `opts.db_retry`, with a back-off from 0.5 s to 5 s; stops retrying on a stop
+/// request.
+async fn retrying<T, F, Fut>(
+    opts: &RunnerOptions,
+    stop: &AtomicBool,
+    what: &str,
+    mut op: F,
+) -> StoreResult<T>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = StoreResult<T>>,
+{
+    let deadline = std::time::Instant::now() + opts.db_retry;
+    let mut wait = Duration::from_millis(500);
+    loop {
+        match op().await {
+            Err(e)
+                if e.is_transient()
+                    && std::time::Instant::now() < deadline
+                    && !stop.load(Ordering::Relaxed) =>
+            {
+                tracing::warn!("{what}: {e}; retrying in {:.1} s", wait.as_secs_f64());
+                tokio::time::sleep(wait).await;
+                wait = (wait * 2).min(Duration::from_secs(5));
+            }
+            r => return r,
+        }
+    }
+}
+
+/// The claim-and-run part of a campaign run, shared by campaigns and workers.
+async fn work<S: Store>(
+    store: Arc<S>,
+    campaign: &str,
+    checkpoint_every: f64,
+    opts: RunnerOptions,
+    stop: Arc<AtomicBool>,
+    reporter: Arc<dyn Reporter>,
+) -> StoreResult<RunReport> {
     let owner = Owner::current();
-    let requeued = requeue_stale(store.as_ref(), &owner, opts.lease_timeout).await?;
+    let requeued = retrying(&opts, &stop, "re-queueing stale jobs", || {
+        requeue_stale(store.as_ref(), &owner, opts.lease_timeout)
+    })
+    .await?;
     let reset_failed = if opts.retry_failed {
-        store.reset_failed(&campaign.name).await?
+        store.reset_failed(campaign).await?
     } else {
         0
     };
     std::fs::create_dir_all(&opts.checkpoint_dir)
         .map_err(OrchestratorError::io(&opts.checkpoint_dir))?;
-    announce(store.as_ref(), &campaign.name, reporter.as_ref()).await?;
+    retrying(&opts, &stop, "reading campaign status", || {
+        announce(store.as_ref(), campaign, reporter.as_ref())
+    })
+    .await?;
     let ctx = Arc::new(Ctx {
         store,
         owner,
-        checkpoint_every: campaign.checkpoint_every,
+        checkpoint_every,
         opts,
         stop,
         reporter,
@@ -177,13 +305,13 @@ pub async fn run_campaign<S: Store>(
         retries: Mutex::default(),
     });
     let heartbeat = tokio::spawn(heartbeat_loop(ctx.clone()));
-    let counts = claim_loop(&ctx, &campaign.name).await;
+    let counts = claim_loop(&ctx, campaign).await;
     heartbeat.abort();
     ctx.reporter.end();
     let (completed, failed) = counts?;
     let interrupted = ctx.stop.load(Ordering::Relaxed);
     Ok(RunReport {
-        registration,
+        registration: Registration::default(),
         requeued,
         reset_failed,
         completed,
@@ -268,7 +396,11 @@ async fn claim_loop<S: Store>(ctx: &Arc<Ctx<S>>, campaign: &str) -> StoreResult<
             _permit: permit,
         };
         let worker = ctx.owner.worker_name(number);
-        let claimed = match ctx.store.claim(campaign, &ctx.owner, &worker).await {
+        let claimed = retrying(&ctx.opts, &ctx.stop, "claiming a job", || {
+            ctx.store.claim(campaign, &ctx.owner, &worker)
+        })
+        .await;
+        let claimed = match claimed {
             Ok(c) => c,
             Err(e) => {
                 error = Some(e);
@@ -281,10 +413,29 @@ async fn claim_loop<S: Store>(ctx: &Arc<Ctx<S>>, campaign: &str) -> StoreResult<
             }
             None => {
                 drop(slot);
-                // Nothing pending now; a running job may still go back to pending (retry).
-                match set.join_next().await {
-                    Some(r) => tally.add(r, &mut error),
-                    None => break,
+                let pause = ctx.opts.heartbeat_every;
+                if set.is_empty() {
+                    // Nothing here: done, unless lingering while others still run jobs
+                    // that may come back to pending when their lease runs out.
+                    match others_busy(ctx, campaign).await {
+                        Ok(true) if ctx.opts.linger => tokio::time::sleep(pause).await,
+                        Ok(_) => break,
+                        Err(e) => {
+                            error = Some(e);
+                            break;
+                        }
+                    }
+                } else if ctx.opts.linger {
+                    tokio::select! {
+                        r = set.join_next() => if let Some(r) = r { tally.add(r, &mut error) },
+                        () = tokio::time::sleep(pause) => {}
+                    }
+                } else {
+                    // Nothing pending now; a running job may still go back to pending (retry).
+                    match set.join_next().await {
+                        Some(r) => tally.add(r, &mut error),
+                        None => break,
+                    }
                 }
             }
         }
@@ -299,6 +450,15 @@ async fn claim_loop<S: Store>(ctx: &Arc<Ctx<S>>, campaign: &str) -> StoreResult<
         Some(e) => Err(e),
         None => Ok((tally.completed, tally.failed)),
     }
+}
+
+/// Whether the campaign still has jobs pending or running elsewhere.
+async fn others_busy<S: Store>(ctx: &Arc<Ctx<S>>, campaign: &str) -> StoreResult<bool> {
+    let statuses = retrying(&ctx.opts, &ctx.stop, "reading campaign status", || {
+        ctx.store.status(Some(campaign))
+    })
+    .await?;
+    Ok(statuses.first().is_some_and(|s| s.pending + s.running > 0))
 }
 
 #[derive(Default)]
@@ -330,7 +490,10 @@ async fn run_job<S: Store>(ctx: Arc<Ctx<S>>, job: ClaimedJob, slot: Slot) -> Sto
     let checkpoint = ctx.opts.checkpoint_dir.join(format!("{}.ckpt", job.id));
     let resumed = checkpoint.exists();
     if resumed {
-        ctx.store.note_resumed(&job).await?;
+        retrying(&ctx.opts, &ctx.stop, "recording a resumed attempt", || {
+            ctx.store.note_resumed(&job)
+        })
+        .await?;
     }
     set_progress(&ctx.progress, &job.id, Some(0.0));
     ctx.reporter.job_started(slot.number, &job, resumed);
@@ -397,7 +560,11 @@ async fn record<S: Store>(
     let store = &ctx.store;
     match result {
         Ok(Ok(r)) => {
-            if !store.complete(job, &ctx.owner, &r).await? {
+            let stored = retrying(&ctx.opts, &ctx.stop, "storing a result", || {
+                store.complete(job, &ctx.owner, &r)
+            })
+            .await?;
+            if !stored {
                 tracing::warn!(job = %job.id, "finished, but another process had re-queued it; result dropped");
                 return Ok(Outcome::Lost);
             }
@@ -407,7 +574,10 @@ async fn record<S: Store>(
             })
         }
         Ok(Err(RunError::Interrupted { strain })) => {
-            store.release(job, &ctx.owner, strain).await?;
+            retrying(&ctx.opts, &ctx.stop, "releasing a job", || {
+                store.release(job, &ctx.owner, strain)
+            })
+            .await?;
             Ok(Outcome::Interrupted(strain))
         }
         Ok(Err(e)) if e.is_permanent() => {
@@ -432,9 +602,10 @@ async fn fail_permanently<S: Store>(
     error: String,
     checkpoint: &Path,
 ) -> StoreResult<Outcome> {
-    ctx.store
-        .fail(job, &ctx.owner, &error, Failure::Permanent)
-        .await?;
+    retrying(&ctx.opts, &ctx.stop, "recording a failure", || {
+        ctx.store.fail(job, &ctx.owner, &error, Failure::Permanent)
+    })
+    .await?;
     remove_checkpoint(checkpoint);
     Ok(Outcome::Failed(error))
 }
@@ -457,9 +628,10 @@ async fn retry_or_fail<S: Store>(
         let msg = format!("gave up after {retries} attempts in this run: {error}");
         return fail_permanently(ctx, job, msg, checkpoint).await;
     }
-    ctx.store
-        .fail(job, &ctx.owner, &error, Failure::Retry)
-        .await?;
+    retrying(&ctx.opts, &ctx.stop, "recording a failure", || {
+        ctx.store.fail(job, &ctx.owner, &error, Failure::Retry)
+    })
+    .await?;
     Ok(Outcome::Retry(error))
 }
 

@@ -1,14 +1,21 @@
 //! Storage behind one trait, so that the scheduler and the reports do not know which
-//! database holds the jobs. SQLite ([`SqliteStore`]) is the one backend; a PostgreSQL one
-//! would implement the same trait.
+//! database holds the jobs: SQLite ([`SqliteStore`], one file, the default) or PostgreSQL
+//! ([`PgStore`], a server that workers on many hosts share). [`DbStore`] is either, chosen
+//! by the `--db` value: a path or a `postgres://` URL.
 //!
 //! Every state change is one transaction, and a result is committed in the same
 //! transaction that marks its job `done`. Changes to a running job are conditional on its
 //! owner, so a job re-queued behind a slow owner's back cannot be completed twice.
 
+mod any;
+mod dump;
+mod postgres;
 mod sqlite;
 mod tables;
 
+pub use any::DbStore;
+pub use dump::Dump;
+pub use postgres::{PgOptions, PgStore, is_postgres_url, redact};
 pub use sqlite::{SqliteStore, StoreOptions};
 pub use tables::{Cell, Filter, QUANTITIES, Table, View};
 
@@ -25,7 +32,7 @@ use crate::owner::{Lease, Owner};
 pub type StoreResult<T> = Result<T, OrchestratorError>;
 
 /// What registering a campaign did.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Registration {
     /// Current revision of the campaign (hash of its sorted job ids).
     pub revision: String,
@@ -82,6 +89,8 @@ pub struct CampaignStatus {
     pub failed: i64,
     /// Skipped by symmetry, filled from a mirror image.
     pub derived: i64,
+    /// Checkpoint interval (strain) of the current revision's definition.
+    pub checkpoint_every: Option<f64>,
     /// Mean wall seconds of the last attempt of the finished jobs, if any.
     pub mean_job_seconds: Option<f64>,
     /// Strain fraction already covered by the running jobs (sum over them).
@@ -181,6 +190,18 @@ pub trait Store: Send + Sync + 'static {
     /// Rows of one of the aggregate views, sorted, filtered.
     fn table(&self, view: View, filter: &Filter)
     -> impl Future<Output = StoreResult<Table>> + Send;
+}
+
+/// How a job is named in `status`: id and key fields.
+pub(crate) fn job_label(
+    id: &str,
+    model: &str,
+    flow: &str,
+    phi: f64,
+    sign: i64,
+    seed: i64,
+) -> String {
+    format!("{id} {model} {flow} phi={phi} rate={sign:+} seed={seed}")
 }
 
 /// The numerics label of a campaign from the distinct `numerics.events` values of its

@@ -16,7 +16,7 @@ use crate::owner::{Lease, Owner, now};
 use crate::store::{ClaimedJob, Failure, Registration, StoreResult};
 
 /// Revision of a job set: hash of its sorted ids.
-fn revision_of(jobs: &[JobSpec]) -> String {
+pub(crate) fn revision_of(jobs: &[JobSpec]) -> String {
     let mut ids: Vec<&str> = jobs.iter().map(|j| j.id.as_str()).collect();
     ids.sort_unstable();
     hex(fnv1a64(ids.join("\n").as_bytes()))

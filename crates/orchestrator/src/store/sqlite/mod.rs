@@ -5,6 +5,9 @@
 mod jobs;
 mod views;
 
+pub(crate) use jobs::revision_of;
+pub(crate) use views::{Kind, view_sql};
+
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 

@@ -16,8 +16,10 @@ pub(super) async fn status(
 ) -> StoreResult<Vec<CampaignStatus>> {
     let e = || store.err("reading campaign status");
     let rows = sqlx::query(
-        "SELECT s.campaign, c.revision, c.symmetry, s.jobs, s.pending, s.running, s.done, s.failed, s.derived
+        "SELECT s.campaign, c.revision, c.symmetry, s.jobs, s.pending, s.running, s.done, s.failed, s.derived,
+                json_extract(r.definition, '$.checkpoint_every') AS checkpoint_every
          FROM campaign_status s JOIN campaigns c ON c.name = s.campaign
+         LEFT JOIN campaign_revisions r ON r.campaign = c.name AND r.revision = c.revision
          WHERE ?1 IS NULL OR s.campaign = ?1 ORDER BY s.campaign",
     )
     .bind(campaign)
@@ -46,6 +48,7 @@ fn status_counts(r: &SqliteRow) -> Result<CampaignStatus, sqlx::Error> {
         done: r.try_get("done")?,
         failed: r.try_get("failed")?,
         derived: r.try_get("derived")?,
+        checkpoint_every: r.try_get("checkpoint_every")?,
         ..CampaignStatus::default()
     })
 }
@@ -86,11 +89,10 @@ async fn failures(store: &SqliteStore, campaign: &str) -> StoreResult<Vec<(Strin
     .map_err(e())?;
     rows.iter()
         .map(|r| {
-            let label = format!(
-                "{} {} {} phi={} rate={:+} seed={}",
-                r.try_get::<String, _>("id")?,
-                r.try_get::<String, _>("model")?,
-                r.try_get::<String, _>("flow")?,
+            let label = crate::store::job_label(
+                &r.try_get::<String, _>("id")?,
+                &r.try_get::<String, _>("model")?,
+                &r.try_get::<String, _>("flow")?,
                 r.try_get::<f64, _>("phi")?,
                 r.try_get::<i64, _>("sign")?,
                 r.try_get::<i64, _>("seed")?,
@@ -126,10 +128,10 @@ async fn running_jobs(store: &SqliteStore, campaign: &str) -> StoreResult<Vec<Ru
 
 fn running_job(r: &SqliteRow) -> Result<RunningJob, sqlx::Error> {
     let id: String = r.try_get("id")?;
-    let label = format!(
-        "{id} {} {} phi={} rate={:+} seed={}",
-        r.try_get::<String, _>("model")?,
-        r.try_get::<String, _>("flow")?,
+    let label = crate::store::job_label(
+        &id,
+        &r.try_get::<String, _>("model")?,
+        &r.try_get::<String, _>("flow")?,
         r.try_get::<f64, _>("phi")?,
         r.try_get::<i64, _>("sign")?,
         r.try_get::<i64, _>("seed")?,
@@ -157,7 +159,7 @@ fn running_job(r: &SqliteRow) -> Result<RunningJob, sqlx::Error> {
 
 /// How a column of a view becomes a cell.
 #[derive(Clone, Copy)]
-enum Kind {
+pub(crate) enum Kind {
     Text,
     Int,
     Sign,
@@ -169,14 +171,27 @@ enum Kind {
     Z,
 }
 
-struct ViewSql {
-    sql: &'static str,
-    columns: &'static [(&'static str, Kind)],
+impl Kind {
+    /// The mirror z-score cell: discrepancy / sqrt(se2), undefined for se2 <= 0.
+    pub(crate) fn z(discrepancy: Option<f64>, se2: Option<f64>) -> Cell {
+        Cell::Value(
+            discrepancy
+                .zip(se2)
+                .filter(|(_, v)| *v > 0.0)
+                .map(|(d, v)| d / v.sqrt()),
+        )
+    }
+}
+
+/// A view's query (with a `{filter}` slot) and its columns.
+pub(crate) struct ViewSql {
+    pub(crate) sql: &'static str,
+    pub(crate) columns: &'static [(&'static str, Kind)],
 }
 
 const FILTER: &str = "(?1 IS NULL OR v.campaign = ?1) AND (?2 IS NULL OR v.flow = ?2) AND (?3 IS NULL OR v.quantity = ?3)";
 
-fn view_sql(view: View) -> ViewSql {
+pub(crate) fn view_sql(view: View) -> ViewSql {
     use Kind::*;
     match view {
         View::Aggregates => ViewSql {
@@ -265,14 +280,6 @@ fn cell(r: &SqliteRow, name: &str, kind: Kind) -> Result<Cell, sqlx::Error> {
         Kind::Coord => Cell::Coord(r.try_get(name)?),
         Kind::Value => Cell::Value(r.try_get(name)?),
         Kind::Sqrt(col) => Cell::Value(r.try_get::<Option<f64>, _>(col)?.map(f64::sqrt)),
-        Kind::Z => {
-            let d: Option<f64> = r.try_get("discrepancy")?;
-            let se2: Option<f64> = r.try_get("se2")?;
-            Cell::Value(
-                d.zip(se2)
-                    .filter(|(_, v)| *v > 0.0)
-                    .map(|(d, v)| d / v.sqrt()),
-            )
-        }
+        Kind::Z => Kind::z(r.try_get("discrepancy")?, r.try_get("se2")?),
     })
 }
