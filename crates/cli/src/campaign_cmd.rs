@@ -59,6 +59,9 @@ pub(crate) struct CampaignArgs {
     /// Run the campaign's failed jobs again.
     #[arg(long)]
     retry_failed: bool,
+    /// Only register (or update) the campaign's jobs; `oddflow worker` runs them.
+    #[arg(long)]
+    register_only: bool,
     /// Seconds to wait for a database locked by another process.
     #[arg(long, default_value_t = 30.0)]
     busy_timeout: f64,
@@ -185,6 +188,19 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
         workers * threads
     );
     let store = Arc::new(open(&args.db, args.busy_timeout, true).await?);
+    if args.register_only {
+        let reg = store.register(&campaign, Some(&args.file)).await?;
+        println!(
+            "campaign {} revision {}: {} jobs ({} new) registered in {}",
+            campaign.name,
+            reg.revision,
+            reg.jobs,
+            reg.inserted,
+            store.location()
+        );
+        store.close().await;
+        return Ok(());
+    }
     let stop = Arc::new(AtomicBool::new(false));
     spawn_interrupt_handler(stop.clone());
     let reporter = reporter(args.progress, workers);
