@@ -341,10 +341,17 @@ fn a_worker_host_link_cut_mid_campaign() {
     // and retrying. Reconnect them: whatever they finish now is refused (their leases
     // were taken over), and they exit.
     assert_complete_and_identical(&pg);
+    let taken_over = pg.scalar(
+        "jobs",
+        "SELECT count(*) FROM attempts WHERE outcome = 'abandoned' AND owner_host LIKE 'h2-%'",
+    );
+    assert_ne!(taken_over, "0", "the cut host's jobs were taken over");
     hosts.link(2, true);
     for w in cut {
         let out = finish(w);
         assert_ok(&out);
+        let log = text(&out.stderr);
+        assert!(log.contains("retrying"), "the cut worker retried:\n{log}");
     }
     assert_complete_and_identical(&pg);
     let _ = std::fs::remove_dir_all(&dir);
@@ -373,6 +380,11 @@ fn the_database_server_restarted_mid_campaign() {
     for w in workers {
         let out = finish(w);
         assert_ok(&out);
+        let log = text(&out.stderr);
+        assert!(
+            log.contains("retrying"),
+            "the worker rode out the restart:\n{log}"
+        );
     }
     assert_complete_and_identical(&pg);
     let _ = std::fs::remove_dir_all(&dir);

@@ -26,7 +26,8 @@ pub(crate) struct BenchArgs {
     /// Sections to run (comma separated): front, scaling, skips, reference, stability,
     /// long (the long runs of the stability section alone), seeds (five seeds at the
     /// campaign default against five at the front's reference setting), threads (one run
-    /// on 1 and 2 threads: speed-up, efficiency, serial fraction and Amdahl's bound).
+    /// on 1 and 2 threads: speed-up, efficiency, serial fraction and Amdahl's bound),
+    /// claims (job claims per second of the store given by --db).
     #[arg(
         long,
         value_delimiter = ',',
@@ -50,6 +51,10 @@ pub(crate) struct BenchArgs {
     /// Step sizes d_max of the cost–error front (comma separated; default by mode).
     #[arg(long, value_delimiter = ',')]
     d_values: Vec<f64>,
+    /// Database of the `claims` section: a postgres:// URL or a SQLite path (default: a
+    /// fresh SQLite file in the output directory). Its campaigns are named bench-claims-*.
+    #[arg(long)]
+    db: Option<String>,
     /// Build the front's tables from these logged runs (front_runs.csv files of earlier
     /// benches, comma separated) instead of running it.
     #[arg(long, value_delimiter = ',')]
@@ -125,6 +130,7 @@ pub(crate) fn main(args: BenchArgs) -> anyhow::Result<()> {
             "scaling" => scaling(&args)?,
             "seeds" => seeds(&args)?,
             "threads" => threads(&args)?,
+            "claims" => crate::claims_bench::section(args.db.as_deref(), &args.out, args.quick)?,
             "front" => front(&args)?,
             "stability" => crate::stability::section(args.quick, &args.out)?,
             "long" => format!(
@@ -132,7 +138,7 @@ pub(crate) fn main(args: BenchArgs) -> anyhow::Result<()> {
                 crate::stability::long_section(args.quick, &args.out)?
             ),
             other => anyhow::bail!(
-                "sections: unknown value {other:?}; allowed: front, scaling, skips, reference, stability, long, seeds, threads"
+                "sections: unknown value {other:?}; allowed: front, scaling, skips, reference, stability, long, seeds, threads, claims"
             ),
         };
         println!("{text}");

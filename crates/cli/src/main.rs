@@ -3,6 +3,7 @@
 
 mod bench_cmd;
 mod campaign_cmd;
+mod claims_bench;
 mod cluster_cmd;
 mod run_cmd;
 mod stability;

@@ -1,0 +1,306 @@
+//! A single-node Slurm cluster (slurmctld, slurmd and munge in a temporary directory,
+//! on private ports and a private munge socket) runs the smoke campaign as a job array
+//! written by `oddflow slurm --submit`, against a PostgreSQL server on loopback. One
+//! array task is cancelled mid-job (Slurm sends SIGTERM, then SIGKILL after KillWait =
+//! 5 s): its worker checkpoints and gives the job back, the other tasks finish the
+//! campaign, and the results equal one uninterrupted worker on SQLite byte for byte.
+//!
+//! Needs root, slurm-wlm, munge and PostgreSQL's server binaries (.ci/run installs
+//! them); without them the test says so and returns, unless ODDFLOW_REQUIRE_SLURM=1.
+
+mod support;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use support::{
+    PgServer, all_csv, assert_ok, oddflow, smoke, smoke_reference, temp_dir, text, wait_for,
+};
+
+fn skip(why: &str) {
+    assert!(
+        !std::env::var("ODDFLOW_REQUIRE_SLURM").is_ok_and(|v| v == "1"),
+        "ODDFLOW_REQUIRE_SLURM=1 but {why}"
+    );
+    eprintln!("SKIPPED: {why}");
+}
+
+fn found(program: &str) -> bool {
+    Command::new("sh")
+        .args(["-c", &format!("command -v {program}")])
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// The daemons of one test; shut down on drop.
+struct Slurm {
+    dir: PathBuf,
+    conf: PathBuf,
+}
+
+impl Slurm {
+    fn start() -> Option<Slurm> {
+        let root = std::fs::read_to_string("/proc/self/status").is_ok_and(|s| {
+            s.lines()
+                .any(|l| l.starts_with("Uid:") && l.split_whitespace().nth(1) == Some("0"))
+        });
+        if !root {
+            skip("a single-node Slurm needs root");
+            return None;
+        }
+        for p in [
+            "slurmctld",
+            "slurmd",
+            "munged",
+            "sbatch",
+            "scancel",
+            "squeue",
+            "sinfo",
+        ] {
+            if !found(p) {
+                skip(&format!("{p} not found (apt-get install slurm-wlm munge)"));
+                return None;
+            }
+        }
+        let dir = temp_dir("slurm");
+        let munge = dir.join("munge");
+        for d in ["munge", "state", "spool", "log", "logs", "ckpt"] {
+            std::fs::create_dir_all(dir.join(d)).unwrap();
+        }
+        let chmod = |mode: &str, p: &Path| {
+            assert!(
+                Command::new("chmod")
+                    .arg(mode)
+                    .arg(p)
+                    .status()
+                    .unwrap()
+                    .success()
+            )
+        };
+        chmod("711", &dir);
+        chmod("711", &munge);
+        let out = Command::new("dd")
+            .args(["if=/dev/urandom", "bs=1024", "count=1"])
+            .arg(format!("of={}", munge.join("munge.key").display()))
+            .output()
+            .unwrap();
+        assert_ok(&out);
+        chmod("400", &munge.join("munge.key"));
+        assert!(
+            Command::new("chown")
+                .args(["-R", "munge:munge"])
+                .arg(&munge)
+                .status()
+                .unwrap()
+                .success()
+        );
+        let m = |f: &str| munge.join(f).display().to_string();
+        let out = Command::new("runuser")
+            .args(["-u", "munge", "--", "munged"])
+            .arg(format!("--socket={}", m("sock")))
+            .arg(format!("--key-file={}", m("munge.key")))
+            .arg(format!("--pid-file={}", m("munged.pid")))
+            .arg(format!("--log-file={}", m("munged.log")))
+            .arg(format!("--seed-file={}", m("seed")))
+            .output()
+            .unwrap();
+        assert_ok(&out);
+        let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .unwrap()
+            .trim()
+            .split('.')
+            .next()
+            .unwrap()
+            .to_owned();
+        let topology = text(&Command::new("slurmd").arg("-C").output().unwrap().stdout);
+        let field = |name: &str| {
+            topology
+                .split_whitespace()
+                .find_map(|f| f.strip_prefix(&format!("{name}=")).map(str::to_owned))
+                .unwrap_or_else(|| "1".into())
+        };
+        let (cpus, sockets, cores, threads) = (
+            field("CPUs"),
+            field("SocketsPerBoard"),
+            field("CoresPerSocket"),
+            field("ThreadsPerCore"),
+        );
+        let d = |s: &str| dir.join(s).display().to_string();
+        let conf = format!(
+            "ClusterName=oddflowtest\nSlurmctldHost={host}\nSlurmUser=root\nSlurmctldPort=16817\nSlurmdPort=16818\n\
+             AuthType=auth/munge\nAuthInfo=socket={}\nStateSaveLocation={}\nSlurmdSpoolDir={}\n\
+             SlurmctldPidFile={}\nSlurmdPidFile={}\nSlurmctldLogFile={}\nSlurmdLogFile={}\n\
+             ProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\nJobAcctGatherType=jobacct_gather/none\n\
+             AccountingStorageType=accounting_storage/none\nSelectType=select/cons_tres\nSelectTypeParameters=CR_CPU\n\
+             MpiDefault=none\nMailProg=/bin/true\nReturnToService=2\nKillWait=5\n\
+             SchedulerParameters=batch_sched_delay=0,sched_min_interval=100000\n\
+             NodeName={host} CPUs={cpus} Sockets={sockets} CoresPerSocket={cores} ThreadsPerCore={threads} RealMemory=1000 State=UNKNOWN\n\
+             PartitionName=debug Nodes={host} Default=YES MaxTime=INFINITE State=UP\n",
+            m("sock"),
+            d("state"),
+            d("spool"),
+            d("slurmctld.pid"),
+            d("slurmd.pid"),
+            d("log/slurmctld.log"),
+            d("log/slurmd.log"),
+        );
+        let conf_path = dir.join("slurm.conf");
+        std::fs::write(&conf_path, conf).unwrap();
+        let slurm = Slurm {
+            dir,
+            conf: conf_path,
+        };
+        for daemon in ["slurmctld", "slurmd"] {
+            let out = slurm
+                .cmd(daemon)
+                .arg("-f")
+                .arg(&slurm.conf)
+                .output()
+                .unwrap();
+            assert_ok(&out);
+        }
+        wait_for(Duration::from_secs(60), "an idle Slurm node", || {
+            text(
+                &slurm
+                    .cmd("sinfo")
+                    .args(["-h", "-o", "%T"])
+                    .output()
+                    .unwrap()
+                    .stdout,
+            )
+            .lines()
+            .any(|l| l.trim() == "idle")
+        });
+        Some(slurm)
+    }
+
+    fn cmd(&self, program: &str) -> Command {
+        let mut c = Command::new(program);
+        c.env("SLURM_CONF", &self.conf);
+        c
+    }
+}
+
+impl Drop for Slurm {
+    fn drop(&mut self) {
+        let _ = self
+            .cmd("scancel")
+            .args(["--cluster", "oddflowtest", "-u", "root"])
+            .output();
+        let _ = self.cmd("scontrol").arg("shutdown").output();
+        std::thread::sleep(Duration::from_millis(500));
+        for pid_file in ["slurmctld.pid", "slurmd.pid", "munge/munged.pid"] {
+            if let Ok(pid) = std::fs::read_to_string(self.dir.join(pid_file)) {
+                let _ = Command::new("kill").args(["-KILL", pid.trim()]).status();
+            }
+        }
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+#[test]
+fn a_slurm_array_finishes_the_campaign_after_a_task_is_cancelled() {
+    let Some(slurm) = Slurm::start() else { return };
+    let Some(pg) = PgServer::start() else { return };
+    let url = pg.create_db("slurm");
+    let reference = smoke_reference();
+    let script = slurm.dir.join("smoke.sbatch");
+    let out = oddflow()
+        .env("SLURM_CONF", &slurm.conf)
+        .arg("slurm")
+        .arg(smoke())
+        .args([
+            "--db",
+            &url,
+            "--tasks",
+            "3",
+            "--cpus-per-task",
+            "1",
+            "--time",
+            "00:20:00",
+        ])
+        .args(["--lease-timeout", "10", "--heartbeat", "0.5", "--submit"])
+        .arg("--checkpoints")
+        .arg(slurm.dir.join("ckpt"))
+        .arg("--logs")
+        .arg(slurm.dir.join("logs"))
+        .arg("--out")
+        .arg(&script)
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let stdout = text(&out.stdout);
+    let array = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("submitted job array "))
+        .and_then(|l| l.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no job id in:\n{stdout}"))
+        .to_owned();
+    let script_text = std::fs::read_to_string(&script).unwrap();
+    assert!(script_text.lines().last().unwrap().starts_with("exec "));
+    // Wait until two tasks run jobs, then cancel one of them mid-job.
+    wait_for(
+        Duration::from_secs(120),
+        "two running jobs and five done",
+        || {
+            pg.scalar("slurm", "SELECT count(*) FROM jobs WHERE state = 'running'") == "2"
+                && pg
+                    .scalar("slurm", "SELECT count(*) FROM jobs WHERE state = 'done'")
+                    .parse::<i64>()
+                    .unwrap()
+                    >= 5
+        },
+    );
+    let running = text(
+        &slurm
+            .cmd("squeue")
+            .args(["-h", "-r", "-t", "R", "-o", "%i", "-j", &array])
+            .output()
+            .unwrap()
+            .stdout,
+    );
+    let task = running
+        .lines()
+        .next()
+        .expect("a running task")
+        .trim()
+        .to_owned();
+    assert_ok(&slurm.cmd("scancel").arg(&task).output().unwrap());
+    wait_for(Duration::from_secs(900), "the array to finish", || {
+        text(
+            &slurm
+                .cmd("squeue")
+                .args(["-h", "-r", "-j", &array])
+                .output()
+                .unwrap()
+                .stdout,
+        )
+        .trim()
+        .is_empty()
+    });
+    let log_dir = slurm.dir.join("logs");
+    let cancelled_log =
+        std::fs::read_to_string(log_dir.join(format!("{task}.out"))).unwrap_or_default();
+    assert!(
+        cancelled_log.contains("interrupt"),
+        "the cancelled task's worker got SIGTERM and stopped cleanly:\n{cancelled_log}"
+    );
+    assert_eq!(
+        pg.scalar(
+            "slurm",
+            "SELECT count(*) FROM attempts WHERE outcome = 'interrupted'"
+        ),
+        "1",
+        "the cancelled task gave its job back"
+    );
+    assert_eq!(
+        pg.scalar("slurm", "SELECT count(*) FROM jobs WHERE state <> 'done'"),
+        "0"
+    );
+    assert_eq!(pg.scalar("slurm", "SELECT max(completions) FROM jobs"), "1");
+    assert!(
+        all_csv(&url) == reference,
+        "results differ from the uninterrupted SQLite run"
+    );
+}
