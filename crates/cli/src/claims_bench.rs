@@ -11,8 +11,8 @@ use oddflow_orchestrator::{
     Campaign, DbStore, Owner, PgOptions, Store, StoreOptions, fake_result, is_postgres_url,
 };
 
-/// Jobs per claimer and concurrency level.
-const PER_CLAIMER: usize = 200;
+/// Jobs of the campaign drained at each concurrency level (quick: a quarter).
+const JOBS: usize = 3200;
 
 /// Runs the section on `db` (a fresh SQLite file in `out` when `None`).
 pub(crate) fn section(db: Option<&str>, out: &Path, quick: bool) -> anyhow::Result<String> {
@@ -22,13 +22,13 @@ pub(crate) fn section(db: Option<&str>, out: &Path, quick: bool) -> anyhow::Resu
     }
     let db = db.map_or_else(|| default.to_string_lossy().into_owned(), str::to_owned);
     let levels: &[usize] = if quick { &[1, 4] } else { &[1, 4, 16] };
+    let jobs = if quick { JOBS / 4 } else { JOBS };
     let rt = crate::campaign_cmd::runtime()?;
     let mut md = format!(
         "## Claims per second ({})\n\n\
          Each claimer loops claim → commit of a stand-in result (one transaction each, as a \
-         worker does at the end of a job) over its share of a fresh campaign of \
-         {PER_CLAIMER} jobs per claimer; claim latency is the claim call alone. One process, \
-         one connection per claimer.\n\n\
+         worker does at the end of a job) until a fresh campaign of {jobs} jobs is drained; \
+         claim latency is the claim call alone. One process, one connection per claimer.\n\n\
          | claimers | jobs | wall s | claim+commit cycles/s | claim latency mean ms | p95 ms |\n\
          |---|---|---|---|---|---|\n",
         if is_postgres_url(&db) {
@@ -38,7 +38,7 @@ pub(crate) fn section(db: Option<&str>, out: &Path, quick: bool) -> anyhow::Resu
         },
     );
     for &claimers in levels {
-        let (jobs, wall, latencies) = rt.block_on(run_level(&db, claimers))?;
+        let (jobs, wall, latencies) = rt.block_on(run_level(&db, claimers, jobs))?;
         let mut sorted = latencies.clone();
         sorted.sort_by(|a, b| a.total_cmp(b));
         let mean = sorted.iter().sum::<f64>() / sorted.len().max(1) as f64;
@@ -57,12 +57,16 @@ pub(crate) fn section(db: Option<&str>, out: &Path, quick: bool) -> anyhow::Resu
     Ok(md)
 }
 
-/// One concurrency level: registers a campaign of `claimers × PER_CLAIMER` jobs and
-/// drains it. Returns (jobs, wall seconds, claim latencies in seconds).
-async fn run_level(db: &str, claimers: usize) -> anyhow::Result<(usize, f64, Vec<f64>)> {
+/// One concurrency level: registers a campaign of about `jobs` jobs and drains it.
+/// Returns (jobs, wall seconds, claim latencies in seconds).
+async fn run_level(
+    db: &str,
+    claimers: usize,
+    jobs: usize,
+) -> anyhow::Result<(usize, f64, Vec<f64>)> {
     let name = format!("bench-claims-{}-{claimers}", std::process::id());
     // The smoke grid has 32 jobs per seed.
-    let seeds = (claimers * PER_CLAIMER).div_ceil(32);
+    let seeds = jobs.div_ceil(32);
     let seed_list: Vec<String> = (1..=seeds).map(|s| s.to_string()).collect();
     let text = format!(
         "name = \"{name}\"\nsymmetry = \"simulate\"\nparticles = 60\nstrain = 1.0\naverage_from = 0.5\n\

@@ -234,7 +234,11 @@ pub(super) async fn reset_failed(store: &PgStore, campaign: &str) -> StoreResult
 }
 
 /// Claims the next pending job (lowest seed first, then insertion order, as in SQLite)
-/// in one statement; rows other workers are claiming are skipped, not waited for.
+/// in one statement; rows other workers are claiming are skipped, not waited for. The
+/// membership test is a primary-key probe per candidate (the current revision looked up
+/// once), so the plan walks the pending index and stays at about a millisecond however
+/// stale the table statistics are; a semi-join against every member of the campaign
+/// cost 7-10 ms per claim at 3 200 jobs.
 pub(super) async fn claim(
     store: &PgStore,
     campaign: &str,
@@ -248,9 +252,9 @@ pub(super) async fn claim(
         "WITH next AS (
              SELECT j.id FROM jobs j
              WHERE j.campaign = $1 AND j.state = 'pending'
-               AND EXISTS (SELECT 1 FROM campaign_jobs cj JOIN campaigns c
-                           ON c.name = cj.campaign AND c.revision = cj.revision
-                           WHERE c.name = $1 AND cj.job_id = j.id)
+               AND EXISTS (SELECT 1 FROM campaign_jobs cj
+                           WHERE cj.campaign = $1 AND cj.job_id = j.id
+                             AND cj.revision = (SELECT c.revision FROM campaigns c WHERE c.name = $1))
              ORDER BY j.seed, j.ord LIMIT 1
              FOR UPDATE OF j SKIP LOCKED)
          UPDATE jobs SET state = 'running', attempts = jobs.attempts + 1, worker = $2, owner_host = $3,
