@@ -581,3 +581,59 @@ fn credentials_never_appear_in_output_scripts_or_errors() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_report_reads_postgresql_through_the_store_as_it_reads_sqlite() {
+    let Some(pg) = PgServer::start() else { return };
+    pg.create_db("report");
+    let secret = "pw-R3PORT-7";
+    let url = format!("postgres://tester:{secret}@127.0.0.1:{}/report", pg.port);
+    let dir = temp_dir("report");
+    let sqlite = dir.join("a.sqlite").to_string_lossy().into_owned();
+    for db in [sqlite.as_str(), url.as_str()] {
+        let out = oddflow()
+            .env("ODDFLOW_FAKE_ENGINE", "1")
+            .env("ODDFLOW_FAKE_ENGINE_MS", "0")
+            .arg("campaign")
+            .arg(smoke())
+            .args(["--db", db, "--progress", "plain"])
+            .arg("--checkpoints")
+            .arg(dir.join("ckpt"))
+            .output()
+            .unwrap();
+        assert_ok(&out);
+    }
+    let report = |db: &str, out: &Path| {
+        let o = oddflow()
+            .args(["report", "--db", db, "--no-snapshots", "--out"])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert_ok(&o);
+        assert!(!(text(&o.stdout) + &text(&o.stderr)).contains(secret));
+    };
+    let (a, b) = (dir.join("from-sqlite"), dir.join("from-postgres"));
+    report(&sqlite, &a);
+    report(&url, &b);
+    let shown = format!("postgres://tester@127.0.0.1:{}/report", pg.port);
+    let mut compared = 0;
+    for entry in std::fs::read_dir(&a).unwrap() {
+        let name = entry.unwrap().file_name();
+        let (pa, pb) = (a.join(&name), b.join(&name));
+        if pa.is_dir() {
+            continue;
+        }
+        let (ta, tb) = (std::fs::read(&pa).unwrap(), std::fs::read(&pb).unwrap());
+        let (sa, sb) = (String::from_utf8_lossy(&ta), String::from_utf8_lossy(&tb));
+        assert!(!sb.contains(secret), "{name:?} holds the password");
+        // The pages name their database; everything else is the same, byte for byte.
+        assert_eq!(
+            sa.replace(&sqlite, "DB"),
+            sb.replace(&shown, "DB"),
+            "{name:?} differs between the stores"
+        );
+        compared += 1;
+    }
+    assert!(compared >= 5, "compared only {compared} files");
+    let _ = std::fs::remove_dir_all(&dir);
+}

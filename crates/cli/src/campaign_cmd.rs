@@ -140,6 +140,7 @@ pub(crate) async fn open(db: &str, busy_timeout: f64, create: bool) -> anyhow::R
     let opts = StoreOptions {
         busy_timeout: seconds("busy-timeout", busy_timeout)?,
         create,
+        read_only: false,
     };
     let pg = PgOptions {
         op_timeout: seconds("busy-timeout", busy_timeout)?.max(Duration::from_secs(1)),

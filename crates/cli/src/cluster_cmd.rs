@@ -110,31 +110,6 @@ pub(crate) fn main_worker(args: WorkerArgs) -> anyhow::Result<()> {
     })
 }
 
-/// `oddflow report`: a PostgreSQL database is first copied into a temporary SQLite
-/// file (through the stores, as `oddflow export` does), which the report then reads.
-pub(crate) fn main_report(mut args: oddflow_report::cli::ReportArgs) -> anyhow::Result<()> {
-    let db = args.db.to_string_lossy().into_owned();
-    if !is_postgres_url(&db) {
-        return oddflow_report::cli::main(args).map_err(Into::into);
-    }
-    let dir = std::env::temp_dir().join(format!("oddflow-report-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let copy = dir.join("report.sqlite");
-    let _ = std::fs::remove_file(&copy);
-    runtime()?.block_on(async {
-        let from = open(&db, 30.0, false).await?;
-        let to = open(&copy.to_string_lossy(), 30.0, true).await?;
-        to.load(&from.dump(None).await?, false).await?;
-        from.close().await;
-        to.close().await;
-        anyhow::Ok(())
-    })?;
-    args.db = copy;
-    let r = oddflow_report::cli::main(args).map_err(Into::into);
-    let _ = std::fs::remove_dir_all(&dir);
-    r
-}
-
 /// Flags of `oddflow export`.
 #[derive(Args, Debug)]
 pub(crate) struct ExportArgs {

@@ -72,7 +72,7 @@ fn main() -> std::process::ExitCode {
         Command::Campaign(args) => campaign_cmd::main_campaign(args),
         Command::Results(args) => campaign_cmd::main_results(args),
         Command::Status(args) => campaign_cmd::main_status(args),
-        Command::Report(args) => cluster_cmd::main_report(args),
+        Command::Report(args) => oddflow_report::cli::main(args).map_err(Into::into),
         Command::Worker(args) => cluster_cmd::main_worker(args),
         Command::Export(args) => cluster_cmd::main_export(args),
         Command::Slurm(args) => cluster_cmd::main_slurm(args),

@@ -60,6 +60,21 @@ pub enum OrchestratorError {
         /// Newest migration version this binary ships.
         known: i64,
     },
+    /// A database opened read-only lacks migrations this binary needs.
+    #[error(
+        "database {} has schema version {applied}, older than this oddflow's {known}; \
+         open it once with a writing command (e.g. `oddflow status --db {}`) to upgrade it",
+        path.display(),
+        path.display()
+    )]
+    SchemaTooOld {
+        /// The database file.
+        path: PathBuf,
+        /// Newest migration version applied to the database.
+        applied: i64,
+        /// Newest migration version this binary ships.
+        known: i64,
+    },
     /// Applying the schema migrations failed.
     #[error("migrating database {}: {source}", path.display())]
     Migrate {

@@ -42,9 +42,9 @@ pub use job::{JobSpec, Plan};
 pub use owner::{Lease, Owner};
 pub use scheduler::{Outcome, RunReport, RunnerOptions, checkpoint_dir, run_campaign, run_worker};
 pub use store::{
-    CampaignStatus, Cell, ClaimedJob, DbStore, Dump, Failure, Filter, PgOptions, PgStore,
-    QUANTITIES, Registration, RunningJob, SqliteStore, Store, StoreOptions, StoreResult, Table,
-    View, is_postgres_url, redact,
+    CampaignDefinition, CampaignStatus, Cell, ClaimedJob, DbStore, Dump, Failure, Filter,
+    JobResult, PgOptions, PgStore, QUANTITIES, Registration, RunningJob, SqliteStore, Store,
+    StoreOptions, StoreResult, Table, View, is_postgres_url, redact,
 };
 pub use symmetry::Transform;
 pub use ui::{BarsReporter, LogReporter, Reporter};

@@ -194,6 +194,7 @@ async fn a_locked_database_gives_a_clear_error() {
     let opts = StoreOptions {
         busy_timeout: Duration::from_millis(200),
         create: false,
+        read_only: false,
     };
     let other = SqliteStore::open(&db, &opts).await.unwrap();
     let err = other.register(&c, None).await.unwrap_err();

@@ -7,7 +7,7 @@ use crate::{ReportError, ReportOptions, SnapshotOptions, generate};
 /// Arguments of `oddflow report`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ReportArgs {
-    /// Results database (opened read-only).
+    /// Results database, opened read-only: a SQLite file or a `postgres://` URL.
     #[arg(long, default_value = "results/oddflow.sqlite")]
     pub db: PathBuf,
     /// Campaign to report on [default: the one with the most finished jobs].

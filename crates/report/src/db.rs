@@ -1,15 +1,18 @@
-//! Reading a results database, read-only: which campaigns it holds, a campaign's
-//! definition, the aggregate, parity and mirror views of the migrations, the spring
-//! constants the runs used, and stored scenes (to re-run a state point for a snapshot).
-//! The report never writes to the database and never migrates it.
+//! Reading a results database through the orchestrator's store (so that one crate
+//! knows the schema): which campaigns it holds, a campaign's definition, the aggregate,
+//! parity and mirror views, the spring constants the runs used, and stored scenes (to
+//! re-run a state point for a snapshot). A SQLite file is opened read-only: the report
+//! never writes to it. One written by an older oddflow is copied to a temporary file,
+//! and the copy is brought up to date. A `postgres://` URL is read in place.
 
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
-use std::time::Duration;
 
+use oddflow_orchestrator::{
+    Cell, DbStore, Filter, JobResult, OrchestratorError, PgOptions, SqliteStore, Store,
+    StoreOptions, Table, View, is_postgres_url,
+};
 use oddflow_runner::{Flow, Model, Numerics, Scene};
-use sqlx::Row;
-use sqlx::sqlite::{SqliteConnectOptions, SqlitePool, SqlitePoolOptions, SqliteRow};
 
 use crate::data::{
     AggregateRow, Aggregates, ChiralityParityRow, MirrorRow, Quantity, RateParityRow, Tables,
@@ -88,109 +91,131 @@ pub struct StiffnessRow {
 /// A read-only connection to a results database.
 #[derive(Debug)]
 pub struct Database {
-    pool: SqlitePool,
+    store: DbStore,
     path: PathBuf,
-    /// The friction variant whose rows are read (empty: the defaults), or `None` for a
-    /// database written before variants existed (every row is the default then).
-    variant: Option<String>,
+    /// The friction variant whose rows are read (empty: the defaults).
+    variant: String,
+    /// Temporary directory of an upgraded copy, removed on close.
+    copy: Option<PathBuf>,
 }
 
 impl Database {
-    /// Opens an existing database read-only.
+    /// Opens an existing database read-only: a SQLite file or a `postgres://` URL.
     pub async fn open(path: &Path) -> Result<Database, ReportError> {
-        if !path.exists() {
-            return Err(ReportError::NoDatabase {
-                path: path.to_owned(),
-            });
-        }
-        let connect = SqliteConnectOptions::new()
-            .filename(path)
-            .read_only(true)
-            .create_if_missing(false)
-            .busy_timeout(Duration::from_secs(30));
-        let pool = SqlitePoolOptions::new()
-            .max_connections(1)
-            .connect_with(connect)
-            .await
-            .map_err(|source| ReportError::Database {
-                path: path.to_owned(),
-                context: "opening read-only".into(),
-                source,
-            })?;
-        let mut db = Database {
-            pool,
-            path: path.to_owned(),
-            variant: None,
+        let name = path.to_string_lossy().into_owned();
+        let shown = PathBuf::from(shown_db(path));
+        let store_err = |e: OrchestratorError| ReportError::Store {
+            path: shown.clone(),
+            message: e.to_string(),
         };
-        db.check_schema().await?;
-        let has_variants: i64 = sqlx::query_scalar(
-            "SELECT COUNT(*) FROM pragma_table_info('aggregates') WHERE name = 'variant'",
-        )
-        .fetch_one(&db.pool)
-        .await
-        .map_err(db.err("reading the schema"))?;
-        if has_variants > 0 {
-            db.variant = Some(String::new());
-        }
-        Ok(db)
+        let mut copy = None;
+        let store = if is_postgres_url(&name) {
+            DbStore::open(&name, &StoreOptions::default(), &PgOptions::default())
+                .await
+                .map_err(store_err)?
+        } else {
+            let read_only = StoreOptions {
+                create: false,
+                read_only: true,
+                ..StoreOptions::default()
+            };
+            match SqliteStore::open(path, &read_only).await {
+                Ok(s) => DbStore::Sqlite(s),
+                Err(OrchestratorError::NoDatabase { .. }) => {
+                    return Err(ReportError::NoDatabase {
+                        path: path.to_owned(),
+                    });
+                }
+                Err(OrchestratorError::SchemaTooOld { .. }) => {
+                    let (dir, store) = Self::upgraded_copy(path).await?;
+                    copy = Some(dir);
+                    store
+                }
+                Err(e) => return Err(store_err(e)),
+            }
+        };
+        Ok(Database {
+            store,
+            path: shown,
+            variant: String::new(),
+            copy,
+        })
+    }
+
+    /// A database of an older schema: copied to a temporary directory, the copy migrated.
+    async fn upgraded_copy(path: &Path) -> Result<(PathBuf, DbStore), ReportError> {
+        let dir = std::env::temp_dir().join(format!(
+            "oddflow-report-upgrade-{}-{}",
+            std::process::id(),
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos())
+        ));
+        let io = |e| ReportError::Io {
+            path: dir.clone(),
+            source: e,
+        };
+        std::fs::create_dir_all(&dir).map_err(io)?;
+        let file = dir.join("upgraded.sqlite");
+        std::fs::copy(path, &file).map_err(|e| ReportError::Io {
+            path: path.to_owned(),
+            source: e,
+        })?;
+        tracing::info!(
+            "{} has an older schema: reading an upgraded copy",
+            path.display()
+        );
+        let opts = StoreOptions {
+            create: false,
+            ..StoreOptions::default()
+        };
+        let store = SqliteStore::open(&file, &opts)
+            .await
+            .map_err(|e| ReportError::Store {
+                path: path.to_owned(),
+                message: e.to_string(),
+            })?;
+        Ok((dir, DbStore::Sqlite(store)))
     }
 
     /// Reads the rows of friction variant `variant` (e.g. `"slip"`; empty for the
-    /// defaults) from now on. A database without variants has only the default.
+    /// defaults) from now on.
     pub fn select_variant(&mut self, variant: &str) {
-        if self.variant.is_some() {
-            self.variant = Some(variant.to_owned());
-        }
+        variant.clone_into(&mut self.variant);
     }
 
     /// The friction variants of a campaign that have results, defaults (empty) first.
     pub async fn variants(&self, campaign: &str) -> Result<Vec<String>, ReportError> {
-        if self.variant.is_none() {
-            return Ok(vec![String::new()]);
+        let t = self.view(View::Aggregates, campaign).await?;
+        let mut out: Vec<String> = Vec::new();
+        let col = self.col(&t, "variant")?;
+        for row in &t.rows {
+            let v = self.text(&row[col], "variant")?;
+            if !out.contains(&v) {
+                out.push(v);
+            }
         }
-        sqlx::query_scalar(
-            "SELECT DISTINCT variant FROM aggregates WHERE campaign = ? ORDER BY variant",
-        )
-        .bind(campaign)
-        .fetch_all(&self.pool)
-        .await
-        .map_err(self.err("reading the friction variants"))
+        out.sort();
+        Ok(out)
     }
 
-    /// `sql` restricted to the selected variant: `WHERE campaign = ?` (or
-    /// `j.campaign = ?`) gains `AND variant = ?`, bound second.
-    fn scoped(&self, sql: &str) -> String {
-        if self.variant.is_none() {
-            return sql.to_owned();
-        }
-        sql.replacen(
-            "WHERE j.campaign = ?",
-            "WHERE j.campaign = ? AND j.variant = ?",
-            1,
-        )
-        .replacen(
-            "WHERE campaign = ?",
-            "WHERE campaign = ? AND variant = ?",
-            1,
-        )
-    }
-
-    /// The database file.
+    /// The database file (or URL).
     pub fn path(&self) -> &Path {
         &self.path
     }
 
-    /// Closes the connection.
+    /// Closes the connection (and removes an upgraded copy).
     pub async fn close(&self) {
-        self.pool.close().await;
+        self.store.close().await;
+        if let Some(dir) = &self.copy {
+            let _ = std::fs::remove_dir_all(dir);
+        }
     }
 
-    fn err(&self, context: &str) -> impl FnOnce(sqlx::Error) -> ReportError + '_ {
-        let context = context.to_owned();
-        move |source| ReportError::Database {
+    fn store_err(&self, e: OrchestratorError) -> ReportError {
+        ReportError::Store {
             path: self.path.clone(),
-            context,
-            source,
+            message: e.to_string(),
         }
     }
 
@@ -201,45 +226,24 @@ impl Database {
         }
     }
 
-    async fn check_schema(&self) -> Result<(), ReportError> {
-        let needed = [
-            "campaign_status",
-            "aggregates",
-            "rate_parity",
-            "chirality_parity",
-            "mirror_consistency",
-        ];
-        let names: Vec<String> =
-            sqlx::query_scalar("SELECT name FROM sqlite_master WHERE type = 'view'")
-                .fetch_all(&self.pool)
-                .await
-                .map_err(self.err("reading the schema"))?;
-        let missing: Vec<&str> = needed
-            .into_iter()
-            .filter(|n| !names.iter().any(|m| m == n))
-            .collect();
-        if missing.is_empty() {
-            Ok(())
-        } else {
-            Err(self.corrupt(format!(
-                "not an oddflow results database (views {} missing); create it with `oddflow campaign`",
-                missing.join(", ")
-            )))
-        }
-    }
-
     /// Job counts of every campaign, by name.
     pub async fn campaigns(&self) -> Result<Vec<CampaignCounts>, ReportError> {
-        let rows = sqlx::query(
-            "SELECT campaign, jobs, done, failed, derived, pending + running AS unfinished
-             FROM campaign_status ORDER BY campaign",
-        )
-        .fetch_all(&self.pool)
-        .await
-        .map_err(self.err("reading campaign status"))?;
-        rows.iter()
-            .map(|r| counts(r).map_err(self.err("reading campaign status")))
-            .collect()
+        let statuses = self
+            .store
+            .status(None)
+            .await
+            .map_err(|e| self.store_err(e))?;
+        Ok(statuses
+            .into_iter()
+            .map(|s| CampaignCounts {
+                name: s.campaign,
+                jobs: s.jobs,
+                done: s.done,
+                failed: s.failed,
+                derived: s.derived,
+                unfinished: s.pending + s.running,
+            })
+            .collect())
     }
 
     /// The requested campaign, or the one with the most finished jobs (ties: first by name).
@@ -283,28 +287,24 @@ impl Database {
 
     /// The parameters of a campaign's current revision.
     pub async fn campaign_info(&self, counts: CampaignCounts) -> Result<CampaignInfo, ReportError> {
-        let row = sqlx::query(
-            "SELECT c.revision, c.symmetry, r.definition FROM campaigns c
-             JOIN campaign_revisions r ON r.campaign = c.name AND r.revision = c.revision WHERE c.name = ?",
-        )
-        .bind(&counts.name)
-        .fetch_optional(&self.pool)
-        .await
-        .map_err(self.err("reading the campaign definition"))?
-        .ok_or_else(|| self.corrupt(format!("campaign {:?} has no stored definition", counts.name)))?;
-        let get = |c: &str| {
-            row.try_get::<String, _>(c)
-                .map_err(self.err("reading the campaign definition"))
-        };
-        let (revision, symmetry, definition) =
-            (get("revision")?, get("symmetry")?, get("definition")?);
-        let json: serde_json::Value = serde_json::from_str(&definition).map_err(|e| {
+        let def = self
+            .store
+            .definition(&counts.name)
+            .await
+            .map_err(|e| self.store_err(e))?
+            .ok_or_else(|| {
+                self.corrupt(format!(
+                    "campaign {:?} has no stored definition",
+                    counts.name
+                ))
+            })?;
+        let json: serde_json::Value = serde_json::from_str(&def.definition).map_err(|e| {
             self.corrupt(format!(
                 "campaign {:?}: definition is not JSON: {e}",
                 counts.name
             ))
         })?;
-        parse_definition(&json, counts, revision, symmetry).map_err(|m| self.corrupt(m))
+        parse_definition(&json, counts, def.revision, def.symmetry).map_err(|m| self.corrupt(m))
     }
 
     /// Every table the report shows, for one campaign.
@@ -317,38 +317,64 @@ impl Database {
         })
     }
 
-    async fn rows(
-        &self,
-        sql: &'static str,
-        campaign: &str,
-        context: &str,
-    ) -> Result<Vec<SqliteRow>, ReportError> {
-        let mut q = sqlx::query(sqlx::AssertSqlSafe(self.scoped(sql))).bind(campaign);
-        if let Some(v) = &self.variant {
-            q = q.bind(v.clone());
+    /// A view of one campaign.
+    async fn view(&self, view: View, campaign: &str) -> Result<Table, ReportError> {
+        let filter = Filter {
+            campaign: Some(campaign.to_owned()),
+            ..Filter::default()
+        };
+        self.store
+            .table(view, &filter)
+            .await
+            .map_err(|e| self.store_err(e))
+    }
+
+    /// The rows of a view of one campaign and the selected variant, as column lookups.
+    async fn rows(&self, view: View, campaign: &str) -> Result<Rows, ReportError> {
+        let table = self.view(view, campaign).await?;
+        let variant = self.col(&table, "variant")?;
+        let rows = table
+            .rows
+            .iter()
+            .filter(|r| matches!(&r[variant], Cell::Text(v) if *v == self.variant))
+            .cloned()
+            .collect();
+        Ok(Rows {
+            columns: table.columns,
+            rows,
+        })
+    }
+
+    fn col(&self, t: &Table, name: &str) -> Result<usize, ReportError> {
+        t.column(name)
+            .ok_or_else(|| self.corrupt(format!("view without column {name}")))
+    }
+
+    fn text(&self, c: &Cell, name: &str) -> Result<String, ReportError> {
+        match c {
+            Cell::Text(s) => Ok(s.clone()),
+            other => Err(self.corrupt(format!("column {name}: {other:?} is not text"))),
         }
-        q.fetch_all(&self.pool).await.map_err(self.err(context))
     }
 
     /// The `aggregates` view of a campaign.
     pub async fn aggregates(&self, campaign: &str) -> Result<Aggregates, ReportError> {
-        let ctx = "reading the aggregates view";
-        let sql = "SELECT model, flow, phi, sign, quantity, n, n_derived, mean, se2 FROM aggregates WHERE campaign = ?";
+        let t = self.rows(View::Aggregates, campaign).await?;
         let mut out = Vec::new();
-        for r in self.rows(sql, campaign, ctx).await? {
-            let Some(quantity) = self.quantity(&r, ctx)? else {
+        for r in t.iter() {
+            let Some(quantity) = r.quantity()? else {
                 continue;
             };
             out.push(AggregateRow {
-                model: self.parse(&r, "model", ctx)?,
-                flow: self.parse(&r, "flow", ctx)?,
-                phi: self.get(&r, "phi", ctx)?,
-                sign: self.get(&r, "sign", ctx)?,
+                model: r.parse("model")?,
+                flow: r.parse("flow")?,
+                phi: r.coord("phi")?,
+                sign: r.sign("sign")?,
                 quantity,
-                n: self.get(&r, "n", ctx)?,
-                n_derived: self.get::<Option<i64>>(&r, "n_derived", ctx)?.unwrap_or(0),
-                mean: self.get(&r, "mean", ctx)?,
-                se: se(self.get(&r, "se2", ctx)?),
+                n: r.int("n")?,
+                n_derived: r.int("n_derived")?,
+                mean: r.value("mean")?.unwrap_or(f64::NAN),
+                se: r.value("se")?,
             });
         }
         Ok(Aggregates::new(out))
@@ -356,22 +382,21 @@ impl Database {
 
     /// The `rate_parity` view of a campaign, sorted (flow, model, φ, quantity).
     pub async fn rate_parity(&self, campaign: &str) -> Result<Vec<RateParityRow>, ReportError> {
-        let ctx = "reading the rate_parity view";
-        let sql = "SELECT flow, model, phi, quantity, even, odd, se2, n_derived FROM rate_parity WHERE campaign = ?";
+        let t = self.rows(View::RateParity, campaign).await?;
         let mut out = Vec::new();
-        for r in self.rows(sql, campaign, ctx).await? {
-            let Some(quantity) = self.quantity(&r, ctx)? else {
+        for r in t.iter() {
+            let Some(quantity) = r.quantity()? else {
                 continue;
             };
             out.push(RateParityRow {
-                flow: self.parse(&r, "flow", ctx)?,
-                model: self.parse(&r, "model", ctx)?,
-                phi: self.get(&r, "phi", ctx)?,
+                flow: r.parse("flow")?,
+                model: r.parse("model")?,
+                phi: r.coord("phi")?,
                 quantity,
-                even: self.get(&r, "even", ctx)?,
-                odd: self.get(&r, "odd", ctx)?,
-                se: se(self.get(&r, "se2", ctx)?),
-                n_derived: self.get::<Option<i64>>(&r, "n_derived", ctx)?.unwrap_or(0),
+                even: r.value("even")?.unwrap_or(f64::NAN),
+                odd: r.value("odd")?.unwrap_or(f64::NAN),
+                se: r.value("se")?,
+                n_derived: r.int("n_derived")?,
             });
         }
         out.sort_by(|a, b| {
@@ -388,22 +413,21 @@ impl Database {
         &self,
         campaign: &str,
     ) -> Result<Vec<ChiralityParityRow>, ReportError> {
-        let ctx = "reading the chirality_parity view";
-        let sql = "SELECT flow, phi, sign, quantity, even, odd, se2, n_derived FROM chirality_parity WHERE campaign = ?";
+        let t = self.rows(View::ChiralityParity, campaign).await?;
         let mut out = Vec::new();
-        for r in self.rows(sql, campaign, ctx).await? {
-            let Some(quantity) = self.quantity(&r, ctx)? else {
+        for r in t.iter() {
+            let Some(quantity) = r.quantity()? else {
                 continue;
             };
             out.push(ChiralityParityRow {
-                flow: self.parse(&r, "flow", ctx)?,
-                phi: self.get(&r, "phi", ctx)?,
-                sign: self.get(&r, "sign", ctx)?,
+                flow: r.parse("flow")?,
+                phi: r.coord("phi")?,
+                sign: r.sign("sign")?,
                 quantity,
-                even: self.get(&r, "even", ctx)?,
-                odd: self.get(&r, "odd", ctx)?,
-                se: se(self.get(&r, "se2", ctx)?),
-                n_derived: self.get::<Option<i64>>(&r, "n_derived", ctx)?.unwrap_or(0),
+                even: r.value("even")?.unwrap_or(f64::NAN),
+                odd: r.value("odd")?.unwrap_or(f64::NAN),
+                se: r.value("se")?,
+                n_derived: r.int("n_derived")?,
             });
         }
         out.sort_by(|a, b| {
@@ -419,25 +443,23 @@ impl Database {
     /// The `mirror_consistency` view of a campaign, sorted (flow, relation, model, sign
     /// descending, φ, quantity).
     pub async fn mirror(&self, campaign: &str) -> Result<Vec<MirrorRow>, ReportError> {
-        let ctx = "reading the mirror_consistency view";
-        let sql = "SELECT flow, relation, model_a, sign_a, model_b, sign_b, phi, quantity, discrepancy, se2
-                   FROM mirror_consistency WHERE campaign = ?";
+        let t = self.rows(View::Mirror, campaign).await?;
         let mut out = Vec::new();
-        for r in self.rows(sql, campaign, ctx).await? {
-            let Some(quantity) = self.quantity(&r, ctx)? else {
+        for r in t.iter() {
+            let Some(quantity) = r.quantity()? else {
                 continue;
             };
             out.push(MirrorRow {
-                flow: self.parse(&r, "flow", ctx)?,
-                relation: self.get(&r, "relation", ctx)?,
-                model_a: self.parse(&r, "model_a", ctx)?,
-                sign_a: self.get(&r, "sign_a", ctx)?,
-                model_b: self.parse(&r, "model_b", ctx)?,
-                sign_b: self.get(&r, "sign_b", ctx)?,
-                phi: self.get(&r, "phi", ctx)?,
+                flow: r.parse("flow")?,
+                relation: r.text("relation")?,
+                model_a: r.parse("model_a")?,
+                sign_a: r.sign("sign_a")?,
+                model_b: r.parse("model_b")?,
+                sign_b: r.sign("sign_b")?,
+                phi: r.coord("phi")?,
                 quantity,
-                discrepancy: self.get(&r, "discrepancy", ctx)?,
-                se: se(self.get(&r, "se2", ctx)?),
+                discrepancy: r.value("discrepancy")?.unwrap_or(f64::NAN),
+                se: r.value("se")?,
             });
         }
         out.sort_by(|a, b| {
@@ -461,6 +483,26 @@ impl Database {
         Ok(out)
     }
 
+    async fn job_results(&self, campaign: &str) -> Result<Vec<JobResult>, ReportError> {
+        self.store
+            .job_results(campaign)
+            .await
+            .map_err(|e| self.store_err(e))
+    }
+
+    fn parse_name<T: FromStr<Err = String>>(
+        &self,
+        text: &str,
+        what: &str,
+    ) -> Result<T, ReportError> {
+        text.parse()
+            .map_err(|e: String| self.corrupt(format!("{what}: {e}")))
+    }
+
+    fn result_value(&self, json: &str) -> Result<serde_json::Value, ReportError> {
+        serde_json::from_str(json).map_err(|e| self.corrupt(format!("result_json: {e}")))
+    }
+
     /// Engagement statistics and contact fabric at +ṡ, means over seeds, per (variant,
     /// flow, model, φ) of every variant; a derived job takes its source's (the
     /// engagement statistics and F:D̂ are even under the symmetries, F:Ĝ takes the
@@ -472,37 +514,22 @@ impl Database {
         std::collections::BTreeMap<(String, Flow, Model, i64), crate::rules::ContactStats>,
         ReportError,
     > {
-        let ctx = "reading the engagement statistics";
-        if self.variant.is_none() {
-            return Ok(Default::default());
-        }
-        let rows = sqlx::query(
-            "SELECT j.variant, j.flow, j.model, j.phi, j.odd_parity, r.result_json FROM current_jobs j
-             JOIN results r ON r.job_id = (CASE WHEN j.state = 'derived' THEN j.derived_from ELSE j.id END)
-             WHERE j.campaign = ? AND j.sign = 1 AND j.state IN ('done', 'derived')
-             ORDER BY j.id",
-        )
-        .bind(campaign)
-        .fetch_all(&self.pool)
-        .await
-        .map_err(self.err(ctx))?;
         let mut out: std::collections::BTreeMap<_, crate::rules::ContactStats> = Default::default();
-        for r in &rows {
-            let model: Model = self.parse(r, "model", ctx)?;
-            let flow: Flow = self.parse(r, "flow", ctx)?;
-            let phi: f64 = self.get(r, "phi", ctx)?;
-            let variant: String = self.get(r, "variant", ctx)?;
-            let json: String = self.get(r, "result_json", ctx)?;
+        for j in self.job_results(campaign).await? {
+            let Some(json) = j.result_json.as_deref().filter(|_| j.sign == 1) else {
+                continue;
+            };
+            let model: Model = self.parse_name(&j.model, "model")?;
+            let flow: Flow = self.parse_name(&j.flow, "flow")?;
             // the fabric's F:Ĝ is odd: a job filled from its mirror image takes the sign
-            let parity = self.get::<i64>(r, "odd_parity", ctx)? as f64;
-            let v: serde_json::Value = serde_json::from_str(&json)
-                .map_err(|e| self.corrupt(format!("result_json: {e}")))?;
+            let parity = j.odd_parity as f64;
+            let v = self.result_value(json)?;
             let Some(e) = v.get("engagement").filter(|e| !e.is_null()) else {
                 continue;
             };
             let num = |k: &str| e.get(k).and_then(|x| x.as_f64()).unwrap_or(0.0);
             let s = out
-                .entry((variant, flow, model, (phi * 1e9).round() as i64))
+                .entry((j.variant.clone(), flow, model, (j.phi * 1e9).round() as i64))
                 .or_default();
             s.n += 1;
             s.lifetime_strain += num("lifetime_strain");
@@ -531,24 +558,46 @@ impl Database {
 
     /// Spring constants and contact bounds of the finished runs, per (flow, model, φ).
     pub async fn stiffness(&self, campaign: &str) -> Result<Vec<StiffnessRow>, ReportError> {
-        let ctx = "reading the spring constants of the results";
-        let sql = "SELECT j.model, j.flow, j.phi, MIN(r.kn) AS kn_min, MAX(r.kn) AS kn_max, MIN(r.kt) AS kt_min,
-                          MAX(r.kt) AS kt_max, MAX(r.max_overlap) AS overlap, MAX(r.max_stretch) AS stretch,
-                          COUNT(*) AS runs
-                   FROM current_jobs j JOIN results r ON r.job_id = j.id
-                   WHERE j.campaign = ? AND j.state = 'done' GROUP BY j.model, j.flow, j.phi";
-        let mut out = Vec::new();
-        for r in self.rows(sql, campaign, ctx).await? {
-            out.push(StiffnessRow {
-                model: self.parse(&r, "model", ctx)?,
-                flow: self.parse(&r, "flow", ctx)?,
-                phi: self.get(&r, "phi", ctx)?,
-                kn: (self.get(&r, "kn_min", ctx)?, self.get(&r, "kn_max", ctx)?),
-                kt: (self.get(&r, "kt_min", ctx)?, self.get(&r, "kt_max", ctx)?),
-                max_overlap: self.get(&r, "overlap", ctx)?,
-                max_stretch: self.get(&r, "stretch", ctx)?,
-                runs: self.get(&r, "runs", ctx)?,
-            });
+        let mut out: Vec<StiffnessRow> = Vec::new();
+        for j in self.job_results(campaign).await? {
+            if j.state != "done" || j.variant != self.variant {
+                continue;
+            }
+            let Some(json) = j.result_json.as_deref() else {
+                continue;
+            };
+            let v = self.result_value(json)?;
+            let num = |k: &str| {
+                v.get(k)
+                    .and_then(|x| x.as_f64())
+                    .ok_or_else(|| self.corrupt(format!("result_json of job {}: no {k}", j.id)))
+            };
+            let (kn, kt) = (num("kn")?, num("kt")?);
+            let (overlap, stretch) = (num("max_overlap")?, num("max_stretch")?);
+            let model: Model = self.parse_name(&j.model, "model")?;
+            let flow: Flow = self.parse_name(&j.flow, "flow")?;
+            match out
+                .iter_mut()
+                .find(|r| r.model == model && r.flow == flow && r.phi == j.phi)
+            {
+                Some(r) => {
+                    r.kn = (r.kn.0.min(kn), r.kn.1.max(kn));
+                    r.kt = (r.kt.0.min(kt), r.kt.1.max(kt));
+                    r.max_overlap = r.max_overlap.max(overlap);
+                    r.max_stretch = r.max_stretch.max(stretch);
+                    r.runs += 1;
+                }
+                None => out.push(StiffnessRow {
+                    model,
+                    flow,
+                    phi: j.phi,
+                    kn: (kn, kn),
+                    kt: (kt, kt),
+                    max_overlap: overlap,
+                    max_stretch: stretch,
+                    runs: 1,
+                }),
+            }
         }
         out.sort_by(|a, b| {
             (a.flow, a.model)
@@ -567,24 +616,21 @@ impl Database {
         flow: Flow,
         phi: f64,
     ) -> Result<Option<Scene>, ReportError> {
-        let ctx = "reading a stored scene";
-        let sql = self.scoped(
-            "SELECT scene FROM current_jobs WHERE campaign = ? AND model = ? AND flow = ?
-             ORDER BY ABS(phi - ?), sign DESC, seed LIMIT 1",
-        );
-        let mut q = sqlx::query_scalar(sqlx::AssertSqlSafe(sql)).bind(campaign);
-        if let Some(v) = &self.variant {
-            q = q.bind(v.clone());
-        }
-        let text: Option<String> = q
-            .bind(model.name())
-            .bind(flow.name())
-            .bind(phi)
-            .fetch_optional(&self.pool)
-            .await
-            .map_err(self.err(ctx))?;
-        text.map(|t| {
-            serde_json::from_str(&t).map_err(|e| {
+        let jobs = self.job_results(campaign).await?;
+        let best = jobs
+            .iter()
+            .filter(|j| {
+                j.variant == self.variant && j.model == model.name() && j.flow == flow.name()
+            })
+            .min_by(|a, b| {
+                (a.phi - phi)
+                    .abs()
+                    .total_cmp(&(b.phi - phi).abs())
+                    .then(b.sign.cmp(&a.sign))
+                    .then(a.seed.cmp(&b.seed))
+            });
+        best.map(|j| {
+            serde_json::from_str(&j.scene).map_err(|e| {
                 self.corrupt(format!(
                     "stored scene of {model} {flow} is not a scene: {e}"
                 ))
@@ -592,29 +638,95 @@ impl Database {
         })
         .transpose()
     }
+}
 
-    fn get<'r, T>(&self, r: &'r SqliteRow, column: &str, ctx: &str) -> Result<T, ReportError>
-    where
-        T: sqlx::Decode<'r, sqlx::Sqlite> + sqlx::Type<sqlx::Sqlite>,
-    {
-        r.try_get(column)
-            .map_err(self.err(&format!("{ctx}, column {column}")))
+/// How a database is named in messages and pages: a file by its path, a server by its
+/// URL without password.
+pub fn shown_db(path: &Path) -> String {
+    let name = path.to_string_lossy();
+    if is_postgres_url(&name) {
+        oddflow_orchestrator::redact(&name)
+    } else {
+        name.into_owned()
+    }
+}
+
+/// Rows of a view with their column names.
+struct Rows {
+    columns: Vec<&'static str>,
+    rows: Vec<Vec<Cell>>,
+}
+
+impl Rows {
+    fn iter(&self) -> impl Iterator<Item = RowRef<'_>> {
+        self.rows.iter().map(|cells| RowRef {
+            columns: &self.columns,
+            cells,
+        })
+    }
+}
+
+/// One row of a view, read by column name.
+struct RowRef<'a> {
+    columns: &'a [&'static str],
+    cells: &'a [Cell],
+}
+
+impl RowRef<'_> {
+    fn cell(&self, name: &str) -> Result<&Cell, ReportError> {
+        self.columns
+            .iter()
+            .position(|c| *c == name)
+            .map(|i| &self.cells[i])
+            .ok_or_else(|| corrupt_row(format!("view without column {name}")))
     }
 
-    fn parse<T: FromStr<Err = String>>(
-        &self,
-        r: &SqliteRow,
-        column: &str,
-        ctx: &str,
-    ) -> Result<T, ReportError> {
-        let text: String = self.get(r, column, ctx)?;
-        text.parse()
-            .map_err(|e: String| self.corrupt(format!("{ctx}: column {column}: {e}")))
+    fn text(&self, name: &str) -> Result<String, ReportError> {
+        match self.cell(name)? {
+            Cell::Text(s) => Ok(s.clone()),
+            c => Err(corrupt_row(format!("column {name}: {c:?} is not text"))),
+        }
+    }
+
+    fn parse<T: FromStr<Err = String>>(&self, name: &str) -> Result<T, ReportError> {
+        self.text(name)?
+            .parse()
+            .map_err(|e: String| corrupt_row(format!("column {name}: {e}")))
+    }
+
+    fn int(&self, name: &str) -> Result<i64, ReportError> {
+        match self.cell(name)? {
+            Cell::Int(i) | Cell::Sign(i) => Ok(*i),
+            c => Err(corrupt_row(format!(
+                "column {name}: {c:?} is not an integer"
+            ))),
+        }
+    }
+
+    fn sign(&self, name: &str) -> Result<i32, ReportError> {
+        let s = self.int(name)?;
+        i32::try_from(s).map_err(|_| corrupt_row(format!("column {name}: {s} is not a sign")))
+    }
+
+    fn coord(&self, name: &str) -> Result<f64, ReportError> {
+        match self.cell(name)? {
+            Cell::Coord(x) => Ok(*x),
+            Cell::Value(Some(x)) => Ok(*x),
+            c => Err(corrupt_row(format!("column {name}: {c:?} is not a number"))),
+        }
+    }
+
+    fn value(&self, name: &str) -> Result<Option<f64>, ReportError> {
+        match self.cell(name)? {
+            Cell::Value(v) => Ok(*v),
+            Cell::Coord(x) => Ok(Some(*x)),
+            c => Err(corrupt_row(format!("column {name}: {c:?} is not a number"))),
+        }
     }
 
     /// The quantity of a row; `None` (with a warning) for one this version does not know.
-    fn quantity(&self, r: &SqliteRow, ctx: &str) -> Result<Option<Quantity>, ReportError> {
-        let name: String = self.get(r, "quantity", ctx)?;
+    fn quantity(&self) -> Result<Option<Quantity>, ReportError> {
+        let name = self.text("quantity")?;
         let q = Quantity::from_name(&name);
         if q.is_none() {
             tracing::warn!(quantity = %name, "skipping a quantity this report does not know");
@@ -623,20 +735,11 @@ impl Database {
     }
 }
 
-/// Standard error from the stored squared standard error (NULL for a single seed).
-fn se(se2: Option<f64>) -> Option<f64> {
-    se2.map(|v| v.max(0.0).sqrt())
-}
-
-fn counts(r: &SqliteRow) -> Result<CampaignCounts, sqlx::Error> {
-    Ok(CampaignCounts {
-        name: r.try_get("campaign")?,
-        jobs: r.try_get("jobs")?,
-        done: r.try_get("done")?,
-        failed: r.try_get("failed")?,
-        derived: r.try_get("derived")?,
-        unfinished: r.try_get("unfinished")?,
-    })
+fn corrupt_row(message: String) -> ReportError {
+    ReportError::Corrupt {
+        path: PathBuf::from("(view)"),
+        message,
+    }
 }
 
 /// Reads the fields the report shows from a stored campaign definition (the

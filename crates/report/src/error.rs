@@ -13,15 +13,13 @@ pub enum ReportError {
         /// The path given.
         path: PathBuf,
     },
-    /// A query on the results database failed.
-    #[error("database {}: {context}: {source}", path.display())]
-    Database {
-        /// The database file.
+    /// The store could not be opened or read.
+    #[error("database {}: {message}", path.display())]
+    Store {
+        /// The database file or URL.
         path: PathBuf,
-        /// What was being read.
-        context: String,
-        /// The underlying error.
-        source: sqlx::Error,
+        /// The store's error.
+        message: String,
     },
     /// The database holds no campaign with that name, or none with finished jobs.
     #[error("database {}: {message}", path.display())]

@@ -203,7 +203,7 @@ pub fn write(data: &ReportData, opts: &ReportOptions) -> Result<ReportSummary, R
         &csv::mirror(name, &data.tables.mirror),
         &mut files,
     )?;
-    let db = opts.db.display().to_string();
+    let db = db::shown_db(&opts.db);
     let content = Content {
         db: &db,
         info,

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use super::dump::{self, Dump};
 use super::{
-    CampaignStatus, ClaimedJob, Failure, Filter, PgOptions, PgStore, Registration, SqliteStore,
-    Store, StoreOptions, StoreResult, Table, View, is_postgres_url,
+    CampaignDefinition, CampaignStatus, ClaimedJob, Failure, Filter, JobResult, PgOptions, PgStore,
+    Registration, SqliteStore, Store, StoreOptions, StoreResult, Table, View, is_postgres_url,
 };
 use crate::campaign::Campaign;
 use crate::error::OrchestratorError;
@@ -191,5 +191,13 @@ impl Store for DbStore {
 
     async fn table(&self, view: View, filter: &Filter) -> StoreResult<Table> {
         both!(self, s => s.table(view, filter).await)
+    }
+
+    async fn definition(&self, campaign: &str) -> StoreResult<Option<CampaignDefinition>> {
+        both!(self, s => s.definition(campaign).await)
+    }
+
+    async fn job_results(&self, campaign: &str) -> StoreResult<Vec<JobResult>> {
+        both!(self, s => s.job_results(campaign).await)
     }
 }

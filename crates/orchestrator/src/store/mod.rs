@@ -116,6 +116,83 @@ pub struct RunningJob {
     pub lease: Lease,
 }
 
+/// A campaign's current revision and its stored definition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CampaignDefinition {
+    /// Current revision.
+    pub revision: String,
+    /// `simulate` or `derive`.
+    pub symmetry: String,
+    /// Canonical JSON of the checked campaign.
+    pub definition: String,
+}
+
+/// A job of a campaign's current revision with the result it contributes: its own for a
+/// finished job, its mirror image's for a derived one (odd quantities then take
+/// `odd_parity`), none otherwise.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JobResult {
+    /// Job id.
+    pub id: String,
+    /// Friction model name.
+    pub model: String,
+    /// Friction variant label (empty: the defaults).
+    pub variant: String,
+    /// Flow name.
+    pub flow: String,
+    /// Areal fraction.
+    pub phi: f64,
+    /// Rate sign.
+    pub sign: i64,
+    /// Seed.
+    pub seed: i64,
+    /// Job state.
+    pub state: String,
+    /// Factor on odd quantities (−1 for a job derived by a reflection).
+    pub odd_parity: i64,
+    /// The job's scene (canonical JSON).
+    pub scene: String,
+    /// The contributing `RunResult` as JSON.
+    pub result_json: Option<String>,
+}
+
+/// The rows of [`Store::job_results`], in job-id order, in SQL both backends run.
+pub(crate) const JOB_RESULTS_SQL: &str =
+    "SELECT j.id, j.model, j.variant, j.flow, j.phi, j.sign, j.seed, j.state, j.odd_parity, j.scene,
+            r.result_json
+     FROM current_jobs j
+     LEFT JOIN results r ON r.job_id = (CASE WHEN j.state = 'derived' THEN j.derived_from ELSE j.id END)
+          AND j.state IN ('done', 'derived')
+     WHERE j.campaign = $1
+     ORDER BY j.id";
+
+/// The row of [`Store::definition`], in SQL both backends run.
+pub(crate) const DEFINITION_SQL: &str =
+    "SELECT c.revision, c.symmetry, r.definition FROM campaigns c
+     JOIN campaign_revisions r ON r.campaign = c.name AND r.revision = c.revision WHERE c.name = $1";
+
+/// [`JobResult`] from a row of [`JOB_RESULTS_SQL`].
+macro_rules! job_result_of {
+    ($r:expr) => {{
+        use sqlx::Row as _;
+        let r = $r;
+        Ok::<_, sqlx::Error>(crate::store::JobResult {
+            id: r.try_get("id")?,
+            model: r.try_get("model")?,
+            variant: r.try_get("variant")?,
+            flow: r.try_get("flow")?,
+            phi: r.try_get("phi")?,
+            sign: r.try_get("sign")?,
+            seed: r.try_get("seed")?,
+            state: r.try_get("state")?,
+            odd_parity: r.try_get("odd_parity")?,
+            scene: r.try_get("scene")?,
+            result_json: r.try_get("result_json")?,
+        })
+    }};
+}
+pub(crate) use job_result_of;
+
 /// The storage interface of the orchestrator.
 pub trait Store: Send + Sync + 'static {
     /// Inserts the campaign's jobs (existing ones are left alone), makes its job set the
@@ -190,6 +267,18 @@ pub trait Store: Send + Sync + 'static {
     /// Rows of one of the aggregate views, sorted, filtered.
     fn table(&self, view: View, filter: &Filter)
     -> impl Future<Output = StoreResult<Table>> + Send;
+
+    /// The current revision and stored definition of a campaign, if it exists.
+    fn definition(
+        &self,
+        campaign: &str,
+    ) -> impl Future<Output = StoreResult<Option<CampaignDefinition>>> + Send;
+
+    /// Every job of the campaign's current revision with the result it contributes.
+    fn job_results(
+        &self,
+        campaign: &str,
+    ) -> impl Future<Output = StoreResult<Vec<JobResult>>> + Send;
 }
 
 /// How a job is named in `status`: id and key fields.

@@ -24,7 +24,8 @@ use std::time::Duration;
 use sqlx::postgres::{PgConnectOptions, PgPool, PgPoolOptions};
 
 use super::{
-    CampaignStatus, ClaimedJob, Failure, Filter, Registration, Store, StoreResult, Table, View,
+    CampaignDefinition, CampaignStatus, ClaimedJob, Failure, Filter, JobResult, Registration,
+    Store, StoreResult, Table, View,
 };
 use crate::campaign::Campaign;
 use crate::error::OrchestratorError;
@@ -268,6 +269,46 @@ impl Store for PgStore {
 
     async fn table(&self, view: View, filter: &Filter) -> StoreResult<Table> {
         self.timed(views::table(self, view, filter)).await
+    }
+
+    async fn definition(&self, campaign: &str) -> StoreResult<Option<CampaignDefinition>> {
+        use sqlx::Row as _;
+        let e = || self.err("reading the campaign definition");
+        let row = self
+            .timed(async {
+                sqlx::query(super::DEFINITION_SQL)
+                    .bind(campaign)
+                    .fetch_optional(&self.pool)
+                    .await
+                    .map_err(e())
+            })
+            .await?;
+        row.map(|r| {
+            Ok(CampaignDefinition {
+                revision: r.try_get("revision")?,
+                symmetry: r.try_get("symmetry")?,
+                definition: r.try_get("definition")?,
+            })
+        })
+        .transpose()
+        .map_err(e())
+    }
+
+    async fn job_results(&self, campaign: &str) -> StoreResult<Vec<JobResult>> {
+        let e = || self.err("reading job results");
+        let rows = self
+            .timed(async {
+                sqlx::query(super::JOB_RESULTS_SQL)
+                    .bind(campaign)
+                    .fetch_all(&self.pool)
+                    .await
+                    .map_err(e())
+            })
+            .await?;
+        rows.iter()
+            .map(|r| super::job_result_of!(r))
+            .collect::<Result<Vec<_>, sqlx::Error>>()
+            .map_err(e())
     }
 }
 

@@ -17,7 +17,8 @@ use sqlx::sqlite::{
 };
 
 use super::{
-    CampaignStatus, ClaimedJob, Failure, Filter, Registration, Store, StoreResult, Table, View,
+    CampaignDefinition, CampaignStatus, ClaimedJob, Failure, Filter, JobResult, Registration,
+    Store, StoreResult, Table, View,
 };
 use crate::campaign::Campaign;
 use crate::error::OrchestratorError;
@@ -31,6 +32,10 @@ pub struct StoreOptions {
     pub busy_timeout: Duration,
     /// Create the file (and its directory) if it does not exist.
     pub create: bool,
+    /// Open read-only: nothing is written and the schema is not migrated (a database
+    /// without this binary's newest migrations is refused with
+    /// [`OrchestratorError::SchemaTooOld`]).
+    pub read_only: bool,
 }
 
 impl Default for StoreOptions {
@@ -38,6 +43,7 @@ impl Default for StoreOptions {
         StoreOptions {
             busy_timeout: Duration::from_secs(30),
             create: true,
+            read_only: false,
         }
     }
 }
@@ -59,6 +65,9 @@ impl SqliteStore {
             return Err(OrchestratorError::NoDatabase {
                 path: path.to_owned(),
             });
+        }
+        if opts.read_only {
+            return Self::open_read_only(path, opts).await;
         }
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(OrchestratorError::io(dir))?;
@@ -83,6 +92,64 @@ impl SqliteStore {
         };
         store.migrate().await?;
         Ok(store)
+    }
+
+    async fn open_read_only(path: &Path, opts: &StoreOptions) -> StoreResult<SqliteStore> {
+        if !path.exists() {
+            return Err(OrchestratorError::NoDatabase {
+                path: path.to_owned(),
+            });
+        }
+        let connect = SqliteConnectOptions::new()
+            .filename(path)
+            .read_only(true)
+            .create_if_missing(false)
+            .busy_timeout(opts.busy_timeout);
+        let pool = SqlitePoolOptions::new()
+            .max_connections(2)
+            .connect_with(connect)
+            .await
+            .map_err(|e| map_sqlx(path, opts.busy_timeout, "opening read-only", e))?;
+        let store = SqliteStore {
+            pool,
+            path: path.to_owned(),
+            busy_timeout: opts.busy_timeout,
+        };
+        let known = Self::known_schema_version();
+        if let Some(applied) = store.unknown_migration().await? {
+            return Err(OrchestratorError::SchemaTooNew {
+                path: path.to_owned(),
+                applied,
+                known,
+            });
+        }
+        let applied = store.applied_version().await?;
+        if applied < known {
+            return Err(OrchestratorError::SchemaTooOld {
+                path: path.to_owned(),
+                applied,
+                known,
+            });
+        }
+        Ok(store)
+    }
+
+    /// Newest applied migration (0 for a database without any).
+    async fn applied_version(&self) -> StoreResult<i64> {
+        let has_table: Option<String> = sqlx::query_scalar(
+            "SELECT name FROM sqlite_master WHERE type = 'table' AND name = '_sqlx_migrations'",
+        )
+        .fetch_optional(&self.pool)
+        .await
+        .map_err(self.err("reading the schema version"))?;
+        if has_table.is_none() {
+            return Ok(0);
+        }
+        let v: Option<i64> = sqlx::query_scalar("SELECT MAX(version) FROM _sqlx_migrations")
+            .fetch_one(&self.pool)
+            .await
+            .map_err(self.err("reading the schema version"))?;
+        Ok(v.unwrap_or(0))
     }
 
     /// The database file.
@@ -281,5 +348,36 @@ impl Store for SqliteStore {
 
     async fn table(&self, view: View, filter: &Filter) -> StoreResult<Table> {
         views::table(self, view, filter).await
+    }
+
+    async fn definition(&self, campaign: &str) -> StoreResult<Option<CampaignDefinition>> {
+        let e = || self.err("reading the campaign definition");
+        let row = sqlx::query(super::DEFINITION_SQL)
+            .bind(campaign)
+            .fetch_optional(&self.pool)
+            .await
+            .map_err(e())?;
+        row.map(|r| {
+            Ok(CampaignDefinition {
+                revision: r.try_get("revision")?,
+                symmetry: r.try_get("symmetry")?,
+                definition: r.try_get("definition")?,
+            })
+        })
+        .transpose()
+        .map_err(e())
+    }
+
+    async fn job_results(&self, campaign: &str) -> StoreResult<Vec<JobResult>> {
+        let e = || self.err("reading job results");
+        let rows = sqlx::query(super::JOB_RESULTS_SQL)
+            .bind(campaign)
+            .fetch_all(&self.pool)
+            .await
+            .map_err(e())?;
+        rows.iter()
+            .map(|r| super::job_result_of!(r))
+            .collect::<Result<Vec<_>, sqlx::Error>>()
+            .map_err(e())
     }
 }
