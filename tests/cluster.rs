@@ -21,7 +21,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Duration;
 
-use support::{PgServer, assert_ok, oddflow, smoke, smoke_reference, temp_dir, text, wait_for};
+use support::{PgServer, all_csv, assert_ok, smoke, smoke_reference, temp_dir, text, wait_for};
 
 /// Namespaces of one test: `<tag>sw` (the bridge) and `<tag>h1..h3`.
 struct Hosts {
@@ -218,24 +218,8 @@ fn assert_complete_and_identical(pg: &PgServer) {
         "1",
         "duplicated results"
     );
-    // Read the results from host 2, through the network.
-    let mut csv = String::new();
-    for view in [
-        "aggregates",
-        "rate-parity",
-        "chirality-parity",
-        "mirror",
-        "runs",
-    ] {
-        let o = oddflow()
-            .args(["results", "--db"])
-            .arg(pg_socket_url(pg))
-            .args(["--view", view, "--format", "csv"])
-            .output()
-            .unwrap();
-        assert_ok(&o);
-        csv.push_str(&format!("## {view}\n{}", text(&o.stdout)));
-    }
+    // The test process is in the root namespace: read over the server's socket.
+    let csv = all_csv(&pg_socket_url(pg));
     assert!(
         csv == smoke_reference(),
         "results differ from the uninterrupted SQLite run"

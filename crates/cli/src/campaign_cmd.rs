@@ -149,6 +149,24 @@ pub(crate) async fn open(db: &str, busy_timeout: f64, create: bool) -> anyhow::R
     Ok(DbStore::open(db, &opts, &pg).await?)
 }
 
+/// Registers (or updates) a campaign's jobs and says so.
+pub(crate) async fn register(
+    store: &DbStore,
+    campaign: &Campaign,
+    file: &Path,
+) -> anyhow::Result<()> {
+    let reg = store.register(campaign, Some(file)).await?;
+    println!(
+        "campaign {} revision {}: {} jobs ({} new) registered in {}",
+        campaign.name,
+        reg.revision,
+        reg.jobs,
+        reg.inserted,
+        store.location()
+    );
+    Ok(())
+}
+
 /// Progress reporter: bars on a terminal (or when asked), log lines otherwise.
 pub(crate) fn reporter(mode: ProgressMode, workers: usize) -> Arc<dyn Reporter> {
     let bars = match mode {
@@ -190,15 +208,7 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
     );
     let store = Arc::new(open(&args.db, args.busy_timeout, true).await?);
     if args.register_only {
-        let reg = store.register(&campaign, Some(&args.file)).await?;
-        println!(
-            "campaign {} revision {}: {} jobs ({} new) registered in {}",
-            campaign.name,
-            reg.revision,
-            reg.jobs,
-            reg.inserted,
-            store.location()
-        );
+        register(store.as_ref(), &campaign, &args.file).await?;
         store.close().await;
         return Ok(());
     }

@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use clap::Args;
-use oddflow_orchestrator::{Campaign, RunnerOptions, Store, is_postgres_url, redact, run_worker};
+use oddflow_orchestrator::{Campaign, RunnerOptions, is_postgres_url, redact, run_worker};
 
 use crate::campaign_cmd::{
     ProgressMode, engine, open, positive_seconds, reporter, runtime, seconds,
@@ -255,16 +255,8 @@ pub(crate) fn main_slurm(args: SlurmArgs) -> anyhow::Result<()> {
     }));
     runtime()?.block_on(async {
         let store = open(&args.db, 30.0, true).await?;
-        let reg = store.register(&campaign, Some(&args.file)).await?;
+        crate::campaign_cmd::register(&store, &campaign, &args.file).await?;
         store.close().await;
-        println!(
-            "campaign {} revision {}: {} jobs ({} new) registered in {}",
-            campaign.name,
-            reg.revision,
-            reg.jobs,
-            reg.inserted,
-            redact(&args.db)
-        );
         anyhow::Ok(())
     })?;
     let script = sbatch_script(&SbatchSpec {

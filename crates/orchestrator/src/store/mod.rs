@@ -193,6 +193,95 @@ macro_rules! job_result_of {
 }
 pub(crate) use job_result_of;
 
+/// Inserting a result row, in SQL both backends run; bind with [`bind_result!`].
+pub(crate) const INSERT_RESULT_SQL: &str = "INSERT INTO results (job_id, eta, eta_se, lambda, lambda_se, lambda_over_eta, lambda_over_eta_se, theta,
+                          n1, psi1, p, sxx, sxy, syy, z, stuck_fraction, max_overlap, max_stretch, kn, kt,
+                          steps, strain, average_from, samples, wall_seconds, result_json, committed_at)
+     VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20,
+             $21, $22, $23, $24, $25, $26, $27)";
+
+/// Binds (job id, `RunResult`, its JSON, commit time) to [`INSERT_RESULT_SQL`].
+macro_rules! bind_result {
+    ($q:expr, $id:expr, $r:expr, $json:expr, $t:expr) => {{
+        let r = $r;
+        $q.bind($id)
+            .bind(r.eta)
+            .bind(r.eta_se)
+            .bind(r.lambda)
+            .bind(r.lambda_se)
+            .bind(r.lambda_over_eta)
+            .bind(r.lambda_over_eta_se)
+            .bind(r.theta)
+            .bind(r.n1)
+            .bind(r.psi1)
+            .bind(r.p)
+            .bind(r.sxx)
+            .bind(r.sxy)
+            .bind(r.syy)
+            .bind(r.z)
+            .bind(r.stuck_fraction)
+            .bind(r.max_overlap)
+            .bind(r.max_stretch)
+            .bind(r.kn)
+            .bind(r.kt)
+            .bind(r.steps as i64)
+            .bind(r.strain)
+            .bind(r.average_from)
+            .bind(r.samples as i64)
+            .bind(r.wall_seconds)
+            .bind($json)
+            .bind($t)
+    }};
+}
+pub(crate) use bind_result;
+
+/// The body of `Store::table` for a backend whose store has `pool` and `err`: the view's
+/// query with `$where` (the backend's filter over the three binds) in its `{filter}`
+/// slot, and its columns read as cells.
+macro_rules! view_table {
+    ($store:expr, $view:expr, $filter:expr, $where:expr) => {{
+        use crate::store::sqlite::Kind;
+        use sqlx::Row as _;
+        let e = || $store.err("reading a result view");
+        let spec = crate::store::sqlite::view_sql($view);
+        let sql = spec.sql.replace("{filter}", $where);
+        let rows = sqlx::query(sqlx::AssertSqlSafe(sql))
+            .bind($filter.campaign.as_deref())
+            .bind($filter.flow.map(|f| f.name()))
+            .bind($filter.quantity.as_deref())
+            .fetch_all(&$store.pool)
+            .await
+            .map_err(e())?;
+        let rows = rows
+            .iter()
+            .map(|r| {
+                spec.columns
+                    .iter()
+                    .map(|&(name, kind)| {
+                        Ok(match kind {
+                            Kind::Text => Cell::Text(r.try_get(name)?),
+                            Kind::Int => Cell::Int(r.try_get::<Option<i64>, _>(name)?.unwrap_or(0)),
+                            Kind::Sign => Cell::Sign(r.try_get(name)?),
+                            Kind::Coord => Cell::Coord(r.try_get(name)?),
+                            Kind::Value => Cell::Value(r.try_get(name)?),
+                            Kind::Sqrt(col) => {
+                                Cell::Value(r.try_get::<Option<f64>, _>(col)?.map(f64::sqrt))
+                            }
+                            Kind::Z => Kind::z(r.try_get("discrepancy")?, r.try_get("se2")?),
+                        })
+                    })
+                    .collect()
+            })
+            .collect::<Result<Vec<Vec<Cell>>, sqlx::Error>>()
+            .map_err(e())?;
+        Ok(Table {
+            columns: spec.columns.iter().map(|c| c.0).collect(),
+            rows,
+        })
+    }};
+}
+pub(crate) use view_table;
+
 /// The storage interface of the orchestrator.
 pub trait Store: Send + Sync + 'static {
     /// Inserts the campaign's jobs (existing ones are left alone), makes its job set the

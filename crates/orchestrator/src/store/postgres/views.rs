@@ -3,12 +3,10 @@
 //! filters.
 
 use sqlx::Row;
-use sqlx::postgres::PgRow;
 
 use super::PgStore;
 use super::jobs::lease_of;
 use crate::owner::now;
-use crate::store::sqlite::{Kind, view_sql};
 use crate::store::{CampaignStatus, Cell, Filter, RunningJob, StoreResult, Table, View};
 
 pub(super) async fn status(
@@ -147,40 +145,5 @@ const FILTER: &str = "($1::TEXT IS NULL OR v.campaign = $1) AND ($2::TEXT IS NUL
                       AND ($3::TEXT IS NULL OR v.quantity = $3)";
 
 pub(super) async fn table(store: &PgStore, view: View, filter: &Filter) -> StoreResult<Table> {
-    let e = || store.err("reading a result view");
-    let spec = view_sql(view);
-    let sql = spec.sql.replace("{filter}", FILTER);
-    let rows = sqlx::query(sqlx::AssertSqlSafe(sql))
-        .bind(filter.campaign.as_deref())
-        .bind(filter.flow.map(|f| f.name()))
-        .bind(filter.quantity.as_deref())
-        .fetch_all(&store.pool)
-        .await
-        .map_err(e())?;
-    let rows = rows
-        .iter()
-        .map(|r| {
-            spec.columns
-                .iter()
-                .map(|&(name, kind)| cell(r, name, kind))
-                .collect()
-        })
-        .collect::<Result<Vec<Vec<Cell>>, sqlx::Error>>()
-        .map_err(e())?;
-    Ok(Table {
-        columns: spec.columns.iter().map(|c| c.0).collect(),
-        rows,
-    })
-}
-
-fn cell(r: &PgRow, name: &str, kind: Kind) -> Result<Cell, sqlx::Error> {
-    Ok(match kind {
-        Kind::Text => Cell::Text(r.try_get(name)?),
-        Kind::Int => Cell::Int(r.try_get::<Option<i64>, _>(name)?.unwrap_or(0)),
-        Kind::Sign => Cell::Sign(r.try_get(name)?),
-        Kind::Coord => Cell::Coord(r.try_get(name)?),
-        Kind::Value => Cell::Value(r.try_get(name)?),
-        Kind::Sqrt(col) => Cell::Value(r.try_get::<Option<f64>, _>(col)?.map(f64::sqrt)),
-        Kind::Z => Kind::z(r.try_get("discrepancy")?, r.try_get("se2")?),
-    })
+    crate::store::view_table!(store, view, filter, FILTER)
 }

@@ -422,41 +422,9 @@ async fn insert_result(
     json: &str,
     t: f64,
 ) -> Result<(), sqlx::Error> {
-    sqlx::query(
-        "INSERT INTO results (job_id, eta, eta_se, lambda, lambda_se, lambda_over_eta, lambda_over_eta_se, theta,
-                              n1, psi1, p, sxx, sxy, syy, z, stuck_fraction, max_overlap, max_stretch, kn, kt,
-                              steps, strain, average_from, samples, wall_seconds, result_json, committed_at)
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-    )
-    .bind(id)
-    .bind(r.eta)
-    .bind(r.eta_se)
-    .bind(r.lambda)
-    .bind(r.lambda_se)
-    .bind(r.lambda_over_eta)
-    .bind(r.lambda_over_eta_se)
-    .bind(r.theta)
-    .bind(r.n1)
-    .bind(r.psi1)
-    .bind(r.p)
-    .bind(r.sxx)
-    .bind(r.sxy)
-    .bind(r.syy)
-    .bind(r.z)
-    .bind(r.stuck_fraction)
-    .bind(r.max_overlap)
-    .bind(r.max_stretch)
-    .bind(r.kn)
-    .bind(r.kt)
-    .bind(r.steps as i64)
-    .bind(r.strain)
-    .bind(r.average_from)
-    .bind(r.samples as i64)
-    .bind(r.wall_seconds)
-    .bind(json)
-    .bind(t)
-    .execute(&mut **tx)
-    .await?;
+    crate::store::bind_result!(sqlx::query(crate::store::INSERT_RESULT_SQL), id, r, json, t)
+        .execute(&mut **tx)
+        .await?;
     Ok(())
 }
 
