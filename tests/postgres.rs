@@ -8,7 +8,7 @@ mod support;
 
 use std::collections::HashSet;
 use std::path::Path;
-use std::process::{Child, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -385,6 +385,14 @@ fn a_server_restart_mid_campaign_is_ridden_out() {
             .unwrap()
             >= 10
     });
+    // status names the workers (host, pid, lease age) and their running jobs.
+    let st = oddflow().args(["status", "--db", &url]).output().unwrap();
+    assert_ok(&st);
+    let st = text(&st.stdout);
+    assert!(
+        st.contains("worker r") && st.contains("heartbeat") && st.contains("running in smoke: "),
+        "{st}"
+    );
     pg.stop();
     std::thread::sleep(Duration::from_secs(3));
     pg.launch();
@@ -635,5 +643,62 @@ fn the_report_reads_postgresql_through_the_store_as_it_reads_sqlite() {
         compared += 1;
     }
     assert!(compared >= 5, "compared only {compared} files");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn passwords_come_from_the_url_pgpassword_or_pgpass_and_never_show() {
+    let secret = "pw-AUTH-9q";
+    let Some(pg) = PgServer::start_with_password(secret) else {
+        return;
+    };
+    pg.create_db("auth");
+    let dir = temp_dir("auth");
+    let bare = format!("postgres://tester@127.0.0.1:{}/auth", pg.port);
+    let with_pw = format!("postgres://tester:{secret}@127.0.0.1:{}/auth", pg.port);
+    let status = |url: &str, env: &[(&str, &str)]| {
+        let mut c = oddflow();
+        c.args(["status", "--db", url, "--busy-timeout", "5"])
+            .env("HOME", &dir);
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        let o = c.output().unwrap();
+        let all = text(&o.stdout) + &text(&o.stderr);
+        assert!(!all.contains(secret), "the password was printed:\n{all}");
+        (o.status.success(), all)
+    };
+    // From the URL, from PGPASSWORD, from ~/.pgpass.
+    assert!(status(&with_pw, &[]).0);
+    assert!(status(&bare, &[("PGPASSWORD", secret)]).0);
+    let pgpass = dir.join(".pgpass");
+    std::fs::write(
+        &pgpass,
+        format!("127.0.0.1:{}:auth:tester:{secret}\n", pg.port),
+    )
+    .unwrap();
+    assert!(
+        Command::new("chmod")
+            .arg("600")
+            .arg(&pgpass)
+            .status()
+            .unwrap()
+            .success()
+    );
+    assert!(status(&bare, &[]).0, "the password from ~/.pgpass");
+    std::fs::remove_file(&pgpass).unwrap();
+    // Without one, or with a wrong one, the server refuses, and the message names the
+    // user and the server but not what was tried.
+    let (ok, msg) = status(&bare, &[]);
+    assert!(!ok && msg.contains("postgres://tester@127.0.0.1"), "{msg}");
+    let wrong = format!(
+        "postgres://tester:{secret}-wrong@127.0.0.1:{}/auth",
+        pg.port
+    );
+    let (ok, msg) = status(&wrong, &[]);
+    assert!(
+        !ok && msg.contains("password authentication failed"),
+        "{msg}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

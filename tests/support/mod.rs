@@ -130,9 +130,24 @@ impl PgServer {
         Self::start_with("127.0.0.1", Vec::new(), &[])
     }
 
+    /// A server on 127.0.0.1 whose TCP clients must give `password` (SCRAM); the
+    /// socket, which the tests' psql uses, stays trusted.
+    pub fn start_with_password(password: &str) -> Option<PgServer> {
+        Self::start_inner("127.0.0.1", Vec::new(), &[], Some(password))
+    }
+
     /// Starts a server listening on `listen` with `ns_prefix` (e.g. `ip netns exec h1`)
     /// before the command and extra pg_hba lines.
     pub fn start_with(listen: &str, ns_prefix: Vec<String>, hba: &[&str]) -> Option<PgServer> {
+        Self::start_inner(listen, ns_prefix, hba, None)
+    }
+
+    fn start_inner(
+        listen: &str,
+        ns_prefix: Vec<String>,
+        hba: &[&str],
+        password: Option<&str>,
+    ) -> Option<PgServer> {
         let Some(bin) = server_bin_dir() else {
             skip("no PostgreSQL server binaries (initdb, postgres) found");
             return None;
@@ -158,20 +173,31 @@ impl PgServer {
             );
         }
         let data = dir.join("data");
-        let out = Self::command(&prefix, &bin.join("initdb"))
-            .arg("-D")
-            .arg(&data)
-            .args([
-                "-U",
-                "tester",
-                "--auth=trust",
-                "-E",
-                "UTF8",
-                "--no-locale",
-                "--no-sync",
-            ])
-            .output()
-            .unwrap();
+        let mut initdb = Self::command(&prefix, &bin.join("initdb"));
+        initdb.arg("-D").arg(&data).args([
+            "-U",
+            "tester",
+            "-E",
+            "UTF8",
+            "--no-locale",
+            "--no-sync",
+        ]);
+        match password {
+            Some(pw) => {
+                let file = dir.join("pwfile");
+                std::fs::write(&file, pw).unwrap();
+                if let Some((uid, gid)) = user_ids("postgres").filter(|_| is_root()) {
+                    std::os::unix::fs::chown(&file, Some(uid), Some(gid)).unwrap();
+                }
+                initdb
+                    .args(["--auth-local=trust", "--auth-host=scram-sha-256"])
+                    .arg(format!("--pwfile={}", file.display()));
+            }
+            None => {
+                initdb.arg("--auth=trust");
+            }
+        }
+        let out = initdb.output().unwrap();
         assert_ok(&out);
         if !hba.is_empty() {
             let path = data.join("pg_hba.conf");
