@@ -222,3 +222,93 @@ fn json_summary_is_the_last_line_and_names_its_fields_and_numerics() {
         "{last}"
     );
 }
+
+/// The cluster commands refuse bad values, negative ones included, naming the flag; none
+/// of them creates or changes a database on the way.
+#[test]
+fn cluster_flags_are_refused_by_range_naming_the_field() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-cluster-flags");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let db = dir.join("never.sqlite");
+    let db_s = db.to_string_lossy().into_owned();
+    let smoke = concat!(env!("CARGO_MANIFEST_DIR"), "/campaigns/smoke.toml");
+    let cases: Vec<(Vec<&str>, &[&str])> = vec![
+        (
+            vec!["worker", "--db", &db_s, "--lease-timeout", "-3"],
+            &["--lease-timeout", "allowed"],
+        ),
+        (
+            vec!["worker", "--db", &db_s, "--heartbeat", "0"],
+            &["--heartbeat", "allowed"],
+        ),
+        (
+            vec!["worker", "--db", &db_s, "--db-retry", "-1"],
+            &["--db-retry", "allowed"],
+        ),
+        (
+            vec!["worker", "--db", &db_s, "--slots", "0"],
+            &["--slots", "1.."],
+        ),
+        (vec!["worker", "--db", &db_s, "--slots", "-2"], &["--slots"]),
+        (
+            vec!["slurm", smoke, "--db", &db_s, "--tasks", "2"],
+            &["--db", "postgres://"],
+        ),
+        (
+            vec![
+                "slurm",
+                smoke,
+                "--db",
+                "postgres://u@127.0.0.1:1/x",
+                "--tasks",
+                "0",
+            ],
+            &["--tasks", "1..=100000"],
+        ),
+        (
+            vec![
+                "slurm",
+                smoke,
+                "--db",
+                "postgres://u@127.0.0.1:1/x",
+                "--tasks",
+                "-4",
+            ],
+            &["--tasks"],
+        ),
+        (
+            vec![
+                "slurm",
+                smoke,
+                "--db",
+                "postgres://u@127.0.0.1:1/x",
+                "--tasks",
+                "2",
+                "--time",
+                "25:00",
+            ],
+            &["--time", "HH:MM:SS"],
+        ),
+        (
+            vec!["export", "--db", &db_s, "--to", &db_s],
+            &["same database"],
+        ),
+        (
+            vec!["status", "--db", "mysql://u@h/x"],
+            &["--db", "postgres:// URL"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let out = Command::new(env!("CARGO_BIN_EXE_oddflow"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} was accepted");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: {n:?} not in:\n{err}");
+        }
+    }
+    assert!(!db.exists(), "a refused command created the database");
+}

@@ -60,6 +60,17 @@ pub(crate) struct WorkerArgs {
 
 /// `oddflow worker`: claims and runs jobs until none is left.
 pub(crate) fn main_worker(args: WorkerArgs) -> anyhow::Result<()> {
+    // Every flag is checked before the database is touched.
+    let lease_timeout = positive_seconds("lease-timeout", args.lease_timeout)?;
+    let heartbeat = positive_seconds("heartbeat", args.heartbeat)?;
+    let db_retry = seconds("db-retry", args.db_retry)?;
+    positive_seconds("op-timeout", args.op_timeout)?;
+    anyhow::ensure!(
+        heartbeat < lease_timeout,
+        "--heartbeat = {} s, --lease-timeout = {} s: allowed: heartbeat < lease timeout",
+        args.heartbeat,
+        args.lease_timeout
+    );
     runtime()?.block_on(async {
         let store = Arc::new(open(&args.db, args.op_timeout, false).await?);
         let stop = Arc::new(AtomicBool::new(false));
@@ -73,16 +84,10 @@ pub(crate) fn main_worker(args: WorkerArgs) -> anyhow::Result<()> {
         opts.workers = slots;
         opts.threads_per_job = usize::from(args.threads_per_job);
         opts.engine = engine();
-        opts.lease_timeout = positive_seconds("lease-timeout", args.lease_timeout)?;
-        opts.heartbeat_every = positive_seconds("heartbeat", args.heartbeat)?;
-        opts.db_retry = seconds("db-retry", args.db_retry)?;
+        opts.lease_timeout = lease_timeout;
+        opts.heartbeat_every = heartbeat;
+        opts.db_retry = db_retry;
         opts.linger = !args.no_linger;
-        anyhow::ensure!(
-            opts.heartbeat_every < opts.lease_timeout,
-            "--heartbeat = {} s, --lease-timeout = {} s: allowed: heartbeat < lease timeout",
-            args.heartbeat,
-            args.lease_timeout
-        );
         tracing::info!(
             "worker on {}: {slots} slot(s), checkpoints in {}",
             store.location(),
