@@ -1,5 +1,6 @@
 //! The two deforming cells and the lattice helpers they share.
 
+use oddflow_geometry::Mat2Ext;
 use oddflow_geometry::{Mat2, Sym2, Vec2};
 use serde::{Deserialize, Serialize};
 
@@ -40,22 +41,22 @@ pub trait Boundary: Clone + Send + Sync + 'static {
 /// exact mirror image and mirrored runs stay mirrored bit for bit.
 #[inline]
 pub fn wrap(h: Mat2, hinv: Mat2, x: Vec2) -> Vec2 {
-    let s = hinv.apply(x);
+    let s = hinv.mul_vec(x);
     let s = Vec2::new(s.x - s.x.round(), s.y - s.y.round());
-    h.apply(s)
+    h.mul_vec(s)
 }
 
 /// Shortest lattice image of a separation r in the lattice of basis `h`.
 pub fn minimal_image(h: Mat2, hinv: Mat2, r: Vec2) -> Vec2 {
-    let s = hinv.apply(r);
+    let s = hinv.mul_vec(r);
     let base = Vec2::new(s.x - s.x.round(), s.y - s.y.round());
-    let mut best = h.apply(base);
+    let mut best = h.mul_vec(base);
     // Rounding fractional coordinates is exact only for orthogonal cells: check the
     // neighbouring images too, which covers any cell skewed by less than 45°.
     for k1 in -1..=1 {
         for k2 in -1..=1 {
-            let c = h.apply(Vec2::new(base.x + k1 as f64, base.y + k2 as f64));
-            if c.norm2() < best.norm2() {
+            let c = h.mul_vec(Vec2::new(base.x + k1 as f64, base.y + k2 as f64));
+            if c.norm_squared() < best.norm_squared() {
                 best = c;
             }
         }
@@ -160,7 +161,7 @@ impl Boundary for KraynikReinelt {
     const SHEAR: bool = false;
     #[inline]
     fn basis(&self) -> Mat2 {
-        self.stretch(self.hencky).mul(self.reference)
+        self.stretch(self.hencky).compose(self.reference)
     }
     #[inline]
     fn velocity_gradient(&self) -> Mat2 {
@@ -188,11 +189,11 @@ mod tests {
     use super::*;
 
     fn integer_recombination(old: Mat2, new: Mat2) -> Mat2 {
-        old.inverse().mul(new)
+        old.inv().compose(new)
     }
 
     fn assert_unimodular_integer(m: Mat2, tol: f64) {
-        for v in [m.a, m.b, m.c, m.d] {
+        for v in [m.m11, m.m12, m.m21, m.m22] {
             assert!((v - v.round()).abs() < tol, "{m:?} not integer");
         }
         assert!((m.det().abs() - 1.0).abs() < tol, "{m:?} not unimodular");
@@ -211,7 +212,7 @@ mod tests {
                         trims += 1;
                         // the stretched lattice just before the retrim, continued to the
                         // exact period, is an integer recombination of the reference
-                        let exact = cell.stretch(KR_HENCKY_PERIOD).mul(cell.reference);
+                        let exact = cell.stretch(KR_HENCKY_PERIOD).compose(cell.reference);
                         assert_unimodular_integer(
                             integer_recombination(cell.reference, exact),
                             1e-9,
@@ -223,14 +224,14 @@ mod tests {
                 assert!(trims >= 10);
                 let m = integer_recombination(
                     cell.reference,
-                    cell.stretch(KR_HENCKY_PERIOD).mul(cell.reference),
+                    cell.stretch(KR_HENCKY_PERIOD).compose(cell.reference),
                 );
                 let expected = if rate > 0.0 {
                     [2.0, 1.0, 1.0, 1.0]
                 } else {
                     [1.0, -1.0, -1.0, 2.0]
                 };
-                for (v, e) in [m.a, m.b, m.c, m.d].iter().zip(expected) {
+                for (v, e) in [m.m11, m.m12, m.m21, m.m22].iter().zip(expected) {
                     assert!(
                         (v - e).abs() < 1e-9,
                         "rate {rate} mirrored {mirrored}: {m:?}"
@@ -250,7 +251,7 @@ mod tests {
             let g = cell.velocity_gradient();
             // image above: position x + L2, velocity U∞(x + L2) = U∞(x) + (ṡ L_y, 0)
             let image = x + h.col1();
-            let dv = g.apply(image) - g.apply(x);
+            let dv = g.mul_vec(image) - g.mul_vec(x);
             assert!((dv.x - 8.0).abs() < 1e-12 && dv.y.abs() < 1e-12);
             // the shift equals strain × L_y modulo L_x
             assert!(cell.shift >= -5.0 && cell.shift < 5.0);
@@ -271,14 +272,14 @@ mod tests {
         for step in 0..200 {
             cell.advance(0.013);
             let h = cell.basis();
-            let hinv = h.inverse();
+            let hinv = h.inv();
             let r = Vec2::new(40.0 * rng.uniform() - 20.0, 40.0 * rng.uniform() - 20.0);
             let m = minimal_image(h, hinv, r);
             let m2 = minimal_image(h, hinv, m);
             assert!((m - m2).norm() < 1e-12, "step {step}");
             for k1 in -3..=3 {
                 for k2 in -3..=3 {
-                    let c = m + h.apply(Vec2::new(k1 as f64, k2 as f64));
+                    let c = m + h.mul_vec(Vec2::new(k1 as f64, k2 as f64));
                     assert!(c.norm() >= m.norm() - 1e-12);
                 }
             }

@@ -7,6 +7,7 @@
 //! hold every partner, whatever the skew of the cell. Cells with fewer than 3 bins along a
 //! direction fall back to an all-pairs search over images.
 
+use oddflow_geometry::Mat2Ext;
 use oddflow_geometry::{Mat2, Vec2};
 
 /// One pair (i < j) and the lattice image of j that interacts with i:
@@ -78,10 +79,10 @@ impl NeighbourGrid {
         range: &impl Fn(f64, f64) -> f64,
         out: &mut Vec<PairImage>,
     ) {
-        let hinv = h.inverse();
+        let hinv = h.inv();
         let nbins = (n1 * n2) as usize;
         let bin_coords = |x: Vec2| {
-            let s = hinv.apply(x);
+            let s = hinv.mul_vec(x);
             let b1 = (((s.x + 0.5) * n1 as f64).floor() as i64).clamp(0, n1 - 1);
             let b2 = (((s.y + 0.5) * n2 as f64).floor() as i64).clamp(0, n2 - 1);
             (b1, b2)
@@ -114,7 +115,7 @@ impl NeighbourGrid {
                 for d2 in -1..=1 {
                     let (c2, w2) = wrap_bin(b2 + d2, n2);
                     let c = (c1 * n2 + c2) as usize;
-                    let offset = h.apply(Vec2::new(w1 as f64, w2 as f64));
+                    let offset = h.mul_vec(Vec2::new(w1 as f64, w2 as f64));
                     for &j in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
                         let j = j as usize;
                         if j <= i {
@@ -122,7 +123,7 @@ impl NeighbourGrid {
                         }
                         let r = positions[j] + offset - xi;
                         let rc = range(radii[i], radii[j]);
-                        if r.norm2() < rc * rc {
+                        if r.norm_squared() < rc * rc {
                             out.push(PairImage {
                                 i: i as u32,
                                 j: j as u32,
@@ -160,8 +161,9 @@ fn all_pairs(
             let mut best: Option<(f64, [i32; 2])> = None;
             for k1 in -2..=2 {
                 for k2 in -2..=2 {
-                    let r = positions[j] + h.apply(Vec2::new(k1 as f64, k2 as f64)) - positions[i];
-                    let d2 = r.norm2();
+                    let r =
+                        positions[j] + h.mul_vec(Vec2::new(k1 as f64, k2 as f64)) - positions[i];
+                    let d2 = r.norm_squared();
                     if d2 < rc * rc && best.is_none_or(|(b, _)| d2 < b) {
                         best = Some((d2, [k1, k2]));
                     }
@@ -197,7 +199,7 @@ mod tests {
         for step in 0..60 {
             cell.advance(0.05);
             let h = cell.basis();
-            let hinv = h.inverse();
+            let hinv = h.inv();
             for p in x.iter_mut() {
                 *p = wrap(h, hinv, *p);
             }

@@ -128,7 +128,7 @@ mod tests {
         assert!(f.tangential.y > 0.0 && f.torque_i > 0.0 && f.torque_j > 0.0);
         assert!((f.torque_j / f.torque_i - 1.4).abs() < 1e-12);
         let smooth = spring_force(&pair, &s, &p, false);
-        assert_eq!(smooth.tangential, Vec2::ZERO);
+        assert_eq!(smooth.tangential, Vec2::zeros());
     }
 
     #[test]

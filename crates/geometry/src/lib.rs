@@ -7,6 +7,6 @@ pub mod math;
 mod pair;
 mod rng;
 
-pub use math::{Mat2, Sym2, Vec2};
+pub use math::{Mat2, Mat2Ext, Sym2, Vec2, Vec2Ext, ZERO};
 pub use pair::PairGeometry;
 pub use rng::SplitMix64;

@@ -1,54 +1,39 @@
-//! 2D vectors, symmetric tensors and general 2×2 matrices (row-major), with only the
-//! operations the physics uses.
+//! 2D vectors and general 2×2 matrices are nalgebra's fixed-size types behind aliases
+//! (as rapier and parry keep theirs), with the few operations the physics adds in
+//! [`Vec2Ext`] and [`Mat2Ext`]; each is written out component by component, in the order
+//! the engine has always evaluated it, so results are the same bits as before. The
+//! symmetric tensor [`Sym2`] (three components, the stress and strain-rate tensors) has
+//! no nalgebra counterpart and stays a small struct of its own.
 
 use serde::{Deserialize, Serialize};
-use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
+use std::ops::{Add, AddAssign, Mul, Sub};
 
-/// A vector in the x-y plane.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Vec2 {
-    /// x component.
-    pub x: f64,
-    /// y component.
-    pub y: f64,
+/// A 2D vector (nalgebra's `Vector2<f64>`; fields `x`, `y`).
+pub type Vec2 = nalgebra::Vector2<f64>;
+
+/// A general 2×2 matrix (nalgebra's `Matrix2<f64>`; `Mat2::new` takes the entries row by
+/// row, fields `m11`, `m12`, `m21`, `m22`).
+pub type Mat2 = nalgebra::Matrix2<f64>;
+
+/// The zero vector.
+pub const ZERO: Vec2 = Vec2::new(0.0, 0.0);
+
+/// Operations on [`Vec2`] beyond nalgebra's (`dot(&b)`, `perp(&b)` = x b_y − y b_x,
+/// `norm`, `norm_squared`).
+pub trait Vec2Ext {
+    /// The vector turned by +90°: (−y, x).
+    fn rot90(self) -> Vec2;
+    /// The symmetric part of the outer product, (a b + b a)/2.
+    fn sym_outer(self, b: Vec2) -> Sym2;
 }
 
-impl Vec2 {
-    /// The zero vector.
-    pub const ZERO: Vec2 = Vec2 { x: 0.0, y: 0.0 };
-    /// Builds a vector.
+impl Vec2Ext for Vec2 {
     #[inline]
-    pub const fn new(x: f64, y: f64) -> Self {
-        Vec2 { x, y }
-    }
-    /// Dot product.
-    #[inline]
-    pub fn dot(self, o: Vec2) -> f64 {
-        self.x * o.x + self.y * o.y
-    }
-    /// z component of the cross product self × o.
-    #[inline]
-    pub fn cross(self, o: Vec2) -> f64 {
-        self.x * o.y - self.y * o.x
-    }
-    /// e_z × self: the vector turned by +90°.
-    #[inline]
-    pub fn perp(self) -> Vec2 {
+    fn rot90(self) -> Vec2 {
         Vec2::new(-self.y, self.x)
     }
-    /// Squared length.
     #[inline]
-    pub fn norm2(self) -> f64 {
-        self.dot(self)
-    }
-    /// Length.
-    #[inline]
-    pub fn norm(self) -> f64 {
-        self.norm2().sqrt()
-    }
-    /// Symmetrised outer product ½(a⊗b + b⊗a).
-    #[inline]
-    pub fn sym_outer(self, b: Vec2) -> Sym2 {
+    fn sym_outer(self, b: Vec2) -> Sym2 {
         Sym2::new(
             self.x * b.x,
             0.5 * (self.x * b.y + self.y * b.x),
@@ -57,56 +42,7 @@ impl Vec2 {
     }
 }
 
-impl Add for Vec2 {
-    type Output = Vec2;
-    #[inline]
-    fn add(self, o: Vec2) -> Vec2 {
-        Vec2::new(self.x + o.x, self.y + o.y)
-    }
-}
-impl Sub for Vec2 {
-    type Output = Vec2;
-    #[inline]
-    fn sub(self, o: Vec2) -> Vec2 {
-        Vec2::new(self.x - o.x, self.y - o.y)
-    }
-}
-impl Neg for Vec2 {
-    type Output = Vec2;
-    #[inline]
-    fn neg(self) -> Vec2 {
-        Vec2::new(-self.x, -self.y)
-    }
-}
-impl Mul<f64> for Vec2 {
-    type Output = Vec2;
-    #[inline]
-    fn mul(self, s: f64) -> Vec2 {
-        Vec2::new(self.x * s, self.y * s)
-    }
-}
-impl Mul<Vec2> for f64 {
-    type Output = Vec2;
-    #[inline]
-    fn mul(self, v: Vec2) -> Vec2 {
-        v * self
-    }
-}
-impl AddAssign for Vec2 {
-    #[inline]
-    fn add_assign(&mut self, o: Vec2) {
-        self.x += o.x;
-        self.y += o.y;
-    }
-}
-impl SubAssign for Vec2 {
-    #[inline]
-    fn sub_assign(&mut self, o: Vec2) {
-        self.x -= o.x;
-        self.y -= o.y;
-    }
-}
-
+/// A vector in the x-y plane.
 /// A symmetric in-plane tensor (xx, xy, yy).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Sym2 {
@@ -183,75 +119,77 @@ impl AddAssign for Sym2 {
     }
 }
 
-/// A general 2×2 matrix, row-major: [[a, b], [c, d]]. Used for cell bases (columns are
-/// lattice vectors) and velocity gradients (U∞ = Γ·x).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Mat2 {
-    /// Row 0, column 0.
-    pub a: f64,
-    /// Row 0, column 1.
-    pub b: f64,
-    /// Row 1, column 0.
-    pub c: f64,
-    /// Row 1, column 1.
-    pub d: f64,
+/// Operations on [`Mat2`], written out component by component.
+pub trait Mat2Ext {
+    /// The matrix with columns `c0`, `c1`.
+    fn from_cols(c0: Vec2, c1: Vec2) -> Mat2;
+    /// First column.
+    fn col0(self) -> Vec2;
+    /// Second column.
+    fn col1(self) -> Vec2;
+    /// The product with a vector (nalgebra's own `apply` maps entries in place).
+    fn mul_vec(self, v: Vec2) -> Vec2;
+    /// The determinant.
+    fn det(self) -> f64;
+    /// The inverse (no check for a singular matrix).
+    fn inv(self) -> Mat2;
+    /// The product `self · o`.
+    fn compose(self, o: Mat2) -> Mat2;
+    /// The symmetric part.
+    fn sym(self) -> Sym2;
+    /// The spin (c − b)/2 of the antisymmetric part.
+    fn spin(self) -> f64;
 }
 
-impl Mat2 {
-    /// Builds from rows.
+impl Mat2Ext for Mat2 {
     #[inline]
-    pub const fn new(a: f64, b: f64, c: f64, d: f64) -> Self {
-        Mat2 { a, b, c, d }
-    }
-    /// Builds from two column vectors.
-    #[inline]
-    pub fn from_cols(c0: Vec2, c1: Vec2) -> Self {
+    fn from_cols(c0: Vec2, c1: Vec2) -> Mat2 {
         Mat2::new(c0.x, c1.x, c0.y, c1.y)
     }
-    /// Column 0.
     #[inline]
-    pub fn col0(self) -> Vec2 {
-        Vec2::new(self.a, self.c)
+    fn col0(self) -> Vec2 {
+        Vec2::new(self.m11, self.m21)
     }
-    /// Column 1.
     #[inline]
-    pub fn col1(self) -> Vec2 {
-        Vec2::new(self.b, self.d)
+    fn col1(self) -> Vec2 {
+        Vec2::new(self.m12, self.m22)
     }
-    /// M·v.
     #[inline]
-    pub fn apply(self, v: Vec2) -> Vec2 {
-        Vec2::new(self.a * v.x + self.b * v.y, self.c * v.x + self.d * v.y)
-    }
-    /// Determinant.
-    #[inline]
-    pub fn det(self) -> f64 {
-        self.a * self.d - self.b * self.c
-    }
-    /// Inverse (the caller guarantees a non-zero determinant).
-    #[inline]
-    pub fn inverse(self) -> Mat2 {
-        let inv = 1.0 / self.det();
-        Mat2::new(self.d * inv, -self.b * inv, -self.c * inv, self.a * inv)
-    }
-    /// Matrix product self·o.
-    #[inline]
-    pub fn mul(self, o: Mat2) -> Mat2 {
-        Mat2::new(
-            self.a * o.a + self.b * o.c,
-            self.a * o.b + self.b * o.d,
-            self.c * o.a + self.d * o.c,
-            self.c * o.b + self.d * o.d,
+    fn mul_vec(self, v: Vec2) -> Vec2 {
+        Vec2::new(
+            self.m11 * v.x + self.m12 * v.y,
+            self.m21 * v.x + self.m22 * v.y,
         )
     }
-    /// Symmetric part.
     #[inline]
-    pub fn sym(self) -> Sym2 {
-        Sym2::new(self.a, 0.5 * (self.b + self.c), self.d)
+    fn det(self) -> f64 {
+        self.m11 * self.m22 - self.m12 * self.m21
     }
-    /// Antisymmetric part as the z-rotation rate ½(∂v/∂x − ∂u/∂y) of the flow U = M·x.
     #[inline]
-    pub fn spin(self) -> f64 {
-        0.5 * (self.c - self.b)
+    fn inv(self) -> Mat2 {
+        let inv = 1.0 / self.det();
+        Mat2::new(
+            self.m22 * inv,
+            -self.m12 * inv,
+            -self.m21 * inv,
+            self.m11 * inv,
+        )
+    }
+    #[inline]
+    fn compose(self, o: Mat2) -> Mat2 {
+        Mat2::new(
+            self.m11 * o.m11 + self.m12 * o.m21,
+            self.m11 * o.m12 + self.m12 * o.m22,
+            self.m21 * o.m11 + self.m22 * o.m21,
+            self.m21 * o.m12 + self.m22 * o.m22,
+        )
+    }
+    #[inline]
+    fn sym(self) -> Sym2 {
+        Sym2::new(self.m11, 0.5 * (self.m12 + self.m21), self.m22)
+    }
+    #[inline]
+    fn spin(self) -> f64 {
+        0.5 * (self.m21 - self.m12)
     }
 }

@@ -1,6 +1,6 @@
 //! Geometry of one pair: the minimum-image separation, gap and normal.
 
-use crate::math::Vec2;
+use crate::math::{Vec2, Vec2Ext};
 
 /// Geometry of a pair (i, j). `normal` points from i to j; `gap` h = r − a_i − a_j
 /// (negative when the particles overlap).
@@ -57,6 +57,6 @@ impl PairGeometry {
     /// t = e_z × n, the in-plane tangent.
     #[inline]
     pub fn tangent(&self) -> Vec2 {
-        self.normal.perp()
+        self.normal.rot90()
     }
 }

@@ -7,6 +7,7 @@
 //! Index pairs αβ are stored in the order [11, 12, 21, 22] with 1 = i and 2 = j.
 
 use crate::functions::*;
+use oddflow_geometry::Vec2Ext;
 use oddflow_geometry::{Sym2, Vec2};
 
 /// Resistance scalars of one pair at given (c, L), for the pair (i, j).
@@ -122,7 +123,7 @@ impl PairResistance {
     /// The 6×6 pair matrix R in the unknown order (U_ix, U_iy, Ω_i, U_jx, U_jy, Ω_j), with
     /// (F, T) = −R·(U − U∞, Ω − Ω∞) for the velocity-dependent part. `n` points from i to j.
     pub fn matrix(&self, n: Vec2) -> [[f64; 6]; 6] {
-        let t = n.perp();
+        let t = n.rot90();
         let mut m = [[0.0; 6]; 6];
         for al in 0..2 {
             for be in 0..2 {
@@ -148,9 +149,9 @@ impl PairResistance {
 
     /// Force on i and the torques from the imposed strain E∞ (G̃:E∞, H̃:E∞).
     pub fn strain_response(&self, n: Vec2, e: Sym2) -> StrainResponse {
-        let t = n.perp();
+        let t = n.rot90();
         let en = e.apply(n);
-        let (nen, ten) = (n.dot(en), t.dot(en));
+        let (nen, ten) = (n.dot(&en), t.dot(&en));
         // F_β = Σ_α [X^G_αβ (n·E·n) n + 2 Y^G_αβ (t·E·n) t]; for β = i: α ∈ {i, j} → [11], [21].
         let xg = self.xg[0] + self.xg[2];
         let yg = self.yg[0] + self.yg[2];
@@ -164,19 +165,19 @@ impl PairResistance {
     /// In-plane part of the pair's stresslet S_i + S_j (3D-traceless convention, so the
     /// in-plane trace of its normal part is one third of the force dipole's).
     pub fn stresslet(&self, n: Vec2, v: &PairVelocity, e: Sym2) -> Sym2 {
-        let t = n.perp();
+        let t = n.rot90();
         let nn3 = Sym2::new(n.x * n.x - 1.0 / 3.0, n.x * n.y, n.y * n.y - 1.0 / 3.0);
         let nt = n.sym_outer(t) * 2.0; // n t + t n
         let en = e.apply(n);
-        let (nen, ten) = (n.dot(en), t.dot(en));
+        let (nen, ten) = (n.dot(&en), t.dot(&en));
         let u = [v.u_i, v.u_j];
         let w = [v.w_i, v.w_j];
         let (mut normal, mut tangential) = (0.0, 0.0);
         for al in 0..2 {
             for be in 0..2 {
                 let k = idx(al, be);
-                normal += -self.xg[k] * n.dot(u[be]) + self.xm[k] * 1.5 * nen;
-                tangential += -self.yg[k] * t.dot(u[be]) - self.yh[k] * w[be] + self.ym[k] * ten;
+                normal += -self.xg[k] * n.dot(&u[be]) + self.xm[k] * 1.5 * nen;
+                tangential += -self.yg[k] * t.dot(&u[be]) - self.yh[k] * w[be] + self.ym[k] * ten;
             }
         }
         nn3 * normal + nt * tangential

@@ -3,7 +3,7 @@
 //! translation, a vanishing residual under rigid rotation, the sign of the squeeze
 //! stresslet and its agreement with the force dipole at contact.
 
-use oddflow_geometry::{Sym2, Vec2};
+use oddflow_geometry::{Sym2, Vec2, Vec2Ext};
 use oddflow_lubrication::{PairVelocity, coefficients, pair_resistance};
 use proptest::prelude::*;
 
@@ -48,9 +48,9 @@ fn rigid_rotation(a_i: f64, a_j: f64, n: Vec2, gap: f64, omega: f64) -> PairVelo
     // rotate about the centre of i: U_j = ω e_z × r
     let r = n * (a_i + a_j + gap);
     PairVelocity {
-        u_i: Vec2::ZERO,
+        u_i: Vec2::zeros(),
         w_i: omega,
-        u_j: r.perp() * omega,
+        u_j: r.rot90() * omega,
         w_j: omega,
     }
 }
@@ -134,9 +134,9 @@ fn rigid_rotation_residual_vanishes_with_the_gap() {
             let sliding = res.apply(
                 n,
                 &PairVelocity {
-                    u_i: Vec2::ZERO,
+                    u_i: Vec2::zeros(),
                     w_i: 0.0,
-                    u_j: n.perp() * (a_i + a_j),
+                    u_j: n.rot90() * (a_i + a_j),
                     w_j: 0.0,
                 },
             );
@@ -212,14 +212,14 @@ fn strain_drives_the_same_squeeze_as_the_affine_motion() {
         let sr = res.strain_response(n, e);
         let r = (a_i + a_j) * (1.0 + 0.5 * hhat);
         let affine = PairVelocity {
-            u_i: Vec2::ZERO,
+            u_i: Vec2::zeros(),
             w_i: 0.0,
-            u_j: n * (r * n.dot(e.apply(n))),
+            u_j: n * (r * n.dot(&(e.apply(n)))),
             w_j: 0.0,
         };
         let f = res.apply(n, &affine);
-        let fa = Vec2::new(f[0], f[1]).dot(n);
-        let fs = sr.force_i.dot(n);
+        let fa = Vec2::new(f[0], f[1]).dot(&n);
+        let fs = sr.force_i.dot(&n);
         assert!((fa - fs).abs() <= 1e-3 * fa.abs(), "β={b}: {fs} vs {fa}");
     }
 }

@@ -1,5 +1,6 @@
 //! Flow basis tensors D̂, Ĝ and the projection σ = −p I + ṡ (η D̂ + λ Ĝ + ζ Â).
 
+use oddflow_geometry::Vec2Ext;
 use oddflow_geometry::{Sym2, Vec2};
 
 /// The fixed basis of the positive-rate flow: e_ext along the extension axis and

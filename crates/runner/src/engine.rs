@@ -17,6 +17,8 @@ use oddflow_boundary::{Boundary, NeighbourGrid, PairImage, wrap};
 use oddflow_contact::{
     ContactParams, ContactState, FrictionLaw, coulomb_cap, dashpot_coefficients, spring_force,
 };
+use oddflow_geometry::Mat2Ext;
+use oddflow_geometry::Vec2Ext;
 use oddflow_geometry::{Mat2, PairGeometry, Sym2, Vec2};
 use oddflow_lubrication::{PairVelocity, coefficients, pair_resistance};
 use oddflow_rheology::StressSource;
@@ -345,7 +347,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// pattern, carrying contact states over by pair identity.
     fn rebuild(&mut self) -> Result<(), String> {
         let h = self.st.cell.basis();
-        let hinv = h.inverse();
+        let hinv = h.inv();
         for p in self.st.positions.iter_mut() {
             *p = wrap(h, hinv, *p);
         }
@@ -403,7 +405,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     #[inline]
     fn geometry(&self, h: Mat2, p: &PairImage) -> PairGeometry {
         let (i, j) = (p.i as usize, p.j as usize);
-        let shift = h.apply(Vec2::new(p.shift[0] as f64, p.shift[1] as f64));
+        let shift = h.mul_vec(Vec2::new(p.shift[0] as f64, p.shift[1] as f64));
         PairGeometry::new(
             self.radii[i],
             self.radii[j],
@@ -524,7 +526,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                             m[r][q] += kt * sv[r] * sv[q];
                         }
                     }
-                    let s0 = gamma.apply(g.separation).dot(t)
+                    let s0 = gamma.mul_vec(g.separation).dot(&t)
                         - (g.radius_i + g.radius_j) * self.st.cell.background_spin();
                     f_i += t * (kt * s0);
                     t_i += g.radius_i * kt * s0;
@@ -543,7 +545,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                         }
                     }
                     // the affine part of the relative motion loads the spring too
-                    f_i += n * (kappa * n.dot(gamma.apply(g.separation)));
+                    f_i += n * (kappa * n.dot(&(gamma.mul_vec(g.separation))));
                 }
             }
             if F::TANGENTIAL && c.active && self.implicit_stretch() {
@@ -583,8 +585,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         spin: f64,
     ) -> (f64, f64) {
         let t = g.tangent();
-        let du = self.u(j) - self.u(i) + gamma.apply(g.separation);
-        let w = du.dot(t);
+        let du = self.u(j) - self.u(i) + gamma.mul_vec(g.separation);
+        let w = du.dot(&t);
         let rot = g.radius_i * (self.w(i) + spin) + g.radius_j * (self.w(j) + spin);
         (w - rot, w)
     }
@@ -648,7 +650,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let x = self.st.positions[p];
             // the affine velocity is taken where the velocities were solved for
             let at = if midpoint { self.midpoint[p] } else { x };
-            self.st.positions[p] = x + (u + gamma.apply(at)) * dt;
+            self.st.positions[p] = x + (u + gamma.mul_vec(at)) * dt;
             self.st.drift[p] += u.norm() * dt;
         }
         self.profile.contact_update += t_update.elapsed().as_secs_f64();
@@ -720,7 +722,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let (i, j) = (pr.i as usize, pr.j as usize);
         let g = &self.geo[k];
         let du = Vec2::new(v[DOF * j] - v[DOF * i], v[DOF * j + 1] - v[DOF * i + 1]);
-        let mut x = du.dot(g.tangent());
+        let mut x = du.dot(&(g.tangent()));
         if self.rule.engages_on_slip() {
             x -= g.radius_i * v[DOF * i + 2] + g.radius_j * v[DOF * j + 2];
         }
@@ -922,7 +924,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.midpoint.clear();
         for p in 0..self.radii.len() {
             let x = self.st.positions[p];
-            self.midpoint.push(x + (self.u(p) + gamma.apply(x)) * half);
+            self.midpoint
+                .push(x + (self.u(p) + gamma.mul_vec(x)) * half);
         }
         std::mem::swap(&mut self.midpoint, &mut self.st.positions);
         let start_cell = self.st.cell.clone();
@@ -989,8 +992,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     fn needs_rebuild(&self, gamma: Mat2) -> bool {
         let max_drift = self.st.drift.iter().cloned().fold(0.0, f64::max);
-        let g =
-            (gamma.a * gamma.a + gamma.b * gamma.b + gamma.c * gamma.c + gamma.d * gamma.d).sqrt();
+        let g = (gamma.m11 * gamma.m11
+            + gamma.m12 * gamma.m12
+            + gamma.m21 * gamma.m21
+            + gamma.m22 * gamma.m22)
+            .sqrt();
         let affine = self.max_range * ((g * self.st.affine_since).exp() - 1.0);
         2.0 * max_drift + affine > self.scene.numerics.skin
     }
@@ -1083,8 +1089,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let mut force = f.normal + f.tangential;
                 if let Some(dt) = dt_implicit {
                     let n = g.normal;
-                    let dv = self.u(j) - self.u(i) + gamma.apply(g.separation);
-                    force += n * (self.implicit_stiffness(g, dt) * n.dot(dv));
+                    let dv = self.u(j) - self.u(i) + gamma.mul_vec(g.separation);
+                    force += n * (self.implicit_stiffness(g, dt) * n.dot(&dv));
                     if self.spring_on(c) && self.implicit_tangential() {
                         let (slip, _) =
                             self.relative_motion(g, i, j, gamma, self.st.cell.background_spin());
@@ -1168,8 +1174,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 pr.i as usize,
                 pr.j as usize,
                 g.separation,
-                -f.normal.dot(g.normal),
-                f.tangential.dot(g.tangent()),
+                -f.normal.dot(&g.normal),
+                f.tangential.dot(&(g.tangent())),
                 c.stuck,
             ));
         }

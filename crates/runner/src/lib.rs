@@ -26,6 +26,7 @@ pub use engine::{BenchFlags, Profile};
 use engine::{Engine, OVERLAP_BOUND, State};
 use oddflow_boundary::{Boundary, KR_HENCKY_PERIOD, KraynikReinelt, LeesEdwards, wrap};
 use oddflow_contact::{Coulomb, FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
+use oddflow_geometry::Mat2Ext;
 use oddflow_geometry::{Mat2, Vec2};
 use oddflow_rheology::FlowBasis;
 use sampling::Sampler;
@@ -157,7 +158,7 @@ impl Cell for KraynikReinelt {
             .map(|k| {
                 let h = cell
                     .stretch(KR_HENCKY_PERIOD * k as f64 / 200.0)
-                    .mul(cell.reference);
+                    .compose(cell.reference);
                 let area = h.det().abs();
                 (area / h.col0().norm()).min(area / h.col1().norm())
             })
@@ -205,7 +206,14 @@ fn initial_state<B: Cell>(scene: &Scene, radii: &[f64], side: f64) -> Result<Sta
 fn load_checkpoint<B: Cell>(scene: &Scene, opts: &RunOptions<'_>) -> Option<State<B>> {
     let ck = opts.checkpoint.as_ref()?;
     let bytes = std::fs::read(&ck.path).ok()?;
-    let parsed: Checkpoint<B> = serde_json::from_slice(&bytes).ok()?;
+    let parsed: Checkpoint<B> = match serde_json::from_slice(&bytes) {
+        Ok(p) => p,
+        Err(e) => {
+            // e.g. written by an oddflow whose vectors were stored as {x, y}, not [x, y]
+            tracing::warn!(path = %ck.path.display(), "checkpoint does not parse ({e}); starting afresh");
+            return None;
+        }
+    };
     if parsed.scene != *scene {
         tracing::warn!(path = %ck.path.display(), "checkpoint belongs to another scene; starting afresh");
         return None;
@@ -397,7 +405,7 @@ fn write_due_snapshots<B: Cell, F: FrictionLaw>(
             break;
         }
         let h = engine.st.cell.basis_of();
-        let hinv = h.inverse();
+        let hinv = h.inv();
         let particles: Vec<output::SnapshotParticle> = (0..engine.radii.len())
             .map(|p| {
                 let x = wrap(h, hinv, engine.st.positions[p]);
@@ -412,7 +420,7 @@ fn write_due_snapshots<B: Cell, F: FrictionLaw>(
                 }
             })
             .collect();
-        let lattice = [[h.a, h.c], [h.b, h.d]];
+        let lattice = [[h.m11, h.m21], [h.m12, h.m22]];
         let name = format!("snapshot_{at:09.4}");
         write_atomic(
             &dir.join(format!("{name}.xyz")),

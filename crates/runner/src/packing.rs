@@ -4,6 +4,7 @@
 //! the tolerance. Random insertion alone cannot reach φ ≥ 0.55 in 2D (PHYSICS.md §6).
 
 use oddflow_boundary::{NeighbourGrid, PairImage, wrap};
+use oddflow_geometry::Mat2Ext;
 use oddflow_geometry::{Mat2, SplitMix64, Vec2};
 
 /// Radius of the large particles (the small ones have radius 1).
@@ -45,7 +46,7 @@ pub fn cell_area(radii: &[f64], phi: f64) -> f64 {
 pub fn pack(h: Mat2, radii: &[f64], phi: f64, seed: u64) -> Result<Vec<Vec2>, String> {
     let mut rng = SplitMix64::new(seed);
     let mut x: Vec<Vec2> = (0..radii.len())
-        .map(|_| h.apply(Vec2::new(rng.uniform() - 0.5, rng.uniform() - 0.5)))
+        .map(|_| h.mul_vec(Vec2::new(rng.uniform() - 0.5, rng.uniform() - 0.5)))
         .collect();
     let mut grid = NeighbourGrid::new();
     let mut pairs = Vec::new();
@@ -73,19 +74,19 @@ fn relax(
     grid: &mut NeighbourGrid,
     pairs: &mut Vec<PairImage>,
 ) -> Result<(), String> {
-    let hinv = h.inverse();
+    let hinv = h.inv();
     let amax = radii.iter().cloned().fold(0.0, f64::max);
-    let mut push = vec![Vec2::ZERO; x.len()];
+    let mut push = vec![Vec2::zeros(); x.len()];
     for iter in 0..200_000 {
         for p in x.iter_mut() {
             *p = wrap(h, hinv, *p);
         }
         grid.pairs(h, x, radii, 2.0 * amax, |a, b| a + b, pairs);
-        push.iter_mut().for_each(|p| *p = Vec2::ZERO);
+        push.iter_mut().for_each(|p| *p = Vec2::zeros());
         let mut worst: f64 = 0.0;
         for pr in pairs.iter() {
             let (i, j) = (pr.i as usize, pr.j as usize);
-            let r = x[j] + h.apply(Vec2::new(pr.shift[0] as f64, pr.shift[1] as f64)) - x[i];
+            let r = x[j] + h.mul_vec(Vec2::new(pr.shift[0] as f64, pr.shift[1] as f64)) - x[i];
             let d = r.norm();
             let overlap = radii[i] + radii[j] - d;
             if overlap <= 0.0 {
@@ -140,7 +141,7 @@ mod tests {
         let l = cell_area(&r, phi).sqrt();
         let h = Mat2::new(l, 0.0, 0.0, l);
         let x = pack(h, &r, phi, 7).expect("pack");
-        let hinv = h.inverse();
+        let hinv = h.inv();
         for i in 0..x.len() {
             for j in i + 1..x.len() {
                 let d = oddflow_boundary::minimal_image(h, hinv, x[j] - x[i]).norm();

@@ -183,7 +183,7 @@ fn fabric_part(f: Sym2, basis: &FlowBasis, rate: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::fabric_part;
-    use oddflow_geometry::{Sym2, Vec2};
+    use oddflow_geometry::{Sym2, Vec2, Vec2Ext};
     use oddflow_rheology::FlowBasis;
 
     fn nn(n: Vec2) -> Sym2 {

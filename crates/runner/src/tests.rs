@@ -6,6 +6,7 @@ use crate::sampling::Sampler;
 use crate::{Cell, Flow, Model, Scene, initial_state, packing};
 use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards, minimal_image};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
+use oddflow_geometry::Mat2Ext;
 use oddflow_geometry::Vec2;
 
 pub(crate) fn advance<B: Cell, F: FrictionLaw>(e: &mut Engine<B, F>, to: f64) {
@@ -38,7 +39,7 @@ pub(crate) fn two_particle_with<B: Cell, F: FrictionLaw>(
     edit(&mut scene);
     let side = 60.0;
     let cell = B::build(side, f64::from(rate), false);
-    let centre = cell.basis().apply(Vec2::new(0.01, 0.02));
+    let centre = cell.basis().mul_vec(Vec2::new(0.01, 0.02));
     let x = vec![centre - n * 0.9995, centre + n * 0.9995];
     let state = State {
         cell,
@@ -187,7 +188,7 @@ pub(crate) fn mirror_distance_with<B: Cell, F: FrictionLaw, G: FrictionLaw>(
     assert!((ea.st.strain - eb.st.strain).abs() < 1e-9);
     assert_eq!(ea.st.steps, eb.st.steps);
     let h = eb.st.cell.basis();
-    let hinv = h.inverse();
+    let hinv = h.inv();
     ea.st
         .positions
         .iter()
