@@ -9,6 +9,7 @@
 
 mod any;
 mod dump;
+mod life_cycle;
 mod postgres;
 mod sqlite;
 mod tables;

@@ -1,0 +1,289 @@
+//! The job life cycle that both backends run with the same SQL (numbered `$n`
+//! placeholders, `ON CONFLICT DO NOTHING`, `IS DISTINCT FROM`: SQLite 3.39 and
+//! PostgreSQL both read them): inserting and reconciling jobs, re-queueing, resetting,
+//! and every owned change that ends an attempt. Each backend's `jobs.rs` expands it with
+//! its store and database types; what differs (claims, heartbeats, leases, registration's
+//! locking) stays there.
+
+/// Defines the shared job functions for a backend: `life_cycle!(StoreType, DatabaseType)`.
+macro_rules! life_cycle {
+    ($store:ty, $db:ty) => {
+        async fn insert_job(
+            tx: &mut sqlx::Transaction<'_, $db>,
+            job: &JobSpec,
+            t: f64,
+        ) -> Result<u64, sqlx::Error> {
+            let s = &job.scene;
+            let (state, source, transform, parity) = match &job.plan {
+                Plan::Run => ("pending", None, None, 1_i64),
+                Plan::Derive { source, transform } => (
+                    "derived",
+                    Some(source.as_str()),
+                    Some(transform.name()),
+                    i64::from(transform.odd_parity()),
+                ),
+            };
+            let r = sqlx::query(
+                "INSERT INTO jobs (id, campaign, model, variant, flow, phi, sign, seed, params_hash, scene,
+                                   state, derived_from, transform, odd_parity, created_at)
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15)
+                 ON CONFLICT DO NOTHING",
+            )
+            .bind(&job.id)
+            .bind(&job.campaign)
+            .bind(s.model.name())
+            .bind(s.variant())
+            .bind(s.flow.name())
+            .bind(s.phi)
+            .bind(i64::from(s.rate))
+            .bind(s.seed as i64)
+            .bind(&job.params_hash)
+            .bind(&job.scene_json)
+            .bind(state)
+            .bind(source)
+            .bind(transform)
+            .bind(parity)
+            .bind(t)
+            .execute(&mut **tx)
+            .await?;
+            Ok(r.rows_affected())
+        }
+
+        async fn reconcile_plan(
+            tx: &mut sqlx::Transaction<'_, $db>,
+            job: &JobSpec,
+        ) -> Result<(), sqlx::Error> {
+            match &job.plan {
+                Plan::Run => {
+                    sqlx::query(
+                        "UPDATE jobs SET state = 'pending', derived_from = NULL, transform = NULL, odd_parity = 1
+                         WHERE id = $1 AND state = 'derived'",
+                    )
+                    .bind(&job.id)
+                    .execute(&mut **tx)
+                    .await?;
+                }
+                Plan::Derive { source, transform } => {
+                    sqlx::query(
+                        "UPDATE jobs SET state = 'derived', derived_from = $1, transform = $2, odd_parity = $3, error = NULL
+                         WHERE id = $4 AND (state IN ('pending', 'failed')
+                               OR (state = 'derived' AND (derived_from IS DISTINCT FROM $1 OR transform IS DISTINCT FROM $2)))",
+                    )
+                    .bind(source)
+                    .bind(transform.name())
+                    .bind(i64::from(transform.odd_parity()))
+                    .bind(&job.id)
+                    .execute(&mut **tx)
+                    .await?;
+                }
+            }
+            Ok(())
+        }
+
+        pub(super) async fn requeue(store: &$store, lease: &Lease) -> StoreResult<bool> {
+            let e = || store.err("re-queueing a stale job");
+            let t = now();
+            let mut tx = store.pool.begin().await.map_err(e())?;
+            let r = sqlx::query(
+                "UPDATE jobs SET state = 'pending', heartbeat_at = NULL
+                 WHERE id = $1 AND state = 'running' AND owner_host = $2 AND owner_pid = $3 AND owner_start = $4",
+            )
+            .bind(&lease.job_id)
+            .bind(&lease.owner.host)
+            .bind(i64::from(lease.owner.pid))
+            .bind(lease.owner.start as i64)
+            .execute(&mut *tx)
+            .await
+            .map_err(e())?;
+            if r.rows_affected() == 1 {
+                sqlx::query(
+                    "UPDATE attempts SET ended_at = $1, outcome = 'abandoned', detail = 'owner process gone or lease expired'
+                     WHERE job_id = $2 AND outcome IS NULL",
+                )
+                .bind(t)
+                .bind(&lease.job_id)
+                .execute(&mut *tx)
+                .await
+                .map_err(e())?;
+            }
+            tx.commit().await.map_err(e())?;
+            Ok(r.rows_affected() == 1)
+        }
+
+        pub(super) async fn reset_failed(store: &$store, campaign: &str) -> StoreResult<u64> {
+            let r = sqlx::query(
+                "UPDATE jobs SET state = 'pending', error = NULL
+                 WHERE campaign = $1 AND state = 'failed'
+                   AND id IN (SELECT job_id FROM campaign_jobs cj JOIN campaigns c
+                              ON c.name = cj.campaign AND c.revision = cj.revision WHERE c.name = $1)",
+            )
+            .bind(campaign)
+            .execute(&store.pool)
+            .await
+            .map_err(store.err("resetting failed jobs"))?;
+            Ok(r.rows_affected())
+        }
+
+        pub(super) async fn note_resumed(store: &$store, job: &ClaimedJob) -> StoreResult<()> {
+            sqlx::query("UPDATE attempts SET resumed = 1 WHERE job_id = $1 AND attempt = $2")
+                .bind(&job.id)
+                .bind(job.attempt)
+                .execute(&store.pool)
+                .await
+                .map_err(store.err("recording a resumed attempt"))?;
+            Ok(())
+        }
+
+        /// WHERE clause of every change that ends an attempt, with placeholders from `$k` on:
+        /// id, host, pid, start, attempt.
+        fn owned(k: usize) -> String {
+            format!(
+                "id = ${k} AND state = 'running' AND owner_host = ${} AND owner_pid = ${} AND owner_start = ${} AND attempts = ${}",
+                k + 1,
+                k + 2,
+                k + 3,
+                k + 4
+            )
+        }
+
+        async fn end_attempt(
+            tx: &mut sqlx::Transaction<'_, $db>,
+            job: &ClaimedJob,
+            outcome: &str,
+            detail: Option<&str>,
+        ) -> Result<(), sqlx::Error> {
+            sqlx::query(
+                "UPDATE attempts SET ended_at = $1, outcome = $2, detail = $3 WHERE job_id = $4 AND attempt = $5",
+            )
+            .bind(now())
+            .bind(outcome)
+            .bind(detail)
+            .bind(&job.id)
+            .bind(job.attempt)
+            .execute(&mut **tx)
+            .await?;
+            Ok(())
+        }
+
+        pub(super) async fn complete(
+            store: &$store,
+            job: &ClaimedJob,
+            owner: &Owner,
+            result: &RunResult,
+        ) -> StoreResult<bool> {
+            let e = || store.err("storing a result");
+            let json = serde_json::to_string(result)?;
+            let t = now();
+            let mut tx = store.pool.begin().await.map_err(e())?;
+            let sql = format!(
+                "UPDATE jobs SET state = 'done', completions = completions + 1, finished_at = $1, progress = $2, error = NULL
+                 WHERE {}",
+                owned(3)
+            );
+            let r = sqlx::query(sqlx::AssertSqlSafe(sql))
+                .bind(t)
+                .bind(result.strain)
+                .bind(&job.id)
+                .bind(&owner.host)
+                .bind(i64::from(owner.pid))
+                .bind(owner.start as i64)
+                .bind(job.attempt)
+                .execute(&mut *tx)
+                .await
+                .map_err(e())?;
+            if r.rows_affected() != 1 {
+                tx.rollback().await.map_err(e())?;
+                return Ok(false);
+            }
+            insert_result(&mut tx, &job.id, result, &json, t)
+                .await
+                .map_err(e())?;
+            end_attempt(&mut tx, job, "done", None).await.map_err(e())?;
+            tx.commit().await.map_err(e())?;
+            Ok(true)
+        }
+
+        async fn insert_result(
+            tx: &mut sqlx::Transaction<'_, $db>,
+            id: &str,
+            r: &RunResult,
+            json: &str,
+            t: f64,
+        ) -> Result<(), sqlx::Error> {
+            crate::store::bind_result!(sqlx::query(crate::store::INSERT_RESULT_SQL), id, r, json, t)
+                .execute(&mut **tx)
+                .await?;
+            Ok(())
+        }
+
+        pub(super) async fn release(
+            store: &$store,
+            job: &ClaimedJob,
+            owner: &Owner,
+            strain: f64,
+        ) -> StoreResult<()> {
+            let detail = format!("stopped at strain {strain:.4}");
+            let set = "state = 'pending', heartbeat_at = NULL, progress = $1, error = COALESCE($2, error)";
+            transition(store, job, owner, set, strain, None, "interrupted", &detail).await
+        }
+
+        pub(super) async fn fail(
+            store: &$store,
+            job: &ClaimedJob,
+            owner: &Owner,
+            error: &str,
+            failure: Failure,
+        ) -> StoreResult<()> {
+            let (set, outcome) = match failure {
+                Failure::Permanent => (
+                    "state = 'failed', finished_at = $1, heartbeat_at = NULL, error = $2",
+                    "failed",
+                ),
+                Failure::Retry => (
+                    "state = 'pending', finished_at = $1, heartbeat_at = NULL, error = $2",
+                    "retry",
+                ),
+            };
+            transition(store, job, owner, set, now(), Some(error), outcome, error).await
+        }
+
+        /// One owned state change: `UPDATE jobs SET <set> WHERE <owned>` plus the attempt's end.
+        /// `set` uses `$1` (bound to `value`) and `$2` (bound to `text`).
+        #[allow(clippy::too_many_arguments)]
+        async fn transition(
+            store: &$store,
+            job: &ClaimedJob,
+            owner: &Owner,
+            set: &str,
+            value: f64,
+            text: Option<&str>,
+            outcome: &str,
+            detail: &str,
+        ) -> StoreResult<()> {
+            let e = || store.err("updating a job");
+            let mut tx = store.pool.begin().await.map_err(e())?;
+            let sql = format!("UPDATE jobs SET {set} WHERE {}", owned(3));
+            let r = sqlx::query(sqlx::AssertSqlSafe(sql))
+                .bind(value)
+                .bind(text)
+                .bind(&job.id)
+                .bind(&owner.host)
+                .bind(i64::from(owner.pid))
+                .bind(owner.start as i64)
+                .bind(job.attempt)
+                .execute(&mut *tx)
+                .await
+                .map_err(e())?;
+            if r.rows_affected() == 1 {
+                end_attempt(&mut tx, job, outcome, Some(detail))
+                    .await
+                    .map_err(e())?;
+            } else {
+                tracing::warn!(job = %job.id, "job was re-queued by another process before its {outcome} was recorded");
+            }
+            tx.commit().await.map_err(e())?;
+            Ok(())
+        }
+    };
+}
+pub(crate) use life_cycle;
