@@ -5,9 +5,83 @@
 //! its store and database types; what differs (claims, heartbeats, leases, registration's
 //! locking) stays there.
 
-/// Defines the shared job functions for a backend: `life_cycle!(StoreType, DatabaseType)`.
+use crate::hash::{fnv1a64, hex};
+use crate::job::JobSpec;
+
+/// Revision of a job set: hash of its sorted ids.
+pub(crate) fn revision_of(jobs: &[JobSpec]) -> String {
+    let mut ids: Vec<&str> = jobs.iter().map(|j| j.id.as_str()).collect();
+    ids.sort_unstable();
+    hex(fnv1a64(ids.join("\n").as_bytes()))
+}
+
+/// Defines the shared job functions for a backend:
+/// `life_cycle!(StoreType, DatabaseType, lock)`, where `lock` is the statement (if any)
+/// that serialises registrations.
 macro_rules! life_cycle {
-    ($store:ty, $db:ty) => {
+    ($store:ty, $db:ty, $lock:expr) => {
+        pub(super) async fn register(
+            store: &$store,
+            campaign: &Campaign,
+            source: Option<&Path>,
+        ) -> StoreResult<Registration> {
+            let revision = crate::store::life_cycle::revision_of(campaign.jobs());
+            let definition = campaign.definition_json()?;
+            let t = now();
+            let e = || store.err("registering the campaign");
+            let mut tx = store.pool.begin().await.map_err(e())?;
+            // One registration at a time where the backend needs to say so (PostgreSQL: two
+            // hosts registering the same campaign at once would race on the campaign row).
+            if let Some(lock) = $lock {
+                sqlx::query(lock).execute(&mut *tx).await.map_err(e())?;
+            }
+            sqlx::query(
+                "INSERT INTO campaign_revisions (campaign, revision, definition, created_at) VALUES ($1, $2, $3, $4)
+                 ON CONFLICT DO NOTHING",
+            )
+            .bind(&campaign.name)
+            .bind(&revision)
+            .bind(&definition)
+            .bind(t)
+            .execute(&mut *tx)
+            .await
+            .map_err(e())?;
+            let mut inserted = 0;
+            for job in campaign.jobs() {
+                inserted += insert_job(&mut tx, job, t).await.map_err(e())?;
+                reconcile_plan(&mut tx, job).await.map_err(e())?;
+                sqlx::query(
+                    "INSERT INTO campaign_jobs (campaign, revision, job_id) VALUES ($1, $2, $3) ON CONFLICT DO NOTHING",
+                )
+                .bind(&campaign.name)
+                .bind(&revision)
+                .bind(&job.id)
+                .execute(&mut *tx)
+                .await
+                .map_err(e())?;
+            }
+            sqlx::query(
+                "INSERT INTO campaigns (name, revision, symmetry, source_file, updated_at) VALUES ($1, $2, $3, $4, $5)
+                 ON CONFLICT (name) DO UPDATE SET revision = excluded.revision, symmetry = excluded.symmetry,
+                     source_file = excluded.source_file, updated_at = excluded.updated_at
+                 WHERE campaigns.revision <> excluded.revision OR campaigns.symmetry <> excluded.symmetry",
+            )
+            .bind(&campaign.name)
+            .bind(&revision)
+            .bind(campaign.symmetry.name())
+            .bind(source.map(|p| p.display().to_string()))
+            .bind(t)
+            .execute(&mut *tx)
+            .await
+            .map_err(e())?;
+            tx.commit().await.map_err(e())?;
+            Ok(Registration {
+                revision,
+                jobs: campaign.jobs().len(),
+                inserted,
+            })
+        }
+
         async fn insert_job(
             tx: &mut sqlx::Transaction<'_, $db>,
             job: &JobSpec,

@@ -13,74 +13,10 @@ use super::PgStore;
 use crate::campaign::Campaign;
 use crate::job::{JobSpec, Plan};
 use crate::owner::{Lease, Owner, now};
-use crate::store::sqlite::revision_of;
 use crate::store::{ClaimedJob, Failure, Registration, StoreResult};
 
 /// The server's clock in Unix seconds.
 const SERVER_NOW: &str = "EXTRACT(EPOCH FROM clock_timestamp())::DOUBLE PRECISION";
-
-pub(super) async fn register(
-    store: &PgStore,
-    campaign: &Campaign,
-    source: Option<&Path>,
-) -> StoreResult<Registration> {
-    let revision = revision_of(campaign.jobs());
-    let definition = campaign.definition_json()?;
-    let t = now();
-    let e = || store.err("registering the campaign");
-    let mut tx = store.pool.begin().await.map_err(e())?;
-    // One registration at a time: two hosts registering the same campaign at once would
-    // otherwise race on the campaign row.
-    sqlx::query("LOCK TABLE campaigns IN SHARE ROW EXCLUSIVE MODE")
-        .execute(&mut *tx)
-        .await
-        .map_err(e())?;
-    sqlx::query(
-        "INSERT INTO campaign_revisions (campaign, revision, definition, created_at) VALUES ($1, $2, $3, $4)
-         ON CONFLICT DO NOTHING",
-    )
-    .bind(&campaign.name)
-    .bind(&revision)
-    .bind(&definition)
-    .bind(t)
-    .execute(&mut *tx)
-    .await
-    .map_err(e())?;
-    let mut inserted = 0;
-    for job in campaign.jobs() {
-        inserted += insert_job(&mut tx, job, t).await.map_err(e())?;
-        reconcile_plan(&mut tx, job).await.map_err(e())?;
-        sqlx::query(
-            "INSERT INTO campaign_jobs (campaign, revision, job_id) VALUES ($1, $2, $3) ON CONFLICT DO NOTHING",
-        )
-        .bind(&campaign.name)
-        .bind(&revision)
-        .bind(&job.id)
-        .execute(&mut *tx)
-        .await
-        .map_err(e())?;
-    }
-    sqlx::query(
-        "INSERT INTO campaigns (name, revision, symmetry, source_file, updated_at) VALUES ($1, $2, $3, $4, $5)
-         ON CONFLICT (name) DO UPDATE SET revision = excluded.revision, symmetry = excluded.symmetry,
-             source_file = excluded.source_file, updated_at = excluded.updated_at
-         WHERE campaigns.revision <> excluded.revision OR campaigns.symmetry <> excluded.symmetry",
-    )
-    .bind(&campaign.name)
-    .bind(&revision)
-    .bind(campaign.symmetry.name())
-    .bind(source.map(|p| p.display().to_string()))
-    .bind(t)
-    .execute(&mut *tx)
-    .await
-    .map_err(e())?;
-    tx.commit().await.map_err(e())?;
-    Ok(Registration {
-        revision,
-        jobs: campaign.jobs().len(),
-        inserted,
-    })
-}
 
 pub(super) async fn leases(store: &PgStore) -> StoreResult<Vec<Lease>> {
     let e = || store.err("reading running jobs");
@@ -220,4 +156,8 @@ pub(super) async fn heartbeat(
     Ok(())
 }
 
-crate::store::life_cycle::life_cycle!(PgStore, Postgres);
+crate::store::life_cycle::life_cycle!(
+    PgStore,
+    Postgres,
+    Some("LOCK TABLE campaigns IN SHARE ROW EXCLUSIVE MODE")
+);

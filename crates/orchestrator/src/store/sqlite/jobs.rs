@@ -10,71 +10,9 @@ use sqlx::{Row, Sqlite};
 
 use super::SqliteStore;
 use crate::campaign::Campaign;
-use crate::hash::{fnv1a64, hex};
 use crate::job::{JobSpec, Plan};
 use crate::owner::{Lease, Owner, now};
 use crate::store::{ClaimedJob, Failure, Registration, StoreResult};
-
-/// Revision of a job set: hash of its sorted ids.
-pub(crate) fn revision_of(jobs: &[JobSpec]) -> String {
-    let mut ids: Vec<&str> = jobs.iter().map(|j| j.id.as_str()).collect();
-    ids.sort_unstable();
-    hex(fnv1a64(ids.join("\n").as_bytes()))
-}
-
-pub(super) async fn register(
-    store: &SqliteStore,
-    campaign: &Campaign,
-    source: Option<&Path>,
-) -> StoreResult<Registration> {
-    let revision = revision_of(campaign.jobs());
-    let definition = campaign.definition_json()?;
-    let t = now();
-    let e = || store.err("registering the campaign");
-    let mut tx = store.pool.begin().await.map_err(e())?;
-    sqlx::query("INSERT OR IGNORE INTO campaign_revisions (campaign, revision, definition, created_at) VALUES (?, ?, ?, ?)")
-        .bind(&campaign.name)
-        .bind(&revision)
-        .bind(&definition)
-        .bind(t)
-        .execute(&mut *tx)
-        .await
-        .map_err(e())?;
-    let mut inserted = 0;
-    for job in campaign.jobs() {
-        inserted += insert_job(&mut tx, job, t).await.map_err(e())?;
-        reconcile_plan(&mut tx, job).await.map_err(e())?;
-        sqlx::query(
-            "INSERT OR IGNORE INTO campaign_jobs (campaign, revision, job_id) VALUES (?, ?, ?)",
-        )
-        .bind(&campaign.name)
-        .bind(&revision)
-        .bind(&job.id)
-        .execute(&mut *tx)
-        .await
-        .map_err(e())?;
-    }
-    sqlx::query(
-        "INSERT INTO campaigns (name, revision, symmetry, source_file, updated_at) VALUES (?, ?, ?, ?, ?)
-         ON CONFLICT (name) DO UPDATE SET revision = excluded.revision, symmetry = excluded.symmetry,
-             source_file = excluded.source_file, updated_at = excluded.updated_at
-         WHERE campaigns.revision <> excluded.revision OR campaigns.symmetry <> excluded.symmetry",
-    )
-    .bind(&campaign.name)
-    .bind(&revision)
-    .bind(campaign.symmetry.name())
-    .bind(source.map(|p| p.display().to_string()))
-    .bind(t)
-    .execute(&mut *tx)
-    .await
-    .map_err(e())?;
-    tx.commit().await.map_err(e())?;
-    Ok(Registration {
-        revision,
-        jobs: campaign.jobs().len(),
-        inserted,
-    })
-}
 
 pub(super) async fn leases(store: &SqliteStore) -> StoreResult<Vec<Lease>> {
     let e = || store.err("reading running jobs");
@@ -228,4 +166,4 @@ pub(super) async fn heartbeat(
     Ok(())
 }
 
-crate::store::life_cycle::life_cycle!(SqliteStore, Sqlite);
+crate::store::life_cycle::life_cycle!(SqliteStore, Sqlite, None::<&str>);

@@ -5,7 +5,6 @@
 mod jobs;
 mod views;
 
-pub(crate) use jobs::revision_of;
 pub(crate) use views::{Kind, view_sql};
 
 use std::path::{Path, PathBuf};
