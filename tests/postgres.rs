@@ -189,6 +189,8 @@ fn concurrent_claims_are_exclusive() {
     let ids = rt().block_on(async {
         let store = Arc::new(open(&url).await);
         store.register(&campaign, None).await.unwrap();
+        let (pending, running) = store.busy("five-derived").await.unwrap();
+        assert!(pending > 0 && running == 0, "({pending}, {running})");
         let mut tasks = Vec::new();
         for k in 0..16 {
             let store = store.clone();
@@ -209,6 +211,8 @@ fn concurrent_claims_are_exclusive() {
         for t in tasks {
             all.extend(t.await.unwrap());
         }
+        // every claimed job is running now, none pending
+        assert_eq!(store.busy("five-derived").await.unwrap(), (0, pending));
         all
     });
     let unique: HashSet<&String> = ids.iter().collect();

@@ -454,11 +454,11 @@ async fn claim_loop<S: Store>(ctx: &Arc<Ctx<S>>, campaign: &str) -> StoreResult<
 
 /// Whether the campaign still has jobs pending or running elsewhere.
 async fn others_busy<S: Store>(ctx: &Arc<Ctx<S>>, campaign: &str) -> StoreResult<bool> {
-    let statuses = retrying(&ctx.opts, &ctx.stop, "reading campaign status", || {
-        ctx.store.status(Some(campaign))
+    let (pending, running) = retrying(&ctx.opts, &ctx.stop, "counting running jobs", || {
+        ctx.store.busy(campaign)
     })
     .await?;
-    Ok(statuses.first().is_some_and(|s| s.pending + s.running > 0))
+    Ok(pending + running > 0)
 }
 
 #[derive(Default)]

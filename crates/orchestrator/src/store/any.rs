@@ -200,4 +200,8 @@ impl Store for DbStore {
     async fn job_results(&self, campaign: &str) -> StoreResult<Vec<JobResult>> {
         both!(self, s => s.job_results(campaign).await)
     }
+
+    async fn busy(&self, campaign: &str) -> StoreResult<(i64, i64)> {
+        both!(self, s => s.busy(campaign).await)
+    }
 }

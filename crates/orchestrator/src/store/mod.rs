@@ -369,7 +369,17 @@ pub trait Store: Send + Sync + 'static {
         &self,
         campaign: &str,
     ) -> impl Future<Output = StoreResult<Vec<JobResult>>> + Send;
+
+    /// (pending, running) jobs of the campaign's current revision: the cheap question a
+    /// lingering worker asks at every heartbeat ([`Store::status`] reads much more).
+    fn busy(&self, campaign: &str) -> impl Future<Output = StoreResult<(i64, i64)>> + Send;
 }
+
+/// The counts of [`Store::busy`], in SQL both backends run.
+pub(crate) const BUSY_SQL: &str =
+    "SELECT COALESCE(SUM(CASE WHEN state = 'pending' THEN 1 ELSE 0 END), 0) AS pending,
+            COALESCE(SUM(CASE WHEN state = 'running' THEN 1 ELSE 0 END), 0) AS running
+     FROM current_jobs WHERE campaign = $1";
 
 /// How a job is named in `status`: id and key fields.
 pub(crate) fn job_label(

@@ -310,6 +310,24 @@ impl Store for PgStore {
             .collect::<Result<Vec<_>, sqlx::Error>>()
             .map_err(e())
     }
+
+    async fn busy(&self, campaign: &str) -> StoreResult<(i64, i64)> {
+        use sqlx::Row as _;
+        let e = || self.err("counting running jobs");
+        let row = self
+            .timed(async {
+                sqlx::query(super::BUSY_SQL)
+                    .bind(campaign)
+                    .fetch_one(&self.pool)
+                    .await
+                    .map_err(e())
+            })
+            .await?;
+        Ok((
+            row.try_get("pending").map_err(e())?,
+            row.try_get("running").map_err(e())?,
+        ))
+    }
 }
 
 #[cfg(test)]

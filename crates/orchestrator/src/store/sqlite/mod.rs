@@ -379,4 +379,16 @@ impl Store for SqliteStore {
             .collect::<Result<Vec<_>, sqlx::Error>>()
             .map_err(e())
     }
+    async fn busy(&self, campaign: &str) -> StoreResult<(i64, i64)> {
+        let e = || self.err("counting running jobs");
+        let row = sqlx::query(super::BUSY_SQL)
+            .bind(campaign)
+            .fetch_one(&self.pool)
+            .await
+            .map_err(e())?;
+        Ok((
+            row.try_get("pending").map_err(e())?,
+            row.try_get("running").map_err(e())?,
+        ))
+    }
 }
