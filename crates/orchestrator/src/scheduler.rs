@@ -363,11 +363,11 @@ async fn heartbeat_loop<S: Store>(ctx: Arc<Ctx<S>>) {
         if !snapshot.is_empty()
             && let Err(e) = ctx.store.heartbeat(&ctx.owner, &snapshot).await
         {
-            tracing::warn!("heartbeat failed: {e}");
+            tracing::warn!("heartbeat failed: {e}; retrying at the next heartbeat");
         }
         if let Err(e) = requeue_stale(ctx.store.as_ref(), &ctx.owner, ctx.opts.lease_timeout).await
         {
-            tracing::warn!("checking for stale jobs failed: {e}");
+            tracing::warn!("checking for stale jobs failed: {e}; retrying at the next heartbeat");
         }
     }
 }
