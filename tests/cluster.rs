@@ -35,10 +35,7 @@ fn ip(args: &[&str]) {
 
 impl Hosts {
     fn new() -> Option<Hosts> {
-        let root = std::fs::read_to_string("/proc/self/status").is_ok_and(|s| {
-            s.lines()
-                .any(|l| l.starts_with("Uid:") && l.split_whitespace().nth(1) == Some("0"))
-        });
+        let root = support::is_root();
         let has_ip = Command::new("ip")
             .arg("-V")
             .output()
@@ -190,17 +187,9 @@ fn done(pg: &PgServer) -> i64 {
         .unwrap()
 }
 
-fn finish(mut child: Child) -> std::process::Output {
-    let t0 = std::time::Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > Duration::from_secs(900) {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!("worker did not finish:\n{}", text(&out.stderr));
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    child.wait_with_output().unwrap()
+/// A worker's output once it exits (15 minutes at most).
+fn finish(child: Child) -> std::process::Output {
+    support::finish(child, Duration::from_secs(900))
 }
 
 fn assert_complete_and_identical(pg: &PgServer) {

@@ -17,7 +17,9 @@ use oddflow_orchestrator::{
     Campaign, Cell, DbStore, Engine, Filter, LogReporter, Owner, PgOptions, RunnerOptions, Store,
     StoreOptions, View, run_campaign,
 };
-use support::{PgServer, all_csv, assert_ok, oddflow, smoke, smoke_reference, temp_dir, text};
+use support::{
+    PgServer, all_csv, assert_ok, finish, oddflow, smoke, smoke_reference, temp_dir, text,
+};
 
 fn rt() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_multi_thread()
@@ -263,24 +265,6 @@ fn register_file(url: &str, file: &Path) {
         .output()
         .unwrap();
     assert_ok(&out);
-}
-
-fn finish(mut child: Child, timeout: Duration) -> std::process::Output {
-    let t0 = std::time::Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if t0.elapsed() > timeout {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "worker did not finish in {timeout:?}:\n{}",
-                text(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    }
 }
 
 /// Checks a finished smoke campaign: every simulated job done exactly once, the same

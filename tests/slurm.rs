@@ -41,11 +41,7 @@ struct Slurm {
 
 impl Slurm {
     fn start() -> Option<Slurm> {
-        let root = std::fs::read_to_string("/proc/self/status").is_ok_and(|s| {
-            s.lines()
-                .any(|l| l.starts_with("Uid:") && l.split_whitespace().nth(1) == Some("0"))
-        });
-        if !root {
+        if !support::is_root() {
             skip("a single-node Slurm needs root");
             return None;
         }

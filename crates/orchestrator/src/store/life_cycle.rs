@@ -1,7 +1,8 @@
 //! The job life cycle that both backends run with the same SQL (numbered `$n`
 //! placeholders, `ON CONFLICT DO NOTHING`, `IS DISTINCT FROM`: SQLite 3.39 and
-//! PostgreSQL both read them): inserting and reconciling jobs, re-queueing, resetting,
-//! and every owned change that ends an attempt. Each backend's `jobs.rs` expands it with
+//! PostgreSQL both read them): registration, inserting and reconciling jobs,
+//! re-queueing, resetting, every owned change that ends an attempt, and the reads that
+//! need no dialect (definition, job results, busy counts, failures). Each backend's `jobs.rs` expands it with
 //! its store and database types; what differs (claims, heartbeats, leases, registration's
 //! locking) stays there.
 
@@ -357,6 +358,126 @@ macro_rules! life_cycle {
             }
             tx.commit().await.map_err(e())?;
             Ok(())
+        }
+
+        /// The current revision and stored definition of a campaign.
+        pub(super) async fn definition(
+            store: &$store,
+            campaign: &str,
+        ) -> StoreResult<Option<crate::store::CampaignDefinition>> {
+            let e = || store.err("reading the campaign definition");
+            let row = sqlx::query(
+                "SELECT c.revision, c.symmetry, r.definition FROM campaigns c
+                 JOIN campaign_revisions r ON r.campaign = c.name AND r.revision = c.revision
+                 WHERE c.name = $1",
+            )
+            .bind(campaign)
+            .fetch_optional(&store.pool)
+            .await
+            .map_err(e())?;
+            row.map(|r| {
+                Ok(crate::store::CampaignDefinition {
+                    revision: r.try_get("revision")?,
+                    symmetry: r.try_get("symmetry")?,
+                    definition: r.try_get("definition")?,
+                })
+            })
+            .transpose()
+            .map_err(e())
+        }
+
+        /// Every job of the current revision with its own result (done) or its mirror
+        /// image's (derived), in job-id order.
+        pub(super) async fn job_results(
+            store: &$store,
+            campaign: &str,
+        ) -> StoreResult<Vec<crate::store::JobResult>> {
+            let e = || store.err("reading job results");
+            let rows = sqlx::query(
+                "SELECT j.id, j.model, j.variant, j.flow, j.phi, j.sign, j.seed, j.state, j.odd_parity,
+                        j.scene, r.result_json
+                 FROM current_jobs j
+                 LEFT JOIN results r
+                   ON r.job_id = (CASE WHEN j.state = 'derived' THEN j.derived_from ELSE j.id END)
+                  AND j.state IN ('done', 'derived')
+                 WHERE j.campaign = $1
+                 ORDER BY j.id",
+            )
+            .bind(campaign)
+            .fetch_all(&store.pool)
+            .await
+            .map_err(e())?;
+            rows.iter()
+                .map(|r| {
+                    Ok(crate::store::JobResult {
+                        id: r.try_get("id")?,
+                        model: r.try_get("model")?,
+                        variant: r.try_get("variant")?,
+                        flow: r.try_get("flow")?,
+                        phi: r.try_get("phi")?,
+                        sign: r.try_get("sign")?,
+                        seed: r.try_get("seed")?,
+                        state: r.try_get("state")?,
+                        odd_parity: r.try_get("odd_parity")?,
+                        scene: r.try_get("scene")?,
+                        result_json: r.try_get("result_json")?,
+                    })
+                })
+                .collect::<Result<Vec<_>, sqlx::Error>>()
+                .map_err(e())
+        }
+
+        /// (pending, running) jobs of the current revision.
+        pub(super) async fn busy(store: &$store, campaign: &str) -> StoreResult<(i64, i64)> {
+            let e = || store.err("counting running jobs");
+            let row = sqlx::query(
+                "SELECT COALESCE(SUM(CASE WHEN state = 'pending' THEN 1 ELSE 0 END), 0) AS pending,
+                        COALESCE(SUM(CASE WHEN state = 'running' THEN 1 ELSE 0 END), 0) AS running
+                 FROM current_jobs WHERE campaign = $1",
+            )
+            .bind(campaign)
+            .fetch_one(&store.pool)
+            .await
+            .map_err(e())?;
+            Ok((
+                row.try_get("pending").map_err(e())?,
+                row.try_get("running").map_err(e())?,
+            ))
+        }
+
+        /// The failed jobs of the current revision: (label, error), in display order.
+        pub(super) async fn failures(
+            store: &$store,
+            campaign: &str,
+        ) -> StoreResult<Vec<(String, String)>> {
+            let e = || store.err("reading failed jobs");
+            let rows = sqlx::query(
+                "SELECT j.id, j.model, j.flow, j.phi, j.sign, j.seed, j.error
+                 FROM current_jobs j JOIN models m ON m.name = j.model JOIN flows f ON f.name = j.flow
+                 WHERE j.campaign = $1 AND j.state = 'failed'
+                 ORDER BY f.ord, m.ord, j.phi, j.sign DESC, j.seed",
+            )
+            .bind(campaign)
+            .fetch_all(&store.pool)
+            .await
+            .map_err(e())?;
+            rows.iter()
+                .map(|r| {
+                    let label = crate::store::job_label(
+                        &r.try_get::<String, _>("id")?,
+                        &r.try_get::<String, _>("model")?,
+                        &r.try_get::<String, _>("flow")?,
+                        r.try_get::<f64, _>("phi")?,
+                        r.try_get::<i64, _>("sign")?,
+                        r.try_get::<i64, _>("seed")?,
+                    );
+                    Ok((
+                        label,
+                        r.try_get::<Option<String>, _>("error")?.unwrap_or_default(),
+                    ))
+                })
+                .collect::<Result<Vec<_>, sqlx::Error>>()
+                .map_err(e())
         }
     };
 }

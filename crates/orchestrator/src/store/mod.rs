@@ -157,43 +157,6 @@ pub struct JobResult {
     pub result_json: Option<String>,
 }
 
-/// The rows of [`Store::job_results`], in job-id order, in SQL both backends run.
-pub(crate) const JOB_RESULTS_SQL: &str =
-    "SELECT j.id, j.model, j.variant, j.flow, j.phi, j.sign, j.seed, j.state, j.odd_parity, j.scene,
-            r.result_json
-     FROM current_jobs j
-     LEFT JOIN results r ON r.job_id = (CASE WHEN j.state = 'derived' THEN j.derived_from ELSE j.id END)
-          AND j.state IN ('done', 'derived')
-     WHERE j.campaign = $1
-     ORDER BY j.id";
-
-/// The row of [`Store::definition`], in SQL both backends run.
-pub(crate) const DEFINITION_SQL: &str =
-    "SELECT c.revision, c.symmetry, r.definition FROM campaigns c
-     JOIN campaign_revisions r ON r.campaign = c.name AND r.revision = c.revision WHERE c.name = $1";
-
-/// [`JobResult`] from a row of [`JOB_RESULTS_SQL`].
-macro_rules! job_result_of {
-    ($r:expr) => {{
-        use sqlx::Row as _;
-        let r = $r;
-        Ok::<_, sqlx::Error>(crate::store::JobResult {
-            id: r.try_get("id")?,
-            model: r.try_get("model")?,
-            variant: r.try_get("variant")?,
-            flow: r.try_get("flow")?,
-            phi: r.try_get("phi")?,
-            sign: r.try_get("sign")?,
-            seed: r.try_get("seed")?,
-            state: r.try_get("state")?,
-            odd_parity: r.try_get("odd_parity")?,
-            scene: r.try_get("scene")?,
-            result_json: r.try_get("result_json")?,
-        })
-    }};
-}
-pub(crate) use job_result_of;
-
 /// Inserting a result row, in SQL both backends run; bind with [`bind_result!`].
 pub(crate) const INSERT_RESULT_SQL: &str = "INSERT INTO results (job_id, eta, eta_se, lambda, lambda_se, lambda_over_eta, lambda_over_eta_se, theta,
                           n1, psi1, p, sxx, sxy, syy, z, stuck_fraction, max_overlap, max_stretch, kn, kt,
@@ -374,12 +337,6 @@ pub trait Store: Send + Sync + 'static {
     /// lingering worker asks at every heartbeat ([`Store::status`] reads much more).
     fn busy(&self, campaign: &str) -> impl Future<Output = StoreResult<(i64, i64)>> + Send;
 }
-
-/// The counts of [`Store::busy`], in SQL both backends run.
-pub(crate) const BUSY_SQL: &str =
-    "SELECT COALESCE(SUM(CASE WHEN state = 'pending' THEN 1 ELSE 0 END), 0) AS pending,
-            COALESCE(SUM(CASE WHEN state = 'running' THEN 1 ELSE 0 END), 0) AS running
-     FROM current_jobs WHERE campaign = $1";
 
 /// How a job is named in `status`: id and key fields.
 pub(crate) fn job_label(

@@ -179,11 +179,20 @@ impl PgStore {
 
     /// Runs one store operation under the deadline.
     async fn timed<T>(&self, op: impl Future<Output = StoreResult<T>>) -> StoreResult<T> {
-        match tokio::time::timeout(self.op_timeout, op).await {
+        self.timed_for(self.op_timeout, op).await
+    }
+
+    /// Runs one store operation under a deadline of its own.
+    async fn timed_for<T>(
+        &self,
+        deadline: Duration,
+        op: impl Future<Output = StoreResult<T>>,
+    ) -> StoreResult<T> {
+        match tokio::time::timeout(deadline, op).await {
             Ok(r) => r,
             Err(_) => Err(OrchestratorError::Unreachable {
                 location: self.location.clone(),
-                seconds: self.op_timeout.as_secs_f64(),
+                seconds: deadline.as_secs_f64(),
             }),
         }
     }
@@ -196,18 +205,11 @@ impl Store for PgStore {
         source_file: Option<&Path>,
     ) -> StoreResult<Registration> {
         // Registration of a large campaign is many statements: a longer deadline.
-        match tokio::time::timeout(
+        self.timed_for(
             self.op_timeout * 10,
             jobs::register(self, campaign, source_file),
         )
         .await
-        {
-            Ok(r) => r,
-            Err(_) => Err(OrchestratorError::Unreachable {
-                location: self.location.clone(),
-                seconds: 10.0 * self.op_timeout.as_secs_f64(),
-            }),
-        }
     }
 
     async fn leases(&self) -> StoreResult<Vec<Lease>> {
@@ -272,61 +274,15 @@ impl Store for PgStore {
     }
 
     async fn definition(&self, campaign: &str) -> StoreResult<Option<CampaignDefinition>> {
-        use sqlx::Row as _;
-        let e = || self.err("reading the campaign definition");
-        let row = self
-            .timed(async {
-                sqlx::query(super::DEFINITION_SQL)
-                    .bind(campaign)
-                    .fetch_optional(&self.pool)
-                    .await
-                    .map_err(e())
-            })
-            .await?;
-        row.map(|r| {
-            Ok(CampaignDefinition {
-                revision: r.try_get("revision")?,
-                symmetry: r.try_get("symmetry")?,
-                definition: r.try_get("definition")?,
-            })
-        })
-        .transpose()
-        .map_err(e())
+        self.timed(jobs::definition(self, campaign)).await
     }
 
     async fn job_results(&self, campaign: &str) -> StoreResult<Vec<JobResult>> {
-        let e = || self.err("reading job results");
-        let rows = self
-            .timed(async {
-                sqlx::query(super::JOB_RESULTS_SQL)
-                    .bind(campaign)
-                    .fetch_all(&self.pool)
-                    .await
-                    .map_err(e())
-            })
-            .await?;
-        rows.iter()
-            .map(|r| super::job_result_of!(r))
-            .collect::<Result<Vec<_>, sqlx::Error>>()
-            .map_err(e())
+        self.timed(jobs::job_results(self, campaign)).await
     }
 
     async fn busy(&self, campaign: &str) -> StoreResult<(i64, i64)> {
-        use sqlx::Row as _;
-        let e = || self.err("counting running jobs");
-        let row = self
-            .timed(async {
-                sqlx::query(super::BUSY_SQL)
-                    .bind(campaign)
-                    .fetch_one(&self.pool)
-                    .await
-                    .map_err(e())
-            })
-            .await?;
-        Ok((
-            row.try_get("pending").map_err(e())?,
-            row.try_get("running").map_err(e())?,
-        ))
+        self.timed(jobs::busy(self, campaign)).await
     }
 }
 

@@ -41,7 +41,7 @@ pub(super) async fn status(
             ..CampaignStatus::default()
         };
         add_timing(store, &mut s).await?;
-        s.failures = failures(store, &s.campaign).await?;
+        s.failures = super::jobs::failures(store, &s.campaign).await?;
         s.running_jobs = running_jobs(store, &s.campaign).await?;
         out.push(s);
     }
@@ -68,37 +68,6 @@ async fn add_timing(store: &PgStore, s: &mut CampaignStatus) -> StoreResult<()> 
     let events: Option<String> = row.try_get("events").map_err(e())?;
     s.numerics = crate::store::numerics_label(events.as_deref().unwrap_or(""));
     Ok(())
-}
-
-async fn failures(store: &PgStore, campaign: &str) -> StoreResult<Vec<(String, String)>> {
-    let e = || store.err("reading failed jobs");
-    let rows = sqlx::query(
-        "SELECT j.id, j.model, j.flow, j.phi, j.sign, j.seed, j.error
-         FROM current_jobs j JOIN models m ON m.name = j.model JOIN flows f ON f.name = j.flow
-         WHERE j.campaign = $1 AND j.state = 'failed'
-         ORDER BY f.ord, m.ord, j.phi, j.sign DESC, j.seed",
-    )
-    .bind(campaign)
-    .fetch_all(&store.pool)
-    .await
-    .map_err(e())?;
-    rows.iter()
-        .map(|r| {
-            let label = crate::store::job_label(
-                &r.try_get::<String, _>("id")?,
-                &r.try_get::<String, _>("model")?,
-                &r.try_get::<String, _>("flow")?,
-                r.try_get::<f64, _>("phi")?,
-                r.try_get::<i64, _>("sign")?,
-                r.try_get::<i64, _>("seed")?,
-            );
-            Ok((
-                label,
-                r.try_get::<Option<String>, _>("error")?.unwrap_or_default(),
-            ))
-        })
-        .collect::<Result<Vec<_>, sqlx::Error>>()
-        .map_err(e())
 }
 
 async fn running_jobs(store: &PgStore, campaign: &str) -> StoreResult<Vec<RunningJob>> {

@@ -133,15 +133,20 @@ impl SqliteStore {
         Ok(store)
     }
 
-    /// Newest applied migration (0 for a database without any).
-    async fn applied_version(&self) -> StoreResult<i64> {
-        let has_table: Option<String> = sqlx::query_scalar(
+    /// Whether the database has sqlx's migration table.
+    async fn has_migrations(&self) -> StoreResult<bool> {
+        let table: Option<String> = sqlx::query_scalar(
             "SELECT name FROM sqlite_master WHERE type = 'table' AND name = '_sqlx_migrations'",
         )
         .fetch_optional(&self.pool)
         .await
         .map_err(self.err("reading the schema version"))?;
-        if has_table.is_none() {
+        Ok(table.is_some())
+    }
+
+    /// Newest applied migration (0 for a database without any).
+    async fn applied_version(&self) -> StoreResult<i64> {
+        if !self.has_migrations().await? {
             return Ok(0);
         }
         let v: Option<i64> = sqlx::query_scalar("SELECT MAX(version) FROM _sqlx_migrations")
@@ -201,13 +206,7 @@ impl SqliteStore {
 
     /// The newest applied migration that this binary does not know, if any.
     async fn unknown_migration(&self) -> StoreResult<Option<i64>> {
-        let has_table: Option<String> = sqlx::query_scalar(
-            "SELECT name FROM sqlite_master WHERE type = 'table' AND name = '_sqlx_migrations'",
-        )
-        .fetch_optional(&self.pool)
-        .await
-        .map_err(self.err("reading the schema version"))?;
-        if has_table.is_none() {
+        if !self.has_migrations().await? {
             return Ok(None);
         }
         let rows = sqlx::query("SELECT version FROM _sqlx_migrations ORDER BY version DESC")
@@ -350,45 +349,14 @@ impl Store for SqliteStore {
     }
 
     async fn definition(&self, campaign: &str) -> StoreResult<Option<CampaignDefinition>> {
-        let e = || self.err("reading the campaign definition");
-        let row = sqlx::query(super::DEFINITION_SQL)
-            .bind(campaign)
-            .fetch_optional(&self.pool)
-            .await
-            .map_err(e())?;
-        row.map(|r| {
-            Ok(CampaignDefinition {
-                revision: r.try_get("revision")?,
-                symmetry: r.try_get("symmetry")?,
-                definition: r.try_get("definition")?,
-            })
-        })
-        .transpose()
-        .map_err(e())
+        jobs::definition(self, campaign).await
     }
 
     async fn job_results(&self, campaign: &str) -> StoreResult<Vec<JobResult>> {
-        let e = || self.err("reading job results");
-        let rows = sqlx::query(super::JOB_RESULTS_SQL)
-            .bind(campaign)
-            .fetch_all(&self.pool)
-            .await
-            .map_err(e())?;
-        rows.iter()
-            .map(|r| super::job_result_of!(r))
-            .collect::<Result<Vec<_>, sqlx::Error>>()
-            .map_err(e())
+        jobs::job_results(self, campaign).await
     }
+
     async fn busy(&self, campaign: &str) -> StoreResult<(i64, i64)> {
-        let e = || self.err("counting running jobs");
-        let row = sqlx::query(super::BUSY_SQL)
-            .bind(campaign)
-            .fetch_one(&self.pool)
-            .await
-            .map_err(e())?;
-        Ok((
-            row.try_get("pending").map_err(e())?,
-            row.try_get("running").map_err(e())?,
-        ))
+        jobs::busy(self, campaign).await
     }
 }
