@@ -11,6 +11,7 @@ mod rule_tests;
 mod sampling;
 mod scene;
 mod solver;
+mod supernodal;
 #[cfg(test)]
 mod tests;
 
@@ -58,10 +59,10 @@ pub struct RunOptions<'a> {
     pub stop: Option<&'a AtomicBool>,
     /// Called every few steps with the strain reached.
     pub progress: Option<&'a (dyn Fn(Progress) + Sync)>,
-    /// Threads of one run (0 or 1: sequential). With more, the numeric factorisation and
-    /// the triangular solves run on a rayon pool of that size; everything else stays on
-    /// the calling thread. Results are bit-identical for a given thread count and, as
-    /// measured, across thread counts (test `results_are_bit_identical_for_a_thread_count`).
+    /// Threads of one run (0 or 1: sequential). With more, the numeric factorisation (over
+    /// the elimination tree) and the per-pair assembly run on a rayon pool of that size.
+    /// Results are bit-identical for every thread count: each sum keeps its order (test
+    /// `results_are_bit_identical_for_a_thread_count`).
     pub threads: usize,
 }
 

@@ -1,8 +1,9 @@
 //! The global resistance matrix: its block sparsity pattern (one 3×3 block per particle and
 //! per listed pair, upper triangle, CSC), value assembly without allocation, and the sparse
-//! Cholesky factorisation (faer, supernodal, AMD ordering). The symbolic analysis is done
-//! once per pattern, i.e. once per neighbour-list rebuild, and reused for every step until
-//! the next one.
+//! Cholesky factorisation (faer's symbolic analysis: AMD ordering, supernodes; the numeric
+//! factorisation of [`crate::supernodal`], parallel over the elimination tree; faer's
+//! triangular solves). The symbolic analysis is done once per pattern, i.e. once per
+//! neighbour-list rebuild, and reused for every step until the next one.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -14,6 +15,8 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use oddflow_boundary::PairImage;
+
+use crate::supernodal::TreePlan;
 
 /// Unknowns per particle: U_x, U_y, Ω_z.
 pub(crate) const DOF: usize = 3;
@@ -34,9 +37,13 @@ pub(crate) struct Solver {
     /// Scratch of multi-column solves, and how many columns it holds.
     many_stack: MemBuffer,
     many_cols: usize,
-    /// Parallelism of the numeric factorisation and the solves: sequential, or faer's
-    /// rayon-parallel supernodal kernels on the calling thread pool.
-    par: Par,
+    /// Threads of the numeric factorisation (the rayon pool the run is installed on).
+    threads: usize,
+    /// The elimination tree of the current pattern: the numeric factorisation runs its
+    /// independent subtrees in parallel ([`TreePlan`]), with the same bits on any number
+    /// of threads. The triangular solves are faer's, sequential: its parallel solves
+    /// change the last bits with the thread count at N = 10 000.
+    tree: Option<TreePlan>,
     /// Symbolic analyses done so far.
     pub(crate) analyses: u64,
     /// Numeric factorisations done so far.
@@ -49,14 +56,11 @@ impl Solver {
         Solver::with_threads(particles, 1)
     }
 
-    /// A solver whose factorisation and solves use `threads` rayon tasks (1: sequential).
+    /// A solver whose numeric factorisation uses `threads` rayon tasks (1: sequential).
     pub(crate) fn with_threads(particles: usize, threads: usize) -> Self {
         Solver {
-            par: if threads > 1 {
-                Par::rayon(threads)
-            } else {
-                Par::Seq
-            },
+            threads: threads.max(1),
+            tree: None,
             n: particles * DOF,
             col_ptr: Vec::new(),
             row_idx: Vec::new(),
@@ -121,6 +125,23 @@ impl Solver {
         }
         self.values.clear();
         self.values.resize(self.row_idx.len(), 0.0);
+        self.analyse_pattern()
+    }
+
+    /// A solver of the matrix whose upper triangle is stored in CSC form (benchmarks).
+    #[cfg(test)]
+    pub(crate) fn from_csc(col_ptr: Vec<usize>, row_idx: Vec<usize>, values: Vec<f64>) -> Self {
+        let n = col_ptr.len() - 1;
+        let mut s = Solver::with_threads(n / DOF, 1);
+        s.col_ptr = col_ptr;
+        s.row_idx = row_idx;
+        s.values = values;
+        s.analyse_pattern().expect("analysis");
+        s
+    }
+
+    /// The symbolic analysis of the stored pattern.
+    fn analyse_pattern(&mut self) -> Result<(), String> {
         let sym = SymbolicSparseColMatRef::new_checked(
             self.n,
             self.n,
@@ -136,16 +157,42 @@ impl Solver {
             factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, params)
                 .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
         let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_llt_scratch::<f64>(self.par, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(1, self.par),
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
         ]);
         self.stack = MemBuffer::new(req);
         self.many_cols = 0;
         self.l_values.clear();
         self.l_values.resize(symbolic.len_val(), 0.0);
+        // faer's sequential factorisation stays as the fallback for a structure the plan
+        // cannot read (none is known: the analysis is forced supernodal)
+        self.tree = TreePlan::new(&symbolic, &self.col_ptr, &self.row_idx);
         self.symbolic = Some(symbolic);
         self.analyses += 1;
         Ok(())
+    }
+
+    /// faer's symbolic analysis of the current pattern.
+    #[cfg(test)]
+    pub(crate) fn symbolic(&self) -> Option<&SymbolicCholesky<usize>> {
+        self.symbolic.as_ref()
+    }
+
+    /// The values of the last factor, in faer's supernodal layout.
+    #[cfg(test)]
+    pub(crate) fn factor_values(&self) -> &[f64] {
+        &self.l_values
+    }
+
+    /// The stored upper triangle's column pointers and row indices.
+    #[cfg(test)]
+    pub(crate) fn col_ptr(&self) -> &[usize] {
+        &self.col_ptr
+    }
+
+    #[cfg(test)]
+    pub(crate) fn row_idx(&self) -> &[usize] {
+        &self.row_idx
     }
 
     /// Stored entries of the Cholesky factor of the current pattern.
@@ -223,6 +270,11 @@ impl Solver {
     /// Factorises the current values (numeric phase only; the symbolic one is reused).
     pub(crate) fn factorise(&mut self) -> Result<(), String> {
         let symbolic = self.symbolic.as_ref().ok_or("no pattern")?;
+        if let Some(tree) = &self.tree {
+            tree.factorise(&self.values, &mut self.l_values, self.threads)?;
+            self.factorisations += 1;
+            return Ok(());
+        }
         let sym = SymbolicSparseColMatRef::new_checked(
             self.n,
             self.n,
@@ -238,7 +290,7 @@ impl Solver {
                 a,
                 Side::Upper,
                 LltRegularization::default(),
-                self.par,
+                Par::Seq,
                 stack,
                 Default::default(),
             )
@@ -255,7 +307,7 @@ impl Solver {
         let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
         let stack = MemStack::new(&mut self.stack);
         let x = MatMut::from_column_major_slice_mut(rhs, self.n, 1);
-        llt.solve_in_place_with_conj(Conj::No, x, self.par, stack);
+        llt.solve_in_place_with_conj(Conj::No, x, Par::Seq, stack);
     }
 
     /// Solves R X = B in place for `cols` right sides stored one after the other
@@ -269,13 +321,13 @@ impl Solver {
         }
         if self.many_cols < cols {
             self.many_stack =
-                MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(cols, self.par));
+                MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(cols, Par::Seq));
             self.many_cols = cols;
         }
         let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.l_values);
         let stack = MemStack::new(&mut self.many_stack);
         let x = MatMut::from_column_major_slice_mut(rhs, self.n, cols);
-        llt.solve_in_place_with_conj(Conj::No, x, self.par, stack);
+        llt.solve_in_place_with_conj(Conj::No, x, Par::Seq, stack);
     }
 
     /// Dense copy of R (tests only: small systems).

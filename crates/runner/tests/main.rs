@@ -347,10 +347,11 @@ fn gear_past_frictional_jamming_ends_cleanly() {
 
 #[test]
 fn results_are_bit_identical_for_a_thread_count() {
-    // The factorisation and the solves run on a rayon pool of the given size. Measured
-    // here: the bits agree for one thread count, run twice, and across counts 1, 2 and 3
-    // at N = 1500 (faer's parallel kernels do not reorder the sums they split, in the
-    // version in use); a faer release that did would fail this test first.
+    // The numeric factorisation runs the elimination tree's independent subtrees, and the
+    // column panels of its widest supernodes, on a rayon pool of the given size. Every
+    // entry of the factor sees the same operations in the same order on any number of
+    // threads, so the bits agree for a thread count run twice and across counts 1, 2 and
+    // 3. N = 1500 has supernodes wide enough for the panel path.
     let mut scene = Scene::new(Model::RatchetCcw, Flow::Shear, 0.7, 1, 2, 1500, 0.05);
     scene.average_from = 0.01;
     let with = |threads: usize| {
