@@ -418,8 +418,8 @@ fn threaded_run(
 
 /// One large run on 1 and 2 threads (smooth, shear, φ = 0.7): wall time per step inside
 /// the same strain window, fastest of the repeats, runs alternating so that drift of the
-/// machine hits both counts alike. The parallel part is the numeric factorisation and
-/// the triangular solves (faer's rayon kernels); everything else runs on one thread, and
+/// machine hits both counts alike. The parallel part is the numeric factorisation (over
+/// the elimination tree); everything else runs on one thread, and
 /// its share of the one-thread step is the serial fraction s of Amdahl's law,
 /// S(p) ≤ 1/(s + (1 − s)/p).
 fn threads(args: &BenchArgs) -> anyhow::Result<String> {
@@ -435,9 +435,9 @@ fn threads(args: &BenchArgs) -> anyhow::Result<String> {
     let mut md = String::from(
         "## One run on several threads
 
-Smooth particles, shear, φ = 0.7, seed 1; wall seconds per step in the window after the first 0.02 strain (fastest of the repeats, 1- and 2-thread runs alternating). Parallel: the numeric factorisation and the triangular solves (faer's rayon kernels). Serial: neighbour search, symbolic analysis, assembly, contact update, stress. s is the serial share of the one-thread step; Amdahl's bound 1/(s + (1 − s)/p) assumes the parallel part scales perfectly, the measured bound uses the parallel part's own 2-thread speed-up.
+Smooth particles, shear, φ = 0.7, seed 1; wall seconds per step in the window after the first 0.02 strain (fastest of the repeats, 1- and 2-thread runs alternating). Parallel: the numeric factorisation (independent subtrees of the elimination tree, and the column panels of its widest supernodes). Serial: neighbour search, symbolic analysis, assembly, the triangular solves, contact update, stress. s is the serial share of the one-thread step; Amdahl's bound 1/(s + (1 − s)/p) assumes the parallel part scales perfectly.
 
-| N | steps | 1 thread ms/step | 2 threads ms/step | speed-up | efficiency | parallel part speed-up | s | bound p = 8 | bound p = 32 |
+| N | steps | 1 thread ms/step | 2 threads ms/step | speed-up | efficiency | factorisation speed-up | s | bound p = 8 | bound p = 32 |
 |---|---|---|---|---|---|---|---|---|---|
 ",
     );
@@ -466,7 +466,7 @@ Smooth particles, shear, φ = 0.7, seed 1; wall seconds per step in the window a
         };
         let ms = |p: &Profile| 1e3 * p.window_seconds / p.window_steps.max(1) as f64;
         // phase times of the profile cover the timed window
-        let parallel = |p: &Profile| p.factorisation + p.solve;
+        let parallel = |p: &Profile| p.factorisation;
         let s_frac = (1.0 - parallel(one) / one.window_seconds).clamp(0.0, 1.0);
         let par_speedup = parallel(one) / parallel(two).max(1e-12);
         let amdahl = |p: f64| 1.0 / (s_frac + (1.0 - s_frac) / p);
@@ -481,7 +481,7 @@ Smooth particles, shear, φ = 0.7, seed 1; wall seconds per step in the window a
             amdahl(32.0)
         ));
     }
-    md.push_str("\nSerial today, with the plan for each: assembly and the per-pair resistance blocks (compute the blocks in parallel into a per-pair buffer, scatter in pair order so the sums keep their order), neighbour search (bin in parallel, merge the per-cell lists in cell order), contact update and motion (per-pair and per-particle, independent), stress at samples (per-pair stresslets summed in pair order). The symbolic analysis (AMD) stays serial; it runs only at rebuilds.\n");
+    md.push_str("\nSerial today, with the plan for each: the triangular solves (the same tree: a forward solve that gathers from descendants and a backward one that reads ancestors, both in fixed order), the assembly (per-pair terms in parallel written straight into the pattern, each pair's off-diagonal block being its own, with the diagonal blocks and the right side summed per particle in pair order: a buffer of terms added in order measured 0.75× at N = 3000 and 0.96× at 10000 on two threads), neighbour search (bin in parallel, merge the per-cell lists in cell order), contact update and motion (per-pair and per-particle, independent), stress at samples (per-pair stresslets summed in pair order). The symbolic analysis (AMD) stays serial; it runs only at rebuilds.\n");
     Ok(md)
 }
 

@@ -26,6 +26,17 @@ use serde::{Deserialize, Serialize};
 use std::marker::PhantomData;
 use std::time::Instant;
 
+/// One pair's contribution to the matrix and the right side.
+#[derive(Clone, Copy, Debug)]
+struct PairTerms {
+    m: [[f64; 6]; 6],
+    f_i: Vec2,
+    t_i: f64,
+    t_j: f64,
+    /// Surface-slip mobility of an active contact's block (implicit stretches only).
+    mobility: Option<f64>,
+}
+
 /// Overlap −h (in a) beyond which a run is declared diverged.
 pub(crate) const OVERLAP_BOUND: f64 = 0.5;
 
@@ -288,7 +299,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         Self::with_threads(scene, radii, area, st, 1)
     }
 
-    /// [`Engine::new`] with the factorisation and solves on `threads` rayon tasks.
+    /// [`Engine::new`] with the numeric factorisation on `threads` rayon tasks.
     pub(crate) fn with_threads(
         scene: &Scene,
         radii: Vec<f64>,
@@ -316,6 +327,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             responses: Vec::new(),
             mobility: Vec::new(),
             solver: Solver::with_threads(n, threads),
+
             grid: NeighbourGrid::new(),
             contact: ContactParams { kn, kt },
             mu_lock,
@@ -494,71 +506,16 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             self.mobility.clear();
             self.mobility.resize(self.st.pairs.len(), 0.0);
         }
+        // one pass in pair order: computing the terms in parallel into a buffer and adding
+        // them in order measured 0.75× (N = 3000) and 0.96× (N = 10000) of this on two
+        // threads, the buffer's traffic costing more than the terms
+        let implicit_stretch = F::TANGENTIAL && self.implicit_stretch();
         for k in 0..self.st.pairs.len() {
-            let pr = self.st.pairs[k];
-            let g = self.geometry(h, &pr);
+            let (g, t) = self.pair_terms(k, h, gamma, e, dt_implicit);
             self.geo.push(g);
-            let c = self.st.contacts[k];
-            let Some((cs, cl)) = self.coefficients(&g, &c) else {
-                continue;
-            };
-            let (i, j) = (pr.i as usize, pr.j as usize);
-            let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
-            let mut m = res.matrix(g.normal);
-            let sr = res.strain_response(g.normal, e);
-            let mut f_i = sr.force_i;
-            let (mut t_i, mut t_j) = (sr.torque_i, sr.torque_j);
-            if c.active {
-                let s = spring_force(&g, &c, &self.contact, self.spring_on(&c));
-                f_i += s.normal + s.tangential;
-                t_i += s.torque_i;
-                t_j += s.torque_j;
-                if let (Some(dt), true, true) =
-                    (dt_implicit, self.spring_on(&c), self.implicit_tangential())
-                {
-                    // backward Euler on the tangential spring: the force of the stretch at
-                    // the end of the step, k_t ā (ξ + dt (s·V + s₀)) along t
-                    let kt = dt * self.contact.kt * g.mean_radius();
-                    let t = g.tangent();
-                    let sv = slip_map(&g);
-                    for r in 0..6 {
-                        for q in 0..6 {
-                            m[r][q] += kt * sv[r] * sv[q];
-                        }
-                    }
-                    let s0 = gamma.mul_vec(g.separation).dot(&t)
-                        - (g.radius_i + g.radius_j) * self.st.cell.background_spin();
-                    f_i += t * (kt * s0);
-                    t_i += g.radius_i * kt * s0;
-                    t_j += g.radius_j * kt * s0;
-                }
-                if let Some(dt) = dt_implicit {
-                    let kappa = self.implicit_stiffness(&g, dt);
-                    let n = g.normal;
-                    let nn = [[n.x * n.x, n.x * n.y], [n.x * n.y, n.y * n.y]];
-                    for r in 0..2 {
-                        for s in 0..2 {
-                            m[r][s] += kappa * nn[r][s];
-                            m[3 + r][3 + s] += kappa * nn[r][s];
-                            m[r][3 + s] -= kappa * nn[r][s];
-                            m[3 + r][s] -= kappa * nn[r][s];
-                        }
-                    }
-                    // the affine part of the relative motion loads the spring too
-                    f_i += n * (kappa * n.dot(&(gamma.mul_vec(g.separation))));
-                }
+            if let Some(t) = t {
+                self.add_terms(k, &t, implicit_stretch);
             }
-            if F::TANGENTIAL && c.active && self.implicit_stretch() {
-                self.mobility[k] = slip_mobility(&m, &g);
-            }
-            self.solver.add_pair(k, i, j, &m);
-            let rhs = &mut self.vel;
-            rhs[DOF * i] += f_i.x;
-            rhs[DOF * i + 1] += f_i.y;
-            rhs[DOF * i + 2] += t_i;
-            rhs[DOF * j] -= f_i.x;
-            rhs[DOF * j + 1] -= f_i.y;
-            rhs[DOF * j + 2] += t_j;
         }
         let t1 = Instant::now();
         self.profile.assembly += (t1 - t0).as_secs_f64();
@@ -571,6 +528,102 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             return Err("non-finite velocity from the solve".into());
         }
         Ok(())
+    }
+
+    /// Pair k's geometry and, when it interacts, its resistance block and the forces and
+    /// torques of its strain response and springs (the force on j is minus that on i).
+    #[inline]
+    fn pair_terms(
+        &self,
+        k: usize,
+        h: Mat2,
+        gamma: Mat2,
+        e: Sym2,
+        dt_implicit: Option<f64>,
+    ) -> (PairGeometry, Option<PairTerms>) {
+        let pr = self.st.pairs[k];
+        let g = self.geometry(h, &pr);
+        let c = self.st.contacts[k];
+        let Some((cs, cl)) = self.coefficients(&g, &c) else {
+            return (g, None);
+        };
+        let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
+        let mut m = res.matrix(g.normal);
+        let sr = res.strain_response(g.normal, e);
+        let mut f_i = sr.force_i;
+        let (mut t_i, mut t_j) = (sr.torque_i, sr.torque_j);
+        if c.active {
+            let s = spring_force(&g, &c, &self.contact, self.spring_on(&c));
+            f_i += s.normal + s.tangential;
+            t_i += s.torque_i;
+            t_j += s.torque_j;
+            if let (Some(dt), true, true) =
+                (dt_implicit, self.spring_on(&c), self.implicit_tangential())
+            {
+                // backward Euler on the tangential spring: the force of the stretch at
+                // the end of the step, k_t ā (ξ + dt (s·V + s₀)) along t
+                let kt = dt * self.contact.kt * g.mean_radius();
+                let t = g.tangent();
+                let sv = slip_map(&g);
+                for r in 0..6 {
+                    for q in 0..6 {
+                        m[r][q] += kt * sv[r] * sv[q];
+                    }
+                }
+                let s0 = gamma.mul_vec(g.separation).dot(&t)
+                    - (g.radius_i + g.radius_j) * self.st.cell.background_spin();
+                f_i += t * (kt * s0);
+                t_i += g.radius_i * kt * s0;
+                t_j += g.radius_j * kt * s0;
+            }
+            if let Some(dt) = dt_implicit {
+                let kappa = self.implicit_stiffness(&g, dt);
+                let n = g.normal;
+                let nn = [[n.x * n.x, n.x * n.y], [n.x * n.y, n.y * n.y]];
+                for r in 0..2 {
+                    for s in 0..2 {
+                        m[r][s] += kappa * nn[r][s];
+                        m[3 + r][3 + s] += kappa * nn[r][s];
+                        m[r][3 + s] -= kappa * nn[r][s];
+                        m[3 + r][s] -= kappa * nn[r][s];
+                    }
+                }
+                // the affine part of the relative motion loads the spring too
+                f_i += n * (kappa * n.dot(&(gamma.mul_vec(g.separation))));
+            }
+        }
+        let mobility =
+            (F::TANGENTIAL && c.active && self.implicit_stretch()).then(|| slip_mobility(&m, &g));
+        (
+            g,
+            Some(PairTerms {
+                m,
+                f_i,
+                t_i,
+                t_j,
+                mobility,
+            }),
+        )
+    }
+
+    /// Adds pair k's terms to the matrix and the right side.
+    #[inline]
+    fn add_terms(&mut self, k: usize, t: &PairTerms, implicit_stretch: bool) {
+        let pr = self.st.pairs[k];
+        let (i, j) = (pr.i as usize, pr.j as usize);
+        if implicit_stretch {
+            if let Some(mob) = t.mobility {
+                self.mobility[k] = mob;
+            }
+        }
+        self.solver.add_pair(k, i, j, &t.m);
+        let rhs = &mut self.vel;
+        rhs[DOF * i] += t.f_i.x;
+        rhs[DOF * i + 1] += t.f_i.y;
+        rhs[DOF * i + 2] += t.t_i;
+        rhs[DOF * j] -= t.f_i.x;
+        rhs[DOF * j + 1] -= t.f_i.y;
+        rhs[DOF * j + 2] += t.t_j;
     }
 
     /// Relative surface slip speed of a stuck contact and the tangential relative velocity

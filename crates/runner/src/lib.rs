@@ -59,8 +59,8 @@ pub struct RunOptions<'a> {
     pub stop: Option<&'a AtomicBool>,
     /// Called every few steps with the strain reached.
     pub progress: Option<&'a (dyn Fn(Progress) + Sync)>,
-    /// Threads of one run (0 or 1: sequential). With more, the numeric factorisation (over
-    /// the elimination tree) and the per-pair assembly run on a rayon pool of that size.
+    /// Threads of one run (0 or 1: sequential). With more, the numeric factorisation runs
+    /// over the elimination tree on a rayon pool of that size.
     /// Results are bit-identical for every thread count: each sum keeps its order (test
     /// `results_are_bit_identical_for_a_thread_count`).
     pub threads: usize,
