@@ -128,18 +128,6 @@ impl Solver {
         self.analyse_pattern()
     }
 
-    /// A solver of the matrix whose upper triangle is stored in CSC form (benchmarks).
-    #[cfg(test)]
-    pub(crate) fn from_csc(col_ptr: Vec<usize>, row_idx: Vec<usize>, values: Vec<f64>) -> Self {
-        let n = col_ptr.len() - 1;
-        let mut s = Solver::with_threads(n / DOF, 1);
-        s.col_ptr = col_ptr;
-        s.row_idx = row_idx;
-        s.values = values;
-        s.analyse_pattern().expect("analysis");
-        s
-    }
-
     /// The symbolic analysis of the stored pattern.
     fn analyse_pattern(&mut self) -> Result<(), String> {
         let sym = SymbolicSparseColMatRef::new_checked(

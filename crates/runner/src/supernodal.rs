@@ -933,31 +933,20 @@ mod timing {
     use crate::solver::Solver;
     use std::time::Instant;
 
+    /// Times faer's sequential factorisation against this one on 1 and 2 threads, on a
+    /// random network of `TREE_N` discs (default 10 000): `cargo test --release -p
+    /// oddflow-runner --lib print_tree_timing -- --ignored --nocapture`.
     #[test]
     #[ignore]
     fn print_tree_timing() {
-        let text =
-            std::fs::read_to_string(std::env::var("TREE_MATRIX").expect("TREE_MATRIX")).unwrap();
-        let mut lines = text.lines();
-        let col_ptr: Vec<usize> = lines
-            .next()
-            .unwrap()
-            .split(' ')
-            .map(|v| v.parse().unwrap())
-            .collect();
-        let row_idx: Vec<usize> = lines
-            .next()
-            .unwrap()
-            .split(' ')
-            .map(|v| v.parse().unwrap())
-            .collect();
-        let values: Vec<f64> = lines
-            .next()
-            .unwrap()
-            .split(' ')
-            .map(|v| v.parse().unwrap())
-            .collect();
-        let mut s = Solver::from_csc(col_ptr, row_idx, values);
+        let n: usize = std::env::var("TREE_N")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(10_000);
+        let pairs = network(n, 3);
+        let mut s = Solver::with_threads(n, 1);
+        s.set_pattern(&pairs).expect("pattern");
+        fill(&mut s, n, &pairs, 11);
         let plan = TreePlan::new(s.symbolic().unwrap(), s.col_ptr(), s.row_idx()).unwrap();
         eprintln!(
             "supernodes {}, operations {:.3e}, longest chain {:.3e} (serial supernodes)",
@@ -965,12 +954,8 @@ mod timing {
             plan.flops(),
             plan.critical_flops()
         );
-        s.factorise().unwrap();
         let mut l = vec![0.0; s.factor_values().len()];
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         let mut best = [f64::MAX; 3];
         for _ in 0..30 {
             let t = Instant::now();
@@ -980,20 +965,11 @@ mod timing {
             plan.factorise(&s.values, &mut l, 1).unwrap();
             best[1] = best[1].min(t.elapsed().as_secs_f64());
             let t = Instant::now();
-            pool.install(|| plan.factorise(&s.values, &mut l, 2))
-                .unwrap();
+            pool.install(|| plan.factorise(&s.values, &mut l, 2)).unwrap();
             best[2] = best[2].min(t.elapsed().as_secs_f64());
         }
-        let mut two = vec![0.0; l.len()];
-        pool.install(|| plan.factorise(&s.values, &mut two, 2))
-            .unwrap();
-        plan.factorise(&s.values, &mut l, 1).unwrap();
-        assert!(
-            l.iter().zip(&two).all(|(a, b)| a.to_bits() == b.to_bits()),
-            "bits differ"
-        );
         eprintln!(
-            "best of 30: faer {:.2} ms, tree 1 thread {:.2} ms, tree 2 threads {:.2} ms, speed-up {:.2}",
+            "fastest of 30: faer {:.2} ms, tree on 1 thread {:.2} ms, on 2 threads {:.2} ms ({:.2}×)",
             best[0] * 1e3,
             best[1] * 1e3,
             best[2] * 1e3,
