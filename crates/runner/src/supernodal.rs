@@ -149,29 +149,50 @@ impl TreePlan {
             Some(p) => p.arrays().1.to_vec(),
             None => (0..n).collect(),
         };
-        let mut entries = Vec::with_capacity(row_idx.len());
+        // group the entries by the supernode that holds them (a counting sort), then
+        // place each group through a row map of that supernode's pattern
+        let nnz = row_idx.len();
+        let mut at: Vec<(u32, u32, u32)> = Vec::with_capacity(nnz);
+        let mut init_ptr = vec![0usize; ns + 1];
         for c in 0..n {
-            for (k, &r) in row_idx
-                .iter()
-                .enumerate()
-                .take(col_ptr[c + 1])
-                .skip(col_ptr[c])
-            {
-                let (pr, pc) = (inv[r], inv[c]);
+            let pc = inv[c];
+            for &r in &row_idx[col_ptr[c]..col_ptr[c + 1]] {
+                let pr = inv[r];
                 let (i, j) = (pr.max(pc), pr.min(pc));
                 let t = owner[j];
-                let w = end[t] - begin[t];
-                let height = w + row_ptr[t + 1] - row_ptr[t];
-                let local = if i < end[t] {
-                    i - begin[t]
-                } else {
-                    let pat = &rows[row_ptr[t]..row_ptr[t + 1]];
-                    w + pat.binary_search(&i).ok()?
-                };
-                entries.push((t, (val_ptr[t] + (j - begin[t]) * height + local, k)));
+                init_ptr[t + 1] += 1;
+                at.push((t as u32, i as u32, j as u32));
             }
         }
-        let (init_ptr, init) = csr(ns, entries.into_iter());
+        for t in 0..ns {
+            init_ptr[t + 1] += init_ptr[t];
+        }
+        let mut init = vec![(0usize, 0usize); nnz];
+        let mut fill = init_ptr.clone();
+        for (k, &(t, _, _)) in at.iter().enumerate() {
+            init[fill[t as usize]].1 = k;
+            fill[t as usize] += 1;
+        }
+        let mut local = vec![usize::MAX; n];
+        for t in 0..ns {
+            let (w, pat) = (end[t] - begin[t], &rows[row_ptr[t]..row_ptr[t + 1]]);
+            for (q, &r) in pat.iter().enumerate() {
+                local[r] = w + q;
+            }
+            let height = w + pat.len();
+            for e in &mut init[init_ptr[t]..init_ptr[t + 1]] {
+                let (_, i, j) = at[e.1];
+                let (i, j) = (i as usize, j as usize);
+                let row = if i < end[t] { i - begin[t] } else { local[i] };
+                if row == usize::MAX {
+                    return None;
+                }
+                e.0 = val_ptr[t] + (j - begin[t]) * height + row;
+            }
+            for &r in pat {
+                local[r] = usize::MAX;
+            }
+        }
         // postorder without recursion, children in increasing order
         let mut post = Vec::with_capacity(ns);
         let mut first = vec![0usize; ns];
@@ -729,7 +750,7 @@ impl Default for Scratch {
 }
 
 /// A CSR list of `rows` rows from (row, value) pairs, values kept in the order given.
-fn csr<T: Copy>(
+fn csr<T: Copy + Default>(
     rows: usize,
     pairs: impl Iterator<Item = (usize, T)> + Clone,
 ) -> (Vec<usize>, Vec<T>) {
@@ -741,14 +762,11 @@ fn csr<T: Copy>(
         ptr[r + 1] += ptr[r];
     }
     let mut fill = ptr.clone();
-    let mut out = Vec::with_capacity(ptr[rows]);
-    // SAFETY-free fill: place in a second pass
-    let mut slots: Vec<Option<T>> = vec![None; ptr[rows]];
+    let mut out = vec![T::default(); ptr[rows]];
     for (r, v) in pairs {
-        slots[fill[r]] = Some(v);
+        out[fill[r]] = v;
         fill[r] += 1;
     }
-    out.extend(slots.into_iter().map(|v| v.expect("every slot filled")));
     (ptr, out)
 }
 
@@ -947,7 +965,13 @@ mod timing {
         let mut s = Solver::with_threads(n, 1);
         s.set_pattern(&pairs).expect("pattern");
         fill(&mut s, n, &pairs, 11);
-        let plan = TreePlan::new(s.symbolic().unwrap(), s.col_ptr(), s.row_idx()).unwrap();
+        let mut plan = None;
+        for _ in 0..5 {
+            let t = Instant::now();
+            plan = TreePlan::new(s.symbolic().unwrap(), s.col_ptr(), s.row_idx());
+            eprintln!("plan {:.2} ms", t.elapsed().as_secs_f64() * 1e3);
+        }
+        let plan = plan.unwrap();
         eprintln!(
             "supernodes {}, operations {:.3e}, longest chain {:.3e} (serial supernodes)",
             plan.begin.len(),
@@ -955,7 +979,10 @@ mod timing {
             plan.critical_flops()
         );
         let mut l = vec![0.0; s.factor_values().len()];
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
         let mut best = [f64::MAX; 3];
         for _ in 0..30 {
             let t = Instant::now();
@@ -965,7 +992,8 @@ mod timing {
             plan.factorise(&s.values, &mut l, 1).unwrap();
             best[1] = best[1].min(t.elapsed().as_secs_f64());
             let t = Instant::now();
-            pool.install(|| plan.factorise(&s.values, &mut l, 2)).unwrap();
+            pool.install(|| plan.factorise(&s.values, &mut l, 2))
+                .unwrap();
             best[2] = best[2].min(t.elapsed().as_secs_f64());
         }
         eprintln!(
