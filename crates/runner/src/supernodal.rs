@@ -435,15 +435,16 @@ impl Ctx<'_> {
         for &(dst, src) in &p.init[p.init_ptr[s]..p.init_ptr[s + 1]] {
             ls[dst - v0] = self.values[src];
         }
-        if p.own_flops[s] >= p.big_flops && w >= 2 * p.panel {
-            self.big_supernode(s, ls, head, base);
-            return;
-        }
+        let big = p.own_flops[s] >= p.big_flops && w >= 2 * p.panel;
         let par = Par::Seq;
-        SCRATCH.with(|cell| {
-            let mut cell = cell.borrow_mut();
-            let sc = cell.get_or_insert_with(Scratch::default);
-            sc.reserve(p);
+        // the scratch leaves its thread-local slot while in use, so that nothing borrowed
+        // is held across a parallel call
+        let mut scratch = SCRATCH
+            .with(|cell| cell.borrow_mut().take())
+            .unwrap_or_default();
+        let sc = &mut scratch;
+        sc.reserve(p);
+        {
             for (i, &r) in pattern.iter().enumerate() {
                 sc.local[r] = w + i;
             }
@@ -460,6 +461,7 @@ impl Ctx<'_> {
                 let below = dpat.len() - start;
                 let bot = ld.subrows(dw + start, below);
                 let top = bot.subrows(0, mid);
+                let dst = &dpat[start..];
                 let upd = &mut sc.update[..below * mid];
                 {
                     let mut um = MatMut::from_column_major_slice_mut(&mut *upd, below, mid);
@@ -489,7 +491,6 @@ impl Ctx<'_> {
                         );
                     }
                 }
-                let dst = &dpat[start..];
                 let rel = &mut sc.rel;
                 rel.clear();
                 rel.extend(dst.iter().map(|&r| if r < e { r - b } else { sc.local[r] }));
@@ -505,7 +506,9 @@ impl Ctx<'_> {
             for &r in pattern {
                 sc.local[r] = usize::MAX;
             }
-            let lsm = MatMut::from_column_major_slice_mut(ls, height, w);
+        }
+        if !big {
+            let lsm = MatMut::from_column_major_slice_mut(&mut *ls, height, w);
             let (mut top, bot) = lsm.split_at_row_mut(w);
             let stack = MemStack::new(&mut sc.stack);
             match cholesky_in_place(
@@ -522,30 +525,24 @@ impl Ctx<'_> {
                     self.fail(b + index);
                 }
             }
-        });
+        }
+        SCRATCH.with(|cell| *cell.borrow_mut() = Some(scratch));
+        if big {
+            self.panels(s, ls);
+        }
     }
 }
 
 impl Ctx<'_> {
-    /// Supernode s split into column panels: the descendants' updates of each panel, then
-    /// a right-looking blocked factorisation across the panels, each step's solves and
-    /// updates in parallel. The panels and row blocks are fixed by the plan, so every
-    /// entry sees the same operations in the same order on any number of threads.
-    fn big_supernode(&self, s: usize, ls: &mut [f64], head: &[&mut [f64]], base: usize) {
+    /// The dense factorisation of a wide supernode s, whose descendants' updates are in:
+    /// right-looking and blocked over column panels, each step's row-block solves and
+    /// later-panel updates in parallel. The panels and row blocks are fixed by the plan,
+    /// so every entry sees the same operations in the same order on any number of threads.
+    fn panels(&self, s: usize, ls: &mut [f64]) {
         let p = self.plan;
         let (b, e) = (p.begin[s], p.end[s]);
         let w = e - b;
-        let pattern = &p.rows[p.row_ptr[s]..p.row_ptr[s + 1]];
-        let height = w + pattern.len();
-        let local_row = |r: usize| -> usize {
-            if r < e {
-                r - b
-            } else {
-                w + pattern
-                    .binary_search(&r)
-                    .expect("a descendant's row is in its ancestor's pattern")
-            }
-        };
+        let height = w + p.row_ptr[s + 1] - p.row_ptr[s];
         let mut panels: Vec<(usize, &mut [f64])> = Vec::new();
         {
             let mut rest = ls;
@@ -557,74 +554,6 @@ impl Ctx<'_> {
                 rest = tail;
                 c0 = c1;
             }
-        }
-        // the descendants' updates, panel by panel, in increasing descendant order
-        let updaters = &p.updaters[p.upd_ptr[s]..p.upd_ptr[s + 1]];
-        let update_panel = |(c0, panel): &mut (usize, &mut [f64])| {
-            let c0 = *c0;
-            let c1 = c0 + panel.len() / height;
-            let mut upd: Vec<f64> = Vec::new();
-            let mut rel: Vec<usize> = Vec::new();
-            for &d in updaters {
-                let dw = p.end[d] - p.begin[d];
-                let dpat = &p.rows[p.row_ptr[d]..p.row_ptr[d + 1]];
-                let start = dpat.partition_point(|&r| r < b + c0);
-                let mid = dpat[start..].partition_point(|&r| r < b + c1);
-                if mid == 0 {
-                    continue;
-                }
-                let below = dpat.len() - start;
-                let ld = MatRef::from_column_major_slice(
-                    &*head[p.post_pos[d] - base],
-                    dw + dpat.len(),
-                    dw,
-                );
-                let bot = ld.subrows(dw + start, below);
-                let top = bot.subrows(0, mid);
-                upd.clear();
-                upd.resize(below * mid, 0.0);
-                let mut um = MatMut::from_column_major_slice_mut(&mut upd, below, mid);
-                matmul(
-                    um.rb_mut().subrows_mut(0, mid),
-                    BlockStructure::TriangularLower,
-                    Accum::Replace,
-                    top,
-                    BlockStructure::Rectangular,
-                    top.transpose(),
-                    BlockStructure::Rectangular,
-                    1.0,
-                    Par::Seq,
-                );
-                if below > mid {
-                    matmul(
-                        um.rb_mut().subrows_mut(mid, below - mid),
-                        BlockStructure::Rectangular,
-                        Accum::Replace,
-                        bot.subrows(mid, below - mid),
-                        BlockStructure::Rectangular,
-                        top.transpose(),
-                        BlockStructure::Rectangular,
-                        1.0,
-                        Par::Seq,
-                    );
-                }
-                let dst = &dpat[start..];
-                rel.clear();
-                rel.extend(dst.iter().map(|&r| local_row(r)));
-                for jj in 0..mid {
-                    let c = rel[jj] - c0;
-                    let col = &mut panel[c * height..(c + 1) * height];
-                    let u = &upd[jj * below..(jj + 1) * below];
-                    for (&row, &v) in rel[jj..].iter().zip(&u[jj..]) {
-                        col[row] -= v;
-                    }
-                }
-            }
-        };
-        if self.threads > 1 {
-            panels.par_iter_mut().for_each(update_panel);
-        } else {
-            panels.iter_mut().for_each(update_panel);
         }
         // right-looking over the panels
         for j in 0..panels.len() {
@@ -965,13 +894,9 @@ mod timing {
         let mut s = Solver::with_threads(n, 1);
         s.set_pattern(&pairs).expect("pattern");
         fill(&mut s, n, &pairs, 11);
-        let mut plan = None;
-        for _ in 0..5 {
-            let t = Instant::now();
-            plan = TreePlan::new(s.symbolic().unwrap(), s.col_ptr(), s.row_idx());
-            eprintln!("plan {:.2} ms", t.elapsed().as_secs_f64() * 1e3);
-        }
-        let plan = plan.unwrap();
+        let t = Instant::now();
+        let plan = TreePlan::new(s.symbolic().unwrap(), s.col_ptr(), s.row_idx()).unwrap();
+        eprintln!("plan {:.2} ms", t.elapsed().as_secs_f64() * 1e3);
         eprintln!(
             "supernodes {}, operations {:.3e}, longest chain {:.3e} (serial supernodes)",
             plan.begin.len(),
