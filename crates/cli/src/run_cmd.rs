@@ -100,8 +100,8 @@ pub(crate) struct RunArgs {
     /// Open the profile's timed window at this strain (benchmarks; 0 times the whole run).
     #[arg(long, default_value_t = 0.0)]
     time_from: f64,
-    /// Threads of this run: the sparse factorisation and solves run in parallel (1: all
-    /// on one core). Results are bit-identical for a given count.
+    /// Threads of this run: the numeric factorisation runs over the elimination tree in
+    /// parallel (1: all on one core). Results are the same bits for every count.
     #[arg(long, default_value_t = 1)]
     threads: i128,
 }
