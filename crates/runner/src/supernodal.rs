@@ -314,7 +314,9 @@ impl TreePlan {
             plan: self,
             values,
             failed: &failed,
-            stop: AtomicBool::new(false),
+            bad: (0..self.begin.len())
+                .map(|_| AtomicBool::new(false))
+                .collect(),
             threads,
         };
         // every supernode's block, in postorder: each subtree is then a consecutive run
@@ -371,15 +373,17 @@ struct Ctx<'a> {
     plan: &'a TreePlan,
     values: &'a [f64],
     failed: &'a Mutex<Option<usize>>,
-    /// Set on the first failure, so that the other tasks stop early.
-    stop: AtomicBool,
+    /// Supernodes that failed or lie above one that did (skipped): which ones does not
+    /// depend on the thread count, so neither does the column an error names.
+    bad: Vec<AtomicBool>,
     threads: usize,
 }
 
 impl Ctx<'_> {
-    /// Records a non-positive pivot at column `col` (the smallest one, if several).
-    fn fail(&self, col: usize) {
-        self.stop.store(true, Ordering::Relaxed);
+    /// Records a non-positive pivot of supernode s at column `col` (the smallest one, if
+    /// several).
+    fn fail(&self, s: usize, col: usize) {
+        self.bad[s].store(true, Ordering::Relaxed);
         if let Ok(mut f) = self.failed.lock() {
             *f = Some(f.map_or(col, |c| c.min(col)));
         }
@@ -421,7 +425,12 @@ impl Ctx<'_> {
     /// s and all its descendants.
     fn supernode(&self, s: usize, parts: &mut [&mut [f64]], base: usize) {
         let p = self.plan;
-        if self.stop.load(Ordering::Relaxed) {
+        // a supernode above a failed one is skipped (its child on the way up updates it)
+        if p.updaters[p.upd_ptr[s]..p.upd_ptr[s + 1]]
+            .iter()
+            .any(|&d| self.bad[d].load(Ordering::Relaxed))
+        {
+            self.bad[s].store(true, Ordering::Relaxed);
             return;
         }
         let (b, e) = (p.begin[s], p.end[s]);
@@ -522,7 +531,7 @@ impl Ctx<'_> {
                     solve_lower_triangular_in_place(top.rb(), bot.transpose_mut(), par);
                 }
                 Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
-                    self.fail(b + index);
+                    self.fail(s, b + index);
                 }
             }
         }
@@ -582,7 +591,7 @@ impl Ctx<'_> {
                 )
             });
             if let Err(index) = ok {
-                self.fail(b + c0 + index);
+                self.fail(s, b + c0 + index);
                 return;
             }
             let diag = diag.rb();
@@ -861,15 +870,43 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn a_matrix_that_is_not_positive_definite_is_refused() {
-        let n = 300;
+    fn a_matrix_that_is_not_positive_definite_is_refused_alike_on_any_thread_count() {
+        let n = 1500;
         let pairs = network(n, 7);
-        let mut s = Solver::with_threads(n, 2);
-        s.set_pattern(&pairs).expect("pattern");
-        fill(&mut s, n, &pairs, 3);
-        s.add_diagonal(n / 2, 1, -1e6);
-        let err = s.factorise().expect_err("indefinite");
-        assert!(err.contains("not positive definite"), "{err}");
+        let refusal = |threads: usize, fine: bool| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            pool.install(|| {
+                let mut s = Solver::with_threads(n, 1);
+                s.set_pattern(&pairs).expect("pattern");
+                fill(&mut s, n, &pairs, 3);
+                // two bad pivots in different subtrees
+                s.add_diagonal(n / 3, 1, -1e6);
+                s.add_diagonal(2 * n / 3, 0, -1e6);
+                let mut plan =
+                    TreePlan::new(s.symbolic().expect("analysed"), s.col_ptr(), s.row_idx())
+                        .expect("supernodal");
+                if fine {
+                    plan = plan.fine(2e3, 1e3, 4);
+                }
+                let mut l = vec![0.0; s.factor_values().len()];
+                plan.factorise(&s.values, &mut l, threads)
+                    .expect_err("indefinite")
+            })
+        };
+        for fine in [false, true] {
+            let one = refusal(1, fine);
+            assert!(one.contains("not positive definite"), "{one}");
+            for threads in [2, 3] {
+                assert_eq!(
+                    refusal(threads, fine),
+                    one,
+                    "fine {fine}, {threads} threads"
+                );
+            }
+        }
     }
 }
 
