@@ -312,3 +312,46 @@ fn cluster_flags_are_refused_by_range_naming_the_field() {
     }
     assert!(!db.exists(), "a refused command created the database");
 }
+
+#[test]
+fn thread_counts_outside_the_cores_are_refused_and_every_count_gives_the_same_bits() {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let range = format!("allowed range is [1, {cores}]");
+    for value in ["-1".to_string(), "0".to_string(), (cores + 1).to_string()] {
+        let args = with("--threads", &value);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (ok, stderr) = run_with(&args);
+        assert!(!ok, "--threads {value} was accepted");
+        assert!(
+            stderr.contains(&format!("threads = {value}: {range}")),
+            "--threads {value}: {stderr}"
+        );
+    }
+    // a system large enough for a parallel factorisation: the JSON summary of one thread
+    // and of every core agree in every field but the timings
+    let summary = |threads: usize| {
+        let mut args = with("--particles", "1200");
+        args.extend([
+            "--threads".to_string(),
+            threads.to_string(),
+            "--json".to_string(),
+        ]);
+        let out = Command::new(env!("CARGO_BIN_EXE_oddflow"))
+            .arg("run")
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        let mut v: serde_json::Value =
+            serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+        let map = v.as_object_mut().unwrap();
+        map.retain(|k, _| !k.contains("wall") && !k.contains("seconds") && !k.contains("rss"));
+        v
+    };
+    assert_eq!(summary(1), summary(cores));
+}
