@@ -233,6 +233,8 @@ fn cluster_flags_are_refused_by_range_naming_the_field() {
     let db = dir.join("never.sqlite");
     let db_s = db.to_string_lossy().into_owned();
     let smoke = concat!(env!("CARGO_MANIFEST_DIR"), "/campaigns/smoke.toml");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let too_many = (cores + 1).to_string();
     let cases: Vec<(Vec<&str>, &[&str])> = vec![
         (
             vec!["worker", "--db", &db_s, "--lease-timeout", "-3"],
@@ -251,6 +253,18 @@ fn cluster_flags_are_refused_by_range_naming_the_field() {
             &["--slots", "1.."],
         ),
         (vec!["worker", "--db", &db_s, "--slots", "-2"], &["--slots"]),
+        (
+            vec![
+                "worker",
+                "--db",
+                &db_s,
+                "--slots",
+                "2",
+                "--threads-per-job",
+                &too_many,
+            ],
+            &["threads-per-job", "--oversubscribe"],
+        ),
         (
             vec!["slurm", smoke, "--db", &db_s, "--tasks", "2"],
             &["--db", "postgres://"],

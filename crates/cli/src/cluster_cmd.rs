@@ -30,9 +30,12 @@ pub(crate) struct WorkerArgs {
     /// Jobs this worker runs at the same time (one core each).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
     slots: u16,
-    /// Threads of each job.
+    /// Threads of each job (the results are the same bits for any count).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
     threads_per_job: u16,
+    /// Allow slots × threads-per-job above this host's cores.
+    #[arg(long)]
+    oversubscribe: bool,
     /// Checkpoint directory; on several hosts it must be one that every host sees
     /// [default: as for `oddflow campaign`].
     #[arg(long)]
@@ -70,6 +73,13 @@ pub(crate) fn main_worker(args: WorkerArgs) -> anyhow::Result<()> {
         "--heartbeat = {} s, --lease-timeout = {} s: allowed: heartbeat < lease timeout",
         args.heartbeat,
         args.lease_timeout
+    );
+    let (slots, threads) = (usize::from(args.slots), usize::from(args.threads_per_job));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    anyhow::ensure!(
+        args.oversubscribe || threads == 1 || slots * threads <= cores,
+        "slots = {slots}, threads-per-job = {threads}: {} threads on {cores} cores; allowed: slots × threads-per-job ≤ {cores} (or pass --oversubscribe)",
+        slots * threads
     );
     runtime()?.block_on(async {
         let store = Arc::new(open(&args.db, args.op_timeout, false).await?);
