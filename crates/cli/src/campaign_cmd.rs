@@ -200,12 +200,7 @@ pub(crate) fn main_campaign(args: CampaignArgs) -> anyhow::Result<()> {
 
 async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
     let (workers, threads) = (usize::from(args.workers), usize::from(args.threads_per_job));
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    anyhow::ensure!(
-        args.oversubscribe || threads == 1 || workers * threads <= cores,
-        "workers = {workers}, threads-per-job = {threads}: {} threads on {cores} cores; allowed: workers × threads-per-job ≤ {cores} (or pass --oversubscribe)",
-        workers * threads
-    );
+    check_cores("workers", workers, threads, args.oversubscribe)?;
     let store = Arc::new(open(&args.db, args.busy_timeout, true).await?);
     if args.register_only {
         register(store.as_ref(), &campaign, &args.file).await?;
@@ -273,6 +268,23 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
             campaign.name
         );
     }
+    Ok(())
+}
+
+/// Jobs at once (`what`: the flag that counts them) × threads per job must fit in this
+/// host's cores, unless oversubscribing is asked for; one thread per job always fits.
+pub(crate) fn check_cores(
+    what: &str,
+    jobs: usize,
+    threads: usize,
+    oversubscribe: bool,
+) -> anyhow::Result<()> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    anyhow::ensure!(
+        oversubscribe || threads == 1 || jobs * threads <= cores,
+        "{what} = {jobs}, threads-per-job = {threads}: {} threads on {cores} cores; allowed: {what} × threads-per-job ≤ {cores} (or pass --oversubscribe)",
+        jobs * threads
+    );
     Ok(())
 }
 

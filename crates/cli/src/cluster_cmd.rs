@@ -13,7 +13,7 @@ use clap::Args;
 use oddflow_orchestrator::{Campaign, RunnerOptions, is_postgres_url, redact, run_worker};
 
 use crate::campaign_cmd::{
-    ProgressMode, engine, open, positive_seconds, reporter, runtime, seconds,
+    ProgressMode, check_cores, engine, open, positive_seconds, reporter, runtime, seconds,
     spawn_interrupt_handler,
 };
 
@@ -74,13 +74,12 @@ pub(crate) fn main_worker(args: WorkerArgs) -> anyhow::Result<()> {
         args.heartbeat,
         args.lease_timeout
     );
-    let (slots, threads) = (usize::from(args.slots), usize::from(args.threads_per_job));
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    anyhow::ensure!(
-        args.oversubscribe || threads == 1 || slots * threads <= cores,
-        "slots = {slots}, threads-per-job = {threads}: {} threads on {cores} cores; allowed: slots × threads-per-job ≤ {cores} (or pass --oversubscribe)",
-        slots * threads
-    );
+    check_cores(
+        "slots",
+        usize::from(args.slots),
+        usize::from(args.threads_per_job),
+        args.oversubscribe,
+    )?;
     runtime()?.block_on(async {
         let store = Arc::new(open(&args.db, args.op_timeout, false).await?);
         let stop = Arc::new(AtomicBool::new(false));
