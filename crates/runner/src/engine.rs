@@ -327,7 +327,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             responses: Vec::new(),
             mobility: Vec::new(),
             solver: Solver::with_threads(n, threads),
-
             grid: NeighbourGrid::new(),
             contact: ContactParams { kn, kt },
             mu_lock,
@@ -509,12 +508,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         // one pass in pair order: computing the terms in parallel into a buffer and adding
         // them in order measured 0.75× (N = 3000) and 0.96× (N = 10000) of this on two
         // threads, the buffer's traffic costing more than the terms
-        let implicit_stretch = F::TANGENTIAL && self.implicit_stretch();
         for k in 0..self.st.pairs.len() {
             let (g, t) = self.pair_terms(k, h, gamma, e, dt_implicit);
             self.geo.push(g);
             if let Some(t) = t {
-                self.add_terms(k, &t, implicit_stretch);
+                self.add_terms(k, &t);
             }
         }
         let t1 = Instant::now();
@@ -608,13 +606,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Adds pair k's terms to the matrix and the right side.
     #[inline]
-    fn add_terms(&mut self, k: usize, t: &PairTerms, implicit_stretch: bool) {
+    fn add_terms(&mut self, k: usize, t: &PairTerms) {
         let pr = self.st.pairs[k];
         let (i, j) = (pr.i as usize, pr.j as usize);
-        if implicit_stretch {
-            if let Some(mob) = t.mobility {
-                self.mobility[k] = mob;
-            }
+        // set only with implicit stretches, where `mobility` holds one entry per pair
+        if let Some(mob) = t.mobility {
+            self.mobility[k] = mob;
         }
         self.solver.add_pair(k, i, j, &t.m);
         let rhs = &mut self.vel;

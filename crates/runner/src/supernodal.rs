@@ -338,8 +338,8 @@ impl TreePlan {
                 .into_par_iter()
                 .for_each(|(r, part)| ctx.subtree(r, part));
         } else {
-            for k in 0..self.begin.len() {
-                ctx.supernode(self.post[k], &mut parts, 0);
+            for &k in &self.post {
+                ctx.supernode(k, &mut parts, 0);
             }
         }
         match failed.into_inner().unwrap_or(None) {
@@ -388,9 +388,7 @@ impl Ctx<'_> {
             *f = Some(f.map_or(col, |c| c.min(col)));
         }
     }
-}
 
-impl Ctx<'_> {
     /// Factorises the subtree of `k`, whose blocks are `parts` (in postorder, k's last):
     /// small subtrees in order on this thread, larger ones with their children's
     /// subtrees in parallel first.
@@ -425,10 +423,10 @@ impl Ctx<'_> {
     /// s and all its descendants.
     fn supernode(&self, s: usize, parts: &mut [&mut [f64]], base: usize) {
         let p = self.plan;
-        // a supernode above a failed one is skipped (its child on the way up updates it)
-        if p.updaters[p.upd_ptr[s]..p.upd_ptr[s + 1]]
+        // a supernode above a failed one is skipped: the badness climbs child by child
+        if p.kids(s)
             .iter()
-            .any(|&d| self.bad[d].load(Ordering::Relaxed))
+            .any(|&c| self.bad[c].load(Ordering::Relaxed))
         {
             self.bad[s].store(true, Ordering::Relaxed);
             return;
@@ -445,7 +443,6 @@ impl Ctx<'_> {
             ls[dst - v0] = self.values[src];
         }
         let big = p.own_flops[s] >= p.big_flops && w >= 2 * p.panel;
-        let par = Par::Seq;
         // the scratch leaves its thread-local slot while in use, so that nothing borrowed
         // is held across a parallel call
         let mut scratch = SCRATCH
@@ -453,68 +450,66 @@ impl Ctx<'_> {
             .unwrap_or_default();
         let sc = &mut scratch;
         sc.reserve(p);
-        {
-            for (i, &r) in pattern.iter().enumerate() {
-                sc.local[r] = w + i;
-            }
-            for &d in &p.updaters[p.upd_ptr[s]..p.upd_ptr[s + 1]] {
-                let (db, de) = (p.begin[d], p.end[d]);
-                let dw = de - db;
-                let dpat = &p.rows[p.row_ptr[d]..p.row_ptr[d + 1]];
-                let dh = dw + dpat.len();
-                // d is a descendant of s: its values are final and precede s's
-                let ld = &*head[p.post_pos[d] - base];
-                let ld = MatRef::from_column_major_slice(ld, dh, dw);
-                let start = dpat.partition_point(|&r| r < b);
-                let mid = dpat[start..].partition_point(|&r| r < e);
-                let below = dpat.len() - start;
-                let bot = ld.subrows(dw + start, below);
-                let top = bot.subrows(0, mid);
-                let dst = &dpat[start..];
-                let upd = &mut sc.update[..below * mid];
-                {
-                    let mut um = MatMut::from_column_major_slice_mut(&mut *upd, below, mid);
-                    // the square part (lower triangle), then the rows below it
+        for (i, &r) in pattern.iter().enumerate() {
+            sc.local[r] = w + i;
+        }
+        for &d in &p.updaters[p.upd_ptr[s]..p.upd_ptr[s + 1]] {
+            let (db, de) = (p.begin[d], p.end[d]);
+            let dw = de - db;
+            let dpat = &p.rows[p.row_ptr[d]..p.row_ptr[d + 1]];
+            let dh = dw + dpat.len();
+            // d is a descendant of s: its values are final and precede s's
+            let ld = &*head[p.post_pos[d] - base];
+            let ld = MatRef::from_column_major_slice(ld, dh, dw);
+            let start = dpat.partition_point(|&r| r < b);
+            let mid = dpat[start..].partition_point(|&r| r < e);
+            let below = dpat.len() - start;
+            let bot = ld.subrows(dw + start, below);
+            let top = bot.subrows(0, mid);
+            let dst = &dpat[start..];
+            let upd = &mut sc.update[..below * mid];
+            {
+                let mut um = MatMut::from_column_major_slice_mut(&mut *upd, below, mid);
+                // the square part (lower triangle), then the rows below it
+                matmul(
+                    um.rb_mut().subrows_mut(0, mid),
+                    BlockStructure::TriangularLower,
+                    Accum::Replace,
+                    top,
+                    BlockStructure::Rectangular,
+                    top.transpose(),
+                    BlockStructure::Rectangular,
+                    1.0,
+                    Par::Seq,
+                );
+                if below > mid {
                     matmul(
-                        um.rb_mut().subrows_mut(0, mid),
-                        BlockStructure::TriangularLower,
+                        um.rb_mut().subrows_mut(mid, below - mid),
+                        BlockStructure::Rectangular,
                         Accum::Replace,
-                        top,
+                        bot.subrows(mid, below - mid),
                         BlockStructure::Rectangular,
                         top.transpose(),
                         BlockStructure::Rectangular,
                         1.0,
-                        par,
+                        Par::Seq,
                     );
-                    if below > mid {
-                        matmul(
-                            um.rb_mut().subrows_mut(mid, below - mid),
-                            BlockStructure::Rectangular,
-                            Accum::Replace,
-                            bot.subrows(mid, below - mid),
-                            BlockStructure::Rectangular,
-                            top.transpose(),
-                            BlockStructure::Rectangular,
-                            1.0,
-                            par,
-                        );
-                    }
-                }
-                let rel = &mut sc.rel;
-                rel.clear();
-                rel.extend(dst.iter().map(|&r| if r < e { r - b } else { sc.local[r] }));
-                for jj in 0..mid {
-                    let c = rel[jj];
-                    let col = &mut ls[c * height..(c + 1) * height];
-                    let u = &upd[jj * below..(jj + 1) * below];
-                    for (&row, &v) in rel[jj..].iter().zip(&u[jj..]) {
-                        col[row] -= v;
-                    }
                 }
             }
-            for &r in pattern {
-                sc.local[r] = usize::MAX;
+            let rel = &mut sc.rel;
+            rel.clear();
+            rel.extend(dst.iter().map(|&r| if r < e { r - b } else { sc.local[r] }));
+            for jj in 0..mid {
+                let c = rel[jj];
+                let col = &mut ls[c * height..(c + 1) * height];
+                let u = &upd[jj * below..(jj + 1) * below];
+                for (&row, &v) in rel[jj..].iter().zip(&u[jj..]) {
+                    col[row] -= v;
+                }
             }
+        }
+        for &r in pattern {
+            sc.local[r] = usize::MAX;
         }
         if !big {
             let lsm = MatMut::from_column_major_slice_mut(&mut *ls, height, w);
@@ -523,12 +518,12 @@ impl Ctx<'_> {
             match cholesky_in_place(
                 top.rb_mut(),
                 LltRegularization::default(),
-                par,
+                Par::Seq,
                 stack,
                 Default::default(),
             ) {
                 Ok(_) => {
-                    solve_lower_triangular_in_place(top.rb(), bot.transpose_mut(), par);
+                    solve_lower_triangular_in_place(top.rb(), bot.transpose_mut(), Par::Seq);
                 }
                 Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
                     self.fail(s, b + index);
