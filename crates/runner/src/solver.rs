@@ -6,13 +6,12 @@
 //! neighbour-list rebuild, and reused for every step until the next one.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::SymbolicSparseColMatRef;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use oddflow_boundary::PairImage;
 
@@ -144,17 +143,14 @@ impl Solver {
         let symbolic =
             factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, params)
                 .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
-        let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
-        ]);
-        self.stack = MemBuffer::new(req);
+        self.stack = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
         self.many_cols = 0;
         self.l_values.clear();
         self.l_values.resize(symbolic.len_val(), 0.0);
-        // faer's sequential factorisation stays as the fallback for a structure the plan
-        // cannot read (none is known: the analysis is forced supernodal)
-        self.tree = TreePlan::new(&symbolic, &self.col_ptr, &self.row_idx);
+        self.tree = Some(
+            TreePlan::new(&symbolic, &self.col_ptr, &self.row_idx)
+                .ok_or("symbolic analysis: no supernodal structure to factorise")?,
+        );
         self.symbolic = Some(symbolic);
         self.analyses += 1;
         Ok(())
@@ -257,32 +253,8 @@ impl Solver {
 
     /// Factorises the current values (numeric phase only; the symbolic one is reused).
     pub(crate) fn factorise(&mut self) -> Result<(), String> {
-        let symbolic = self.symbolic.as_ref().ok_or("no pattern")?;
-        if let Some(tree) = &self.tree {
-            tree.factorise(&self.values, &mut self.l_values, self.threads)?;
-            self.factorisations += 1;
-            return Ok(());
-        }
-        let sym = SymbolicSparseColMatRef::new_checked(
-            self.n,
-            self.n,
-            &self.col_ptr,
-            None,
-            &self.row_idx,
-        );
-        let a = SparseColMatRef::new(sym, &self.values);
-        let stack = MemStack::new(&mut self.stack);
-        symbolic
-            .factorize_numeric_llt(
-                &mut self.l_values,
-                a,
-                Side::Upper,
-                LltRegularization::default(),
-                Par::Seq,
-                stack,
-                Default::default(),
-            )
-            .map_err(|e| format!("sparse Cholesky failed (matrix not positive definite): {e:?}"))?;
+        let tree = self.tree.as_ref().ok_or("no pattern")?;
+        tree.factorise(&self.values, &mut self.l_values, self.threads)?;
         self.factorisations += 1;
         Ok(())
     }
