@@ -43,6 +43,9 @@ pub(crate) struct Solver {
     /// of threads. The triangular solves are faer's, sequential: its parallel solves
     /// change the last bits with the thread count at N = 10 000.
     tree: Option<TreePlan>,
+    /// Scratch of faer's own factorisation (tests only), for the current pattern.
+    #[cfg(test)]
+    faer_stack: Option<MemBuffer>,
     /// Symbolic analyses done so far.
     pub(crate) analyses: u64,
     /// Numeric factorisations done so far.
@@ -60,6 +63,8 @@ impl Solver {
         Solver {
             threads: threads.max(1),
             tree: None,
+            #[cfg(test)]
+            faer_stack: None,
             n: particles * DOF,
             col_ptr: Vec::new(),
             row_idx: Vec::new(),
@@ -144,6 +149,10 @@ impl Solver {
             factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, params)
                 .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
         self.stack = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
+        #[cfg(test)]
+        {
+            self.faer_stack = None;
+        }
         self.many_cols = 0;
         self.l_values.clear();
         self.l_values.resize(symbolic.len_val(), 0.0);
@@ -256,6 +265,39 @@ impl Solver {
         let tree = self.tree.as_ref().ok_or("no pattern")?;
         tree.factorise(&self.values, &mut self.l_values, self.threads)?;
         self.factorisations += 1;
+        Ok(())
+    }
+
+    /// faer's own sequential numeric factorisation of the current values into the factor
+    /// (tests: the reference the tree factorisation is checked against).
+    #[cfg(test)]
+    pub(crate) fn faer_factorise(&mut self) -> Result<(), String> {
+        let symbolic = self.symbolic.as_ref().ok_or("no pattern")?;
+        let sym = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        );
+        let a = faer::sparse::SparseColMatRef::new(sym, &self.values);
+        // the scratch is kept, so that timing this against the tree counts no allocation
+        let buf = self.faer_stack.get_or_insert_with(|| {
+            MemBuffer::new(
+                symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            )
+        });
+        symbolic
+            .factorize_numeric_llt(
+                &mut self.l_values,
+                a,
+                Side::Upper,
+                faer::linalg::cholesky::llt::factor::LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(buf),
+                Default::default(),
+            )
+            .map_err(|e| format!("sparse Cholesky failed (matrix not positive definite): {e:?}"))?;
         Ok(())
     }
 

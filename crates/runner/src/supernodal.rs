@@ -777,7 +777,7 @@ pub(crate) mod tests {
             let mut s = Solver::with_threads(n, 1);
             s.set_pattern(pairs).expect("pattern");
             fill(&mut s, n, pairs, 11);
-            s.factorise().expect("faer");
+            s.faer_factorise().expect("faer");
             let faer = s.factor_values().to_vec();
             let mut plan = TreePlan::new(s.symbolic().expect("analysed"), s.col_ptr(), s.row_idx())
                 .expect("supernodal");
@@ -943,7 +943,7 @@ mod timing {
         let mut best = [f64::MAX; 3];
         for _ in 0..30 {
             let t = Instant::now();
-            s.factorise().unwrap();
+            s.faer_factorise().unwrap();
             best[0] = best[0].min(t.elapsed().as_secs_f64());
             let t = Instant::now();
             plan.factorise(&s.values, &mut l, 1).unwrap();
