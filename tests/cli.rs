@@ -15,6 +15,24 @@ fn run_with(args: &[&str]) -> (bool, String) {
     )
 }
 
+/// A successful `oddflow run` with `args` (which ask for `--json`): its summary, the JSON
+/// object on the last line of stdout.
+fn run_json<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> serde_json::Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_oddflow"))
+        .arg("run")
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let last = stdout.lines().last().expect("a last line");
+    serde_json::from_str(last).expect("JSON on the last line")
+}
+
 const BASE: [&str; 12] = [
     "--model",
     "smooth",
@@ -164,35 +182,23 @@ fn unknown_events_mode_names_the_allowed_values() {
 
 #[test]
 fn json_summary_is_the_last_line_and_names_its_fields_and_numerics() {
-    let out = Command::new(env!("CARGO_BIN_EXE_oddflow"))
-        .args([
-            "run",
-            "--model",
-            "ratchet-ccw",
-            "--flow",
-            "shear",
-            "--phi",
-            "0.5",
-            "--rate",
-            "-1",
-            "--particles",
-            "60",
-            "--strain",
-            "0.2",
-            "--average-from",
-            "0.1",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let last = stdout.lines().last().expect("a last line");
-    let v: serde_json::Value = serde_json::from_str(last).expect("JSON on the last line");
+    let v = run_json(&[
+        "--model",
+        "ratchet-ccw",
+        "--flow",
+        "shear",
+        "--phi",
+        "0.5",
+        "--rate",
+        "-1",
+        "--particles",
+        "60",
+        "--strain",
+        "0.2",
+        "--average-from",
+        "0.1",
+        "--json",
+    ]);
     for field in [
         "eta",
         "eta_se",
@@ -212,14 +218,14 @@ fn json_summary_is_the_last_line_and_names_its_fields_and_numerics() {
         "strain",
         "samples",
     ] {
-        assert!(v.get(field).is_some(), "missing {field} in {last}");
+        assert!(v.get(field).is_some(), "missing {field} in {v}");
     }
     assert!(v["eta"].as_f64().unwrap() > 1.0);
     // ratchet results carry their engagement statistics
     let e = &v["engagement"];
     assert!(
         e["lifetime_steps"].is_number() && e["histogram"].is_array(),
-        "{last}"
+        "{v}"
     );
 }
 
@@ -350,19 +356,7 @@ fn thread_counts_outside_the_cores_are_refused_and_every_count_gives_the_same_bi
             threads.to_string(),
             "--json".to_string(),
         ]);
-        let out = Command::new(env!("CARGO_BIN_EXE_oddflow"))
-            .arg("run")
-            .args(&args)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let stdout = String::from_utf8(out.stdout).unwrap();
-        let mut v: serde_json::Value =
-            serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+        let mut v = run_json(&args);
         let map = v.as_object_mut().unwrap();
         map.retain(|k, _| !k.contains("wall") && !k.contains("seconds") && !k.contains("rss"));
         v

@@ -739,6 +739,14 @@ pub(crate) mod tests {
         pairs
     }
 
+    /// A rayon pool of `threads` threads.
+    pub(crate) fn pool(threads: usize) -> rayon::ThreadPool {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool")
+    }
+
     /// Fills `s` with drag on the diagonal and a random positive semi-definite block per pair.
     pub(crate) fn fill(s: &mut Solver, n: usize, pairs: &[PairImage], seed: u64) {
         let mut rng = SplitMix64::new(seed);
@@ -769,10 +777,7 @@ pub(crate) mod tests {
         threads: usize,
         fine: bool,
     ) -> (Vec<f64>, Vec<f64>, Vec<bool>) {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
+        let pool = pool(threads);
         pool.install(|| {
             let mut s = Solver::with_threads(n, 1);
             s.set_pattern(pairs).expect("pattern");
@@ -841,10 +846,7 @@ pub(crate) mod tests {
         let n = 800;
         let pairs = network(n, 5);
         let mut s = Solver::with_threads(n, 2);
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .expect("pool");
+        let pool = pool(2);
         pool.install(|| {
             s.set_pattern(&pairs).expect("pattern");
             fill(&mut s, n, &pairs, 2);
@@ -869,10 +871,7 @@ pub(crate) mod tests {
         let n = 1500;
         let pairs = network(n, 7);
         let refusal = |threads: usize, fine: bool| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .expect("pool");
+            let pool = pool(threads);
             pool.install(|| {
                 let mut s = Solver::with_threads(n, 1);
                 s.set_pattern(&pairs).expect("pattern");
@@ -936,10 +935,7 @@ mod timing {
             plan.critical_flops()
         );
         let mut l = vec![0.0; s.factor_values().len()];
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
+        let pool = pool(2);
         let mut best = [f64::MAX; 3];
         for _ in 0..30 {
             let t = Instant::now();
