@@ -12,7 +12,7 @@
 
 use crate::sampling::{Sample, Sampler};
 use crate::scene::{Events, Integrator, Rule, Scene};
-use crate::solver::{DOF, Solver};
+use oddflow_sparse::{DOF, Solver};
 use oddflow_boundary::{Boundary, NeighbourGrid, PairImage, wrap};
 use oddflow_contact::{
     ContactParams, ContactState, FrictionLaw, coulomb_cap, dashpot_coefficients, spring_force,
@@ -408,7 +408,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     fn analyse(&mut self) -> Result<(), String> {
         let t0 = Instant::now();
-        self.solver.set_pattern(&self.st.pairs)?;
+        self.solver
+            .set_pattern(self.st.pairs.iter().map(|p| (p.i as usize, p.j as usize)))?;
         self.profile.symbolic += t0.elapsed().as_secs_f64();
         Ok(())
     }

@@ -10,8 +10,6 @@ mod result;
 mod rule_tests;
 mod sampling;
 mod scene;
-mod solver;
-mod supernodal;
 #[cfg(test)]
 mod tests;
 

@@ -707,12 +707,11 @@ fn csr<T: Copy + Default>(
 pub(crate) mod tests {
     use super::*;
     use crate::solver::{DOF, Solver};
-    use oddflow_boundary::PairImage;
     use oddflow_geometry::SplitMix64;
 
     /// A contact network like a dense suspension's: `n` discs at random in a periodic
     /// square at area fraction ~0.7, every pair closer than 1.45 diameters listed (about six partners each).
-    pub(crate) fn network(n: usize, seed: u64) -> Vec<PairImage> {
+    pub(crate) fn network(n: usize, seed: u64) -> Vec<(usize, usize)> {
         let mut rng = SplitMix64::new(seed);
         let side = (n as f64 * std::f64::consts::PI / 0.7).sqrt();
         let x: Vec<[f64; 2]> = (0..n)
@@ -728,11 +727,7 @@ pub(crate) mod tests {
                     d2 += d * d;
                 }
                 if d2 < 2.9 * 2.9 {
-                    pairs.push(PairImage {
-                        i: i as u32,
-                        j: j as u32,
-                        shift: [0, 0],
-                    });
+                    pairs.push((i, j));
                 }
             }
         }
@@ -748,7 +743,7 @@ pub(crate) mod tests {
     }
 
     /// Fills `s` with drag on the diagonal and a random positive semi-definite block per pair.
-    pub(crate) fn fill(s: &mut Solver, n: usize, pairs: &[PairImage], seed: u64) {
+    pub(crate) fn fill(s: &mut Solver, n: usize, pairs: &[(usize, usize)], seed: u64) {
         let mut rng = SplitMix64::new(seed);
         s.clear();
         for p in 0..n {
@@ -764,7 +759,7 @@ pub(crate) mod tests {
                     m[r][c] = (0..6).map(|q| b[6 * r + q] * b[6 * c + q]).sum();
                 }
             }
-            s.add_pair(k, pr.i as usize, pr.j as usize, &m);
+            s.add_pair(k, pr.0, pr.1, &m);
         }
     }
 
@@ -773,14 +768,14 @@ pub(crate) mod tests {
     /// some width takes the panel path.
     fn factors(
         n: usize,
-        pairs: &[PairImage],
+        pairs: &[(usize, usize)],
         threads: usize,
         fine: bool,
     ) -> (Vec<f64>, Vec<f64>, Vec<bool>) {
         let pool = pool(threads);
         pool.install(|| {
             let mut s = Solver::with_threads(n, 1);
-            s.set_pattern(pairs).expect("pattern");
+            s.set_pattern(pairs.iter().copied()).expect("pattern");
             fill(&mut s, n, pairs, 11);
             s.faer_factorise().expect("faer");
             let faer = s.factor_values().to_vec();
@@ -848,7 +843,7 @@ pub(crate) mod tests {
         let mut s = Solver::with_threads(n, 2);
         let pool = pool(2);
         pool.install(|| {
-            s.set_pattern(&pairs).expect("pattern");
+            s.set_pattern(pairs.iter().copied()).expect("pattern");
             fill(&mut s, n, &pairs, 2);
             s.factorise().expect("factor");
         });
@@ -874,7 +869,7 @@ pub(crate) mod tests {
             let pool = pool(threads);
             pool.install(|| {
                 let mut s = Solver::with_threads(n, 1);
-                s.set_pattern(&pairs).expect("pattern");
+                s.set_pattern(pairs.iter().copied()).expect("pattern");
                 fill(&mut s, n, &pairs, 3);
                 // two bad pivots in different subtrees
                 s.add_diagonal(n / 3, 1, -1e6);
@@ -913,7 +908,7 @@ mod timing {
 
     /// Times faer's sequential factorisation against this one on 1 and 2 threads, on a
     /// random network of `TREE_N` discs (default 10 000): `cargo test --release -p
-    /// oddflow-runner --lib print_tree_timing -- --ignored --nocapture`.
+    /// oddflow-sparse --lib print_tree_timing -- --ignored --nocapture`.
     #[test]
     #[ignore]
     fn print_tree_timing() {
@@ -923,7 +918,7 @@ mod timing {
             .unwrap_or(10_000);
         let pairs = network(n, 3);
         let mut s = Solver::with_threads(n, 1);
-        s.set_pattern(&pairs).expect("pattern");
+        s.set_pattern(pairs.iter().copied()).expect("pattern");
         fill(&mut s, n, &pairs, 11);
         let t = Instant::now();
         let plan = TreePlan::new(s.symbolic().unwrap(), s.col_ptr(), s.row_idx()).unwrap();

@@ -13,15 +13,13 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky,
 };
 use faer::{Conj, MatMut, Par, Side};
-use oddflow_boundary::PairImage;
-
 use crate::supernodal::TreePlan;
 
 /// Unknowns per particle: U_x, U_y, Ω_z.
-pub(crate) const DOF: usize = 3;
+pub const DOF: usize = 3;
 
 /// Pattern, values and factor of R.
-pub(crate) struct Solver {
+pub struct Solver {
     n: usize,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
@@ -47,9 +45,9 @@ pub(crate) struct Solver {
     #[cfg(test)]
     faer_stack: Option<MemBuffer>,
     /// Symbolic analyses done so far.
-    pub(crate) analyses: u64,
+    pub analyses: u64,
     /// Numeric factorisations done so far.
-    pub(crate) factorisations: u64,
+    pub factorisations: u64,
 }
 
 impl Solver {
@@ -59,7 +57,7 @@ impl Solver {
     }
 
     /// A solver whose numeric factorisation uses `threads` rayon tasks (1: sequential).
-    pub(crate) fn with_threads(particles: usize, threads: usize) -> Self {
+    pub fn with_threads(particles: usize, threads: usize) -> Self {
         Solver {
             threads: threads.max(1),
             tree: None,
@@ -81,14 +79,20 @@ impl Solver {
         }
     }
 
-    /// Rebuilds the pattern for a new pair list (sorted by (i, j)) and redoes the symbolic
-    /// analysis.
-    pub(crate) fn set_pattern(&mut self, pairs: &[PairImage]) -> Result<(), String> {
+    /// Rebuilds the pattern for a new list of coupled block pairs (i, j), i < j, sorted
+    /// by (i, j), and redoes the symbolic analysis. Pair number k of the list is the `k`
+    /// of [`Solver::add_pair`].
+    pub fn set_pattern<I>(&mut self, pairs: I) -> Result<(), String>
+    where
+        I: IntoIterator<Item = (usize, usize)>,
+        I::IntoIter: Clone + ExactSizeIterator,
+    {
+        let pairs = pairs.into_iter();
         let np = self.n / DOF;
         // partners q < p of each particle p, in increasing q (pairs are sorted by (i, j))
         let mut count = vec![0usize; np + 1];
-        for p in pairs {
-            count[p.j as usize + 1] += 1;
+        for (_, j) in pairs.clone() {
+            count[j + 1] += 1;
         }
         for k in 0..np {
             count[k + 1] += count[k];
@@ -96,9 +100,8 @@ impl Solver {
         let mut partner = vec![0usize; pairs.len()];
         let mut slot = vec![0usize; pairs.len()];
         let mut fill = count.clone();
-        for (k, p) in pairs.iter().enumerate() {
-            let j = p.j as usize;
-            partner[fill[j]] = p.i as usize;
+        for (k, (i, j)) in pairs.clone().enumerate() {
+            partner[fill[j]] = i;
             slot[k] = fill[j] - count[j];
             fill[j] += 1;
         }
@@ -119,8 +122,7 @@ impl Solver {
             self.diag_offset.push(diag);
         }
         self.pair_offset.clear();
-        for (k, p) in pairs.iter().enumerate() {
-            let j = p.j as usize;
+        for (k, (_, j)) in pairs.enumerate() {
             let mut off = [0; 3];
             for (d, o) in off.iter_mut().enumerate() {
                 *o = self.col_ptr[DOF * j + d] + DOF * slot[k];
@@ -189,7 +191,7 @@ impl Solver {
     }
 
     /// Stored entries of the Cholesky factor of the current pattern.
-    pub(crate) fn factor_len(&self) -> usize {
+    pub fn factor_len(&self) -> usize {
         self.symbolic.as_ref().map_or(0, |s| s.len_val())
     }
 
@@ -218,7 +220,7 @@ impl Solver {
     /// Floating-point operations of one numeric factorisation of the current pattern,
     /// Σ_j c_j² over the factor's columns j with c_j stored entries each: the usual count
     /// of a Cholesky factorisation (one multiply and one add per update entry).
-    pub(crate) fn factor_flops(&self) -> f64 {
+    pub fn factor_flops(&self) -> f64 {
         self.factor_column_counts()
             .iter()
             .map(|&c| (c * c) as f64)
@@ -226,24 +228,24 @@ impl Solver {
     }
 
     /// Whether a pattern has been analysed.
-    pub(crate) fn has_pattern(&self) -> bool {
+    pub fn has_pattern(&self) -> bool {
         self.symbolic.is_some()
     }
 
     /// Zeroes the values.
-    pub(crate) fn clear(&mut self) {
+    pub fn clear(&mut self) {
         self.values.iter_mut().for_each(|v| *v = 0.0);
     }
 
     /// Adds a diagonal value to particle p's dof d.
     #[inline]
-    pub(crate) fn add_diagonal(&mut self, p: usize, d: usize, v: f64) {
+    pub fn add_diagonal(&mut self, p: usize, d: usize, v: f64) {
         self.values[self.diag_offset[p][d] + d] += v;
     }
 
     /// Adds a 6×6 pair matrix (order i's three dofs, then j's) of pair number `k`.
     #[inline]
-    pub(crate) fn add_pair(&mut self, k: usize, i: usize, j: usize, m: &[[f64; 6]; 6]) {
+    pub fn add_pair(&mut self, k: usize, i: usize, j: usize, m: &[[f64; 6]; 6]) {
         let (di, dj, off) = (
             self.diag_offset[i],
             self.diag_offset[j],
@@ -261,7 +263,7 @@ impl Solver {
     }
 
     /// Factorises the current values (numeric phase only; the symbolic one is reused).
-    pub(crate) fn factorise(&mut self) -> Result<(), String> {
+    pub fn factorise(&mut self) -> Result<(), String> {
         let tree = self.tree.as_ref().ok_or("no pattern")?;
         tree.factorise(&self.values, &mut self.l_values, self.threads)?;
         self.factorisations += 1;
@@ -302,7 +304,7 @@ impl Solver {
     }
 
     /// Solves R x = rhs in place with the last factorisation.
-    pub(crate) fn solve_in_place(&mut self, rhs: &mut [f64]) {
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
         let Some(symbolic) = self.symbolic.as_ref() else {
             return;
         };
@@ -314,7 +316,7 @@ impl Solver {
 
     /// Solves R X = B in place for `cols` right sides stored one after the other
     /// (column-major), reading the factor once for all of them.
-    pub(crate) fn solve_many_in_place(&mut self, rhs: &mut [f64], cols: usize) {
+    pub fn solve_many_in_place(&mut self, rhs: &mut [f64], cols: usize) {
         let Some(symbolic) = self.symbolic.as_ref() else {
             return;
         };
@@ -358,16 +360,9 @@ mod tests {
     fn sparse_assembly_matches_dense_and_solves() {
         let mut rng = SplitMix64::new(1);
         let pairs = [(0u32, 1u32), (0, 3), (1, 2), (2, 3)];
-        let images: Vec<PairImage> = pairs
-            .iter()
-            .map(|&(i, j)| PairImage {
-                i,
-                j,
-                shift: [0, 0],
-            })
-            .collect();
         let mut s = Solver::new(4);
-        s.set_pattern(&images).expect("pattern");
+        s.set_pattern(pairs.iter().map(|&(i, j)| (i as usize, j as usize)))
+            .expect("pattern");
         let mut dense = vec![vec![0.0; 12]; 12];
         for p in 0..4 {
             for d in 0..DOF {
@@ -419,15 +414,8 @@ mod tests {
         }
     }
 
-    fn images(pairs: &[(u32, u32)]) -> Vec<PairImage> {
-        pairs
-            .iter()
-            .map(|&(i, j)| PairImage {
-                i,
-                j,
-                shift: [0, 0],
-            })
-            .collect()
+    fn blocks(pairs: &[(u32, u32)]) -> impl ExactSizeIterator<Item = (usize, usize)> + Clone {
+        pairs.iter().map(|&(i, j)| (i as usize, j as usize))
     }
 
     /// Column counts of the Cholesky factor of the pattern in faer's order, by explicit
@@ -470,7 +458,7 @@ mod tests {
             .flat_map(|i| (i + 1..5).map(move |j| (i, j)))
             .collect();
         let mut s = Solver::new(5);
-        s.set_pattern(&images(&all)).expect("pattern");
+        s.set_pattern(blocks(&all)).expect("pattern");
         assert_eq!(s.factor_flops(), (15 * 16 * 31 / 6) as f64);
         assert_eq!(s.factor_column_counts(), eliminated_counts(&s));
         // a ring and a grid: faer's supernodes hold at least the entries the elimination
@@ -494,7 +482,7 @@ mod tests {
             };
             pairs.sort();
             let mut s = Solver::new(np as usize);
-            s.set_pattern(&images(&pairs)).expect("pattern");
+            s.set_pattern(blocks(&pairs)).expect("pattern");
             let (got, exact) = (s.factor_column_counts(), eliminated_counts(&s));
             assert_eq!(got.len(), exact.len());
             assert!(
