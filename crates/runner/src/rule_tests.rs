@@ -209,14 +209,14 @@ fn dense_invariants(edit: impl Fn(&mut Scene)) -> (usize, u64, usize) {
     let (mut engaged, mut sliding) = (0usize, 0usize);
     for step in 0..300 {
         e.solve(None).expect("solve");
-        e.make_consistent().expect("consistent");
+        e.consistent().expect("consistent");
         let gamma = e.st.cell.velocity_gradient();
         let spin = e.st.cell.background_spin();
         for (k, c) in e.st.contacts.iter().enumerate() {
             if !c.active {
                 continue;
             }
-            let d = e.decision(k, gamma, spin);
+            let d = e.decision(&e.sol, &e.sol.vel, k, gamma, spin);
             // χ = −1 for ratchet II
             let load = -c.stretch;
             if c.stuck {

@@ -254,7 +254,7 @@ fn repulsive_contacts_and_approaching_pairs_give_positive_pressure() {
     let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
     let mut e = two_particle::<LeesEdwards, Frictionless>(Flow::Shear, 1, Model::Smooth, n);
     e.solve(None).expect("solve");
-    let s = e.sample(None);
+    let s = e.sample(&e.sol, None);
     assert!(s.stress.trace() < -2.0 * 1e-12, "contact: {:?}", s.stress);
     // a lubricated pair (gap 0.01) on the compressional axis
     let mut e = two_particle::<LeesEdwards, Frictionless>(Flow::Shear, 1, Model::Smooth, n);
@@ -265,7 +265,7 @@ fn repulsive_contacts_and_approaching_pairs_give_positive_pressure() {
         .iter_mut()
         .for_each(|c| *c = Default::default());
     e.solve(None).expect("solve");
-    let s = e.sample(None);
+    let s = e.sample(&e.sol, None);
     // the solvent part 2E∞ is traceless, so the trace is the particles' alone
     assert!(s.stress.trace() < 0.0, "lubrication: {:?}", s.stress);
     assert_eq!(s.z, 0.0);
@@ -318,7 +318,7 @@ fn decision_with(e: &mut Engine<LeesEdwards, Ratchet<false>>, stuck: bool, stret
     e.solve(None).expect("solve");
     let gamma = e.st.cell.velocity_gradient();
     let spin = e.st.cell.background_spin();
-    e.decision(k, gamma, spin)
+    e.decision(&e.sol, &e.sol.vel, k, gamma, spin)
 }
 
 #[test]
@@ -347,7 +347,7 @@ fn a_contact_its_own_spring_would_reverse_is_held_on_the_switching_surface() {
     assert!(alpha > 0.0 && alpha < 1.0);
     let d = decision_with(&mut e, true, reversing);
     assert!(d < 0.0);
-    e.make_consistent().expect("consistent");
+    e.consistent().expect("consistent");
     let k = e.st.contacts.iter().position(|c| c.active).unwrap();
     let c = e.st.contacts[k];
     assert!(c.stuck, "a held contact keeps its teeth engaged");
@@ -359,7 +359,7 @@ fn a_contact_its_own_spring_would_reverse_is_held_on_the_switching_surface() {
     );
     let gamma = e.st.cell.velocity_gradient();
     let spin = e.st.cell.background_spin();
-    assert!(e.decision(k, gamma, spin).abs() <= 1e-9, "held on χ·w = 0");
+    assert!(e.decision(&e.sol, &e.sol.vel, k, gamma, spin).abs() <= 1e-9, "held on χ·w = 0");
     // and the held stretch is exactly the state a fresh solve finds on the surface
     assert!(decision_with(&mut e, true, alpha * reversing).abs() <= 1e-9);
 }
@@ -406,7 +406,7 @@ fn consistent_steps_leave_no_engaged_contact_reversed_and_no_free_one_engaging()
         for _ in 0..400 {
             e.solve(None).expect("solve");
             if !lagged {
-                e.make_consistent().expect("consistent");
+                e.consistent().expect("consistent");
             }
             let gamma = e.st.cell.velocity_gradient();
             let spin = e.st.cell.background_spin();
@@ -414,7 +414,7 @@ fn consistent_steps_leave_no_engaged_contact_reversed_and_no_free_one_engaging()
                 if !c.active {
                     continue;
                 }
-                let d = e.decision(k, gamma, spin);
+                let d = e.decision(&e.sol, &e.sol.vel, k, gamma, spin);
                 if c.stuck && c.stretch != 0.0 && d < -1e-9 {
                     reversed += 1;
                 }
@@ -459,7 +459,7 @@ fn the_fabric_of_one_contact_is_its_normal_squared() {
     let n = Vec2::new(0.6, -0.8);
     let mut e = two_particle::<LeesEdwards, Frictionless>(Flow::Shear, 1, Model::Smooth, n);
     e.solve(None).expect("solve");
-    let f = e.sample(None).fabric;
+    let f = e.sample(&e.sol, None).fabric;
     for (got, want) in [(f.xx, 0.36), (f.xy, -0.48), (f.yy, 0.64)] {
         assert!((got - want).abs() < 1e-12, "{f:?}");
     }

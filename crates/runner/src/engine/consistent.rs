@@ -1,0 +1,364 @@
+//! The consistent engagement decision (numerics revision 2, [`Events::Consistent`]): the
+//! engaged set is made consistent with the velocities it produces, within the step.
+//!
+//! On entry the velocities V₁ solve the system with every engaged contact at its full
+//! spring. Engaged contacts whose decision variable χ·w that solve makes negative are
+//! candidates to be held: each applies the fraction α = 1 − β of its spring. χ·w is affine
+//! in β, d = d₁ + D β, with D_kl = χ_k Δw_k under the response v_l = R⁻¹(−T_l) to removing
+//! contact l's spring (one solve on the same factorisation per candidate). β solves the
+//! box complementarity problem β ∈ [0, 1]: β_k = 0 ⇒ d_k ≥ 0, β_k = 1 ⇒ d_k ≤ 0, else
+//! d_k = 0 ([`projected_gauss_seidel`] on the small dense D), and V = V₁ + Σ β_l v_l.
+//! Engaged contacts that V reverses join the candidates and the problem is solved again.
+//! A held contact keeps its teeth engaged with the stretch α ξ, the load that holds it on
+//! the switching surface; one with β = 1 lets go. Then free contacts with χ·w > 0 engage
+//! from zero stretch (which leaves the velocities unchanged), and engaged ones at zero
+//! stretch with χ·w < 0 let go.
+//!
+//! [`Events::Consistent`]: crate::scene::Events::Consistent
+
+use super::transitions::{Clock, engage, release};
+use super::{Engine, Solution};
+use oddflow_boundary::Boundary;
+use oddflow_contact::{ContactState, FrictionLaw, spring_force};
+use oddflow_geometry::{Mat2, Vec2};
+use oddflow_sparse::DOF;
+
+/// Largest number of extra solves per step spent making the engaged set consistent.
+const CONSISTENCY_SOLVES: usize = 64;
+/// Tolerance on the decision variable χ·w (in a|ṡ|) of a contact held on the switching
+/// surface.
+const HOLD_TOLERANCE: f64 = 1e-9;
+/// Largest number of projected Gauss–Seidel sweeps on one box problem.
+const PGS_SWEEPS: usize = 500;
+/// The sweeps stop once no β_k moves by this much or more in a sweep.
+const PGS_TOLERANCE: f64 = 1e-13;
+
+/// One engaged contact whose full spring would reverse its decision variable, with the
+/// fraction α of its spring that is applied.
+#[derive(Clone, Copy, Debug)]
+struct Held {
+    k: usize,
+    alpha: f64,
+}
+
+/// Work space of the consistency pass, reused from step to step.
+#[derive(Debug, Default)]
+pub(super) struct HoldBuffers {
+    /// Contacts held on the switching surface in the current step, and which pairs they
+    /// are.
+    held: Vec<Held>,
+    is_held: Vec<bool>,
+    /// V₁: the velocities with every engaged contact at its full spring.
+    base: Vec<f64>,
+    /// Responses v_l to removing each held contact's spring, one column each.
+    responses: Vec<f64>,
+    /// d₁, the response matrix D (row-major) and β of the box problem.
+    d1: Vec<f64>,
+    dm: Vec<f64>,
+    beta: Vec<f64>,
+}
+
+/// What the hold iteration did: extra solves taken, and whether it converged before its
+/// cap.
+struct HoldOutcome {
+    solves: usize,
+    converged: bool,
+}
+
+/// Projected Gauss–Seidel on the box complementarity problem of the m×m matrix `dm`
+/// (row-major) and vector `d1`: β ∈ [0, 1]^m with d = d₁ + D β ≥ 0 where β_k = 0, ≤ 0 where
+/// β_k = 1, and = 0 in between. `beta` holds the starting point and receives the result;
+/// a non-positive diagonal sets β_k = 1. Returns the sweeps taken (at most
+/// [`PGS_SWEEPS`]).
+fn projected_gauss_seidel(dm: &[f64], d1: &[f64], beta: &mut [f64]) -> u64 {
+    let m = d1.len();
+    let mut sweeps = 0;
+    for _ in 0..PGS_SWEEPS {
+        sweeps += 1;
+        let mut change: f64 = 0.0;
+        for r in 0..m {
+            let diag = dm[r * m + r];
+            let mut d = d1[r];
+            for l in 0..m {
+                d += dm[r * m + l] * beta[l];
+            }
+            let new = if diag > 0.0 {
+                (beta[r] - d / diag).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            change = change.max((new - beta[r]).abs());
+            beta[r] = new;
+        }
+        if change < PGS_TOLERANCE {
+            break;
+        }
+    }
+    sweeps
+}
+
+impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// Decision variable of contact k under the velocities `v` and the geometry of `sol`:
+    /// χ·w for rules that engage on the centres' motion, χ times the surface slip for those
+    /// that engage on the slip.
+    #[inline]
+    pub(crate) fn decision(
+        &self,
+        sol: &Solution,
+        v: &[f64],
+        k: usize,
+        gamma: Mat2,
+        spin: f64,
+    ) -> f64 {
+        let pr = self.st.pairs[k];
+        let (slip, w) = super::assembly::relative_motion(
+            &sol.geo[k],
+            v,
+            pr.i as usize,
+            pr.j as usize,
+            gamma,
+            spin,
+        );
+        F::decision(if self.rule.engages_on_slip() { slip } else { w })
+    }
+
+    /// Change of contact k's decision variable under a velocity response `v` (no affine
+    /// part: the decision variable is affine in the responses' weights).
+    #[inline]
+    fn decision_response(&self, sol: &Solution, v: &[f64], k: usize) -> f64 {
+        let pr = self.st.pairs[k];
+        let (i, j) = (pr.i as usize, pr.j as usize);
+        let g = &sol.geo[k];
+        let du = Vec2::new(v[DOF * j] - v[DOF * i], v[DOF * j + 1] - v[DOF * i + 1]);
+        let mut x = du.dot(&(g.tangent()));
+        if self.rule.engages_on_slip() {
+            x -= g.radius_i * v[DOF * i + 2] + g.radius_j * v[DOF * j + 2];
+        }
+        F::decision(x)
+    }
+
+    /// Tangential load of contact k's engaged teeth on the right side (force on i,
+    /// torques on i and j): the spring of the stretch beyond what free teeth keep,
+    /// scaled by `scale`, added to `rhs`.
+    fn add_tangential(&self, sol: &Solution, rhs: &mut [f64], k: usize, scale: f64) {
+        let pr = self.st.pairs[k];
+        let (i, j) = (pr.i as usize, pr.j as usize);
+        let g = &sol.geo[k];
+        let excess = ContactState {
+            stretch: self.st.contacts[k].stretch - self.free_stretch(k, g.gap),
+            ..self.st.contacts[k]
+        };
+        let s = spring_force(g, &excess, &self.contact, true);
+        let f = s.tangential * scale;
+        rhs[DOF * i] += f.x;
+        rhs[DOF * i + 1] += f.y;
+        rhs[DOF * i + 2] += s.torque_i * scale;
+        rhs[DOF * j] -= f.x;
+        rhs[DOF * j + 1] -= f.y;
+        rhs[DOF * j + 2] += s.torque_j * scale;
+    }
+
+    /// Makes the engaged set consistent with the velocities it produces (the module's
+    /// method); `sol` holds V₁ on entry and V on return.
+    pub(crate) fn make_consistent(&mut self, sol: &mut Solution) -> Result<(), String> {
+        let mut buf = std::mem::take(&mut self.hold);
+        buf.held.clear();
+        buf.is_held.clear();
+        buf.is_held.resize(self.st.pairs.len(), false);
+        buf.base.clear();
+        buf.base.extend_from_slice(&sol.vel);
+        buf.responses.clear();
+        buf.beta.clear();
+        // teeth that hold until their spring unloads are never held on a switching surface
+        let hold = !self.rule.releases_on_unload();
+        let outcome = if hold {
+            self.hold_reversed(sol, &mut buf)?
+        } else {
+            HoldOutcome {
+                solves: 0,
+                converged: true,
+            }
+        };
+        let clock = self.clock();
+        if clock.in_window {
+            self.st.engagement.extra_solves += outcome.solves as u64;
+            if !outcome.converged {
+                self.st.engagement.unconverged_steps += 1;
+            }
+        }
+        self.apply_holds(sol, &buf.held, clock);
+        self.hold = buf;
+        self.settle_free(sol, hold, clock);
+        Ok(())
+    }
+
+    /// The hold iteration: finds the engaged contacts the current velocities reverse,
+    /// solves the box problem over all candidates so far, and updates `sol.vel` to
+    /// V = V₁ + Σ β_l v_l, until no new candidate appears or the solves reach their cap.
+    fn hold_reversed(
+        &mut self,
+        sol: &mut Solution,
+        buf: &mut HoldBuffers,
+    ) -> Result<HoldOutcome, String> {
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        let ndof = sol.vel.len();
+        let mut solves = 0usize;
+        loop {
+            let before = buf.held.len();
+            self.add_candidates(sol, buf, gamma, spin);
+            if buf.held.len() == before {
+                return Ok(HoldOutcome {
+                    solves,
+                    converged: true,
+                });
+            }
+            let fresh = buf.held.len() - before;
+            if solves + fresh > CONSISTENCY_SOLVES {
+                buf.held.truncate(before);
+                return Ok(HoldOutcome {
+                    solves,
+                    converged: false,
+                });
+            }
+            // responses to removing each new candidate's spring, in one multi-column solve
+            let start = buf.responses.len();
+            buf.responses.resize(start + fresh * ndof, 0.0);
+            for idx in before..buf.held.len() {
+                let k = buf.held[idx].k;
+                let at = start + (idx - before) * ndof;
+                self.add_tangential(sol, &mut buf.responses[at..at + ndof], k, -1.0);
+            }
+            self.solver
+                .solve_many_in_place(&mut buf.responses[start..], fresh);
+            if buf.responses[start..].iter().any(|x| !x.is_finite()) {
+                return Err("non-finite velocity from a consistency solve".into());
+            }
+            solves += fresh;
+            self.box_problem(sol, buf, gamma, spin);
+            self.st.engagement.pgs_sweeps +=
+                projected_gauss_seidel(&buf.dm, &buf.d1, &mut buf.beta);
+            // V = V₁ + Σ β_l v_l
+            sol.vel.copy_from_slice(&buf.base);
+            for (l, v) in buf.responses.chunks_exact(ndof).enumerate() {
+                if buf.beta[l] != 0.0 {
+                    for (x, y) in sol.vel.iter_mut().zip(v) {
+                        *x += buf.beta[l] * y;
+                    }
+                }
+            }
+            for (h, b) in buf.held.iter_mut().zip(&buf.beta) {
+                h.alpha = 1.0 - b;
+            }
+        }
+    }
+
+    /// Adds to the held set the engaged contacts, loaded beyond what free teeth keep, whose
+    /// decision variable the current velocities make negative.
+    fn add_candidates(&self, sol: &Solution, buf: &mut HoldBuffers, gamma: Mat2, spin: f64) {
+        for k in 0..self.st.pairs.len() {
+            let c = self.st.contacts[k];
+            if c.active
+                && c.stuck
+                && c.stretch != self.free_stretch(k, sol.geo[k].gap)
+                && !buf.is_held[k]
+            {
+                let d = self.decision(sol, &sol.vel, k, gamma, spin);
+                if d < -HOLD_TOLERANCE {
+                    buf.held.push(Held { k, alpha: 1.0 });
+                    buf.is_held[k] = true;
+                }
+            }
+        }
+    }
+
+    /// d₁ under the full springs (V₁) and the response matrix D of the held set, with β
+    /// extended by zeros for the new candidates.
+    fn box_problem(&self, sol: &Solution, buf: &mut HoldBuffers, gamma: Mat2, spin: f64) {
+        let ndof = sol.vel.len();
+        buf.d1.clear();
+        for h in &buf.held {
+            buf.d1.push(self.decision(sol, &buf.base, h.k, gamma, spin));
+        }
+        let m = buf.held.len();
+        buf.dm.clear();
+        buf.dm.resize(m * m, 0.0);
+        for (r, h) in buf.held.iter().enumerate() {
+            for (l, v) in buf.responses.chunks_exact(ndof).enumerate() {
+                buf.dm[r * m + l] = self.decision_response(sol, v, h.k);
+            }
+        }
+        buf.beta.resize(m, 0.0);
+    }
+
+    /// Held contacts keep the load that holds them (stretch α ξ beyond what free teeth
+    /// keep); those with α = 0 let go, keeping the free teeth's part of their stretch.
+    fn apply_holds(&mut self, sol: &Solution, held: &[Held], clock: Clock) {
+        let mut held_now = 0u64;
+        for h in held {
+            if h.alpha == 1.0 {
+                continue;
+            }
+            let free = self.free_stretch(h.k, sol.geo[h.k].gap);
+            let c = &mut self.st.contacts[h.k];
+            if h.alpha == 0.0 {
+                release(c, free, clock, &mut self.st.engagement);
+            } else {
+                c.stretch = free + h.alpha * (c.stretch - free);
+                held_now += 1;
+            }
+        }
+        if clock.in_window {
+            self.st.engagement.held_contacts += held_now;
+        }
+    }
+
+    /// Engagement of free contacts under the final velocities, and (rules that let go on
+    /// reversal, `hold`) release of engaged ones that carry no load of their own.
+    fn settle_free(&mut self, sol: &Solution, hold: bool, clock: Clock) {
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        for k in 0..self.st.pairs.len() {
+            let c = self.st.contacts[k];
+            if !c.active
+                || (c.stuck && (!hold || c.stretch != self.free_stretch(k, sol.geo[k].gap)))
+            {
+                continue;
+            }
+            // sticks() reads the chirality itself, so undo it on the decision variable
+            let x = F::decision(self.decision(sol, &sol.vel, k, gamma, spin));
+            let stuck = F::sticks(x, c.stuck);
+            if stuck != c.stuck {
+                let keep = self.switch_stretch(&c);
+                let c = &mut self.st.contacts[k];
+                if stuck {
+                    engage(c, keep, clock);
+                } else {
+                    release(c, keep, clock, &mut self.st.engagement);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::projected_gauss_seidel;
+
+    #[test]
+    fn projected_gauss_seidel_solves_an_interior_and_a_bound_problem() {
+        // D = [[2, 1], [1, 2]], d₁ = (−1, −1): interior solution D β = −d₁, β = (1/3, 1/3)
+        let dm = [2.0, 1.0, 1.0, 2.0];
+        let mut beta = [0.0; 2];
+        projected_gauss_seidel(&dm, &[-1.0, -1.0], &mut beta);
+        for b in beta {
+            assert!((b - 1.0 / 3.0).abs() < 1e-12, "{b}");
+        }
+        // d₁ = (−5, 1): the unconstrained solution (11/3, −7/3) leaves the box; the
+        // complementarity solution is β = (1, 0): d = (−3, 2), d₀ ≤ 0 at β₀ = 1 and
+        // d₁ ≥ 0 at β₁ = 0
+        let mut beta = [0.0; 2];
+        projected_gauss_seidel(&dm, &[-5.0, 1.0], &mut beta);
+        assert_eq!(beta, [1.0, 0.0]);
+    }
+}

@@ -1,0 +1,114 @@
+//! Time integration of the positions and of the tangential stretches, and the midpoint
+//! predictor–corrector.
+
+use super::transitions::release;
+use super::{Engine, Solution};
+use oddflow_boundary::Boundary;
+use oddflow_contact::FrictionLaw;
+use oddflow_geometry::{Mat2, Mat2Ext};
+
+impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// Moves the particles over dt with the velocities of `sol` (relative to the flow)
+    /// plus the affine flow, taken where the velocities were solved for (the midpoint's
+    /// positions with the predictor–corrector).
+    pub(super) fn move_particles(&mut self, sol: &Solution, dt: f64, gamma: Mat2, midpoint: bool) {
+        for p in 0..self.radii.len() {
+            let u = sol.u(p);
+            let x = self.st.positions[p];
+            let at = if midpoint { self.midpoint[p] } else { x };
+            self.st.positions[p] = x + (u + gamma.mul_vec(at)) * dt;
+            self.st.drift[p] += u.norm() * dt;
+        }
+    }
+
+    /// Midpoint predictor–corrector: moves to the half step with the predictor's
+    /// velocities (contact states frozen, cell advanced without recombination), solves
+    /// there into `sol`, which then holds the corrector's velocities and geometry;
+    /// positions and stretches are restored so that the caller takes the full step with
+    /// them.
+    pub(super) fn corrector(&mut self, sol: &mut Solution, dt: f64) -> Result<(), String> {
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        let half = 0.5 * dt;
+        self.saved_stretch.clear();
+        self.saved_stretch
+            .extend(self.st.contacts.iter().map(|c| c.stretch));
+        self.advance_stretches(sol, half, gamma, spin, false);
+        self.midpoint.clear();
+        for p in 0..self.radii.len() {
+            let x = self.st.positions[p];
+            self.midpoint
+                .push(x + (sol.u(p) + gamma.mul_vec(x)) * half);
+        }
+        std::mem::swap(&mut self.midpoint, &mut self.st.positions);
+        let start_cell = self.st.cell.clone();
+        self.st.cell.advance_within(half);
+        let solved = self.solve_into(sol, None);
+        self.st.cell = start_cell;
+        std::mem::swap(&mut self.midpoint, &mut self.st.positions);
+        for (c, &s) in self.st.contacts.iter_mut().zip(&self.saved_stretch) {
+            c.stretch = s;
+        }
+        solved
+    }
+
+    /// Integrates the tangential stretch of stuck contacts over dt with the slip of the
+    /// velocities and geometry of `sol` (nothing for smooth particles).
+    /// With `full` (the step itself, not the predictor's half step), also records how
+    /// often a stuck contact's slip reverses from one step to the next (the signature of a
+    /// tangential spring integrated at its stability edge), and lets go of engaged teeth
+    /// whose spring has unloaded, χ·ξ < 0, under the rules that hold until then.
+    pub(super) fn advance_stretches(
+        &mut self,
+        sol: &Solution,
+        dt: f64,
+        gamma: Mat2,
+        spin: f64,
+        full: bool,
+    ) {
+        if !F::TANGENTIAL {
+            return;
+        }
+        let clock = self.clock();
+        let count = full && clock.in_window;
+        let unload = full && F::SWITCHING && self.rule.releases_on_unload();
+        let local = self.implicit_stretch();
+        for k in 0..self.st.pairs.len() {
+            let c = self.st.contacts[k];
+            if c.active && self.spring_on(&c) {
+                let pr = self.st.pairs[k];
+                let (mut slip, _) = super::assembly::relative_motion(
+                    &sol.geo[k],
+                    &sol.vel,
+                    pr.i as usize,
+                    pr.j as usize,
+                    gamma,
+                    spin,
+                );
+                if local {
+                    let kt = self.contact.kt * sol.geo[k].mean_radius();
+                    slip /= 1.0 + dt * kt * sol.mobility[k];
+                }
+                if count && c.last_slip != 0.0 {
+                    self.st.engagement.stuck_steps += 1;
+                    if slip * c.last_slip < 0.0 {
+                        self.st.engagement.slip_reversals += 1;
+                    }
+                }
+                let mut c = c;
+                c.stretch += slip * dt;
+                c.last_slip = slip;
+                if unload && c.stuck && F::decision(c.stretch) < 0.0 && F::decision(slip) <= 0.0 {
+                    // the teeth have unloaded and the surfaces move with them: they let
+                    // go; free teeth keep what their own friction holds (capped at the
+                    // new gap by update_contacts)
+                    let keep = self.switch_stretch(&c);
+                    release(&mut c, keep, clock, &mut self.st.engagement);
+                }
+                self.st.contacts[k] = c;
+            } else if c.last_slip != 0.0 {
+                self.st.contacts[k].last_slip = 0.0;
+            }
+        }
+    }
+}

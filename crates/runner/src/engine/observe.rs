@@ -1,0 +1,166 @@
+//! Observation: stress samples, per-contact lists for snapshots, and other read-only
+//! views of the engine (none of them changes the dynamics).
+
+use super::{Engine, Profile, Solution};
+use crate::sampling::Sample;
+use oddflow_boundary::Boundary;
+use oddflow_contact::{FrictionLaw, spring_force};
+use oddflow_geometry::{Mat2Ext, Sym2, Vec2, Vec2Ext};
+use oddflow_lubrication::{PairVelocity, pair_resistance};
+use oddflow_rheology::StressSource;
+
+impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// Stress and structure of the configuration `sol` was solved at, with its velocities;
+    /// `dt_implicit` as in the solve (the implicit springs' forces at the end of the step).
+    pub(crate) fn sample(&self, sol: &Solution, dt_implicit: Option<f64>) -> Sample {
+        let e = self.st.cell.strain_rate();
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        let mut stress = oddflow_rheology::StressBySource::default();
+        let (mut contacts, mut stuck) = (0usize, 0usize);
+        let mut fabric = Sym2::ZERO;
+        let (mut max_overlap, mut max_stretch): (f64, f64) = (0.0, 0.0);
+        for (k, pr) in self.st.pairs.iter().enumerate() {
+            let g = &sol.geo[k];
+            let c = &self.st.contacts[k];
+            let Some((cs, cl)) = self.coefficients(g, c) else {
+                continue;
+            };
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
+            let v = PairVelocity {
+                u_i: sol.u(i),
+                w_i: sol.w(i),
+                u_j: sol.u(j),
+                w_j: sol.w(j),
+            };
+            let s = res.stresslet(g.normal, &v, e);
+            if c.active {
+                contacts += 1;
+                fabric += g.normal.sym_outer(g.normal);
+                stuck += usize::from(c.stuck);
+                max_overlap = max_overlap.max(-g.gap);
+                max_stretch = max_stretch.max(c.stretch.abs());
+                let dv = sol.u(j) - sol.u(i) + gamma.mul_vec(g.separation);
+                let (slip, _) = super::assembly::relative_motion(g, &sol.vel, i, j, gamma, spin);
+                let force = self.spring(g, c, dt_implicit).force_after(g, dv, slip);
+                stress.add(StressSource::Contact, s + g.separation.sym_outer(force));
+            } else {
+                stress.add(StressSource::Lubrication, s);
+            }
+        }
+        // particle stress in 6πη0|ṡ| per unit volume A·a, reported in η0|ṡ|
+        let scale = 6.0 * std::f64::consts::PI / self.area;
+        let mut total = Sym2::ZERO;
+        for part in stress.parts {
+            total += part * scale;
+        }
+        total += e * 2.0;
+        let n = self.radii.len() as f64;
+        Sample {
+            strain: self.st.strain,
+            stress: total,
+            z: 2.0 * contacts as f64 / n,
+            stuck_fraction: if contacts > 0 {
+                stuck as f64 / contacts as f64
+            } else {
+                0.0
+            },
+            max_overlap,
+            max_stretch,
+            dt: 0.0,
+            fabric: if contacts > 0 {
+                fabric * (1.0 / contacts as f64)
+            } else {
+                Sym2::ZERO
+            },
+        }
+    }
+
+    /// Largest overlap over current contacts (for the divergence check).
+    pub(crate) fn max_overlap(&self) -> f64 {
+        let h = self.st.cell.basis();
+        self.st
+            .pairs
+            .iter()
+            .zip(&self.st.contacts)
+            .filter(|(_, c)| c.active)
+            .map(|(p, _)| -self.geometry(h, p).gap)
+            .fold(0.0, f64::max)
+    }
+
+    /// The phase profile with the solver's counts filled in.
+    pub(crate) fn profile(&self) -> Profile {
+        Profile {
+            analyses: self.solver.analyses,
+            factorisations: self.solver.factorisations,
+            factor_entries: self.solver.factor_len() as u64,
+            factor_flops: self.solver.factor_flops(),
+            ..self.profile
+        }
+    }
+
+    /// Velocities relative to the flow (U', Ω') of particle p from the last solve.
+    pub(crate) fn velocity(&self, p: usize) -> (Vec2, f64) {
+        (self.sol.u(p), self.sol.w(p))
+    }
+
+    /// Per-contact data for snapshots: (i, j, separation, normal force, tangential force,
+    /// stuck).
+    pub(crate) fn contact_list(&self) -> Vec<(usize, usize, Vec2, f64, f64, bool)> {
+        let h = self.st.cell.basis();
+        let mut out = Vec::new();
+        for (k, pr) in self.st.pairs.iter().enumerate() {
+            let c = &self.st.contacts[k];
+            if !c.active {
+                continue;
+            }
+            let g = self.geometry(h, pr);
+            let f = spring_force(&g, c, &self.contact, self.spring_on(c));
+            out.push((
+                pr.i as usize,
+                pr.j as usize,
+                g.separation,
+                -f.normal.dot(&g.normal),
+                f.tangential.dot(&(g.tangent())),
+                c.stuck,
+            ));
+        }
+        out
+    }
+}
+
+/// Views for the engine's tests.
+#[cfg(test)]
+impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// Solves at the current positions into the engine's own solution.
+    pub(crate) fn solve(&mut self, dt_implicit: Option<f64>) -> Result<(), String> {
+        self.with_solution(|e, sol| e.solve_into(sol, dt_implicit))
+    }
+
+    /// The consistency pass on the engine's own solution.
+    pub(crate) fn consistent(&mut self) -> Result<(), String> {
+        self.with_solution(|e, sol| e.make_consistent(sol))
+    }
+
+    /// (surface slip, centres' tangential relative velocity w) of contact k under the
+    /// engine's own solution.
+    pub(crate) fn motion(&self, k: usize) -> (f64, f64) {
+        let pr = self.st.pairs[k];
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        super::assembly::relative_motion(
+            &self.sol.geo[k],
+            &self.sol.vel,
+            pr.i as usize,
+            pr.j as usize,
+            gamma,
+            spin,
+        )
+    }
+
+    /// Gap h of contact k at the current positions.
+    pub(crate) fn gap(&self, k: usize) -> f64 {
+        self.geometry(self.st.cell.basis(), &self.st.pairs[k]).gap
+    }
+}

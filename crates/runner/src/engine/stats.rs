@@ -1,0 +1,175 @@
+//! Run statistics: engagement episodes of ratchet contacts and the consistency pass's
+//! counts ([`Engagement`]), and the wall and CPU time of each phase of the time loop
+//! ([`Profile`]), with the switches benchmarks use to undo a scene's savings
+//! ([`BenchFlags`]).
+
+use oddflow_contact::ContactState;
+use serde::{Deserialize, Serialize};
+
+/// Number of log₂ buckets of the engagement-lifetime histogram (1, 2–3, 4–7, … steps).
+pub const LIFETIME_BUCKETS: usize = 16;
+
+/// Statistics of engagement episodes (a ratchet contact from the step its teeth engage to
+/// the step they let go, or the contact ends), counted when the episode ends at a strain
+/// inside the averaging window.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Engagement {
+    /// Episodes ended.
+    pub episodes: u64,
+    /// Sum of their lifetimes in steps.
+    pub steps: u64,
+    /// Sum of their lifetimes in strain.
+    pub strain: f64,
+    /// Episodes by lifetime in steps: bucket b holds lifetimes in [2^b, 2^(b+1)).
+    pub histogram: [u64; LIFETIME_BUCKETS],
+    /// Sum over steps of the number of contacts held on the switching surface.
+    pub held_contacts: u64,
+    /// Extra triangular solves taken to make the engaged set consistent.
+    pub extra_solves: u64,
+    /// Steps whose consistency iteration stopped at its cap before converging.
+    pub unconverged_steps: u64,
+    /// Steps taken inside the window.
+    pub window_steps: u64,
+    /// Steps of stuck contacts that were stuck the step before too.
+    #[serde(default)]
+    pub stuck_steps: u64,
+    /// Projected Gauss–Seidel sweeps of the consistency pass (whole run).
+    #[serde(default)]
+    pub pgs_sweeps: u64,
+    /// Of those, steps whose surface slip had the opposite sign the step before.
+    #[serde(default)]
+    pub slip_reversals: u64,
+}
+
+impl Engagement {
+    /// The summary over a window of `strain` with `particles` particles.
+    pub(crate) fn summary(&self, particles: usize, strain: f64) -> crate::EngagementSummary {
+        let per = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
+        let episodes = self.episodes as f64;
+        let steps = self.window_steps as f64;
+        crate::EngagementSummary {
+            episodes: self.episodes,
+            lifetime_steps: per(self.steps as f64, episodes),
+            lifetime_strain: per(self.strain, episodes),
+            releases_per_particle_strain: per(episodes, particles as f64 * strain),
+            short_fraction: per((self.histogram[0] + self.histogram[1]) as f64, episodes),
+            held_per_step: per(self.held_contacts as f64, steps),
+            extra_solves_per_step: per(self.extra_solves as f64, steps),
+            unconverged_fraction: per(self.unconverged_steps as f64, steps),
+            slip_reversal_fraction: per(self.slip_reversals as f64, self.stuck_steps as f64),
+            pgs_sweeps_per_step: per(self.pgs_sweeps as f64, steps),
+            histogram: self.histogram.to_vec(),
+        }
+    }
+
+    /// Ends the engagement episode of contact state `c` at (`step`, `strain`).
+    pub(super) fn end(&mut self, c: &ContactState, step: u64, strain: f64) {
+        self.record(step - c.engaged_step, strain - c.engaged_strain);
+    }
+
+    fn record(&mut self, steps: u64, strain: f64) {
+        self.episodes += 1;
+        self.steps += steps;
+        self.strain += strain;
+        let b = (63 - steps.max(1).leading_zeros() as usize).min(LIFETIME_BUCKETS - 1);
+        self.histogram[b] += 1;
+    }
+}
+
+/// Wall time per phase of the time loop and event counts, for the benchmark breakdown.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Profile {
+    /// Neighbour search (grid binning and pair list), seconds.
+    pub neighbour: f64,
+    /// Symbolic analysis (ordering and elimination structure), seconds.
+    pub symbolic: f64,
+    /// Assembly of R and the right side, seconds.
+    pub assembly: f64,
+    /// Numeric Cholesky factorisation, seconds.
+    pub factorisation: f64,
+    /// Triangular solves, seconds.
+    pub solve: f64,
+    /// Moving particles, stretches and contact states, seconds.
+    pub contact_update: f64,
+    /// Stress evaluation at samples, seconds.
+    pub stress: f64,
+    /// Initial configuration, seconds.
+    pub packing: f64,
+    /// Neighbour-list rebuilds (each with one symbolic analysis).
+    pub rebuilds: u64,
+    /// Symbolic analyses.
+    pub analyses: u64,
+    /// Numeric factorisations.
+    pub factorisations: u64,
+    /// Stored entries of the Cholesky factor at the end of the run (faer stores each
+    /// supernode as a dense block, so the upper triangles of its diagonal blocks count).
+    #[serde(default)]
+    pub factor_entries: u64,
+    /// Floating-point operations of one numeric factorisation at the end of the run.
+    #[serde(default)]
+    pub factor_flops: f64,
+    /// Strain at which the timed window opened (0: the whole run is timed).
+    #[serde(default)]
+    pub window_from: f64,
+    /// Wall seconds inside the timed window.
+    #[serde(default)]
+    pub window_seconds: f64,
+    /// Time steps inside the timed window.
+    #[serde(default)]
+    pub window_steps: u64,
+    /// CPU seconds of this thread inside the timed window (NaN where the platform does
+    /// not report them).
+    #[serde(default)]
+    pub window_cpu_seconds: f64,
+}
+
+/// CPU time consumed so far by the calling thread, in seconds (Linux scheduler
+/// statistics; None elsewhere). Benchmarks compare CPU time, which other processes on a
+/// shared machine perturb far less than wall time.
+pub(crate) fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+impl Profile {
+    /// Seconds of the timed window: CPU seconds of the thread where the platform reports
+    /// them, wall seconds otherwise.
+    pub fn window_time(&self) -> f64 {
+        if self.window_cpu_seconds.is_finite() {
+            self.window_cpu_seconds
+        } else {
+            self.window_seconds
+        }
+    }
+
+    /// Phase times and counts accumulated since `earlier` was taken.
+    pub fn since(&self, earlier: &Profile) -> Profile {
+        Profile {
+            neighbour: self.neighbour - earlier.neighbour,
+            symbolic: self.symbolic - earlier.symbolic,
+            assembly: self.assembly - earlier.assembly,
+            factorisation: self.factorisation - earlier.factorisation,
+            solve: self.solve - earlier.solve,
+            contact_update: self.contact_update - earlier.contact_update,
+            stress: self.stress - earlier.stress,
+            rebuilds: self.rebuilds - earlier.rebuilds,
+            analyses: self.analyses - earlier.analyses,
+            factorisations: self.factorisations - earlier.factorisations,
+            ..*self
+        }
+    }
+}
+
+/// Switches that undo the work a scene can skip, so benchmarks can time the saving.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BenchFlags {
+    /// Redo the symbolic analysis at every step, even when the pattern is unchanged.
+    pub analyse_every_step: bool,
+    /// Give smooth particles tangential stretch bookkeeping (a frictionless law that keeps
+    /// the state anyway).
+    pub tangential_for_smooth: bool,
+    /// Open the timed window of the profile at this strain (0: time the whole run), so
+    /// that runs of different sizes can be timed over the same strain window.
+    pub time_from: f64,
+}

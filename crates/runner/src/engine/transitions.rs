@@ -1,0 +1,130 @@
+//! Contact transitions: formation and breaking at the new positions, and the one
+//! [`engage`] / [`release`] that every path uses when teeth engage or let go (the lagged
+//! decision here, the consistent decision and its hold, the unload of the rules that hold
+//! until their spring unloads), with the bookkeeping of engagement episodes.
+//!
+//! What a released contact keeps of its stretch depends on the path, and each caller says
+//! it: a contact the hold lets go keeps the part inside its free teeth's Coulomb cone now
+//! ([`Engine::free_stretch`]); one that switches by its decision or unloads keeps its whole
+//! stretch with free friction and none without ([`Engine::switch_stretch`]), capped at the
+//! new gap by [`Engine::update_contacts`].
+
+use super::{Engagement, Engine};
+use crate::scene::Events;
+use oddflow_boundary::Boundary;
+use oddflow_contact::{ContactState, FrictionLaw, coulomb_cap};
+
+/// When a transition happens: the step and strain reached, whether they lie in the
+/// averaging window, and whether the law tracks engagement episodes (switching laws).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Clock {
+    pub(super) step: u64,
+    pub(super) strain: f64,
+    pub(super) in_window: bool,
+    pub(super) episodes: bool,
+}
+
+/// The teeth of contact `c` engage with stretch `stretch`: a new engagement episode
+/// starts at the clock's step.
+#[inline]
+pub(super) fn engage(c: &mut ContactState, stretch: f64, at: Clock) {
+    if at.episodes {
+        c.engaged_step = at.step;
+        c.engaged_strain = at.strain;
+    }
+    c.stuck = true;
+    c.stretch = stretch;
+}
+
+/// The teeth of contact `c` let go, keeping `stretch`: its engagement episode ends and is
+/// counted in `stats` when inside the averaging window.
+#[inline]
+pub(super) fn release(c: &mut ContactState, stretch: f64, at: Clock, stats: &mut Engagement) {
+    if at.episodes && at.in_window {
+        stats.end(c, at.step, at.strain);
+    }
+    c.stuck = false;
+    c.stretch = stretch;
+}
+
+impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// The clock of a transition at the current step.
+    #[inline]
+    pub(super) fn clock(&self) -> Clock {
+        Clock {
+            step: self.st.steps,
+            strain: self.st.strain,
+            in_window: self.in_window(),
+            episodes: F::SWITCHING,
+        }
+    }
+
+    /// Stretch a contact keeps when its teeth switch by decision or unload: all of it with
+    /// free friction (the Coulomb cap at the new gap then bounds it), none without.
+    #[inline]
+    pub(super) fn switch_stretch(&self, c: &ContactState) -> f64 {
+        if self.mu_free == 0.0 { 0.0 } else { c.stretch }
+    }
+
+    /// Contact formation and breaking at the new positions. With [`Events::Lagged`] the
+    /// ratchet rule is applied here with the velocities of the step just taken (`vel`,
+    /// solved at the start of the step); with [`Events::Consistent`] a new contact starts
+    /// free and the next step's solve decides.
+    pub(super) fn update_contacts(&mut self, vel: &[f64]) {
+        let h = self.st.cell.basis();
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        let consistent = self.scene.numerics.events == Events::Consistent;
+        let clock = self.clock();
+        if F::TANGENTIAL && clock.in_window {
+            self.st.engagement.window_steps += 1;
+        }
+        for k in 0..self.st.pairs.len() {
+            let pr = self.st.pairs[k];
+            let g = self.geometry(h, &pr);
+            let mut c = self.st.contacts[k];
+            if g.gap > 0.0 {
+                if c.active && c.stuck {
+                    release(&mut c, 0.0, clock, &mut self.st.engagement);
+                }
+                c = ContactState::default();
+            } else if F::SWITCHING && consistent {
+                if !c.active {
+                    c = ContactState {
+                        active: true,
+                        ..ContactState::default()
+                    };
+                }
+            } else if F::TANGENTIAL {
+                let (_, w) = super::assembly::relative_motion(
+                    &g,
+                    vel,
+                    pr.i as usize,
+                    pr.j as usize,
+                    gamma,
+                    spin,
+                );
+                let was = c.active && c.stuck;
+                let stuck = F::sticks(w, was);
+                if !c.active {
+                    // formed: free and unloaded until its teeth engage
+                    c.active = true;
+                    c.stuck = false;
+                    c.stretch = 0.0;
+                }
+                if stuck && !was {
+                    engage(&mut c, 0.0, clock);
+                } else if was && !stuck {
+                    release(&mut c, 0.0, clock, &mut self.st.engagement);
+                }
+            } else {
+                c.active = true;
+            }
+            if F::TANGENTIAL && c.active {
+                let mu = if c.stuck { self.mu_lock } else { self.mu_free };
+                coulomb_cap(&mut c, mu, g.gap, &self.contact);
+            }
+            self.st.contacts[k] = c;
+        }
+    }
+}
