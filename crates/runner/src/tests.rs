@@ -359,7 +359,10 @@ fn a_contact_its_own_spring_would_reverse_is_held_on_the_switching_surface() {
     );
     let gamma = e.st.cell.velocity_gradient();
     let spin = e.st.cell.background_spin();
-    assert!(e.decision(&e.sol, &e.sol.vel, k, gamma, spin).abs() <= 1e-9, "held on χ·w = 0");
+    assert!(
+        e.decision(&e.sol, &e.sol.vel, k, gamma, spin).abs() <= 1e-9,
+        "held on χ·w = 0"
+    );
     // and the held stretch is exactly the state a fresh solve finds on the surface
     assert!(decision_with(&mut e, true, alpha * reversing).abs() <= 1e-9);
 }

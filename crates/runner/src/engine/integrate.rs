@@ -37,8 +37,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.midpoint.clear();
         for p in 0..self.radii.len() {
             let x = self.st.positions[p];
-            self.midpoint
-                .push(x + (sol.u(p) + gamma.mul_vec(x)) * half);
+            self.midpoint.push(x + (sol.u(p) + gamma.mul_vec(x)) * half);
         }
         std::mem::swap(&mut self.midpoint, &mut self.st.positions);
         let start_cell = self.st.cell.clone();

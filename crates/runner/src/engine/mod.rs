@@ -33,8 +33,8 @@ mod step;
 mod transitions;
 
 pub(crate) use assembly::Solution;
-pub use stats::{BenchFlags, Engagement, Profile};
 pub(crate) use stats::thread_cpu_seconds;
+pub use stats::{BenchFlags, Engagement, Profile};
 
 use crate::sampling::Sampler;
 use crate::scene::{Integrator, Rule, Scene};

@@ -1,0 +1,230 @@
+//! The numerical parameters of a scene: integrators, the engagement decision's timing
+//! (events), and the numerics revision that labels every result.
+
+use super::kinds::Model;
+use serde::{Deserialize, Serialize};
+
+/// Largest finite friction coefficient accepted (μ beyond it is written as absent, ∞).
+pub const MU_MAX: f64 = 1e6;
+
+/// Time integrator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Explicit Euler (the reference code's fast setting).
+    Euler,
+    /// Midpoint predictor–corrector: two solves per step; second order for smooth motion,
+    /// observed first order in dense scenes because contact events are resolved once per
+    /// step (docs/bench).
+    Midpoint,
+    /// Explicit Euler with the normal contact springs linearised implicitly in the solve:
+    /// the stiffness k_n ā n n · dt is added to the resistance matrix, so steps are no
+    /// longer limited by the spring relaxation time.
+    ImplicitSprings,
+    /// Explicit Euler with the normal and the tangential contact springs linearised
+    /// implicitly (backward Euler on the springs): the tangential spring of a stuck
+    /// contact adds dt k_t ā s sᵀ to the resistance matrix, s the map from velocities to
+    /// surface slip, so its force is that of the stretch at the end of the step. The
+    /// explicit tangential spring oscillates with period two once dt k_t ā exceeds the
+    /// pair's tangential resistance (which d_max = 2e-3 does at φ ≥ 0.6); this one does
+    /// not (docs/physics-notes.md, "Engagement within the step").
+    ImplicitContacts,
+    /// Explicit Euler, with the stretch of each stuck contact advanced linearly
+    /// implicitly in its own pair's resistance: ξ ← ξ + dt·slip/(1 + dt k_t ā μ), μ the
+    /// surface-slip mobility of the pair block with the two particles' drag
+    /// (sᵀ M⁻¹ s). Forces stay explicit, so the consistent decision stays exact; the
+    /// local factor removes the period-two overshoot of the stretch (μ bounds the network's
+    /// own slip mobility from above, so the update is monotone). First order, and the plain
+    /// Euler update as dt → 0.
+    ImplicitStretch,
+}
+
+impl Integrator {
+    /// The default integrator of a model: explicit Euler for smooth particles, and
+    /// [`Integrator::ImplicitStretch`] for every model with tangential springs. The
+    /// explicit tangential spring oscillates with period two at d_max = 2e-3: for the
+    /// ratchets that corrupts the stick/slide decision (docs/bench/events.md); with
+    /// finite friction the oscillating spring keeps hitting its Coulomb cone and slides,
+    /// and μ = 1 at φ = 0.75 gave η = 48 (Euler, 94 % of stuck steps reversing their slip)
+    /// against 407 ± 26 (implicit-stretch, 2 % reversing) and 425 ± 31 (implicit-stretch
+    /// at d_max = 5e-4), one seed, N = 500 (docs/results/rules.md). Gear-like particles
+    /// were Euler until this change (five seeds at φ = 0.70: Euler −1.3σ₅,
+    /// implicit-stretch +0.6σ₅ against the fine-step reference, at 0.81× the CPU).
+    /// Scenes record their integrator, so stored runs keep what they ran with.
+    pub fn default_for(model: Model) -> Integrator {
+        match model {
+            Model::Smooth => Integrator::Euler,
+            Model::Gear | Model::Coulomb | Model::RatchetCw | Model::RatchetCcw => {
+                Integrator::ImplicitStretch
+            }
+        }
+    }
+
+    /// Every integrator, in the order the benchmarks list them.
+    pub const ALL: [Integrator; 5] = [
+        Integrator::Euler,
+        Integrator::Midpoint,
+        Integrator::ImplicitSprings,
+        Integrator::ImplicitContacts,
+        Integrator::ImplicitStretch,
+    ];
+
+    /// Name as used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Euler => "euler",
+            Integrator::Midpoint => "midpoint",
+            Integrator::ImplicitSprings => "implicit-springs",
+            Integrator::ImplicitContacts => "implicit-contacts",
+            Integrator::ImplicitStretch => "implicit-stretch",
+        }
+    }
+}
+
+impl std::fmt::Display for Integrator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Integrator {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match Integrator::ALL.into_iter().find(|i| i.name() == s) {
+            Some(i) => Ok(i),
+            None => Err(format!(
+                "integrator: unknown value {s:?}; allowed: euler, midpoint, implicit-springs, implicit-contacts, implicit-stretch"
+            )),
+        }
+    }
+}
+
+/// When a ratchet contact's stick/slide decision is taken (PHYSICS.md §3.2: "the engaged
+/// set should be consistent with the velocities it produces within a step").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Events {
+    /// Numerics revision 1: the decision uses the velocities of the previous step and a
+    /// switch resets the stretch. An engaged contact whose own spring reverses the
+    /// relative motion is released one step late and re-engaged one step late, so at the
+    /// step sizes in use it chatters with lifetimes of one or two steps and carries a
+    /// step-dependent fraction of its force (docs/physics-notes.md, "Engagement within
+    /// the step").
+    Lagged,
+    /// Numerics revision 2 (the default): the decision is taken with the velocities the
+    /// step itself produces. Free contacts whose motion engages the teeth engage at once;
+    /// an engaged contact whose full spring would reverse its decision variable χ·w is
+    /// held on the switching surface χ·w = 0 by the fraction α ∈ [0, 1] of its spring
+    /// that keeps it there (a Filippov sliding mode; A. F. Filippov, *Differential
+    /// Equations with Discontinuous Righthand Sides*, Kluwer 1988, §2.4), and lets go
+    /// only when even α = 0 leaves χ·w ≤ 0. The factorisation is reused for the extra
+    /// solves.
+    Consistent,
+}
+
+impl Events {
+    /// Every mode, oldest first.
+    pub const ALL: [Events; 2] = [Events::Lagged, Events::Consistent];
+
+    /// Name as used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Events::Lagged => "lagged",
+            Events::Consistent => "consistent",
+        }
+    }
+
+    /// What scenes stored before the field existed used.
+    pub const LEGACY: Events = Events::Lagged;
+
+    /// The numerics revision this mode belongs to: 1 lagged, 2 consistent.
+    pub fn revision(self) -> u32 {
+        match self {
+            Events::Lagged => 1,
+            Events::Consistent => 2,
+        }
+    }
+}
+
+impl std::fmt::Display for Events {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Events {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match Events::ALL.into_iter().find(|e| e.name() == s) {
+            Some(e) => Ok(e),
+            None => Err(format!(
+                "events: unknown value {s:?}; allowed: lagged, consistent"
+            )),
+        }
+    }
+}
+
+/// The numerics revision of the current defaults. Revision 1 took ratchet decisions with
+/// the previous step's velocities; revision 2 takes them consistently within the step.
+pub const NUMERICS_REVISION: u32 = 2;
+
+/// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
+/// small radius a, times in 1/|ṡ|, stiffnesses in F0/a with F0 = 6πη0a²|ṡ|).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Numerics {
+    /// Lubrication regularisation δ in c = 1/(ĥ + δ). Default 1e-3.
+    pub delta: f64,
+    /// Lubrication cut-off ĥ_max on the reduced gap. Default 0.5.
+    pub h_max: f64,
+    /// Normal spring constant k_n; `None` picks the table of [`default_stiffness`].
+    pub kn: Option<f64>,
+    /// Tangential spring constant k_t; `None` picks the table of [`default_stiffness`].
+    pub kt: Option<f64>,
+    /// Normal dashpot relaxation time τ_n; squeeze coefficient at contact is 4 k_n τ_n,
+    /// or 1/δ when τ_n = 0. Default 1e-3 (the reference runs).
+    pub tau_n: f64,
+    /// Step control: the largest displacement per step (relative to the flow), in a.
+    /// Default 2e-3.
+    pub d_max: f64,
+    /// Time integrator. `Numerics::default()` says explicit Euler; scenes built for a
+    /// model ([`Scene::new`], campaigns and `oddflow run` that do not name one) take
+    /// [`Integrator::default_for`] the model.
+    pub integrator: Integrator,
+    /// Strain between two stress samples. Default 0.01.
+    pub sample_every: f64,
+    /// Extra distance (in a) beyond the interaction range kept in the neighbour list and
+    /// the matrix pattern, so the pattern (and its symbolic analysis) is reused until a
+    /// particle has moved half of it. Default 0.1 (measured at N = 3000: a 0.4 skin saves
+    /// symbolic analyses but costs more in fill than it saves, 25 % slower per step).
+    pub skin: f64,
+    /// When ratchet contacts decide to stick or slide. Default `consistent` (numerics
+    /// revision 2). Scenes stored by a store before the field existed were run with
+    /// `lagged` (revision 1): read them with [`Scene::from_stored_json`].
+    pub events: Events,
+}
+
+impl Numerics {
+    /// The numerics revision these settings belong to: 1 for the lagged ratchet decision,
+    /// 2 for the decision consistent within the step.
+    pub fn revision(&self) -> u32 {
+        self.events.revision()
+    }
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            delta: 1e-3,
+            h_max: 0.5,
+            kn: None,
+            kt: None,
+            tau_n: 1e-3,
+            d_max: 2e-3,
+            integrator: Integrator::Euler,
+            sample_every: 0.01,
+            skin: 0.1,
+            events: Events::Consistent,
+        }
+    }
+}

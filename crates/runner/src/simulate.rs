@@ -1,0 +1,170 @@
+//! The time loop of one scene: set-up (a checkpoint to resume from, or a new packing), the
+//! steps with their checkpoints, snapshots and divergence checks, and the summary.
+
+use crate::cell::{Cell, check_cell_size, initial_state};
+use crate::checkpoint::{load_checkpoint, save_checkpoint, save_if_due};
+use crate::engine::{Engine, OVERLAP_BOUND};
+use crate::timing::Timing;
+use crate::{BenchFlags, Profile, Progress, RunError, RunOptions, RunResult, Scene};
+use crate::{output, packing, write_atomic};
+use oddflow_boundary::wrap;
+use oddflow_contact::FrictionLaw;
+use oddflow_geometry::Mat2Ext;
+use oddflow_rheology::FlowBasis;
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
+    scene: &Scene,
+    opts: &RunOptions<'_>,
+    flags: BenchFlags,
+) -> Result<(RunResult, Profile), RunError> {
+    let start = Instant::now();
+    let radii = packing::radii(scene.particles);
+    let area = packing::cell_area(&radii, scene.phi);
+    let side = area.sqrt();
+    check_cell_size::<B>(scene, side)?;
+    let state = match load_checkpoint::<B>(scene, opts) {
+        Some(s) => s,
+        None => initial_state::<B>(scene, &radii, side)?,
+    };
+    let mut timing = Timing::after_packing(start, flags);
+    let diverged = |strain: f64, reason: String| RunError::Diverged { strain, reason };
+    let mut engine = Engine::<B, F>::with_threads(scene, radii, area, state, opts.threads)
+        .map_err(|r| diverged(0.0, r))?;
+    engine.flags = flags;
+    let total = scene.strain;
+    while engine.st.strain < total - 1e-12 {
+        timing.open_if_due(engine.st.strain, engine.st.steps, || engine.profile());
+        if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            save_checkpoint(scene, &engine.st, opts)?;
+            return Err(RunError::Interrupted {
+                strain: engine.st.strain,
+            });
+        }
+        save_if_due(scene, &mut engine.st, opts)?;
+        write_due_snapshots(&mut engine, opts)?;
+        let strain = engine.st.strain;
+        let dt = engine
+            .step(total - strain)
+            .map_err(|r| diverged(strain, r))?;
+        engine.st.sampler.set_last_dt(dt);
+        if engine.st.steps % 32 == 0 {
+            let overlap = engine.max_overlap();
+            if overlap > OVERLAP_BOUND {
+                return Err(diverged(
+                    engine.st.strain,
+                    format!("overlap {overlap:.3} beyond the bound {OVERLAP_BOUND}"),
+                ));
+            }
+            if let Some(p) = opts.progress {
+                p(Progress {
+                    strain: engine.st.strain,
+                    total,
+                    steps: engine.st.steps,
+                });
+            }
+        }
+    }
+    write_due_snapshots(&mut engine, opts)?;
+    summarise(scene, opts, &engine, &timing)
+}
+
+/// The result of a finished run, its timed profile, and its time series and summary
+/// files.
+fn summarise<B: Cell, F: FrictionLaw>(
+    scene: &Scene,
+    opts: &RunOptions<'_>,
+    engine: &Engine<B, F>,
+    timing: &Timing,
+) -> Result<(RunResult, Profile), RunError> {
+    let total = scene.strain;
+    let basis = if B::SHEAR {
+        FlowBasis::shear()
+    } else {
+        FlowBasis::extension()
+    };
+    let (mut result, short) =
+        engine
+            .st
+            .sampler
+            .summarise(&basis, scene.rate_sign(), B::SHEAR, total);
+    if short {
+        tracing::warn!(
+            strain = total,
+            average_from = scene.average_from,
+            "run shorter than the averaging start: averaging from strain 0"
+        );
+    }
+    if F::TANGENTIAL {
+        result.engagement = Some(
+            engine
+                .st
+                .engagement
+                .summary(scene.particles, total - scene.average_from.min(total)),
+        );
+    }
+    let (kn, kt) = scene.stiffness();
+    result.kn = kn;
+    result.kt = kt;
+    result.steps = engine.st.steps;
+    result.wall_seconds = timing.wall_seconds();
+    let profile = timing.window(engine.profile(), engine.st.steps, result.wall_seconds);
+    tracing::debug!(?profile, "phase profile");
+    if !result.eta.is_finite() {
+        return Err(RunError::Diverged {
+            strain: total,
+            reason: "no finite stress sample".into(),
+        });
+    }
+    if let Some(dir) = &opts.out_dir {
+        let csv = engine.st.sampler.csv(&basis, scene.rate_sign(), B::SHEAR);
+        write_atomic(&dir.join("timeseries.csv"), csv.as_bytes())?;
+        let json = serde_json::to_string_pretty(&result)
+            .map_err(|e| RunError::Io(std::io::Error::other(e)))?;
+        write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    }
+    Ok((result, profile))
+}
+
+fn write_due_snapshots<B: Cell, F: FrictionLaw>(
+    engine: &mut Engine<B, F>,
+    opts: &RunOptions<'_>,
+) -> Result<(), RunError> {
+    let Some(dir) = &opts.out_dir else {
+        return Ok(());
+    };
+    while let Some(&at) = opts.snapshot_strains.get(engine.st.next_snapshot) {
+        if engine.st.strain < at - 1e-12 && engine.st.strain < engine.scene.strain - 1e-12 {
+            break;
+        }
+        let h = engine.st.cell.basis_of();
+        let hinv = h.inv();
+        let particles: Vec<output::SnapshotParticle> = (0..engine.radii.len())
+            .map(|p| {
+                let x = wrap(h, hinv, engine.st.positions[p]);
+                let (u, w) = engine.velocity(p);
+                output::SnapshotParticle {
+                    x: x.x,
+                    y: x.y,
+                    radius: engine.radii[p],
+                    vx: u.x,
+                    vy: u.y,
+                    spin: w,
+                }
+            })
+            .collect();
+        let lattice = [[h.m11, h.m21], [h.m12, h.m22]];
+        let name = format!("snapshot_{at:09.4}");
+        write_atomic(
+            &dir.join(format!("{name}.xyz")),
+            output::xyz(&particles, lattice, engine.st.strain).as_bytes(),
+        )?;
+        write_atomic(
+            &dir.join(format!("{name}_contacts.csv")),
+            output::contacts_csv(&engine.contact_list()).as_bytes(),
+        )?;
+        engine.st.next_snapshot += 1;
+    }
+    Ok(())
+}
