@@ -187,7 +187,7 @@ impl Rule {
         matches!(self, Rule::OneWay | Rule::CentreHold)
     }
 
-    fn is_default(&self) -> bool {
+    pub(crate) fn is_default(&self) -> bool {
         *self == Rule::Centre
     }
 }
