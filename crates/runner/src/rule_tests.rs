@@ -4,7 +4,8 @@
 
 use crate::engine::Engine;
 use crate::tests::{cases, mirror_distance_with, two_particle_with};
-use crate::{Cell, Flow, Model, Rule, Scene, initial_state, packing};
+use crate::cell::{Cell, initial_state};
+use crate::{Flow, Model, Rule, Scene, packing};
 use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards};
 use oddflow_contact::{Coulomb, FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
 use oddflow_geometry::Vec2;

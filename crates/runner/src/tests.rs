@@ -3,7 +3,8 @@
 
 use crate::engine::{Engine, State};
 use crate::sampling::Sampler;
-use crate::{Cell, Flow, Model, Scene, initial_state, packing};
+use crate::cell::{Cell, initial_state};
+use crate::{Flow, Model, Scene, packing};
 use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards, minimal_image};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
 use oddflow_geometry::Mat2Ext;
