@@ -953,3 +953,60 @@ mod timing {
         );
     }
 }
+
+#[cfg(test)]
+mod bits {
+    use super::tests::*;
+    use super::*;
+    use crate::solver::Solver;
+
+    /// FNV-1a over the bits of every stored value.
+    fn hash(v: &[f64]) -> u64 {
+        v.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, x| {
+            x.to_bits().to_le_bytes().iter().fold(h, |h, &b| {
+                (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+            })
+        })
+    }
+
+    /// Prints a hash of the factor's bits for two random networks, on 1, 2 and 3 threads,
+    /// with the default and the fine plan: `cargo test --release -p oddflow-sparse --lib
+    /// print_factor_hashes -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn print_factor_hashes() {
+        for (n, seed, fill_seed) in [(3000, 3, 11), (500, 7, 3), (10_000, 3, 11)] {
+            let pairs = network(n, seed);
+            // the default plan, a medium one and the fine one of the tests
+            for grain in [None, Some((1e5, 1e5, 16)), Some((2e3, 1e3, 4))] {
+                for threads in [1, 2, 3] {
+                    let pool = pool(threads);
+                    let h = pool.install(|| {
+                        let mut s = Solver::with_threads(n, 1);
+                        s.set_pattern(pairs.iter().copied()).expect("pattern");
+                        fill(&mut s, n, &pairs, fill_seed);
+                        let mut plan =
+                            TreePlan::new(s.symbolic().expect("analysed"), s.col_ptr(), s.row_idx())
+                                .expect("plan");
+                        if let Some((task, big, panel)) = grain {
+                            plan = plan.fine(task, big, panel);
+                        }
+                        let wide = (0..plan.begin.len())
+                            .filter(|&k| {
+                                plan.own_flops[k] >= plan.big_flops
+                                    && plan.end[k] - plan.begin[k] >= 2 * plan.panel
+                            })
+                            .count();
+                        println!("network({n}, {seed}) plan {grain:?}: {wide} supernodes on the panel path");
+                        let mut l = vec![f64::NAN; s.factor_values().len()];
+                        plan.factorise(&s.values, &mut l, threads).expect("factor");
+                        hash(&l)
+                    });
+                    println!(
+                        "network({n}, {seed}) fill {fill_seed} plan {grain:?} threads {threads}: {h:016x}"
+                    );
+                }
+            }
+        }
+    }
+}
