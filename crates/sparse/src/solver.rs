@@ -5,6 +5,7 @@
 //! triangular solves). The symbolic analysis is done once per pattern, i.e. once per
 //! neighbour-list rebuild, and reused for every step until the next one.
 
+use crate::supernodal::TreePlan;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::sparse::SymbolicSparseColMatRef;
 use faer::sparse::linalg::SupernodalThreshold;
@@ -13,7 +14,6 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky,
 };
 use faer::{Conj, MatMut, Par, Side};
-use crate::supernodal::TreePlan;
 
 /// Unknowns per particle: U_x, U_y, Ω_z.
 pub const DOF: usize = 3;
@@ -159,8 +159,7 @@ impl Solver {
         self.l_values.clear();
         self.l_values.resize(symbolic.len_val(), 0.0);
         self.tree = Some(
-            TreePlan::new(&symbolic, &self.col_ptr, &self.row_idx)
-                .ok_or("symbolic analysis: no supernodal structure to factorise")?,
+            TreePlan::new(&symbolic, &self.col_ptr, &self.row_idx).map_err(|e| e.to_string())?,
         );
         self.symbolic = Some(symbolic);
         self.analyses += 1;
