@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 /// Magic angle of the Kraynik–Reinelt lattice, θ_KR = atan((√5 − 1)/2) ≈ 31.72°, between
 /// the lattice and the extension axis (Kraynik & Reinelt, Int. J. Multiphase Flow 18, 1045
-/// (1992); PHYSICS.md §2).
+/// (1992); docs/physics.md §2).
 pub const KR_ANGLE: f64 = 0.553_574_358_897_045_3;
 /// Hencky strain |ε̇|t of one Kraynik–Reinelt period, ln((3 + √5)/2) ≈ 0.9624.
 pub const KR_HENCKY_PERIOD: f64 = 0.962_423_650_119_206_9;

@@ -1,6 +1,6 @@
 //! The friction laws, fixed for a whole scene and chosen once (monomorphised).
 
-/// Relative tangential speeds below this keep the previous ratchet state (PHYSICS.md §3.2).
+/// Relative tangential speeds below this keep the previous ratchet state (docs/physics.md §3.2).
 pub const STICK_THRESHOLD: f64 = 1e-12;
 
 /// Tangential behaviour of a contact; fixed for a whole scene.
@@ -57,7 +57,7 @@ impl<const CLOCKWISE: bool> FrictionLaw for Ratchet<CLOCKWISE> {
     const SWITCHING: bool = true;
     #[inline]
     fn sticks(w: f64, previous: bool) -> bool {
-        // Teeth catch when the neighbour moves against them: χ·w > 0 (PHYSICS.md §3.2).
+        // Teeth catch when the neighbour moves against them: χ·w > 0 (docs/physics.md §3.2).
         let chi_w = if CLOCKWISE { w } else { -w };
         if chi_w.abs() < STICK_THRESHOLD {
             previous

@@ -97,7 +97,7 @@ pub fn coulomb_cap(state: &mut ContactState, mu: f64, gap: f64, p: &ContactParam
 }
 
 /// Frozen gap coefficients (c, L) of the contact dashpot: squeeze 4 k_n τ_n (or 1/δ when
-/// τ_n = 0), tangential ln(1/δ) (PHYSICS.md §3.2).
+/// τ_n = 0), tangential ln(1/δ) (docs/physics.md §3.2).
 pub fn dashpot_coefficients(kn: f64, tau_n: f64, delta: f64) -> (f64, f64) {
     let c = if tau_n > 0.0 {
         4.0 * kn * tau_n

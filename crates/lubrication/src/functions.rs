@@ -1,5 +1,5 @@
 //! The β-dependent functions g of Jeffrey & Onishi (1984) and Jeffrey (1992), β = a_j/a_i,
-//! and the regularised gap coefficients (c, L) of PHYSICS.md §3.1.
+//! and the regularised gap coefficients (c, L) of docs/physics.md §3.1.
 
 /// Squeeze function g1XA(β) = 2β²/(1+β)³ (multiplies c).
 pub fn g1xa(b: f64) -> f64 {
@@ -55,7 +55,7 @@ pub fn g5ym(b: f64) -> f64 {
 }
 
 /// Regularised gap coefficients (c, L) for a reduced gap ĥ: c = 1/(ĥ + δ) and L = ln c
-/// when c > 1, else 0 (PHYSICS.md §3.1).
+/// when c > 1, else 0 (docs/physics.md §3.1).
 #[inline]
 pub fn coefficients(reduced_gap: f64, delta: f64) -> (f64, f64) {
     let c = 1.0 / (reduced_gap + delta);

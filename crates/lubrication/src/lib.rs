@@ -1,7 +1,7 @@
 //! Pairwise lubrication: the leading singular resistance functions of two unequal spheres
 //! (Jeffrey & Onishi, J. Fluid Mech. 139, 261 (1984); Jeffrey, Phys. Fluids A 4, 16 (1992)),
 //! regularised as in Ball & Melrose, Physica A 247, 444 (1997), restricted to in-plane
-//! translation and z-spin (PHYSICS.md §3.1). Also serves the contact dashpot, which has the
+//! translation and z-spin (docs/physics.md §3.1). Also serves the contact dashpot, which has the
 //! same structure with the coefficients frozen at their contact values.
 //!
 //! Knows nothing about boundaries or the global matrix format: the caller hands in the

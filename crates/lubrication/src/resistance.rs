@@ -1,5 +1,5 @@
 //! Scaled resistance scalars of one pair and the in-plane tensors built from them
-//! (Kim & Karrila, "Microhydrodynamics" (1991), ch. 11). Units of 6πη0 (PHYSICS.md §1).
+//! (Kim & Karrila, "Microhydrodynamics" (1991), ch. 11). Units of 6πη0 (docs/physics.md §1).
 //!
 //! Sign convention: the fluid exerts on the pair
 //! (F, T) = −R·(U − U∞, Ω − Ω∞) + (G̃:E∞, H̃:E∞), and the pair adds

@@ -1,5 +1,5 @@
 //! Properties of the pair resistance that hold for every gap, size ratio and orientation
-//! (PHYSICS.md §7): symmetry and positive semi-definiteness, no force under rigid
+//! (docs/physics.md §7): symmetry and positive semi-definiteness, no force under rigid
 //! translation, a vanishing residual under rigid rotation, the sign of the squeeze
 //! stresslet and its agreement with the force dipole at contact.
 
@@ -118,8 +118,7 @@ fn rigid_rotation_residual_vanishes_with_the_gap() {
     // singular terms respond to that slip only. So the residual, relative to the force of
     // a pure sliding motion at the same speeds, is proportional to ĥ (ĥ/2 for equal
     // spheres), and with the δ regularisation the residual itself vanishes linearly with
-    // the gap. (PHYSICS.md says "faster than the gap"; it is exactly linear, which this
-    // test pins.)
+    // the gap: exactly linear, not faster, which this test pins (docs/physics.md §3.1).
     for b in [1.0, 1.4, 1.0 / 1.4] {
         let mut ratios = Vec::new();
         let mut absolute = Vec::new();

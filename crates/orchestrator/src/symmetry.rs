@@ -1,4 +1,4 @@
-//! Mirror symmetries of the state points (PHYSICS.md §5.1) and the choice, for
+//! Mirror symmetries of the state points (docs/physics.md §5.1) and the choice, for
 //! `symmetry = "derive"`, of which jobs are simulated and which are filled from a mirror.
 //!
 //! - Shear, reflection x → −x: (model, ṡ) ↦ (mirror model, −ṡ); odd quantities (λ, λ/η, θ)

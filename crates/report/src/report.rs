@@ -104,7 +104,7 @@ fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
             "[[stiffness]] entries: {}",
             info.stiffness_entries.join("; ")
         ),
-        _ => "the runner's default table (PHYSICS.md §3.2)".into(),
+        _ => "the runner's default table (docs/physics.md §3.2)".into(),
     };
     let rows: Vec<(&str, String)> = vec![
         ("campaign", n.name.clone()),
@@ -243,9 +243,9 @@ fn conventions(c: &Content<'_>) -> Vec<Block> {
         Block::List(vec![
             format!("Figures show values at {rate}; the trends are always checked at ṡ > 0."),
             "Error bars and ± are one standard error of the mean over seeds; a single seed has none.".into(),
-            "η = σ:D̂/(2ṡ) and λ = σ:Ĝ/(2ṡ) with the basis of PHYSICS.md §5 (e_con = e_ext turned by −90°). In shear \
+            "η = σ:D̂/(2ṡ) and λ = σ:Ĝ/(2ṡ) with the basis of docs/physics.md §5 (e_con = e_ext turned by −90°). In shear \
              N1 = 2ṡλ, Ψ1 = N1/|ṡ| = 2 sgn(ṡ) λ and λ/η = N1/(2σxy); the paper writes Ψ1 = sgn(γ̇)λ and λ/η ≡ N1/σxy, \
-             whose factor 2 is loose. The values here follow PHYSICS.md."
+             whose factor 2 is loose. The values here follow docs/physics.md."
                 .into(),
             "θ = ½ atan2(λ, η), in radians.".into(),
             "Chirality parity (Figs. 3c, 3d, 4d): even = ½(Λ_I + Λ_II), odd = ½(Λ_I − Λ_II) at the same ṡ. \
@@ -267,7 +267,7 @@ fn trends(results: &[TrendResult]) -> Vec<Block> {
     }
     let passed = results.iter().filter(|r| r.status == Status::Pass).count();
     let mut out = vec![
-        Block::Heading(2, "Trends against the paper (PHYSICS.md §7)".into()),
+        Block::Heading(2, "Trends against the paper (docs/physics.md §7)".into()),
         Block::Para(format!(
             "{passed} of {} trends pass. A trend passes only where the data show it beyond one standard error; \
              it is INCONCLUSIVE (missing data) where a needed point has no result or a single seed, and FAIL \

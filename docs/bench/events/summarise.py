@@ -89,7 +89,7 @@ the batch each setting ran in. Ratios between batches carry the machine's load, 
 Settings are named `events, integrator d_max`. `lagged, euler 0.002` is numerics revision 1,
 the old default. The revision 2 default for the ratchets is
 `consistent, implicit-stretch 0.002`. Why the decision and the stretch update matter is in
-docs/physics-notes.md, "Engagement within the step".
+docs/physics.md §6.2.
 """)
 print("## Five seeds per setting\n")
 print("\n".join(out))

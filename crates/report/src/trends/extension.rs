@@ -1,4 +1,4 @@
-//! Trends 6–8: planar extension at positive rate (PHYSICS.md §7 items 6–8, the paper's
+//! Trends 6–8: planar extension at positive rate (docs/physics.md §7 items 6–8, the paper's
 //! Fig. 4).
 
 use oddflow_runner::Flow;
@@ -63,7 +63,7 @@ fn sign_note(what: &str, top: f64, odd: Val) -> String {
     let dir = if odd.mean > 0.0 {
         "positive: ratchet I rises and ratchet II falls with φ, as the paper states"
     } else {
-        "negative: ratchet I falls and ratchet II rises with φ; with e_con = e_ext turned by −90° (PHYSICS.md §5) \
+        "negative: ratchet I falls and ratchet II rises with φ; with e_con = e_ext turned by −90° (docs/physics.md §5) \
          this project's sign is the opposite of the paper's wording, which does not fix e_con"
     };
     format!(

@@ -1,4 +1,4 @@
-//! The eight trends of the paper (PHYSICS.md §7, "Against the paper"), each encoded as an
+//! The eight trends of the paper (docs/physics.md §7, "Against the paper"), each encoded as an
 //! explicit check on the positive-rate aggregates. A trend is a list of comparisons
 //! (see [`checks`] for how each is decided beyond one standard error):
 //! - **FAIL** if any comparison that could be made failed;
@@ -41,11 +41,11 @@ impl std::fmt::Display for Status {
 /// One evaluated trend.
 #[derive(Clone, Debug)]
 pub struct TrendResult {
-    /// Number in PHYSICS.md §7 (1–8).
+    /// Number in docs/physics.md §7 (1–8).
     pub number: u8,
     /// Short title.
     pub title: &'static str,
-    /// The paper's statement, as PHYSICS.md §7 gives it.
+    /// The paper's statement, as docs/physics.md §7 gives it.
     pub claim: &'static str,
     /// How the statement is decided here.
     pub criterion: &'static str,

@@ -1,4 +1,4 @@
-//! Trends 1–5: simple shear at positive rate (PHYSICS.md §7 items 1–5, the paper's
+//! Trends 1–5: simple shear at positive rate (docs/physics.md §7 items 1–5, the paper's
 //! Figs. 2a and 3).
 
 use oddflow_runner::{Flow, Model};
