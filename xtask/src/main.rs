@@ -9,7 +9,7 @@
 //! - `cargo xtask report [--db PATH] [--campaign C] [--out DIR] ...` runs
 //!   `cargo run --release -p oddflow -- report ...` (figures, tables, trend checks).
 //! - `cargo xtask bench [--quick] [--out DIR] [--sections ...] [--sizes ...] [--scenes ...]` runs
-//!   `cargo run --release -p oddflow -- bench ...` (tables, CSV and SVG under target/bench).
+//!   `cargo run --release -p oddflow -- bench ...` (tables, CSV and figures under target/bench).
 
 use std::process::{Command, ExitCode};
 
@@ -24,10 +24,10 @@ tasks:
                  show job counts and an ETA
   report [--db PATH] [--campaign C] [--out DIR] [--no-snapshots]
                  write report.md/html, figures and tables (oddflow report --help for all flags)
-  bench [--quick] [--out DIR] [--sections reference,skips,scaling,stability,long,front,seeds]
-                 [--sizes N,...] [--repeat K] [--scenes model-flow-phi,...] [--front-strain S]
-                 [--d-values D,...]
-                 benchmarks: cost against error, scaling, skipped work, stability";
+  bench [--quick] [--out DIR] [--sections S,...] [--sizes N,...] [--repeat K]
+                 [--scenes model-flow-phi,...] [--front-strain S] [--d-values D,...]
+                 benchmarks: cost against error, scaling, skipped work, stability
+                 (oddflow bench --help lists the sections)";
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);

@@ -1,13 +1,9 @@
 //! `oddflow`: one run of a scene (`oddflow run`), campaigns (`oddflow campaign`), their
 //! results and status. Errors are printed with their whole chain and a non-zero exit code.
 
-mod bench_cmd;
 mod campaign_cmd;
-mod claims_bench;
 mod cluster_cmd;
 mod run_cmd;
-mod stability;
-mod svg;
 
 use clap::{Parser, Subcommand};
 
@@ -26,7 +22,7 @@ enum Command {
     Run(run_cmd::RunArgs),
     /// Benchmarks: cost against error, scaling, skipped work, reference comparison.
     #[command(allow_negative_numbers = true)]
-    Bench(bench_cmd::BenchArgs),
+    Bench(oddflow_bench::BenchArgs),
     // Campaign orchestration (campaign_cmd.rs).
     /// Run every job of a campaign file (resumable), then print its summary.
     #[command(allow_negative_numbers = true)]
@@ -68,7 +64,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run_cmd::main(args),
-        Command::Bench(args) => bench_cmd::main(args),
+        Command::Bench(args) => oddflow_bench::main(args),
         Command::Campaign(args) => campaign_cmd::main_campaign(args),
         Command::Results(args) => campaign_cmd::main_results(args),
         Command::Status(args) => campaign_cmd::main_status(args),

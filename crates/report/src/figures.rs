@@ -124,6 +124,7 @@ impl Source<'_> {
             title: format!("{title} ({flow}, {})", self.rate_text()),
             x_label: "areal fraction φ".into(),
             y_label: y_label.into(),
+            log_x: false,
             log_y: false,
             series,
         }

@@ -250,6 +250,7 @@ pub fn figures(data: &RulesData) -> Vec<Figure> {
                 title: format!("{title} of {} ({flow}, ṡ > 0)", q.symbol()),
                 x_label: "areal fraction φ".into(),
                 y_label: q.symbol().into(),
+                log_x: false,
                 log_y: false,
                 series: series
                     .into_iter()
@@ -305,6 +306,7 @@ fn lifetime_figure(data: &RulesData) -> Figure {
             title: format!("engagement lifetime, {title} (shear, ṡ > 0)"),
             x_label: "areal fraction φ".into(),
             y_label: "mean lifetime (strain)".into(),
+            log_x: false,
             log_y: true,
             series,
         });

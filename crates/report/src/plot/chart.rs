@@ -1,12 +1,11 @@
 //! One line panel: axes with labels, a zero line when zero is in range, error bars of one
-//! standard error, markers joined by thin lines, and a legend. The y axis is logarithmic
+//! standard error, markers joined by thin lines, and a legend. Either axis is logarithmic
 //! when the panel asks for it and every value allows it.
 
 use std::ops::Range;
 
 use plotters::coord::Shift;
-use plotters::coord::ranged1d::ValueFormatter;
-use plotters::coord::types::RangedCoordf64;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 
 use super::{FAMILY, Marker, Panel};
@@ -46,8 +45,9 @@ fn marker_outline(m: Marker) -> Vec<(i32, i32)> {
     poly(&points)
 }
 
-/// x range: the data's φ span with a margin (a default span when empty).
-fn x_range(panel: &Panel) -> Range<f64> {
+/// x range: the data's span with a margin (a default φ span when empty); on a log axis
+/// the margin is a factor, and the range is `None` unless every x is positive.
+fn x_range(panel: &Panel, log: bool) -> Option<Range<f64>> {
     let xs = panel
         .series
         .iter()
@@ -55,10 +55,11 @@ fn x_range(panel: &Panel) -> Range<f64> {
     let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
         (a.min(x), b.max(x))
     });
-    if lo.is_finite() {
-        (lo - 0.03)..(hi + 0.03)
-    } else {
-        0.25..0.8
+    match (lo.is_finite(), log) {
+        (true, true) => (lo > 0.0).then(|| (lo / 1.3)..(hi * 1.3)),
+        (true, false) => Some((lo - 0.03)..(hi + 0.03)),
+        (false, true) => None,
+        (false, false) => Some(0.25..0.8),
     }
 }
 
@@ -98,53 +99,81 @@ pub(crate) fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
 ) -> PlotResult<DB> {
-    let x = x_range(panel);
-    let extent = y_extent(panel);
     let mut builder = ChartBuilder::on(area);
     builder
         .caption(&panel.title, (FAMILY, 18))
         .margin(12)
         .x_label_area_size(46)
         .y_label_area_size(74);
-    match extent {
+    match x_range(panel, panel.log_x) {
+        Some(x) if panel.log_x => draw_on(builder, x.log_scale(), panel, true),
+        Some(x) => draw_on(builder, x, panel, false),
+        None => {
+            let x = x_range(panel, false).unwrap_or(0.25..0.8);
+            draw_on(builder, x, panel, false)
+        }
+    }
+}
+
+/// Builds the y axis on the x axis `x` and fills the chart; `log_x` says whether `x` is
+/// logarithmic (tick labels then follow each value's magnitude).
+fn draw_on<'a, 'b, DB, X>(
+    mut builder: ChartBuilder<'a, 'b, DB>,
+    x: X,
+    panel: &Panel,
+    log_x: bool,
+) -> PlotResult<DB>
+where
+    DB: DrawingBackend + 'a,
+    X: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+{
+    match y_extent(panel) {
         Some((lo, hi)) if panel.log_y && lo > 0.0 => {
             let top = hi * 1.3 * (hi * 1.3 / (lo / 1.3)).powf(LEGEND_ROOM);
             let chart = builder.build_cartesian_2d(x, (lo / 1.3..top).log_scale())?;
-            fill_chart(chart, panel, false, None)
+            fill_chart(chart, panel, false, (log_x, None))
         }
         Some(e) => {
             let y = linear_range(e);
             let zero = y.start < 0.0 && y.end > 0.0;
             let span = y.end - y.start;
-            fill_chart(builder.build_cartesian_2d(x, y)?, panel, zero, Some(span))
+            let chart = builder.build_cartesian_2d(x, y)?;
+            fill_chart(chart, panel, zero, (log_x, Some(span)))
         }
         None => {
             let chart = builder.build_cartesian_2d(x, 0.0..1.0)?;
+            let xr = chart.x_range();
+            let at = (xr.start + 0.35 * (xr.end - xr.start), 0.5);
             chart
                 .plotting_area()
-                .draw(&Text::new("no data yet", (0.45, 0.5), (FAMILY, 20)))?;
-            fill_chart(chart, panel, false, Some(1.0))
+                .draw(&Text::new("no data yet", at, (FAMILY, 20)))?;
+            fill_chart(chart, panel, false, (log_x, Some(1.0)))
         }
     }
 }
 
-/// Draws mesh, series and legend; `span` is the y span of a linear axis (`None`: log).
-fn fill_chart<'a, DB, Y>(
-    mut chart: ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
+/// Draws mesh, series and legend; `y_span` is the y span of a linear axis (`None`: log).
+fn fill_chart<'a, DB, X, Y>(
+    mut chart: ChartContext<'a, DB, Cartesian2d<X, Y>>,
     panel: &Panel,
     zero: bool,
-    span: Option<f64>,
+    (log_x, y_span): (bool, Option<f64>),
 ) -> PlotResult<DB>
 where
     DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let fmt = |v: &f64| tick(*v, span.unwrap_or(v.abs()));
-    chart
-        .configure_mesh()
-        .x_desc(panel.x_label.as_str())
+    let x_fmt = |v: &f64| tick(*v, v.abs());
+    let y_fmt = |v: &f64| tick(*v, y_span.unwrap_or(v.abs()));
+    let mut mesh = chart.configure_mesh();
+    if log_x {
+        mesh.x_label_formatter(&x_fmt);
+    }
+    mesh.x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
-        .y_label_formatter(&fmt)
+        .y_label_formatter(&y_fmt)
         .light_line_style(BLACK.mix(0.04))
         .bold_line_style(BLACK.mix(0.12))
         .label_style((FAMILY, 14))

@@ -5,8 +5,10 @@
 
 mod chains;
 mod chart;
+mod style;
 
 pub use chains::{ChainPanel, ChainsFigure};
+pub use style::{INTEGRATOR_STYLES, integrator_style};
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -87,13 +89,15 @@ pub struct Panel {
     pub x_label: String,
     /// y-axis label.
     pub y_label: String,
+    /// Log scale on x (used only when every x is positive).
+    pub log_x: bool,
     /// Log scale on y (used only when every value and lower error bar is positive).
     pub log_y: bool,
     /// The series.
     pub series: Vec<Series>,
 }
 
-/// A figure of line panels side by side.
+/// A figure of line panels: side by side up to [`MAX_COLUMNS`], else in a grid of rows.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Figure {
     /// File stem (`fig3a_shear_viscosity`).
@@ -106,7 +110,17 @@ pub struct Figure {
     pub panels: Vec<Panel>,
 }
 
+/// Most panels in one row of a figure.
+pub const MAX_COLUMNS: usize = 3;
+
 impl Figure {
+    /// Columns and rows of the panel grid.
+    pub fn grid(&self) -> (usize, usize) {
+        let n = self.panels.len().max(1);
+        let cols = n.min(MAX_COLUMNS);
+        (cols, n.div_ceil(cols))
+    }
+
     /// Whether any panel has a point.
     pub fn has_data(&self) -> bool {
         self.panels
@@ -128,7 +142,9 @@ pub trait Draw {
 
 impl Draw for Figure {
     fn size(&self) -> (u32, u32) {
-        (40 + 620 * self.panels.len().max(1) as u32, 520)
+        let (cols, rows) = self.grid();
+        let height = if rows == 1 { 520 } else { 40 + 480 * rows };
+        (40 + 620 * cols as u32, height as u32)
     }
 
     fn draw<DB: DrawingBackend>(
@@ -137,7 +153,8 @@ impl Draw for Figure {
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         root.fill(&WHITE)?;
         let body = root.titled(&self.title, (FAMILY, 24))?;
-        let areas = body.split_evenly((1, self.panels.len().max(1)));
+        let (cols, rows) = self.grid();
+        let areas = body.split_evenly((rows, cols));
         for (panel, area) in self.panels.iter().zip(&areas) {
             chart::draw_panel(area, panel)?;
         }

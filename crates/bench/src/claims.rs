@@ -1,7 +1,8 @@
-//! Bench section `claims`: how many job claims per second the store sustains, with 1,
+//! Section `claims`: how many job claims per second the store sustains, with 1,
 //! 4 and 16 concurrent claimers in this process (each its own owner and connection),
 //! each claim followed by the commit of a (stand-in) result, as a worker does.
 
+use anyhow::Context as _;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
@@ -16,14 +17,18 @@ const JOBS: usize = 3200;
 
 /// Runs the section on `db` (a fresh SQLite file in `out` when `None`).
 pub(crate) fn section(db: Option<&str>, out: &Path, quick: bool) -> anyhow::Result<String> {
-    let default = out.join("claims.sqlite");
+    let default = crate::Section::Claims.file(out, ".sqlite");
     if db.is_none() {
         let _ = std::fs::remove_file(&default);
     }
     let db = db.map_or_else(|| default.to_string_lossy().into_owned(), str::to_owned);
     let levels: &[usize] = if quick { &[1, 4] } else { &[1, 4, 16] };
     let jobs = if quick { JOBS / 4 } else { JOBS };
-    let rt = crate::campaign_cmd::runtime()?;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
     let mut md = format!(
         "## Claims per second ({})\n\n\
          Each claimer loops claim → commit of a stand-in result (one transaction each, as a \

@@ -1,8 +1,10 @@
-//! The slow numerical-stability cases of the benchmark: gear particles past frictional
-//! jamming, stiffness and regularisation sweeps, and long runs with hundreds of
-//! Kraynik–Reinelt retrims and a restart from a checkpoint half-way. Each case ends in a
-//! correct result or a recorded failure; the table says which.
+//! Sections `stability` and `long`: the slow numerical-stability cases of the benchmark:
+//! gear particles past frictional jamming, stiffness and regularisation sweeps, and long
+//! runs with hundreds of Kraynik–Reinelt retrims and a restart from a checkpoint
+//! half-way (`long` runs these alone). Each case ends in a correct result or a recorded
+//! failure; the table says which.
 
+use crate::Section;
 use oddflow_runner::{Checkpointing, Flow, Model, RunError, RunOptions, RunResult, Scene, run};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -78,12 +80,20 @@ pub(crate) fn section(quick: bool, out: &Path) -> anyhow::Result<String> {
             outcome(&run(&sc, &RunOptions::default()))
         )?;
     }
-    s.push_str(&long_section(quick, out)?);
+    s.push_str(&long_rows(quick, out)?);
     Ok(s)
 }
 
-/// The long runs alone (`--sections long`): rows of the stability table.
+/// The long runs alone (`--sections long`) under their own heading.
 pub(crate) fn long_section(quick: bool, out: &Path) -> anyhow::Result<String> {
+    Ok(format!(
+        "## Long runs (ratchet I, φ = 0.6, N = 100)\n\n| case | outcome |\n|---|---|\n{}",
+        long_rows(quick, out)?
+    ))
+}
+
+/// The long runs: rows of the stability table.
+fn long_rows(quick: bool, out: &Path) -> anyhow::Result<String> {
     let long = if quick { 40.0 } else { 200.0 };
     let mut s = String::new();
     for flow in [Flow::Extension, Flow::Shear] {
@@ -111,7 +121,8 @@ fn long_run(flow: Flow, strain: f64, out: &Path) -> anyhow::Result<String> {
         },
         &RunOptions::default(),
     );
-    let path = out.join(format!("runs/stability-{flow}.ckpt"));
+    let runs = out.join("runs");
+    let path = runs.join(format!("{}-{flow}.ckpt", Section::Stability.name()));
     let _ = std::fs::remove_file(&path);
     let stop = AtomicBool::new(false);
     let half = 0.5 * strain;
