@@ -63,6 +63,27 @@ fn x_range(panel: &Panel, log: bool) -> Option<Range<f64>> {
     }
 }
 
+/// Ticks of a log axis over `range` (positive): 1, 2 and 5 times the powers of ten
+/// inside it, or every integer multiple of them when that gives fewer than three.
+pub(crate) fn log_ticks(range: &Range<f64>) -> Vec<f64> {
+    let pick = |mantissas: &[f64]| -> Vec<f64> {
+        let (first, last) = (
+            range.start.log10().floor() as i32,
+            range.end.log10().ceil() as i32,
+        );
+        (first..=last)
+            .flat_map(|e| mantissas.iter().map(move |m| m * 10f64.powi(e)))
+            .filter(|v| range.contains(v))
+            .collect()
+    };
+    let ticks = pick(&[1.0, 2.0, 5.0]);
+    if ticks.len() >= 3 {
+        ticks
+    } else {
+        pick(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
+    }
+}
+
 /// Smallest and largest y including error bars.
 fn y_extent(panel: &Panel) -> Option<(f64, f64)> {
     let ys = panel
@@ -106,7 +127,10 @@ pub(crate) fn draw_panel<DB: DrawingBackend>(
         .x_label_area_size(46)
         .y_label_area_size(74);
     match x_range(panel, panel.log_x) {
-        Some(x) if panel.log_x => draw_on(builder, x.log_scale(), panel, true),
+        Some(x) if panel.log_x => {
+            let ticks = log_ticks(&x);
+            draw_on(builder, x.log_scale().with_key_points(ticks), panel, true)
+        }
         Some(x) => draw_on(builder, x, panel, false),
         None => {
             let x = x_range(panel, false).unwrap_or(0.25..0.8);
@@ -131,7 +155,9 @@ where
     match y_extent(panel) {
         Some((lo, hi)) if panel.log_y && lo > 0.0 => {
             let top = hi * 1.3 * (hi * 1.3 / (lo / 1.3)).powf(LEGEND_ROOM);
-            let chart = builder.build_cartesian_2d(x, (lo / 1.3..top).log_scale())?;
+            let y = lo / 1.3..top;
+            let ticks = log_ticks(&y);
+            let chart = builder.build_cartesian_2d(x, y.log_scale().with_key_points(ticks))?;
             fill_chart(chart, panel, false, (log_x, None))
         }
         Some(e) => {
@@ -216,13 +242,65 @@ where
             .legend(move |c| EmptyElement::at(c) + Polygon::new(key.clone(), color.filled()));
     }
     if !panel.series.is_empty() {
+        let corner = legend_corner(&chart, panel);
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(corner)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.4))
             .label_font((FAMILY, 14))
             .draw()?;
     }
     Ok(())
+}
+
+/// The legend's corner: the upper corner away from the panel's highest point, so that
+/// the legend does not cover it (a falling curve has its legend on the right).
+fn legend_corner<DB, X, Y>(
+    chart: &ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    panel: &Panel,
+) -> SeriesLabelPosition
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let highest = panel
+        .series
+        .iter()
+        .flat_map(|s| &s.points)
+        .filter(|p| p.x.is_finite() && p.y.is_finite())
+        .max_by(|a, b| a.y.total_cmp(&b.y));
+    let Some(p) = highest else {
+        return SeriesLabelPosition::UpperLeft;
+    };
+    let (x, _) = chart.backend_coord(&(p.x, p.y));
+    let (columns, _) = chart.plotting_area().get_pixel_range();
+    if 2 * x < columns.start + columns.end {
+        SeriesLabelPosition::UpperRight
+    } else {
+        SeriesLabelPosition::UpperLeft
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_ticks_are_one_two_five_or_every_multiple_in_narrow_ranges() {
+        let close = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12 * y)
+        };
+        let wide = log_ticks(&(0.13..52.0));
+        assert!(
+            close(&wide, &[0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0]),
+            "{wide:?}"
+        );
+        let narrow = log_ticks(&(0.25..0.9));
+        assert!(
+            close(&narrow, &[0.3, 0.4, 0.5, 0.6, 0.7, 0.8]),
+            "{narrow:?}"
+        );
+    }
 }
