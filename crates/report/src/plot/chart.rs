@@ -1,12 +1,11 @@
 //! One line panel: axes with labels, a zero line when zero is in range, error bars of one
-//! standard error, markers joined by thin lines, and a legend. The y axis is logarithmic
+//! standard error, markers joined by thin lines, and a legend. Either axis is logarithmic
 //! when the panel asks for it and every value allows it.
 
 use std::ops::Range;
 
 use plotters::coord::Shift;
-use plotters::coord::ranged1d::ValueFormatter;
-use plotters::coord::types::RangedCoordf64;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 
 use super::{FAMILY, Marker, Panel};
@@ -46,8 +45,9 @@ fn marker_outline(m: Marker) -> Vec<(i32, i32)> {
     poly(&points)
 }
 
-/// x range: the data's φ span with a margin (a default span when empty).
-fn x_range(panel: &Panel) -> Range<f64> {
+/// x range: the data's span with a margin (a default φ span when empty); on a log axis
+/// the margin is a factor, and the range is `None` unless every x is positive.
+fn x_range(panel: &Panel, log: bool) -> Option<Range<f64>> {
     let xs = panel
         .series
         .iter()
@@ -55,10 +55,32 @@ fn x_range(panel: &Panel) -> Range<f64> {
     let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
         (a.min(x), b.max(x))
     });
-    if lo.is_finite() {
-        (lo - 0.03)..(hi + 0.03)
+    match (lo.is_finite(), log) {
+        (true, true) => (lo > 0.0).then(|| (lo / 1.3)..(hi * 1.3)),
+        (true, false) => Some((lo - 0.03)..(hi + 0.03)),
+        (false, true) => None,
+        (false, false) => Some(0.25..0.8),
+    }
+}
+
+/// Ticks of a log axis over `range` (positive): 1, 2 and 5 times the powers of ten
+/// inside it, or every integer multiple of them when that gives fewer than three.
+pub(crate) fn log_ticks(range: &Range<f64>) -> Vec<f64> {
+    let pick = |mantissas: &[f64]| -> Vec<f64> {
+        let (first, last) = (
+            range.start.log10().floor() as i32,
+            range.end.log10().ceil() as i32,
+        );
+        (first..=last)
+            .flat_map(|e| mantissas.iter().map(move |m| m * 10f64.powi(e)))
+            .filter(|v| range.contains(v))
+            .collect()
+    };
+    let ticks = pick(&[1.0, 2.0, 5.0]);
+    if ticks.len() >= 3 {
+        ticks
     } else {
-        0.25..0.8
+        pick(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
     }
 }
 
@@ -98,53 +120,86 @@ pub(crate) fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
 ) -> PlotResult<DB> {
-    let x = x_range(panel);
-    let extent = y_extent(panel);
     let mut builder = ChartBuilder::on(area);
     builder
         .caption(&panel.title, (FAMILY, 18))
         .margin(12)
         .x_label_area_size(46)
         .y_label_area_size(74);
-    match extent {
+    match x_range(panel, panel.log_x) {
+        Some(x) if panel.log_x => {
+            let ticks = log_ticks(&x);
+            draw_on(builder, x.log_scale().with_key_points(ticks), panel, true)
+        }
+        Some(x) => draw_on(builder, x, panel, false),
+        None => {
+            let x = x_range(panel, false).unwrap_or(0.25..0.8);
+            draw_on(builder, x, panel, false)
+        }
+    }
+}
+
+/// Builds the y axis on the x axis `x` and fills the chart; `log_x` says whether `x` is
+/// logarithmic (tick labels then follow each value's magnitude).
+fn draw_on<'a, 'b, DB, X>(
+    mut builder: ChartBuilder<'a, 'b, DB>,
+    x: X,
+    panel: &Panel,
+    log_x: bool,
+) -> PlotResult<DB>
+where
+    DB: DrawingBackend + 'a,
+    X: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+{
+    match y_extent(panel) {
         Some((lo, hi)) if panel.log_y && lo > 0.0 => {
             let top = hi * 1.3 * (hi * 1.3 / (lo / 1.3)).powf(LEGEND_ROOM);
-            let chart = builder.build_cartesian_2d(x, (lo / 1.3..top).log_scale())?;
-            fill_chart(chart, panel, false, None)
+            let y = lo / 1.3..top;
+            let ticks = log_ticks(&y);
+            let chart = builder.build_cartesian_2d(x, y.log_scale().with_key_points(ticks))?;
+            fill_chart(chart, panel, false, (log_x, None))
         }
         Some(e) => {
             let y = linear_range(e);
             let zero = y.start < 0.0 && y.end > 0.0;
             let span = y.end - y.start;
-            fill_chart(builder.build_cartesian_2d(x, y)?, panel, zero, Some(span))
+            let chart = builder.build_cartesian_2d(x, y)?;
+            fill_chart(chart, panel, zero, (log_x, Some(span)))
         }
         None => {
             let chart = builder.build_cartesian_2d(x, 0.0..1.0)?;
+            let xr = chart.x_range();
+            let at = (xr.start + 0.35 * (xr.end - xr.start), 0.5);
             chart
                 .plotting_area()
-                .draw(&Text::new("no data yet", (0.45, 0.5), (FAMILY, 20)))?;
-            fill_chart(chart, panel, false, Some(1.0))
+                .draw(&Text::new("no data yet", at, (FAMILY, 20)))?;
+            fill_chart(chart, panel, false, (log_x, Some(1.0)))
         }
     }
 }
 
-/// Draws mesh, series and legend; `span` is the y span of a linear axis (`None`: log).
-fn fill_chart<'a, DB, Y>(
-    mut chart: ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
+/// Draws mesh, series and legend; `y_span` is the y span of a linear axis (`None`: log).
+fn fill_chart<'a, DB, X, Y>(
+    mut chart: ChartContext<'a, DB, Cartesian2d<X, Y>>,
     panel: &Panel,
     zero: bool,
-    span: Option<f64>,
+    (log_x, y_span): (bool, Option<f64>),
 ) -> PlotResult<DB>
 where
     DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let fmt = |v: &f64| tick(*v, span.unwrap_or(v.abs()));
-    chart
-        .configure_mesh()
-        .x_desc(panel.x_label.as_str())
+    let x_fmt = |v: &f64| tick(*v, v.abs());
+    let y_fmt = |v: &f64| tick(*v, y_span.unwrap_or(v.abs()));
+    let mut mesh = chart.configure_mesh();
+    if log_x {
+        mesh.x_label_formatter(&x_fmt);
+    }
+    mesh.x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
-        .y_label_formatter(&fmt)
+        .y_label_formatter(&y_fmt)
         .light_line_style(BLACK.mix(0.04))
         .bold_line_style(BLACK.mix(0.12))
         .label_style((FAMILY, 14))
@@ -187,13 +242,65 @@ where
             .legend(move |c| EmptyElement::at(c) + Polygon::new(key.clone(), color.filled()));
     }
     if !panel.series.is_empty() {
+        let corner = legend_corner(&chart, panel);
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(corner)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.4))
             .label_font((FAMILY, 14))
             .draw()?;
     }
     Ok(())
+}
+
+/// The legend's corner: the upper corner away from the panel's highest point, so that
+/// the legend does not cover it (a falling curve has its legend on the right).
+fn legend_corner<DB, X, Y>(
+    chart: &ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    panel: &Panel,
+) -> SeriesLabelPosition
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let highest = panel
+        .series
+        .iter()
+        .flat_map(|s| &s.points)
+        .filter(|p| p.x.is_finite() && p.y.is_finite())
+        .max_by(|a, b| a.y.total_cmp(&b.y));
+    let Some(p) = highest else {
+        return SeriesLabelPosition::UpperLeft;
+    };
+    let (x, _) = chart.backend_coord(&(p.x, p.y));
+    let (columns, _) = chart.plotting_area().get_pixel_range();
+    if 2 * x < columns.start + columns.end {
+        SeriesLabelPosition::UpperRight
+    } else {
+        SeriesLabelPosition::UpperLeft
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_ticks_are_one_two_five_or_every_multiple_in_narrow_ranges() {
+        let close = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12 * y)
+        };
+        let wide = log_ticks(&(0.13..52.0));
+        assert!(
+            close(&wide, &[0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0]),
+            "{wide:?}"
+        );
+        let narrow = log_ticks(&(0.25..0.9));
+        assert!(
+            close(&narrow, &[0.3, 0.4, 0.5, 0.6, 0.7, 0.8]),
+            "{narrow:?}"
+        );
+    }
 }
