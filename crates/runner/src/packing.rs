@@ -1,7 +1,7 @@
 //! Initial configurations: bidisperse disks (radii 1 and 1.4, equal areal fractions) placed
 //! at random in the cell from a seed, then grown in stages to the target φ with overlap
 //! relaxation (steepest descent on the harmonic overlap energy) until no overlap exceeds
-//! the tolerance. Random insertion alone cannot reach φ ≥ 0.55 in 2D (PHYSICS.md §6).
+//! the tolerance. Random insertion alone cannot reach φ ≥ 0.55 in 2D (docs/physics.md §6).
 
 use oddflow_boundary::{NeighbourGrid, PairImage, wrap};
 use oddflow_geometry::Mat2Ext;

@@ -1,4 +1,4 @@
-//! What a run returns: steady-state means in the units and conventions of PHYSICS.md, and
+//! What a run returns: steady-state means in the units and conventions of docs/physics.md, and
 //! the run's errors.
 
 use serde::{Deserialize, Serialize};

@@ -251,7 +251,7 @@ fn mirror_image_runs_follow_each_other_in_extension() {
 
 #[test]
 fn repulsive_contacts_and_approaching_pairs_give_positive_pressure() {
-    // An overlapping pair pushed together by the flow: negative σ_xx + σ_yy (PHYSICS.md §4).
+    // An overlapping pair pushed together by the flow: negative σ_xx + σ_yy (docs/physics.md §4).
     let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
     let mut e = two_particle::<LeesEdwards, Frictionless>(Flow::Shear, 1, Model::Smooth, n);
     e.solve(None).expect("solve");

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Friction model, one per run (PHYSICS.md §3.2).
+/// Friction model, one per run (docs/physics.md §3.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Model {
@@ -92,7 +92,7 @@ impl std::fmt::Display for Model {
     }
 }
 
-/// Imposed flow (PHYSICS.md §2).
+/// Imposed flow (docs/physics.md §2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Flow {
@@ -131,8 +131,8 @@ impl std::fmt::Display for Flow {
     }
 }
 
-/// When the teeth of a ratchet contact engage and when they let go (PHYSICS.md §3.2 and
-/// docs/physics-notes.md, "Engagement rules"). A rule has two parts:
+/// When the teeth of a ratchet contact engage and when they let go (docs/physics.md §3.2 and
+/// docs/physics.md §3.2.3). A rule has two parts:
 /// - **engage**, when a free contact's teeth catch: on the centres' relative tangential
 ///   velocity, χ·w > 0 with w = (U_j − U_i)·t (`centre`), or on the surface slip velocity,
 ///   χ·ẋ_s > 0 with ẋ_s = w − a_i Ω_i − a_j Ω_j, rotations included (`slip`);

@@ -10,7 +10,7 @@ pub use numerics::{Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics};
 
 use serde::{Deserialize, Serialize};
 
-/// Default (k_n, k_t) for a model at φ: the reference runs' choice (PHYSICS.md §3.2),
+/// Default (k_n, k_t) for a model at φ: the reference runs' choice (docs/physics.md §3.2),
 /// k_n = 1e4 for smooth particles; for frictional models (1e4, 5e3) up to φ = 0.5,
 /// (3e4, 1.5e4) up to φ = 0.7 and (1e5, 5e4) above — except gear particles above
 /// φ = 0.725, at frictional jamming, which need (3e5, 1.5e5) to keep the largest overlap

@@ -27,7 +27,7 @@ pub enum Integrator {
     /// surface slip, so its force is that of the stretch at the end of the step. The
     /// explicit tangential spring oscillates with period two once dt k_t ā exceeds the
     /// pair's tangential resistance (which d_max = 2e-3 does at φ ≥ 0.6); this one does
-    /// not (docs/physics-notes.md, "Engagement within the step").
+    /// not (docs/physics.md §6.2).
     ImplicitContacts,
     /// Explicit Euler, with the stretch of each stuck contact advanced linearly
     /// implicitly in its own pair's resistance: ξ ← ξ + dt·slip/(1 + dt k_t ā μ), μ the
@@ -99,7 +99,7 @@ impl std::str::FromStr for Integrator {
     }
 }
 
-/// When a ratchet contact's stick/slide decision is taken (PHYSICS.md §3.2: "the engaged
+/// When a ratchet contact's stick/slide decision is taken (docs/physics.md §3.2: "the engaged
 /// set should be consistent with the velocities it produces within a step").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -108,8 +108,7 @@ pub enum Events {
     /// switch resets the stretch. An engaged contact whose own spring reverses the
     /// relative motion is released one step late and re-engaged one step late, so at the
     /// step sizes in use it chatters with lifetimes of one or two steps and carries a
-    /// step-dependent fraction of its force (docs/physics-notes.md, "Engagement within
-    /// the step").
+    /// step-dependent fraction of its force (docs/physics.md §6.2).
     Lagged,
     /// Numerics revision 2 (the default): the decision is taken with the velocities the
     /// step itself produces. Free contacts whose motion engages the teeth engage at once;
