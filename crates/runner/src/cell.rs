@@ -1,8 +1,7 @@
 //! The cell of a scene: the boundary the runner can build, mirror and checkpoint, the
 //! initial state in it, and whether it is large enough for the interaction reach.
 
-use crate::engine::{Engagement, State};
-use crate::sampling::Sampler;
+use crate::engine::State;
 use crate::{LARGE_RADIUS, RunError, Scene, packing};
 use oddflow_boundary::{Boundary, KR_HENCKY_PERIOD, KraynikReinelt, LeesEdwards};
 use oddflow_geometry::{Mat2, Mat2Ext, Vec2};
@@ -70,22 +69,12 @@ pub(crate) fn initial_state<B: Cell>(
     } else {
         cell0
     };
-    let every = scene.numerics.sample_every;
-    Ok(State {
+    Ok(State::fresh(
         cell,
-        positions: x,
-        pairs: Vec::new(),
-        contacts: Vec::new(),
-        strain: 0.0,
-        steps: 0,
-        drift: Vec::new(),
-        affine_since: 0.0,
-        last_speed: 1.0,
-        sampler: Sampler::new(every, scene.average_from),
-        next_checkpoint: 0.0,
-        next_snapshot: 0,
-        engagement: Engagement::default(),
-    })
+        x,
+        scene.numerics.sample_every,
+        scene.average_from,
+    ))
 }
 
 pub(crate) fn check_cell_size<B: Cell>(scene: &Scene, side: f64) -> Result<(), RunError> {

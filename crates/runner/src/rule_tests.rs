@@ -2,9 +2,9 @@
 //! rule engages on its own variable, holds or lets go as its release part says, keeps the
 //! mirror identity bit for bit, and every spring stays inside its Coulomb cone.
 
+use crate::cell::{Cell, initial_state};
 use crate::engine::Engine;
 use crate::tests::{cases, mirror_distance_with, two_particle_with};
-use crate::cell::{Cell, initial_state};
 use crate::{Flow, Model, Rule, Scene, packing};
 use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards};
 use oddflow_contact::{Coulomb, FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};

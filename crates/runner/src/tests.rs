@@ -1,9 +1,8 @@
 //! Tests that need the engine's insides: the ratchet rule on hand-made two-particle
 //! collisions, and mirror-image runs that must follow each other to round-off.
 
-use crate::engine::{Engine, State};
-use crate::sampling::Sampler;
 use crate::cell::{Cell, initial_state};
+use crate::engine::{Engine, State};
 use crate::{Flow, Model, Scene, packing};
 use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards, minimal_image};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
@@ -42,21 +41,7 @@ pub(crate) fn two_particle_with<B: Cell, F: FrictionLaw>(
     let cell = B::build(side, f64::from(rate), false);
     let centre = cell.basis().mul_vec(Vec2::new(0.01, 0.02));
     let x = vec![centre - n * 0.9995, centre + n * 0.9995];
-    let state = State {
-        cell,
-        positions: x,
-        pairs: Vec::new(),
-        contacts: Vec::new(),
-        strain: 0.0,
-        steps: 0,
-        drift: Vec::new(),
-        affine_since: 0.0,
-        last_speed: 1.0,
-        sampler: Sampler::new(1.0, 0.0),
-        next_checkpoint: 0.0,
-        next_snapshot: 0,
-        engagement: Default::default(),
-    };
+    let state = State::fresh(cell, x, 1.0, 0.0);
     Engine::new(&scene, vec![1.0, 1.0], side * side, state).expect("engine")
 }
 

@@ -134,15 +134,14 @@ impl Solver {
         self.analyse_pattern()
     }
 
+    /// The stored upper triangle's structure, as faer reads it.
+    fn pattern(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx)
+    }
+
     /// The symbolic analysis of the stored pattern.
     fn analyse_pattern(&mut self) -> Result<(), String> {
-        let sym = SymbolicSparseColMatRef::new_checked(
-            self.n,
-            self.n,
-            &self.col_ptr,
-            None,
-            &self.row_idx,
-        );
+        let sym = self.pattern();
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
@@ -274,13 +273,7 @@ impl Solver {
     #[cfg(test)]
     pub(crate) fn faer_factorise(&mut self) -> Result<(), String> {
         let symbolic = self.symbolic.as_ref().ok_or("no pattern")?;
-        let sym = SymbolicSparseColMatRef::new_checked(
-            self.n,
-            self.n,
-            &self.col_ptr,
-            None,
-            &self.row_idx,
-        );
+        let sym = self.pattern();
         let a = faer::sparse::SparseColMatRef::new(sym, &self.values);
         // the scratch is kept, so that timing this against the tree counts no allocation
         let buf = self.faer_stack.get_or_insert_with(|| {

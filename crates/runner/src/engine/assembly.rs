@@ -111,6 +111,21 @@ impl Spring {
 }
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// (surface slip, centres' tangential relative velocity w) of pair k under the
+    /// velocities `v` and the pair geometry of `sol`.
+    #[inline]
+    pub(super) fn pair_motion(
+        &self,
+        sol: &Solution,
+        v: &[f64],
+        k: usize,
+        gamma: Mat2,
+        spin: f64,
+    ) -> (f64, f64) {
+        let pr = self.st.pairs[k];
+        relative_motion(&sol.geo[k], v, pr.i as usize, pr.j as usize, gamma, spin)
+    }
+
     /// Gap coefficients of a pair, or `None` when it does not interact.
     #[inline]
     pub(super) fn coefficients(&self, g: &PairGeometry, c: &ContactState) -> Option<(f64, f64)> {

@@ -110,15 +110,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         gamma: Mat2,
         spin: f64,
     ) -> f64 {
-        let pr = self.st.pairs[k];
-        let (slip, w) = super::assembly::relative_motion(
-            &sol.geo[k],
-            v,
-            pr.i as usize,
-            pr.j as usize,
-            gamma,
-            spin,
-        );
+        let (slip, w) = self.pair_motion(sol, v, k, gamma, spin);
         F::decision(if self.rule.engages_on_slip() { slip } else { w })
     }
 

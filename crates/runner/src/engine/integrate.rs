@@ -75,15 +75,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
             if c.active && self.spring_on(&c) {
-                let pr = self.st.pairs[k];
-                let (mut slip, _) = super::assembly::relative_motion(
-                    &sol.geo[k],
-                    &sol.vel,
-                    pr.i as usize,
-                    pr.j as usize,
-                    gamma,
-                    spin,
-                );
+                let (mut slip, _) = self.pair_motion(sol, &sol.vel, k, gamma, spin);
                 if local {
                     let kt = self.contact.kt * sol.geo[k].mean_radius();
                     slip /= 1.0 + dt * kt * sol.mobility[k];

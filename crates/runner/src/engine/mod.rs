@@ -69,6 +69,34 @@ pub(crate) struct State<B> {
     pub(crate) engagement: Engagement,
 }
 
+impl<B> State<B> {
+    /// The state at strain 0 of particles at `positions` in `cell`, sampled every
+    /// `sample_every` strain with averages from `average_from` (pairs and contacts are
+    /// built when the engine starts).
+    pub(crate) fn fresh(
+        cell: B,
+        positions: Vec<Vec2>,
+        sample_every: f64,
+        average_from: f64,
+    ) -> Self {
+        State {
+            cell,
+            positions,
+            pairs: Vec::new(),
+            contacts: Vec::new(),
+            strain: 0.0,
+            steps: 0,
+            drift: Vec::new(),
+            affine_since: 0.0,
+            last_speed: 1.0,
+            sampler: Sampler::new(sample_every, average_from),
+            next_checkpoint: 0.0,
+            next_snapshot: 0,
+            engagement: Engagement::default(),
+        }
+    }
+}
+
 /// One scene in memory.
 pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     pub(crate) scene: Scene,

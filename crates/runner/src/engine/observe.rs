@@ -146,17 +146,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// (surface slip, centres' tangential relative velocity w) of contact k under the
     /// engine's own solution.
     pub(crate) fn motion(&self, k: usize) -> (f64, f64) {
-        let pr = self.st.pairs[k];
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
-        super::assembly::relative_motion(
-            &self.sol.geo[k],
-            &self.sol.vel,
-            pr.i as usize,
-            pr.j as usize,
-            gamma,
-            spin,
-        )
+        self.pair_motion(&self.sol, &self.sol.vel, k, gamma, spin)
     }
 
     /// Gap h of contact k at the current positions.

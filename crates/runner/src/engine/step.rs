@@ -72,16 +72,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             speed = speed.max(sol.u(p).norm());
         }
         if F::TANGENTIAL {
-            for (k, pr) in self.st.pairs.iter().enumerate() {
+            for k in 0..self.st.pairs.len() {
                 if self.st.contacts[k].active {
-                    let (slip, _) = super::assembly::relative_motion(
-                        &sol.geo[k],
-                        &sol.vel,
-                        pr.i as usize,
-                        pr.j as usize,
-                        gamma,
-                        spin,
-                    );
+                    let (slip, _) = self.pair_motion(sol, &sol.vel, k, gamma, spin);
                     speed = speed.max(slip.abs());
                 }
             }
