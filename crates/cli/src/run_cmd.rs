@@ -100,6 +100,10 @@ pub(crate) struct RunArgs {
     /// Open the profile's timed window at this strain (benchmarks; 0 times the whole run).
     #[arg(long, default_value_t = 0.0)]
     time_from: f64,
+    /// Benchmark switches, comma separated (phase-cpu; experiments that change results:
+    /// stretch-end-slip, stretch-exact-local, engage-backdate, halve-switch-steps).
+    #[arg(long, hide = true, default_value = "")]
+    bench_switch: String,
     /// Threads of this run: the numeric factorisation runs over the elimination tree in
     /// parallel (1: all on one core). Results are the same bits for every count.
     #[arg(long, default_value_t = 1)]
@@ -348,7 +352,9 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
     let flags = oddflow_runner::BenchFlags {
         time_from: args.time_from,
         ..Default::default()
-    };
+    }
+    .with_switches(&args.bench_switch)
+    .map_err(anyhow::Error::msg)?;
     let result = oddflow_runner::run_profiled(&scene, &opts, flags);
     if let Some(b) = &bar {
         b.finish_and_clear();

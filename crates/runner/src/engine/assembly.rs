@@ -180,11 +180,15 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         let t1 = Instant::now();
         self.profile.assembly += (t1 - t0).as_secs_f64();
+        let c1 = self.phase_cpu();
         self.solver.factorise()?;
         let t2 = Instant::now();
+        let c2 = self.phase_cpu();
         self.solver.solve_in_place(&mut sol.vel);
         self.profile.factorisation += (t2 - t1).as_secs_f64();
         self.profile.solve += t2.elapsed().as_secs_f64();
+        self.profile.factorisation_cpu += c2 - c1;
+        self.profile.solve_cpu += self.phase_cpu() - c2;
         if sol.vel.iter().any(|v| !v.is_finite()) {
             return Err("non-finite velocity from the solve".into());
         }

@@ -22,6 +22,7 @@ use oddflow_boundary::Boundary;
 use oddflow_contact::{ContactState, FrictionLaw, spring_force};
 use oddflow_geometry::{Mat2, Vec2};
 use oddflow_sparse::DOF;
+use std::time::Instant;
 
 /// Largest number of extra solves per step spent making the engaged set consistent.
 const CONSISTENCY_SOLVES: usize = 64;
@@ -56,6 +57,13 @@ pub(super) struct HoldBuffers {
     d1: Vec<f64>,
     dm: Vec<f64>,
     beta: Vec<f64>,
+    /// Engagements and releases the pass decided in the current step.
+    pub(super) switches: usize,
+    /// Profile only: the pairs (i, j) that were columns and that were held in the step
+    /// before, sorted, and a scratch list.
+    prev_columns: Vec<(u32, u32)>,
+    prev_held: Vec<(u32, u32)>,
+    ids: Vec<(u32, u32)>,
 }
 
 /// What the hold iteration did: extra solves taken, and whether it converged before its
@@ -186,10 +194,40 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 self.st.engagement.unconverged_steps += 1;
             }
         }
-        self.apply_holds(sol, &buf.held, clock);
+        let released = self.apply_holds(sol, &buf.held, clock);
+        self.count_repeats(&mut buf);
         self.hold = buf;
-        self.settle_free(sol, hold, clock);
+        let settled = self.settle_free(sol, hold, clock);
+        self.hold.switches = released + settled;
+        self.profile.switches += self.hold.switches as u64;
+        self.profile.switch_steps += u64::from(self.hold.switches > 0);
         Ok(())
+    }
+
+    /// Profile counts of the step's columns and held contacts, and of those that were
+    /// columns or held in the step before too (pairs identified by their particles).
+    fn count_repeats(&mut self, buf: &mut HoldBuffers) {
+        let pairs = &self.st.pairs;
+        let id = |k: usize| (pairs[k].i, pairs[k].j);
+        let repeats = |now: &mut Vec<(u32, u32)>, before: &mut Vec<(u32, u32)>| {
+            now.sort_unstable();
+            let r = now.iter().filter(|x| before.binary_search(x).is_ok()).count();
+            std::mem::swap(now, before);
+            (before.len() as u64, r as u64)
+        };
+        buf.ids.clear();
+        buf.ids.extend(buf.held.iter().map(|h| id(h.k)));
+        let (columns, columns_repeat) = repeats(&mut buf.ids, &mut buf.prev_columns);
+        buf.ids.clear();
+        let held = buf.held.iter().filter(|h| h.alpha > 0.0 && h.alpha < 1.0);
+        buf.ids.extend(held.map(|h| id(h.k)));
+        let (held, held_repeat) = repeats(&mut buf.ids, &mut buf.prev_held);
+        let p = &mut self.profile;
+        p.columns += columns;
+        p.columns_repeat += columns_repeat;
+        p.column_steps += u64::from(columns > 0);
+        p.held += held;
+        p.held_repeat += held_repeat;
     }
 
     /// The hold iteration: finds the engaged contacts the current velocities reverse,
@@ -229,8 +267,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let at = start + (idx - before) * ndof;
                 self.add_tangential(sol, &mut buf.responses[at..at + ndof], k, -1.0);
             }
+            let t0 = Instant::now();
+            let c0 = self.phase_cpu();
             self.solver
                 .solve_many_in_place(&mut buf.responses[start..], fresh);
+            self.profile.column_seconds += t0.elapsed().as_secs_f64();
+            self.profile.column_cpu += self.phase_cpu() - c0;
             if buf.responses[start..].iter().any(|x| !x.is_finite()) {
                 return Err("non-finite velocity from a consistency solve".into());
             }
@@ -293,8 +335,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Held contacts keep the load that holds them (stretch α ξ beyond what free teeth
     /// keep); those with α = 0 let go, keeping the free teeth's part of their stretch.
-    fn apply_holds(&mut self, sol: &Solution, held: &[Held], clock: Clock) {
+    /// Returns how many let go.
+    fn apply_holds(&mut self, sol: &Solution, held: &[Held], clock: Clock) -> usize {
         let mut held_now = 0u64;
+        let mut released = 0;
         for h in held {
             if h.alpha == 1.0 {
                 continue;
@@ -303,6 +347,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let c = &mut self.st.contacts[h.k];
             if h.alpha == 0.0 {
                 release(c, free, clock, &mut self.st.engagement);
+                released += 1;
             } else {
                 c.stretch = free + h.alpha * (c.stretch - free);
                 held_now += 1;
@@ -311,13 +356,16 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if clock.in_window {
             self.st.engagement.held_contacts += held_now;
         }
+        released
     }
 
     /// Engagement of free contacts under the final velocities, and (rules that let go on
     /// reversal, `hold`) release of engaged ones that carry no load of their own.
-    fn settle_free(&mut self, sol: &Solution, hold: bool, clock: Clock) {
+    /// Returns how many switched.
+    fn settle_free(&mut self, sol: &Solution, hold: bool, clock: Clock) -> usize {
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
+        let mut switched = 0;
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
             if !c.active
@@ -329,7 +377,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let x = F::decision(self.decision(sol, &sol.vel, k, gamma, spin));
             let stuck = F::sticks(x, c.stuck);
             if stuck != c.stuck {
-                let keep = self.switch_stretch(&c);
+                switched += 1;
+                let mut keep = self.switch_stretch(&c);
+                if stuck && self.flags.engage_backdate {
+                    keep += self.backdated_stretch(sol, k, gamma, spin);
+                }
                 let c = &mut self.st.contacts[k];
                 if stuck {
                     engage(c, keep, clock);
@@ -338,6 +390,22 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 }
             }
         }
+        switched
+    }
+
+    /// Experiment ([`BenchFlags::engage_backdate`]): the stretch contact k's slip gathers
+    /// over half the step before, as if its teeth had engaged at the middle of that step.
+    ///
+    /// [`BenchFlags::engage_backdate`]: super::BenchFlags::engage_backdate
+    fn backdated_stretch(&self, sol: &Solution, k: usize, gamma: Mat2, spin: f64) -> f64 {
+        let half = 0.5 * self.last_dt;
+        let slip = self.surface_slip(sol, k, gamma, spin);
+        let slip = if self.implicit_stretch() {
+            self.relax_locally(slip, sol, k, half)
+        } else {
+            slip
+        };
+        slip * half
     }
 }
 

@@ -88,6 +88,11 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     /// buffers; [`integrate`]).
     midpoint: Vec<Vec2>,
     saved_stretch: Vec<f64>,
+    /// Experiments only ([`BenchFlags`]): the length of the last step, the stretches at the
+    /// start of the step's advance (NaN where no spring is on) and the end-of-step solve.
+    last_dt: f64,
+    start_stretch: Vec<f64>,
+    end_sol: Solution,
     /// Work space of the consistent decision ([`consistent`]).
     hold: HoldBuffers,
     solver: Solver,
@@ -141,6 +146,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             sol: Solution::new(DOF * n),
             midpoint: Vec::new(),
             saved_stretch: Vec::new(),
+            last_dt: 0.0,
+            start_stretch: Vec::new(),
+            end_sol: Solution::new(DOF * n),
             hold: HoldBuffers::default(),
             solver: Solver::with_threads(n, threads),
             grid: NeighbourGrid::new(),

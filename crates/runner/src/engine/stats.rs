@@ -121,6 +121,44 @@ pub struct Profile {
     /// not report them).
     #[serde(default)]
     pub window_cpu_seconds: f64,
+    /// Consistency pass: sum over steps of the contacts held on the switching surface
+    /// (0 < α < 1), and of those that were held in the step before too.
+    #[serde(default)]
+    pub held: u64,
+    #[serde(default)]
+    pub held_repeat: u64,
+    /// Sum over steps of the extra solve columns (one per candidate to be held), and of
+    /// those whose contact was a column in the step before too.
+    #[serde(default)]
+    pub columns: u64,
+    #[serde(default)]
+    pub columns_repeat: u64,
+    /// Steps that took at least one extra column.
+    #[serde(default)]
+    pub column_steps: u64,
+    /// Engagements and releases decided by the consistency pass, and the steps with at
+    /// least one.
+    #[serde(default)]
+    pub switches: u64,
+    #[serde(default)]
+    pub switch_steps: u64,
+    /// Wall seconds of the consistency pass's multi-column solves, and of the whole pass
+    /// (the pass is also counted in `solve`).
+    #[serde(default)]
+    pub column_seconds: f64,
+    #[serde(default)]
+    pub consistency_seconds: f64,
+    /// CPU seconds of this thread in the numeric factorisation, the single solve, the
+    /// multi-column solves and the whole consistency pass (measured with
+    /// [`BenchFlags::phase_cpu`] only, else 0).
+    #[serde(default)]
+    pub factorisation_cpu: f64,
+    #[serde(default)]
+    pub solve_cpu: f64,
+    #[serde(default)]
+    pub column_cpu: f64,
+    #[serde(default)]
+    pub consistency_cpu: f64,
 }
 
 /// CPU time consumed so far by the calling thread, in seconds (Linux scheduler
@@ -156,6 +194,19 @@ impl Profile {
             rebuilds: self.rebuilds - earlier.rebuilds,
             analyses: self.analyses - earlier.analyses,
             factorisations: self.factorisations - earlier.factorisations,
+            held: self.held - earlier.held,
+            held_repeat: self.held_repeat - earlier.held_repeat,
+            columns: self.columns - earlier.columns,
+            columns_repeat: self.columns_repeat - earlier.columns_repeat,
+            column_steps: self.column_steps - earlier.column_steps,
+            switches: self.switches - earlier.switches,
+            switch_steps: self.switch_steps - earlier.switch_steps,
+            column_seconds: self.column_seconds - earlier.column_seconds,
+            consistency_seconds: self.consistency_seconds - earlier.consistency_seconds,
+            factorisation_cpu: self.factorisation_cpu - earlier.factorisation_cpu,
+            solve_cpu: self.solve_cpu - earlier.solve_cpu,
+            column_cpu: self.column_cpu - earlier.column_cpu,
+            consistency_cpu: self.consistency_cpu - earlier.consistency_cpu,
             ..*self
         }
     }
@@ -172,4 +223,105 @@ pub struct BenchFlags {
     /// Open the timed window of the profile at this strain (0: time the whole run), so
     /// that runs of different sizes can be timed over the same strain window.
     pub time_from: f64,
+    /// Time the factorisation, the solves and the consistency pass in CPU seconds of the
+    /// thread too (one scheduler read before and after each).
+    pub phase_cpu: bool,
+    /// Experiment, changes results: the stretch advance of every engaged contact is taken
+    /// at the slip of a second solve at the end of the step (positions moved, stretches
+    /// predicted), ξ₁ = ξ₀ + dt·slip(x₁, ξ_pred), instead of the start-of-step slip.
+    pub stretch_end_slip: bool,
+    /// Experiment, changes results: the implicit-stretch advance uses the exact local
+    /// relaxation (1 − e⁻ˣ)/x instead of 1/(1 + x), x = dt k_t a m.
+    pub stretch_exact_local: bool,
+    /// Experiment, changes results: a free contact the consistent decision engages is
+    /// engaged as of the middle of the step before (the mean time its decision variable
+    /// crossed zero), with the stretch its slip gathers over that half step.
+    pub engage_backdate: bool,
+    /// Experiment, changes results: a step in which the consistent decision engages or
+    /// releases a contact is half as long.
+    pub halve_switch_steps: bool,
+}
+
+impl BenchFlags {
+    /// Sets the switches named in the comma-separated `list` (phase-cpu, stretch-end-slip,
+    /// stretch-exact-local, engage-backdate, halve-switch-steps).
+    pub fn with_switches(mut self, list: &str) -> Result<Self, String> {
+        for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let flag = match name {
+                "phase-cpu" => &mut self.phase_cpu,
+                "stretch-end-slip" => &mut self.stretch_end_slip,
+                "stretch-exact-local" => &mut self.stretch_exact_local,
+                "engage-backdate" => &mut self.engage_backdate,
+                "halve-switch-steps" => &mut self.halve_switch_steps,
+                _ => {
+                    return Err(format!(
+                        "bench-switch: unknown value {name:?}; allowed: phase-cpu, \
+                         stretch-end-slip, stretch-exact-local, engage-backdate, \
+                         halve-switch-steps"
+                    ));
+                }
+            };
+            *flag = true;
+        }
+        Ok(self)
+    }
+}
+
+thread_local! {
+    /// This thread's scheduler statistics, kept open so that a read costs one pread.
+    static SCHEDSTAT: Option<std::fs::File> =
+        std::fs::File::open("/proc/thread-self/schedstat").ok();
+}
+
+/// CPU seconds of the calling thread (0 where the platform does not report them), read
+/// through a file kept open per thread: cheap enough to bracket a phase of one step.
+pub(crate) fn phase_cpu_seconds() -> f64 {
+    use std::os::unix::fs::FileExt;
+    SCHEDSTAT.with(|f| {
+        let Some(f) = f else { return 0.0 };
+        let mut buf = [0u8; 64];
+        let n = f.read_at(&mut buf, 0).unwrap_or(0);
+        std::str::from_utf8(&buf[..n])
+            .ok()
+            .and_then(|s| s.split_whitespace().next())
+            .and_then(|t| t.parse::<f64>().ok())
+            .map_or(0.0, |ns| ns * 1e-9)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::BenchFlags;
+    use crate::{Flow, Model, RunOptions, Scene, run_profiled};
+
+    #[test]
+    fn switches_parse_and_unknown_ones_are_named() {
+        let f = BenchFlags::default()
+            .with_switches("phase-cpu, engage-backdate")
+            .expect("known switches");
+        assert!(f.phase_cpu && f.engage_backdate);
+        assert!(!f.stretch_end_slip && !f.stretch_exact_local && !f.halve_switch_steps);
+        let e = BenchFlags::default().with_switches("fast").unwrap_err();
+        assert!(e.contains("bench-switch") && e.contains("\"fast\""), "{e}");
+    }
+
+    #[test]
+    fn phase_timing_leaves_results_unchanged_and_counts_add_up() {
+        let scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 1, 80, 0.1);
+        let opts = RunOptions::default();
+        let (plain, _) = run_profiled(&scene, &opts, BenchFlags::default()).expect("run");
+        let timed = BenchFlags::default().with_switches("phase-cpu").unwrap();
+        let (r, p) = run_profiled(&scene, &opts, timed).expect("run");
+        assert_eq!(plain.eta.to_bits(), r.eta.to_bits());
+        assert_eq!(plain.lambda.to_bits(), r.lambda.to_bits());
+        assert_eq!(plain.steps, r.steps);
+        // every held contact was a column of its step; repeats are a subset
+        assert!(p.columns > 0, "{p:?}");
+        assert!(p.held <= p.columns && p.held_repeat <= p.held, "{p:?}");
+        assert!(p.columns_repeat <= p.columns && p.column_steps <= r.steps, "{p:?}");
+        assert!(p.switch_steps <= r.steps && p.switches >= p.switch_steps, "{p:?}");
+        // the columns' time is part of the consistency pass's
+        assert!(p.column_seconds <= p.consistency_seconds, "{p:?}");
+        assert!(p.column_cpu <= p.consistency_cpu + 1e-3, "{p:?}");
+    }
 }

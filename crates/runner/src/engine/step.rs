@@ -23,10 +23,16 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         // implicit springs are linearised over a step set by the previous step's speeds
         let dt_implicit = (d_max / self.st.last_speed.max(1.0)).min(max_dt);
         self.solve_into(sol, implicit.then_some(dt_implicit))?;
+        let mut switched = false;
         if F::SWITCHING && self.scene.numerics.events == Events::Consistent {
             let t0 = Instant::now();
+            let c0 = self.phase_cpu();
             self.make_consistent(sol)?;
-            self.profile.solve += t0.elapsed().as_secs_f64();
+            let seconds = t0.elapsed().as_secs_f64();
+            self.profile.solve += seconds;
+            self.profile.consistency_seconds += seconds;
+            self.profile.consistency_cpu += self.phase_cpu() - c0;
+            switched = self.hold.switches > 0;
         }
         if self.st.sampler.due(self.st.strain) {
             let t0 = Instant::now();
@@ -38,22 +44,33 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
         let speed = self.fastest(sol, gamma, spin);
-        let dt = if implicit {
+        let mut dt = if implicit {
             dt_implicit
         } else {
             (d_max / speed).min(max_dt)
         };
+        if switched && self.flags.halve_switch_steps {
+            dt *= 0.5;
+        }
         self.st.last_speed = speed;
         let midpoint = integrator == Integrator::Midpoint;
         if midpoint {
             self.corrector(sol, dt)?;
         }
+        let end_slip = F::TANGENTIAL && self.flags.stretch_end_slip;
+        if end_slip {
+            self.save_start_stretches();
+        }
         self.advance_stretches(sol, dt, gamma, spin, true);
         self.move_particles(sol, dt, gamma, midpoint);
+        if end_slip {
+            self.stretch_at_end_slip(dt, gamma, spin)?;
+        }
         self.profile.contact_update += t_update.elapsed().as_secs_f64();
         let recombined = self.st.cell.advance(dt);
         self.st.strain += dt;
         self.st.steps += 1;
+        self.last_dt = dt;
         self.st.affine_since += dt;
         if recombined || self.needs_rebuild(gamma) {
             self.rebuild()?;
@@ -62,6 +79,16 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.update_contacts(&sol.vel);
         self.profile.contact_update += t0.elapsed().as_secs_f64();
         Ok(dt)
+    }
+
+    /// CPU seconds of the thread when the profile times phases in CPU time, else 0.
+    #[inline]
+    pub(super) fn phase_cpu(&self) -> f64 {
+        if self.flags.phase_cpu {
+            super::stats::phase_cpu_seconds()
+        } else {
+            0.0
+        }
     }
 
     /// The speed that sets the step: the largest non-affine particle speed and contact
