@@ -14,6 +14,11 @@ HOLD_FIELDS = ["model", "particles", "from", "strain", "repeat", "steps", "held"
                "columns", "columns_repeat", "column_steps", "switch_steps", "window_cpu",
                "factorisation_cpu", "solve_cpu", "column_cpu", "consistency_cpu",
                "factorisations"]
+# the consistency pass's own counts over the whole run (engagement summary, averaged from 0;
+# the committed row is from a run of strain 0.85 made by hand with the same flags)
+CAP = os.path.join(HERE, "held_engagement.csv")
+CAP_FIELDS = ["model", "particles", "from", "strain", "repeat", "unconverged_fraction",
+              "extra_solves_per_step", "held_per_step"]
 
 
 def done(path, key_fields, key):
@@ -62,10 +67,17 @@ def held(model, n, start, strain, repeat):
         return
     args = ["--model", model, "--flow", "shear", "--phi", "0.7", "--rate", "+1",
             "--particles", str(n), "--strain", str(strain), "--seed", "1",
-            "--bench-switch", "phase-cpu"]
+            "--bench-switch", "phase-cpu", "--average-from", "0"]
     if start > 0:
         args += ["--time-from", str(start)]
-    p = run(args)["profile"]
+    v = run(args)
+    p = v["profile"]
+    e = v.get("engagement") or {}
+    append(CAP, CAP_FIELDS, {
+        "model": model, "particles": n, "from": start, "strain": strain, "repeat": repeat,
+        "unconverged_fraction": e.get("unconverged_fraction"),
+        "extra_solves_per_step": e.get("extra_solves_per_step"),
+        "held_per_step": e.get("held_per_step")})
     append(HOLD, HOLD_FIELDS, {
         "model": model, "particles": n, "from": start, "strain": strain, "repeat": repeat,
         "steps": p["window_steps"], "held": p["held"], "held_repeat": p["held_repeat"],
@@ -86,11 +98,13 @@ def main():
         held("ratchet-cw", 3000, 0, 0.3, r)
     for seed in SEEDS:
         experiment("engage-backdate@1e-3", seed)
-    for r in (1, 2):
-        held("ratchet-cw", 3000, 0.8, 1.0, r)
-    for switch in ("halve-switch-steps", "stretch-exact-local"):
+    held("ratchet-cw", 3000, 0.8, 1.0, 1)
+    for switch in ("halve-switch-steps", "default@1e-3"):
         for seed in SEEDS:
             experiment(switch, seed)
+    held("ratchet-cw", 3000, 0.8, 1.0, 2)
+    for seed in SEEDS:
+        experiment("stretch-exact-local", seed)
 
 
 if __name__ == "__main__":

@@ -20,10 +20,12 @@ def experiment():
     with open(os.path.join(HERE, "step_error.csv")) as f:
         for r in csv.DictReader(f):
             rows[r["switch"]][int(r["seed"])] = r
-    base = rows.get("default", {})
-    print("| switch | seeds | λ/η | η | Δ(λ/η) paired | steps/strain | CPU s/strain |")
-    print("|---|---|---|---|---|---|---|")
+    print("| switch | d_max | seeds | λ/η | η | Δ(λ/η), paired by seed against the default "
+          "at the same d_max | steps/strain | CPU s/strain |")
+    print("|---|---|---|---|---|---|---|---|")
     for sw, by_seed in rows.items():
+        name, _, d_max = sw.partition("@")
+        base = rows.get("default@" + d_max if d_max else "default", {})
         seeds = sorted(by_seed)
         le = [float(by_seed[s]["lambda_over_eta"]) for s in seeds]
         eta = [float(by_seed[s]["eta"]) for s in seeds]
@@ -33,9 +35,13 @@ def experiment():
                   for s in seeds if s in base]
         m, se = mean_se(le)
         em, ese = mean_se(eta)
-        dm, dse = mean_se(paired) if paired and sw != "default" else (float("nan"),) * 2
-        print(f"| {sw} | {len(seeds)} | {m:.4f} ± {se:.4f} | {em:.2f} ± {ese:.2f} | "
-              f"{dm:+.4f} ± {dse:.4f} | {sum(steps) / len(steps):.0f} | "
+        if paired and name != "default":
+            dm, dse = mean_se(paired)
+            delta = f"{dm:+.4f} ± {dse:.4f} ({len(paired)})"
+        else:
+            delta = "—"
+        print(f"| {name} | {d_max or '2e-3'} | {len(seeds)} | {m:.4f} ± {se:.4f} | "
+              f"{em:.2f} ± {ese:.2f} | {delta} | {sum(steps) / len(steps):.0f} | "
               f"{sum(cpu) / len(cpu):.2f} |")
 
 
@@ -57,19 +63,21 @@ def held():
               f"{float(r['columns_repeat']) / max(float(r['columns']), 1):.3f} | "
               f"{float(r['switch_steps']) / s:.3f} |")
     print()
-    print("| N | repeats | window CPU s | factorisation | single solve | extra columns | "
-          "whole consistency pass | columns / factorisation | µs per column |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| N | window | repeats | window CPU s | ms/step: all | factorisation | "
+          "single solve | extra columns | whole consistency pass | columns / factorisation "
+          "| µs per column |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for (model, n, start, strain), rs in groups.items():
-        def rng(key):
-            v = [float(r[key]) for r in rs]
+        def rng(key, per_step=False):
+            v = [float(r[key]) / (float(r["steps"]) / 1e3 if per_step else 1) for r in rs]
             return f"{min(v):.2f}–{max(v):.2f}"
         ratio = [float(r["column_cpu"]) / float(r["factorisation_cpu"]) for r in rs]
-        per_col = [1e6 * float(r["column_cpu"]) / float(r["columns"]) for r in rs]
-        print(f"| {n} | {len(rs)} | {rng('window_cpu')} | {rng('factorisation_cpu')} | "
-              f"{rng('solve_cpu')} | {rng('column_cpu')} | {rng('consistency_cpu')} | "
-              f"{min(ratio):.2f}–{max(ratio):.2f} | {min(per_col):.1f}–{max(per_col):.1f} |")
-
+        per_col = [1e6 * float(r["column_cpu"]) / max(float(r["columns"]), 1) for r in rs]
+        print(f"| {n} | {start}–{strain} | {len(rs)} | {rng('window_cpu')} | "
+              f"{rng('window_cpu', True)} | {rng('factorisation_cpu', True)} | "
+              f"{rng('solve_cpu', True)} | {rng('column_cpu', True)} | "
+              f"{rng('consistency_cpu', True)} | {min(ratio):.2f}–{max(ratio):.2f} | "
+              f"{min(per_col):.0f}–{max(per_col):.0f} |")
 
 if __name__ == "__main__":
     held()
