@@ -5,7 +5,6 @@ use oddflow_runner::Scene;
 use serde::Serialize;
 
 use crate::hash::{canonical_json, fnv1a64, hex};
-use crate::symmetry::Transform;
 
 /// What to do with a job.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -19,6 +18,36 @@ pub enum Plan {
         /// The symmetry that maps the source onto this job.
         transform: Transform,
     },
+}
+
+/// A symmetry that maps one state point onto another.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Transform {
+    /// Reflection: x → −x in shear (with ṡ → −ṡ), y → −y in extension.
+    Reflect,
+    /// 90° rotation in extension (ṡ → −ṡ).
+    Rotate,
+    /// Reflection followed by the 90° rotation (extension).
+    ReflectRotate,
+}
+
+impl Transform {
+    /// Name as stored in the database.
+    pub fn name(self) -> &'static str {
+        match self {
+            Transform::Reflect => "reflect",
+            Transform::Rotate => "rotate",
+            Transform::ReflectRotate => "reflect-rotate",
+        }
+    }
+
+    /// Factor on the odd quantities (λ, λ/η, θ): −1 when a reflection is involved.
+    pub fn odd_parity(self) -> i32 {
+        match self {
+            Transform::Rotate => 1,
+            Transform::Reflect | Transform::ReflectRotate => -1,
+        }
+    }
 }
 
 /// One job of a campaign.

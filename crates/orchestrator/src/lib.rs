@@ -38,13 +38,13 @@ pub use campaign::{Campaign, CampaignFile, GridFile, Stiffness, StiffnessFile, S
 pub use engine::{Engine, FAKE_FAILING_SEED, fake_result};
 pub use error::{CampaignError, OrchestratorError};
 pub use hash::{canonical_json, fnv1a64};
-pub use job::{JobSpec, Plan};
+pub use job::{JobSpec, Plan, Transform};
 pub use owner::{Lease, Owner};
-pub use scheduler::{Outcome, RunReport, RunnerOptions, checkpoint_dir, run_campaign, run_worker};
+pub use scheduler::run::{run_campaign, run_worker};
+pub use scheduler::{Outcome, Reporter, RunReport, RunnerOptions, checkpoint_dir};
 pub use store::{
     CampaignDefinition, CampaignStatus, Cell, ClaimedJob, DbStore, Dump, Failure, Filter,
     JobResult, PgOptions, PgStore, QUANTITIES, Registration, RunningJob, SqliteStore, Store,
     StoreOptions, StoreResult, Table, View, is_postgres_url, redact,
 };
-pub use symmetry::Transform;
-pub use ui::{BarsReporter, LogReporter, Reporter};
+pub use ui::{BarsReporter, LogReporter};

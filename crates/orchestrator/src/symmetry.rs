@@ -14,37 +14,7 @@ use std::collections::HashMap;
 
 use oddflow_runner::{Flow, Model};
 
-use crate::job::{JobSpec, Plan};
-
-/// A symmetry that maps one state point onto another.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Transform {
-    /// Reflection: x → −x in shear (with ṡ → −ṡ), y → −y in extension.
-    Reflect,
-    /// 90° rotation in extension (ṡ → −ṡ).
-    Rotate,
-    /// Reflection followed by the 90° rotation (extension).
-    ReflectRotate,
-}
-
-impl Transform {
-    /// Name as stored in the database.
-    pub fn name(self) -> &'static str {
-        match self {
-            Transform::Reflect => "reflect",
-            Transform::Rotate => "rotate",
-            Transform::ReflectRotate => "reflect-rotate",
-        }
-    }
-
-    /// Factor on the odd quantities (λ, λ/η, θ): −1 when a reflection is involved.
-    pub fn odd_parity(self) -> i32 {
-        match self {
-            Transform::Rotate => 1,
-            Transform::Reflect | Transform::ReflectRotate => -1,
-        }
-    }
-}
+use crate::job::{JobSpec, Plan, Transform};
 
 /// The state points a symmetry maps (model, sign) onto, without the identity, rotation
 /// listed before reflection∘rotation (both reach the same point for achiral models).

@@ -9,24 +9,8 @@ use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use oddflow_runner::Progress;
 
 use crate::job::label;
-use crate::scheduler::Outcome;
+use crate::scheduler::{Outcome, Reporter};
 use crate::store::ClaimedJob;
-
-/// Receives the events of a campaign run. Called from async tasks and from the engine's
-/// blocking threads.
-pub trait Reporter: Send + Sync {
-    /// The run starts: `to_run` jobs are to be simulated in total, `done` of them have
-    /// already finished (done or failed).
-    fn begin(&self, campaign: &str, to_run: u64, done: u64);
-    /// A worker slot starts a job.
-    fn job_started(&self, slot: usize, job: &ClaimedJob, resumed: bool);
-    /// The engine reports progress.
-    fn job_progress(&self, slot: usize, progress: &Progress);
-    /// A job attempt ended.
-    fn job_finished(&self, slot: usize, job: &ClaimedJob, outcome: &Outcome);
-    /// The run ends.
-    fn end(&self);
-}
 
 fn describe(outcome: &Outcome) -> String {
     match outcome {

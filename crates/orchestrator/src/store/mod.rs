@@ -199,53 +199,6 @@ macro_rules! bind_result {
 }
 pub(crate) use bind_result;
 
-/// The body of `Store::table` for a backend whose store has `pool` and `err`: the view's
-/// query with `$where` (the backend's filter over the three binds) in its `{filter}`
-/// slot, and its columns read as cells.
-macro_rules! view_table {
-    ($store:expr, $view:expr, $filter:expr, $where:expr) => {{
-        use crate::store::sqlite::Kind;
-        use sqlx::Row as _;
-        let e = || $store.err("reading a result view");
-        let spec = crate::store::sqlite::view_sql($view);
-        let sql = spec.sql.replace("{filter}", $where);
-        let rows = sqlx::query(sqlx::AssertSqlSafe(sql))
-            .bind($filter.campaign.as_deref())
-            .bind($filter.flow.map(|f| f.name()))
-            .bind($filter.quantity.as_deref())
-            .fetch_all(&$store.pool)
-            .await
-            .map_err(e())?;
-        let rows = rows
-            .iter()
-            .map(|r| {
-                spec.columns
-                    .iter()
-                    .map(|&(name, kind)| {
-                        Ok(match kind {
-                            Kind::Text => Cell::Text(r.try_get(name)?),
-                            Kind::Int => Cell::Int(r.try_get::<Option<i64>, _>(name)?.unwrap_or(0)),
-                            Kind::Sign => Cell::Sign(r.try_get(name)?),
-                            Kind::Coord => Cell::Coord(r.try_get(name)?),
-                            Kind::Value => Cell::Value(r.try_get(name)?),
-                            Kind::Sqrt(col) => {
-                                Cell::Value(r.try_get::<Option<f64>, _>(col)?.map(f64::sqrt))
-                            }
-                            Kind::Z => Kind::z(r.try_get("discrepancy")?, r.try_get("se2")?),
-                        })
-                    })
-                    .collect()
-            })
-            .collect::<Result<Vec<Vec<Cell>>, sqlx::Error>>()
-            .map_err(e())?;
-        Ok(Table {
-            columns: spec.columns.iter().map(|c| c.0).collect(),
-            rows,
-        })
-    }};
-}
-pub(crate) use view_table;
-
 /// The storage interface of the orchestrator.
 pub trait Store: Send + Sync + 'static {
     /// Inserts the campaign's jobs (existing ones are left alone), makes its job set the

@@ -114,5 +114,5 @@ const FILTER: &str = "($1::TEXT IS NULL OR v.campaign = $1) AND ($2::TEXT IS NUL
                       AND ($3::TEXT IS NULL OR v.quantity = $3)";
 
 pub(super) async fn table(store: &PgStore, view: View, filter: &Filter) -> StoreResult<Table> {
-    crate::store::view_table!(store, view, filter, FILTER)
+    crate::store::sqlite::view_table!(store, view, filter, FILTER)
 }

@@ -5,7 +5,7 @@
 mod jobs;
 mod views;
 
-pub(crate) use views::{Kind, view_sql};
+pub(crate) use views::{Kind, view_sql, view_table};
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;

@@ -126,6 +126,53 @@ fn running_job(r: &SqliteRow) -> Result<RunningJob, sqlx::Error> {
     })
 }
 
+/// The body of `Store::table` for a backend whose store has `pool` and `err`: the view's
+/// query with `$where` (the backend's filter over the three binds) in its `{filter}`
+/// slot, and its columns read as cells.
+macro_rules! view_table {
+    ($store:expr, $view:expr, $filter:expr, $where:expr) => {{
+        use crate::store::sqlite::Kind;
+        use sqlx::Row as _;
+        let e = || $store.err("reading a result view");
+        let spec = crate::store::sqlite::view_sql($view);
+        let sql = spec.sql.replace("{filter}", $where);
+        let rows = sqlx::query(sqlx::AssertSqlSafe(sql))
+            .bind($filter.campaign.as_deref())
+            .bind($filter.flow.map(|f| f.name()))
+            .bind($filter.quantity.as_deref())
+            .fetch_all(&$store.pool)
+            .await
+            .map_err(e())?;
+        let rows = rows
+            .iter()
+            .map(|r| {
+                spec.columns
+                    .iter()
+                    .map(|&(name, kind)| {
+                        Ok(match kind {
+                            Kind::Text => Cell::Text(r.try_get(name)?),
+                            Kind::Int => Cell::Int(r.try_get::<Option<i64>, _>(name)?.unwrap_or(0)),
+                            Kind::Sign => Cell::Sign(r.try_get(name)?),
+                            Kind::Coord => Cell::Coord(r.try_get(name)?),
+                            Kind::Value => Cell::Value(r.try_get(name)?),
+                            Kind::Sqrt(col) => {
+                                Cell::Value(r.try_get::<Option<f64>, _>(col)?.map(f64::sqrt))
+                            }
+                            Kind::Z => Kind::z(r.try_get("discrepancy")?, r.try_get("se2")?),
+                        })
+                    })
+                    .collect()
+            })
+            .collect::<Result<Vec<Vec<Cell>>, sqlx::Error>>()
+            .map_err(e())?;
+        Ok(Table {
+            columns: spec.columns.iter().map(|c| c.0).collect(),
+            rows,
+        })
+    }};
+}
+pub(crate) use view_table;
+
 /// How a column of a view becomes a cell.
 #[derive(Clone, Copy)]
 pub(crate) enum Kind {
@@ -215,5 +262,5 @@ pub(crate) fn view_sql(view: View) -> ViewSql {
 }
 
 pub(super) async fn table(store: &SqliteStore, view: View, filter: &Filter) -> StoreResult<Table> {
-    crate::store::view_table!(store, view, filter, FILTER)
+    view_table!(store, view, filter, FILTER)
 }
