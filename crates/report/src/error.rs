@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+use oddflow_orchestrator::OrchestratorError;
+
 /// Why a report could not be made.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -13,13 +15,16 @@ pub enum ReportError {
         /// The path given.
         path: PathBuf,
     },
-    /// The store could not be opened or read.
-    #[error("database {}: {message}", path.display())]
-    Store {
-        /// The database file or URL.
+    /// The store could not be opened or read (its message names the database).
+    #[error("{0}")]
+    Store(OrchestratorError),
+    /// A database of an older schema whose upgraded copy could not be made.
+    #[error("database {} has an older schema; upgrading a copy failed: {error}", path.display())]
+    Upgrade {
+        /// The database file.
         path: PathBuf,
-        /// The store's error.
-        message: String,
+        /// The store's error on the copy.
+        error: OrchestratorError,
     },
     /// The database holds no campaign with that name, or none with finished jobs.
     #[error("database {}: {message}", path.display())]

@@ -92,37 +92,33 @@ fn join<T: ToString>(items: &[T]) -> String {
 
 fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
     let n = &info.counts;
-    let springs = match &info.numerics {
-        Some(nu) if nu.kn.is_some() || nu.kt.is_some() => {
-            format!(
-                "k_n = {}, k_t = {} for every run",
-                nu.kn.map(num).unwrap_or("table".into()),
-                nu.kt.map(num).unwrap_or("table".into())
-            )
-        }
-        _ if !info.stiffness_entries.is_empty() => format!(
+    let nu = &info.numerics;
+    let springs = if nu.kn.is_some() || nu.kt.is_some() {
+        format!(
+            "k_n = {}, k_t = {} for every run",
+            nu.kn.map(num).unwrap_or("table".into()),
+            nu.kt.map(num).unwrap_or("table".into())
+        )
+    } else if !info.stiffness_entries.is_empty() {
+        format!(
             "[[stiffness]] entries: {}",
             info.stiffness_entries.join("; ")
-        ),
-        _ => "the runner's default table (PHYSICS.md §3.2)".into(),
+        )
+    } else {
+        "the runner's default table (PHYSICS.md §3.2)".into()
+    };
+    let revision = nu.revision();
+    let old = if revision == oddflow_runner::NUMERICS_REVISION {
+        ""
+    } else {
+        " (old: queued before the current numerics revision)"
     };
     let rows: Vec<(&str, String)> = vec![
         ("campaign", n.name.clone()),
         ("revision", info.revision.clone()),
         (
             "numerics",
-            match &info.numerics {
-                Some(nu) => {
-                    let r = nu.revision();
-                    let old = if r == oddflow_runner::NUMERICS_REVISION {
-                        ""
-                    } else {
-                        " (old: queued before the current numerics revision)"
-                    };
-                    format!("revision {r}, ratchet decisions {}{old}", nu.events)
-                }
-                None => format!("revision {} (defaults)", oddflow_runner::NUMERICS_REVISION),
-            },
+            format!("revision {revision}, ratchet decisions {}{old}", nu.events),
         ),
         ("symmetry", info.symmetry.clone()),
         ("particles N", info.particles.to_string()),

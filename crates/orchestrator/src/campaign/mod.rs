@@ -11,15 +11,15 @@ pub use stiffness::Stiffness;
 
 use std::path::Path;
 
-use oddflow_runner::{Flow, Integrator, Model, Numerics, Rule, Scene};
-use serde::Serialize;
+use oddflow_runner::{Events, Flow, Integrator, Model, Numerics, Rule, Scene};
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::error::CampaignError;
 use crate::job::JobSpec;
 use crate::symmetry::plan_derived;
 
 /// What to do with state points that are mirror images of others.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Symmetry {
     /// Run everything and report how well mirror images agree.
@@ -42,7 +42,15 @@ impl Symmetry {
 pub const DEFAULT_CHECKPOINT_EVERY: f64 = 1.0;
 
 /// A checked campaign and its jobs.
-#[derive(Clone, Debug, Serialize)]
+///
+/// It serialises to its stored definition ([`Campaign::definition_json`]), and
+/// `Deserialize` reads such a definition back, also one stored by an older oddflow: fields
+/// added since take the value the campaign ran with (no `numerics.events`: the lagged
+/// decision of numerics revision 1; no `integrator_given`: the integrator was the one of
+/// `numerics` for every model; no `friction` or `mu`: the default variant and none). The
+/// jobs are not part of the definition: a campaign read back has none (`jobs()` is
+/// empty); its jobs are in the store.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Campaign {
     /// Campaign name.
     pub name: String,
@@ -63,9 +71,11 @@ pub struct Campaign {
     /// Strain where averaging starts.
     pub average_from: f64,
     /// Numerical parameters shared by all runs (before the stiffness table).
+    #[serde(deserialize_with = "stored_numerics")]
     pub numerics: Numerics,
     /// Whether `numerics.integrator` was set by the file; otherwise each model runs with
     /// `Integrator::default_for(model)`.
+    #[serde(default = "given_before_the_field")]
     pub integrator_given: bool,
     /// Per-φ stiffness entries.
     pub stiffness: Vec<Stiffness>,
@@ -76,17 +86,20 @@ pub struct Campaign {
     /// Friction variants of the ratchets (one default entry when the file has none; left
     /// out of the definition then, so campaigns written before the field keep their
     /// revision).
-    #[serde(skip_serializing_if = "Friction::only_default")]
+    #[serde(
+        skip_serializing_if = "Friction::only_default",
+        default = "Friction::default_list"
+    )]
     pub friction: Vec<Friction>,
     /// Friction coefficients of the `coulomb` model.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
     pub mu: Vec<f64>,
     #[serde(skip)]
     jobs: Vec<JobSpec>,
 }
 
 /// A checked ratchet friction variant: the scene's `rule`, `mu_lock` and `mu_free`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Friction {
     /// Engagement rule.
     pub rule: Rule,
@@ -99,6 +112,10 @@ pub struct Friction {
 impl Friction {
     fn only_default(v: &[Friction]) -> bool {
         v == [Friction::DEFAULT]
+    }
+
+    fn default_list() -> Vec<Friction> {
+        vec![Friction::DEFAULT]
     }
 
     /// The default variant.
@@ -267,6 +284,24 @@ impl Campaign {
         scene.validate()?;
         Ok(scene)
     }
+}
+
+/// The numerics of a stored definition: one stored before numerics revision 2 has no
+/// `events` and ran with [`Events::LEGACY`] (a campaign file that leaves it out takes
+/// today's default instead, through [`CampaignFile`]).
+fn stored_numerics<'de, D: Deserializer<'de>>(d: D) -> Result<Numerics, D::Error> {
+    let mut v = serde_json::Value::deserialize(d)?;
+    if let Some(n) = v.as_object_mut() {
+        n.entry("events")
+            .or_insert_with(|| Events::LEGACY.name().into());
+    }
+    serde_json::from_value(v).map_err(serde::de::Error::custom)
+}
+
+/// `integrator_given` of a definition stored before the field existed: every model then
+/// ran with the integrator of `numerics`.
+fn given_before_the_field() -> bool {
+    true
 }
 
 /// The friction beyond the model of one job.

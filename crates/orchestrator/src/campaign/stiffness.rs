@@ -3,12 +3,12 @@
 //! or, when those are absent, the runner's default table.
 
 use oddflow_runner::{Model, Numerics};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::file::StiffnessFile;
 
 /// A checked `[[stiffness]]` entry.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Stiffness {
     /// The φ it applies to.
     pub phi: f64,

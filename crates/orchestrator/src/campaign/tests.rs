@@ -216,3 +216,32 @@ fn shipped_campaigns_parse() {
         );
     }
 }
+
+#[test]
+fn a_stored_definition_reads_back_as_it_was_written() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../campaigns");
+    for name in ["smoke", "rules", "coulomb", "finite_size"] {
+        let c = Campaign::load(&dir.join(format!("{name}.toml"))).unwrap();
+        let stored = c.definition_json().unwrap();
+        let back: Campaign = serde_json::from_str(&stored).unwrap();
+        assert_eq!(back.definition_json().unwrap(), stored, "{name}");
+        assert!(back.jobs().is_empty(), "the jobs are not in the definition");
+    }
+}
+
+#[test]
+fn a_definition_stored_before_later_fields_takes_what_it_ran_with() {
+    let c = parse(GOOD).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&c.definition_json().unwrap()).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("integrator_given");
+    o["numerics"].as_object_mut().unwrap().remove("events");
+    assert!(!o.contains_key("friction") && !o.contains_key("mu"));
+    let old: Campaign = serde_json::from_value(v).unwrap();
+    assert_eq!(old.numerics.events, oddflow_runner::Events::LEGACY);
+    assert_ne!(old.numerics.events, c.numerics.events);
+    assert!(old.integrator_given);
+    assert_eq!(old.friction, [Friction::DEFAULT]);
+    assert!(old.mu.is_empty());
+    assert_eq!((old.symmetry, old.phi.clone()), (c.symmetry, c.phi.clone()));
+}

@@ -1,0 +1,366 @@
+//! Reading a results database through the orchestrator's store (so that one crate
+//! knows the schema): which campaigns it holds, a campaign's definition, the aggregate,
+//! parity and mirror views, the spring constants the runs used, and stored scenes (to
+//! re-run a state point for a snapshot). A SQLite file is opened read-only: the report
+//! never writes to it. One written by an older oddflow is copied to a temporary file,
+//! and the copy is brought up to date. A `postgres://` URL is read in place.
+
+mod results;
+mod views;
+
+use std::path::{Path, PathBuf};
+
+use oddflow_orchestrator::{
+    Campaign, DbStore, OrchestratorError, PgOptions, SqliteStore, Store, StoreOptions,
+    canonical_json, is_postgres_url,
+};
+use oddflow_runner::{Flow, Model, Numerics};
+
+use crate::error::ReportError;
+
+/// Job counts of one campaign's current revision (the `campaign_status` view).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct CampaignCounts {
+    /// Campaign name.
+    pub name: String,
+    /// Jobs of the current revision.
+    pub jobs: i64,
+    /// Finished with a result.
+    pub done: i64,
+    /// Failed permanently.
+    pub failed: i64,
+    /// Filled from a mirror image.
+    pub derived: i64,
+    /// Still pending or running.
+    pub unfinished: i64,
+}
+
+/// A campaign's parameters, from its stored definition.
+#[derive(Clone, Debug)]
+pub struct CampaignInfo {
+    /// Job counts.
+    pub counts: CampaignCounts,
+    /// Current revision.
+    pub revision: String,
+    /// `simulate` or `derive`.
+    pub symmetry: String,
+    /// Models of the grid.
+    pub models: Vec<Model>,
+    /// Flows of the grid.
+    pub flows: Vec<Flow>,
+    /// Areal fractions of the grid, ascending.
+    pub phi: Vec<f64>,
+    /// Rate signs of the grid.
+    pub rates: Vec<i32>,
+    /// Seeds of the grid.
+    pub seeds: Vec<u64>,
+    /// Number of particles N.
+    pub particles: usize,
+    /// Total strain of each run.
+    pub strain: f64,
+    /// Strain where averaging starts.
+    pub average_from: f64,
+    /// Numerical parameters shared by the runs.
+    pub numerics: Numerics,
+    /// The `[[stiffness]]` entries, as stored (JSON), if any.
+    pub stiffness_entries: Vec<String>,
+}
+
+impl CampaignInfo {
+    /// The report's view of a stored campaign definition.
+    fn new(c: Campaign, counts: CampaignCounts, revision: String, symmetry: String) -> Self {
+        let mut phi = c.phi;
+        phi.sort_by(f64::total_cmp);
+        CampaignInfo {
+            counts,
+            revision,
+            symmetry,
+            models: c.models,
+            flows: c.flows,
+            phi,
+            rates: c.rates,
+            seeds: c.seeds,
+            particles: c.particles,
+            strain: c.strain,
+            average_from: c.average_from,
+            numerics: c.numerics,
+            // canonical JSON, as the definition stores them
+            stiffness_entries: c
+                .stiffness
+                .iter()
+                .map(|e| canonical_json(e).unwrap_or_default())
+                .collect(),
+        }
+    }
+}
+
+/// Spring constants and contact bounds of the finished runs at one (model, flow, φ).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StiffnessRow {
+    /// Friction model.
+    pub model: Model,
+    /// Flow.
+    pub flow: Flow,
+    /// Areal fraction φ.
+    pub phi: f64,
+    /// Smallest and largest k_n used.
+    pub kn: (f64, f64),
+    /// Smallest and largest k_t used.
+    pub kt: (f64, f64),
+    /// Largest overlap over the runs, in a.
+    pub max_overlap: f64,
+    /// Largest tangential stretch over the runs, in a.
+    pub max_stretch: f64,
+    /// Finished runs.
+    pub runs: i64,
+}
+
+/// A read-only connection to a results database.
+#[derive(Debug)]
+pub struct Database {
+    store: DbStore,
+    path: PathBuf,
+    /// The friction variant whose rows are read (empty: the defaults).
+    variant: String,
+    /// Temporary directory of an upgraded copy, removed on close.
+    copy: Option<PathBuf>,
+}
+
+impl Database {
+    /// Opens an existing database read-only: a SQLite file or a `postgres://` URL.
+    pub async fn open(path: &Path) -> Result<Database, ReportError> {
+        let name = path.to_string_lossy().into_owned();
+        let shown = PathBuf::from(shown_db(path));
+        let mut copy = None;
+        let store = if is_postgres_url(&name) {
+            DbStore::open(&name, &StoreOptions::default(), &PgOptions::default())
+                .await
+                .map_err(ReportError::Store)?
+        } else {
+            let read_only = StoreOptions {
+                create: false,
+                read_only: true,
+                ..StoreOptions::default()
+            };
+            match SqliteStore::open(path, &read_only).await {
+                Ok(s) => DbStore::Sqlite(s),
+                Err(OrchestratorError::NoDatabase { .. }) => {
+                    return Err(ReportError::NoDatabase {
+                        path: path.to_owned(),
+                    });
+                }
+                Err(OrchestratorError::SchemaTooOld { .. }) => {
+                    let (dir, store) = Self::upgraded_copy(path).await?;
+                    copy = Some(dir);
+                    store
+                }
+                Err(e) => return Err(ReportError::Store(e)),
+            }
+        };
+        Ok(Database {
+            store,
+            path: shown,
+            variant: String::new(),
+            copy,
+        })
+    }
+
+    /// A database of an older schema: copied to a temporary directory, the copy migrated.
+    async fn upgraded_copy(path: &Path) -> Result<(PathBuf, DbStore), ReportError> {
+        let dir = std::env::temp_dir().join(format!(
+            "oddflow-report-upgrade-{}-{}",
+            std::process::id(),
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos())
+        ));
+        let io = |e| ReportError::Io {
+            path: dir.clone(),
+            source: e,
+        };
+        std::fs::create_dir_all(&dir).map_err(io)?;
+        let file = dir.join("upgraded.sqlite");
+        std::fs::copy(path, &file).map_err(|e| ReportError::Io {
+            path: path.to_owned(),
+            source: e,
+        })?;
+        tracing::info!(
+            "{} has an older schema: reading an upgraded copy",
+            path.display()
+        );
+        let opts = StoreOptions {
+            create: false,
+            ..StoreOptions::default()
+        };
+        let store = SqliteStore::open(&file, &opts)
+            .await
+            .map_err(|error| ReportError::Upgrade {
+                path: path.to_owned(),
+                error,
+            })?;
+        Ok((dir, DbStore::Sqlite(store)))
+    }
+
+    /// Reads the rows of friction variant `variant` (e.g. `"slip"`; empty for the
+    /// defaults) from now on.
+    pub fn select_variant(&mut self, variant: &str) {
+        variant.clone_into(&mut self.variant);
+    }
+
+    /// The database file (or URL).
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Closes the connection (and removes an upgraded copy).
+    pub async fn close(&self) {
+        self.store.close().await;
+        if let Some(dir) = &self.copy {
+            let _ = std::fs::remove_dir_all(dir);
+        }
+    }
+
+    fn store_err(&self, e: OrchestratorError) -> ReportError {
+        ReportError::Store(e)
+    }
+
+    fn corrupt(&self, message: String) -> ReportError {
+        ReportError::Corrupt {
+            path: self.path.clone(),
+            message,
+        }
+    }
+
+    /// Job counts of every campaign, by name.
+    pub async fn campaigns(&self) -> Result<Vec<CampaignCounts>, ReportError> {
+        let statuses = self
+            .store
+            .status(None)
+            .await
+            .map_err(|e| self.store_err(e))?;
+        Ok(statuses
+            .into_iter()
+            .map(|s| CampaignCounts {
+                name: s.campaign,
+                jobs: s.jobs,
+                done: s.done,
+                failed: s.failed,
+                derived: s.derived,
+                unfinished: s.pending + s.running,
+            })
+            .collect())
+    }
+
+    /// The requested campaign, or the one with the most finished jobs (ties: first by name).
+    pub async fn choose_campaign(
+        &self,
+        requested: Option<&str>,
+    ) -> Result<CampaignCounts, ReportError> {
+        let all = self.campaigns().await?;
+        let names = || {
+            all.iter()
+                .map(|c| c.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let chosen = match requested {
+            Some(name) => {
+                all.iter()
+                    .find(|c| c.name == name)
+                    .ok_or_else(|| ReportError::Campaign {
+                        path: self.path.clone(),
+                        message: format!(
+                            "no campaign {name:?}; campaigns here: {}",
+                            if all.is_empty() {
+                                "none".into()
+                            } else {
+                                names()
+                            }
+                        ),
+                    })?
+            }
+            None => all
+                .iter()
+                .max_by(|a, b| a.done.cmp(&b.done).then(b.name.cmp(&a.name)))
+                .ok_or_else(|| ReportError::Campaign {
+                    path: self.path.clone(),
+                    message: "holds no campaign yet".into(),
+                })?,
+        };
+        Ok(chosen.clone())
+    }
+
+    /// The parameters of a campaign's current revision.
+    pub async fn campaign_info(&self, counts: CampaignCounts) -> Result<CampaignInfo, ReportError> {
+        let def = self
+            .store
+            .definition(&counts.name)
+            .await
+            .map_err(|e| self.store_err(e))?
+            .ok_or_else(|| {
+                self.corrupt(format!(
+                    "campaign {:?} has no stored definition",
+                    counts.name
+                ))
+            })?;
+        let campaign: Campaign = serde_json::from_str(&def.definition).map_err(|e| {
+            self.corrupt(format!(
+                "campaign {:?}: stored definition not readable: {e}",
+                counts.name
+            ))
+        })?;
+        Ok(CampaignInfo::new(campaign, counts, def.revision, def.symmetry))
+    }
+}
+
+/// How a database is named in messages and pages: a file by its path, a server by its
+/// URL without password.
+pub fn shown_db(path: &Path) -> String {
+    let name = path.to_string_lossy();
+    if is_postgres_url(&name) {
+        oddflow_orchestrator::redact(&name)
+    } else {
+        name.into_owned()
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn campaign_info_sorts_phi_and_keeps_stiffness_entries_as_stored() {
+        let toml = r#"
+name = "q"
+particles = 60
+strain = 2.0
+average_from = 1.0
+[grid]
+models = ["smooth", "gear"]
+flows = ["shear"]
+phi = [0.7, 0.4]
+rates = [1]
+seeds = [1, 2]
+[[stiffness]]
+phi = 0.7
+models = ["gear"]
+kn = 3e4
+kt = 1.5e4
+"#;
+        let c = Campaign::from_toml(toml, Path::new("q.toml")).unwrap();
+        let stored = c.definition_json().unwrap();
+        let v: serde_json::Value = serde_json::from_str(&stored).unwrap();
+        let entry = v["stiffness"][0].to_string();
+        let back: Campaign = serde_json::from_str(&stored).unwrap();
+        let counts = CampaignCounts {
+            name: "q".into(),
+            ..CampaignCounts::default()
+        };
+        let info = CampaignInfo::new(back, counts, "r".into(), "simulate".into());
+        assert_eq!(info.phi, [0.4, 0.7]);
+        assert_eq!(info.stiffness_entries, [entry]);
+        assert_eq!((info.particles, info.strain, info.average_from), (60, 2.0, 1.0));
+        assert_eq!(info.models, [Model::Smooth, Model::Gear]);
+    }
+}
