@@ -475,6 +475,58 @@ fn a_database_from_a_newer_schema_is_refused() {
     }
 }
 
+/// A copy of a finished database with garbage written over its pages after the first
+/// (`keep` bytes of the header kept; 0: the whole file is garbage).
+fn damaged_copy(dir: &Path, name: &str, valid: &Path, keep: usize) -> PathBuf {
+    let mut bytes = std::fs::read(valid).unwrap();
+    for (i, b) in bytes.iter_mut().enumerate().skip(keep) {
+        *b = (i as u8).wrapping_mul(37) ^ 0x5a;
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+#[test]
+fn a_damaged_database_is_reported_once_with_what_to_do() {
+    let dir = temp_dir("damaged");
+    let file = write_campaign(&dir, "damaged", "1");
+    let db = dir.join("db.sqlite");
+    assert_ok(&run(fake(&mut campaign_cmd(&file, &db), 5)));
+    let page = 4096;
+    for (copy, keep, cause) in [
+        ("malformed.sqlite", page, "database disk image is malformed"),
+        ("garbage.sqlite", 0, "file is not a database"),
+    ] {
+        let damaged = damaged_copy(&dir, copy, &db, keep);
+        let out_dir = dir.join("report");
+        for args in [
+            vec!["status"],
+            vec!["results"],
+            vec!["campaign", file.to_str().unwrap()],
+            vec![
+                "report",
+                "--no-snapshots",
+                "--out",
+                out_dir.to_str().unwrap(),
+            ],
+        ] {
+            let out = run(fake(oddflow().args(&args).arg("--db").arg(&damaged), 5));
+            assert!(!out.status.success(), "{args:?} accepted a damaged file");
+            let err = text(&out.stderr);
+            let line = err.lines().find(|l| l.starts_with("error: ")).unwrap_or("");
+            assert_eq!(line.matches(cause).count(), 1, "{args:?}: {err}");
+            assert_eq!(line.matches(copy).count(), 2, "{args:?}: {err}");
+            assert!(
+                line.contains(&format!("database {} is damaged", damaged.display()))
+                    && line.contains("restore it from a copy")
+                    && line.contains(".recover"),
+                "{args:?}: {err}"
+            );
+        }
+    }
+}
+
 #[test]
 fn results_and_status_filter_and_format() {
     let dir = temp_dir("results");

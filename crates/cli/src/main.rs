@@ -5,6 +5,7 @@ mod bench_cmd;
 mod campaign_cmd;
 mod claims_bench;
 mod cluster_cmd;
+mod error_line;
 mod run_cmd;
 mod stability;
 mod svg;
@@ -80,7 +81,7 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_line::error_line(&e));
             std::process::ExitCode::FAILURE
         }
     }

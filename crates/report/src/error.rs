@@ -1,5 +1,6 @@
 //! The report generator's one error type. Messages name the file, database, campaign or
-//! figure involved.
+//! figure involved, and say their cause once: an underlying error shown in the text is
+//! kept in a `cause` field, not also returned by `source()`.
 
 use std::path::PathBuf;
 
@@ -43,12 +44,12 @@ pub enum ReportError {
         message: String,
     },
     /// A file or directory could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Io {
         /// The path involved.
         path: PathBuf,
         /// The underlying error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A snapshot file is malformed.
     #[error("snapshot {}: line {line}: {message}", path.display())]
@@ -61,14 +62,14 @@ pub enum ReportError {
         message: String,
     },
     /// The runner failed to produce a force-chain snapshot.
-    #[error("snapshot run of {model} (shear, phi = {phi}): {source}")]
+    #[error("snapshot run of {model} (shear, phi = {phi}): {cause}")]
     SnapshotRun {
         /// The friction model of the run.
         model: String,
         /// Its areal fraction.
         phi: f64,
         /// The runner's error.
-        source: oddflow_runner::RunError,
+        cause: oddflow_runner::RunError,
     },
     /// A figure could not be drawn or encoded.
     #[error("figure {}: {message}", path.display())]
@@ -86,9 +87,9 @@ pub enum ReportError {
 impl ReportError {
     /// A closure mapping an I/O error on `path`.
     pub(crate) fn io(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
-        move |source| ReportError::Io {
+        move |cause| ReportError::Io {
             path: path.to_owned(),
-            source,
+            cause,
         }
     }
 }

@@ -158,8 +158,8 @@ pub fn write(data: &ReportData, opts: &ReportOptions) -> Result<ReportSummary, R
     let name = &info.counts.name;
     let trends = evaluate(&TrendInput::with_grid(
         &data.tables.aggregates,
-        &info.flows,
-        &info.phi,
+        &info.campaign.flows,
+        &info.campaign.phi,
     ));
     let mut files = Vec::new();
     let mut entries = Vec::new();
@@ -254,8 +254,8 @@ fn force_chains(
 ) -> Result<ChainsFigure, ReportError> {
     let plan = SnapshotPlan {
         dir: s.dir.clone().unwrap_or_else(|| out.join("snapshots")),
-        strain: s.strain.unwrap_or(data.info.strain.min(5.0)),
-        particles: s.particles.unwrap_or(data.info.particles),
+        strain: s.strain.unwrap_or(data.info.campaign.strain.min(5.0)),
+        particles: s.particles.unwrap_or(data.info.campaign.particles),
     };
     let mut panels = Vec::new();
     for (model, stored) in &data.scenes {

@@ -92,17 +92,17 @@ fn join<T: ToString>(items: &[T]) -> String {
 
 fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
     let n = &info.counts;
-    let nu = &info.numerics;
+    let nu = &info.campaign.numerics;
     let springs = if nu.kn.is_some() || nu.kt.is_some() {
         format!(
             "k_n = {}, k_t = {} for every run",
             nu.kn.map(num).unwrap_or("table".into()),
             nu.kt.map(num).unwrap_or("table".into())
         )
-    } else if !info.stiffness_entries.is_empty() {
+    } else if !info.stiffness_entries().is_empty() {
         format!(
             "[[stiffness]] entries: {}",
-            info.stiffness_entries.join("; ")
+            info.stiffness_entries().join("; ")
         )
     } else {
         "the runner's default table (PHYSICS.md §3.2)".into()
@@ -121,24 +121,29 @@ fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
             format!("revision {revision}, ratchet decisions {}{old}", nu.events),
         ),
         ("symmetry", info.symmetry.clone()),
-        ("particles N", info.particles.to_string()),
-        ("strain per run", num(info.strain)),
-        ("averaging from strain", num(info.average_from)),
+        ("particles N", info.campaign.particles.to_string()),
+        ("strain per run", num(info.campaign.strain)),
+        ("averaging from strain", num(info.campaign.average_from)),
         (
             "seeds",
-            format!("{} ({})", info.seeds.len(), join(&info.seeds)),
+            format!(
+                "{} ({})",
+                info.campaign.seeds.len(),
+                join(&info.campaign.seeds)
+            ),
         ),
         (
             "φ grid",
-            info.phi
+            info.campaign
+                .phi
                 .iter()
                 .map(|&p| phi(p))
                 .collect::<Vec<_>>()
                 .join(", "),
         ),
-        ("models", join(&info.models)),
-        ("flows", join(&info.flows)),
-        ("rate signs", join(&info.rates)),
+        ("models", join(&info.campaign.models)),
+        ("flows", join(&info.campaign.flows)),
+        ("rate signs", join(&info.campaign.rates)),
         (
             "jobs",
             format!(

@@ -295,10 +295,10 @@ pub fn obtain(model: Model, scene: &Scene, plan: &SnapshotPlan) -> Result<PathBu
         snapshot_strains: vec![scene.strain],
         ..RunOptions::default()
     };
-    oddflow_runner::run(scene, &opts).map_err(|source| ReportError::SnapshotRun {
+    oddflow_runner::run(scene, &opts).map_err(|cause| ReportError::SnapshotRun {
         model: model.name().into(),
         phi: scene.phi,
-        source,
+        cause,
     })?;
     let path = dir.join(file_name(scene.strain));
     if !path.exists() || !contacts_path(&path).exists() {

@@ -70,11 +70,7 @@ impl DbStore {
 
     fn db_err(&self, context: &'static str) -> impl FnOnce(sqlx::Error) -> OrchestratorError {
         let path = PathBuf::from(self.location());
-        move |source| OrchestratorError::Database {
-            path,
-            context,
-            source,
-        }
+        move |cause| OrchestratorError::database(&path, context, cause)
     }
 
     /// Every row of one campaign (or of all, for `None`).

@@ -14,7 +14,7 @@ use oddflow_orchestrator::{
     Campaign, DbStore, OrchestratorError, PgOptions, SqliteStore, Store, StoreOptions,
     canonical_json, is_postgres_url,
 };
-use oddflow_runner::{Flow, Model, Numerics};
+use oddflow_runner::{Flow, Model};
 
 use crate::error::ReportError;
 
@@ -44,53 +44,29 @@ pub struct CampaignInfo {
     pub revision: String,
     /// `simulate` or `derive`.
     pub symmetry: String,
-    /// Models of the grid.
-    pub models: Vec<Model>,
-    /// Flows of the grid.
-    pub flows: Vec<Flow>,
-    /// Areal fractions of the grid, ascending.
-    pub phi: Vec<f64>,
-    /// Rate signs of the grid.
-    pub rates: Vec<i32>,
-    /// Seeds of the grid.
-    pub seeds: Vec<u64>,
-    /// Number of particles N.
-    pub particles: usize,
-    /// Total strain of each run.
-    pub strain: f64,
-    /// Strain where averaging starts.
-    pub average_from: f64,
-    /// Numerical parameters shared by the runs.
-    pub numerics: Numerics,
-    /// The `[[stiffness]]` entries, as stored (JSON), if any.
-    pub stiffness_entries: Vec<String>,
+    /// The stored definition: the grid (φ ascending) and the run parameters; no jobs.
+    pub campaign: Campaign,
 }
 
 impl CampaignInfo {
     /// The report's view of a stored campaign definition.
-    fn new(c: Campaign, counts: CampaignCounts, revision: String, symmetry: String) -> Self {
-        let mut phi = c.phi;
-        phi.sort_by(f64::total_cmp);
+    fn new(mut campaign: Campaign, counts: CampaignCounts, revision: String, symmetry: String) -> Self {
+        campaign.phi.sort_by(f64::total_cmp);
         CampaignInfo {
             counts,
             revision,
             symmetry,
-            models: c.models,
-            flows: c.flows,
-            phi,
-            rates: c.rates,
-            seeds: c.seeds,
-            particles: c.particles,
-            strain: c.strain,
-            average_from: c.average_from,
-            numerics: c.numerics,
-            // canonical JSON, as the definition stores them
-            stiffness_entries: c
-                .stiffness
-                .iter()
-                .map(|e| canonical_json(e).unwrap_or_default())
-                .collect(),
+            campaign,
         }
+    }
+
+    /// The `[[stiffness]]` entries as the definition stores them (canonical JSON).
+    pub fn stiffness_entries(&self) -> Vec<String> {
+        self.campaign
+            .stiffness
+            .iter()
+            .map(|e| canonical_json(e).unwrap_or_default())
+            .collect()
     }
 }
 
@@ -176,13 +152,13 @@ impl Database {
         ));
         let io = |e| ReportError::Io {
             path: dir.clone(),
-            source: e,
+            cause: e,
         };
         std::fs::create_dir_all(&dir).map_err(io)?;
         let file = dir.join("upgraded.sqlite");
         std::fs::copy(path, &file).map_err(|e| ReportError::Io {
             path: path.to_owned(),
-            source: e,
+            cause: e,
         })?;
         tracing::info!(
             "{} has an older schema: reading an upgraded copy",
@@ -358,9 +334,7 @@ kt = 1.5e4
             ..CampaignCounts::default()
         };
         let info = CampaignInfo::new(back, counts, "r".into(), "simulate".into());
-        assert_eq!(info.phi, [0.4, 0.7]);
-        assert_eq!(info.stiffness_entries, [entry]);
-        assert_eq!((info.particles, info.strain, info.average_from), (60, 2.0, 1.0));
-        assert_eq!(info.models, [Model::Smooth, Model::Gear]);
+        assert_eq!(info.campaign.phi, [0.4, 0.7]);
+        assert_eq!(info.stiffness_entries(), [entry]);
     }
 }

@@ -146,10 +146,7 @@ impl PgStore {
                         }
                     }
                     sqlx::migrate::MigrateError::Execute(e) => self.err("migrating")(e),
-                    source => OrchestratorError::Migrate {
-                        path: self.path(),
-                        source,
-                    },
+                    cause => OrchestratorError::migrate(&self.path(), cause),
                 })
         };
         self.timed(run).await
@@ -163,11 +160,7 @@ impl PgStore {
         &self,
         context: &'static str,
     ) -> impl FnOnce(sqlx::Error) -> OrchestratorError + '_ {
-        move |source| OrchestratorError::Database {
-            path: self.path(),
-            context,
-            source,
-        }
+        move |cause| OrchestratorError::database(&self.path(), context, cause)
     }
 
     fn corrupt(&self, message: String) -> OrchestratorError {

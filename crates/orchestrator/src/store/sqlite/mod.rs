@@ -197,10 +197,7 @@ impl SqliteStore {
                     }
                 }
                 sqlx::migrate::MigrateError::Execute(e) if is_locked(&e) => self.locked(),
-                source => OrchestratorError::Migrate {
-                    path: self.path.clone(),
-                    source,
-                },
+                cause => OrchestratorError::migrate(&self.path, cause),
             })
     }
 
@@ -229,7 +226,7 @@ impl SqliteStore {
         &self,
         context: &'static str,
     ) -> impl FnOnce(sqlx::Error) -> OrchestratorError + '_ {
-        move |source| map_sqlx(&self.path, self.busy_timeout, context, source)
+        move |cause| map_sqlx(&self.path, self.busy_timeout, context, cause)
     }
 
     fn locked(&self) -> OrchestratorError {
@@ -251,19 +248,15 @@ fn map_sqlx(
     path: &Path,
     busy: Duration,
     context: &'static str,
-    source: sqlx::Error,
+    cause: sqlx::Error,
 ) -> OrchestratorError {
-    if is_locked(&source) {
+    if is_locked(&cause) {
         OrchestratorError::Locked {
             path: path.to_owned(),
             waited_seconds: busy.as_secs_f64(),
         }
     } else {
-        OrchestratorError::Database {
-            path: path.to_owned(),
-            context,
-            source,
-        }
+        OrchestratorError::database(path, context, cause)
     }
 }
 
