@@ -4,6 +4,7 @@
 
 use std::fmt::Write as _;
 
+use crate::campaign::Campaign;
 use crate::owner::{Owner, now};
 use crate::store::{CampaignStatus, Cell, Filter, RunningJob, Store, StoreResult, Table, View};
 
@@ -171,7 +172,13 @@ const SUMMARY_QUANTITIES: [(&str, &str); 6] = [
 
 /// The end-of-run summary: counts, one line per state point (mean ± standard error of
 /// the main quantities; `*` marks values filled from a mirror image) and the mirror check.
-pub fn summary(status: &CampaignStatus, aggregates: &Table, mirror: &Table) -> String {
+/// `window` is the averaging window of the runs (strain − average_from), if known.
+pub fn summary(
+    status: &CampaignStatus,
+    aggregates: &Table,
+    mirror: &Table,
+    window: Option<f64>,
+) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -185,7 +192,7 @@ pub fn summary(status: &CampaignStatus, aggregates: &Table, mirror: &Table) -> S
         status.running
     );
     out.push_str(&summary_table(aggregates));
-    out.push_str(&mirror_line(mirror, min_seeds(aggregates)));
+    out.push_str(&mirror_line(mirror, min_seeds(aggregates), window));
     for (label, error) in &status.failures {
         let _ = writeln!(out, "failed: {label}: {error}");
     }
@@ -204,7 +211,12 @@ pub async fn campaign_summary<S: Store>(store: &S, campaign: &str) -> StoreResul
     };
     let aggregates = store.table(View::Aggregates, &filter).await?;
     let mirror = store.table(View::Mirror, &filter).await?;
-    Ok(summary(status, &aggregates, &mirror))
+    let window = store
+        .definition(campaign)
+        .await?
+        .and_then(|d| serde_json::from_str::<Campaign>(&d.definition).ok())
+        .map(|c| c.strain - c.average_from);
+    Ok(summary(status, &aggregates, &mirror, window))
 }
 
 fn summary_table(agg: &Table) -> String {
@@ -280,7 +292,33 @@ fn min_seeds(agg: &Table) -> Option<i64> {
         .min()
 }
 
-fn mirror_line(mirror: &Table, min_seeds: Option<i64>) -> String {
+/// The fewest seeds per state point for which the standard error over seeds, and so the
+/// z of a comparison between independent runs, means something: with two it rests on a
+/// single degree of freedom.
+pub const MIN_SEEDS_TO_COMPARE: i64 = 3;
+
+/// The shortest averaging window (strain) over which runs from different starting
+/// configurations are compared: over a shorter one their means still carry the start.
+pub const MIN_WINDOW_TO_COMPARE: f64 = 2.0;
+
+/// Why comparing independent runs would mean nothing at this length (too few seeds per
+/// point, or too short an averaging window), if it would.
+fn too_short_to_compare(min_seeds: Option<i64>, window: Option<f64>) -> Option<String> {
+    let mut why = Vec::new();
+    if let Some(n) = min_seeds.filter(|&n| n < MIN_SEEDS_TO_COMPARE) {
+        why.push(format!(
+            "{n} seeds per point ({MIN_SEEDS_TO_COMPARE} needed)"
+        ));
+    }
+    if let Some(w) = window.filter(|&w| w < MIN_WINDOW_TO_COMPARE) {
+        why.push(format!(
+            "an averaging window of {w} strain ({MIN_WINDOW_TO_COMPARE} needed)"
+        ));
+    }
+    (!why.is_empty()).then(|| why.join(" and "))
+}
+
+fn mirror_line(mirror: &Table, min_seeds: Option<i64>, window: Option<f64>) -> String {
     let Some(zi) = mirror.column("z") else {
         return String::new();
     };
@@ -320,6 +358,12 @@ fn mirror_line(mirror: &Table, min_seeds: Option<i64>) -> String {
     if statistical == 0 {
         return format!(
             "mirror consistency: {} comparisons, all exact (every partner started from the mirrored configuration: difference 0)\n",
+            zs.len()
+        );
+    }
+    if let Some(why) = too_short_to_compare(min_seeds, window) {
+        return format!(
+            "mirror consistency: {} comparisons, {exact_text}the {statistical} between independent runs are not meaningful at this length and not shown: {why}\n",
             zs.len()
         );
     }
@@ -512,6 +556,83 @@ mod tests {
         assert_eq!(v[0]["mean"], 0.1);
         assert!(v[0]["se"].is_null());
         assert!(text.find("campaign").unwrap() < text.find("mean").unwrap());
+    }
+
+    /// A mirror view: `exact` pairs with z = 0 and independent ones with the given z.
+    fn mirror(exact: usize, independent: &[f64]) -> Table {
+        let row = |z: f64| {
+            let mut r: Vec<Cell> = ["extension", "eta", "smooth"]
+                .map(|t| Cell::Text(t.into()))
+                .into();
+            r.extend([Cell::Sign(1), Cell::Text("smooth".into()), Cell::Sign(-1)]);
+            r.extend([
+                Cell::Coord(0.7),
+                Cell::Text("rotate".into()),
+                Cell::Value(Some(z)),
+            ]);
+            r
+        };
+        Table {
+            columns: vec![
+                "flow", "quantity", "model_a", "sign_a", "model_b", "sign_b", "phi", "relation",
+                "z",
+            ],
+            rows: (0..exact)
+                .map(|_| row(0.0))
+                .chain(independent.iter().map(|&z| row(z)))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn independent_runs_too_short_or_too_few_are_not_compared() {
+        let m = mirror(3, &[15.74, -4.0, 0.5]);
+        // the smoke campaign: 2 seeds, averaged over 0.5 strain
+        let line = mirror_line(&m, Some(2), Some(0.5));
+        assert!(
+            line.starts_with("mirror consistency: 6 comparisons, 3 exact"),
+            "{line}"
+        );
+        assert!(
+            line.contains("the 3 between independent runs are not meaningful at this length")
+                && line.contains("2 seeds per point (3 needed)")
+                && line.contains("an averaging window of 0.5 strain (2 needed)"),
+            "{line}"
+        );
+        assert!(!line.contains("|z|") && !line.contains("beyond"), "{line}");
+        // enough seeds, too short a window; and the other way round
+        let short = mirror_line(&m, Some(5), Some(1.0));
+        assert!(
+            short.contains("not meaningful") && !short.contains("seeds per point"),
+            "{short}"
+        );
+        let few = mirror_line(&m, Some(2), Some(12.0));
+        assert!(
+            few.contains("not meaningful") && !few.contains("window"),
+            "{few}"
+        );
+    }
+
+    #[test]
+    fn independent_runs_long_enough_are_compared_by_z() {
+        let m = mirror(3, &[15.74, -4.0, 0.5]);
+        let line = mirror_line(&m, Some(5), Some(12.0));
+        assert!(
+            line.contains("3 between independent runs, 2 of them beyond 3 standard errors; largest |z| = 15.74"),
+            "{line}"
+        );
+        assert!(
+            !line.contains("rough") && !line.contains("not meaningful"),
+            "{line}"
+        );
+        let rough = mirror_line(&m, Some(3), Some(2.0));
+        assert!(
+            rough.contains("largest |z|") && rough.contains("only 3 seeds"),
+            "{rough}"
+        );
+        // all exact: nothing statistical to qualify, whatever the length
+        let exact = mirror_line(&mirror(4, &[]), Some(2), Some(0.5));
+        assert!(exact.contains("4 comparisons, all exact"), "{exact}");
     }
 
     #[test]
