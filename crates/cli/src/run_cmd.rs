@@ -8,7 +8,7 @@ use oddflow_runner::{
     Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, Rule, RunOptions, RunResult, Scene,
 };
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
@@ -147,67 +147,14 @@ fn particles(v: i128) -> anyhow::Result<usize> {
 }
 
 fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
-    let mut integrator_given = false;
-    let mut scene = match &args.scene {
+    let (mut scene, integrator_given) = match &args.scene {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading scene file {}", path.display()))?;
-            let value = if path.extension().is_some_and(|e| e == "toml") {
-                toml_to_json(&text).with_context(|| format!("parsing {}", path.display()))?
-            } else {
-                serde_json::from_str(&text)
-                    .with_context(|| format!("parsing {}", path.display()))?
-            };
-            integrator_given = value
-                .get("numerics")
-                .and_then(|n| n.get("integrator"))
-                .is_some();
-            serde_json::from_value(value).with_context(|| format!("parsing {}", path.display()))?
+            let (mut scene, given) = scene_file(path)?;
+            key_overrides(args, &mut scene)?;
+            (scene, given)
         }
-        None => {
-            let need = |name: &str| anyhow::anyhow!("--{name} is required (or give --scene FILE)");
-            Scene {
-                model: Model::Smooth,
-                flow: Flow::Shear,
-                phi: args.phi.ok_or_else(|| need("phi"))?,
-                rate: parse_rate(args.rate.as_deref().ok_or_else(|| need("rate"))?)?,
-                seed: whole("seed", args.seed, 0, u64::MAX)?,
-                particles: particles(args.particles.ok_or_else(|| need("particles"))?)?,
-                strain: args.strain.ok_or_else(|| need("strain"))?,
-                average_from: 3.0,
-                init_mirror: false,
-                mu: None,
-                mu_lock: None,
-                mu_free: None,
-                rule: Rule::Centre,
-                numerics: Numerics::default(),
-            }
-            .with_model_flow(
-                args.model.as_deref().ok_or_else(|| need("model"))?,
-                args.flow.as_deref().ok_or_else(|| need("flow"))?,
-            )?
-        }
+        None => (scene_from_flags(args)?, false),
     };
-    if args.scene.is_some() {
-        if let Some(m) = &args.model {
-            scene.model = m.parse().map_err(anyhow::Error::msg)?;
-        }
-        if let Some(f) = &args.flow {
-            scene.flow = f.parse().map_err(anyhow::Error::msg)?;
-        }
-        if let Some(v) = args.phi {
-            scene.phi = v;
-        }
-        if let Some(r) = &args.rate {
-            scene.rate = parse_rate(r)?;
-        }
-        if let Some(v) = args.particles {
-            scene.particles = particles(v)?;
-        }
-        if let Some(v) = args.strain {
-            scene.strain = v;
-        }
-    }
     if let Some(v) = args.average_from {
         scene.average_from = v;
     }
@@ -225,6 +172,84 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
     if let Some(r) = &args.rule {
         scene.rule = r.parse::<Rule>().map_err(anyhow::Error::msg)?;
     }
+    numerics_overrides(args, &mut scene, integrator_given)?;
+    Ok(scene)
+}
+
+/// A scene file (TOML or JSON), and whether it names the integrator.
+fn scene_file(path: &Path) -> anyhow::Result<(Scene, bool)> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading scene file {}", path.display()))?;
+    let value = if path.extension().is_some_and(|e| e == "toml") {
+        toml_to_json(&text).with_context(|| format!("parsing {}", path.display()))?
+    } else {
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
+    };
+    let integrator_given = value
+        .get("numerics")
+        .and_then(|n| n.get("integrator"))
+        .is_some();
+    let scene =
+        serde_json::from_value(value).with_context(|| format!("parsing {}", path.display()))?;
+    Ok((scene, integrator_given))
+}
+
+/// The scene given by flags alone: the key fields are required.
+fn scene_from_flags(args: &RunArgs) -> anyhow::Result<Scene> {
+    let need = |name: &str| anyhow::anyhow!("--{name} is required (or give --scene FILE)");
+    let scene = Scene {
+        model: Model::Smooth,
+        flow: Flow::Shear,
+        phi: args.phi.ok_or_else(|| need("phi"))?,
+        rate: parse_rate(args.rate.as_deref().ok_or_else(|| need("rate"))?)?,
+        seed: whole("seed", args.seed, 0, u64::MAX)?,
+        particles: particles(args.particles.ok_or_else(|| need("particles"))?)?,
+        strain: args.strain.ok_or_else(|| need("strain"))?,
+        average_from: 3.0,
+        init_mirror: false,
+        mu: None,
+        mu_lock: None,
+        mu_free: None,
+        rule: Rule::Centre,
+        numerics: Numerics::default(),
+    }
+    .with_model_flow(
+        args.model.as_deref().ok_or_else(|| need("model"))?,
+        args.flow.as_deref().ok_or_else(|| need("flow"))?,
+    )?;
+    Ok(scene)
+}
+
+/// Key fields given by flags beside a scene file replace the file's.
+fn key_overrides(args: &RunArgs, scene: &mut Scene) -> anyhow::Result<()> {
+    if let Some(m) = &args.model {
+        scene.model = m.parse().map_err(anyhow::Error::msg)?;
+    }
+    if let Some(f) = &args.flow {
+        scene.flow = f.parse().map_err(anyhow::Error::msg)?;
+    }
+    if let Some(v) = args.phi {
+        scene.phi = v;
+    }
+    if let Some(r) = &args.rate {
+        scene.rate = parse_rate(r)?;
+    }
+    if let Some(v) = args.particles {
+        scene.particles = particles(v)?;
+    }
+    if let Some(v) = args.strain {
+        scene.strain = v;
+    }
+    Ok(())
+}
+
+/// The numerics flags over the scene's numerics; without an integrator from a flag or the
+/// scene file, the model's default.
+fn numerics_overrides(
+    args: &RunArgs,
+    scene: &mut Scene,
+    integrator_given: bool,
+) -> anyhow::Result<()> {
     let n = &mut scene.numerics;
     n.kn = args.kn.or(n.kn);
     n.kt = args.kt.or(n.kt);
@@ -248,7 +273,7 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
     if let Some(e) = &args.events {
         n.events = e.parse::<Events>().map_err(anyhow::Error::msg)?;
     }
-    Ok(scene)
+    Ok(())
 }
 
 fn toml_to_json(text: &str) -> anyhow::Result<serde_json::Value> {

@@ -67,6 +67,24 @@ impl Database {
         })
     }
 
+    /// The rows of a view of one campaign (selected variant) whose quantity this version
+    /// knows, each read by `read`.
+    async fn read_rows<T>(
+        &self,
+        view: View,
+        campaign: &str,
+        read: impl Fn(&RowRef<'_>, Quantity) -> Result<T, ReportError>,
+    ) -> Result<Vec<T>, ReportError> {
+        let t = self.rows(view, campaign).await?;
+        let mut out = Vec::new();
+        for r in t.iter() {
+            if let Some(quantity) = r.quantity()? {
+                out.push(read(&r, quantity)?);
+            }
+        }
+        Ok(out)
+    }
+
     fn col(&self, t: &Table, name: &str) -> Result<usize, ReportError> {
         t.column(name)
             .ok_or_else(|| self.corrupt(format!("view without column {name}")))
@@ -81,46 +99,40 @@ impl Database {
 
     /// The `aggregates` view of a campaign.
     pub async fn aggregates(&self, campaign: &str) -> Result<Aggregates, ReportError> {
-        let t = self.rows(View::Aggregates, campaign).await?;
-        let mut out = Vec::new();
-        for r in t.iter() {
-            let Some(quantity) = r.quantity()? else {
-                continue;
-            };
-            out.push(AggregateRow {
-                model: r.parse("model")?,
-                flow: r.parse("flow")?,
-                phi: r.coord("phi")?,
-                sign: r.sign("sign")?,
-                quantity,
-                n: r.int("n")?,
-                n_derived: r.int("n_derived")?,
-                mean: r.value("mean")?.unwrap_or(f64::NAN),
-                se: r.value("se")?,
-            });
-        }
+        let out = self
+            .read_rows(View::Aggregates, campaign, |r, quantity| {
+                Ok(AggregateRow {
+                    model: r.parse("model")?,
+                    flow: r.parse("flow")?,
+                    phi: r.coord("phi")?,
+                    sign: r.sign("sign")?,
+                    quantity,
+                    n: r.int("n")?,
+                    n_derived: r.int("n_derived")?,
+                    mean: r.value("mean")?.unwrap_or(f64::NAN),
+                    se: r.value("se")?,
+                })
+            })
+            .await?;
         Ok(Aggregates::new(out))
     }
 
     /// The `rate_parity` view of a campaign, sorted (flow, model, φ, quantity).
     pub async fn rate_parity(&self, campaign: &str) -> Result<Vec<RateParityRow>, ReportError> {
-        let t = self.rows(View::RateParity, campaign).await?;
-        let mut out = Vec::new();
-        for r in t.iter() {
-            let Some(quantity) = r.quantity()? else {
-                continue;
-            };
-            out.push(RateParityRow {
-                flow: r.parse("flow")?,
-                model: r.parse("model")?,
-                phi: r.coord("phi")?,
-                quantity,
-                even: r.value("even")?.unwrap_or(f64::NAN),
-                odd: r.value("odd")?.unwrap_or(f64::NAN),
-                se: r.value("se")?,
-                n_derived: r.int("n_derived")?,
-            });
-        }
+        let mut out = self
+            .read_rows(View::RateParity, campaign, |r, quantity| {
+                Ok(RateParityRow {
+                    flow: r.parse("flow")?,
+                    model: r.parse("model")?,
+                    phi: r.coord("phi")?,
+                    quantity,
+                    even: r.value("even")?.unwrap_or(f64::NAN),
+                    odd: r.value("odd")?.unwrap_or(f64::NAN),
+                    se: r.value("se")?,
+                    n_derived: r.int("n_derived")?,
+                })
+            })
+            .await?;
         out.sort_by(|a, b| {
             (a.flow, a.model)
                 .cmp(&(b.flow, b.model))
@@ -135,23 +147,20 @@ impl Database {
         &self,
         campaign: &str,
     ) -> Result<Vec<ChiralityParityRow>, ReportError> {
-        let t = self.rows(View::ChiralityParity, campaign).await?;
-        let mut out = Vec::new();
-        for r in t.iter() {
-            let Some(quantity) = r.quantity()? else {
-                continue;
-            };
-            out.push(ChiralityParityRow {
-                flow: r.parse("flow")?,
-                phi: r.coord("phi")?,
-                sign: r.sign("sign")?,
-                quantity,
-                even: r.value("even")?.unwrap_or(f64::NAN),
-                odd: r.value("odd")?.unwrap_or(f64::NAN),
-                se: r.value("se")?,
-                n_derived: r.int("n_derived")?,
-            });
-        }
+        let mut out = self
+            .read_rows(View::ChiralityParity, campaign, |r, quantity| {
+                Ok(ChiralityParityRow {
+                    flow: r.parse("flow")?,
+                    phi: r.coord("phi")?,
+                    sign: r.sign("sign")?,
+                    quantity,
+                    even: r.value("even")?.unwrap_or(f64::NAN),
+                    odd: r.value("odd")?.unwrap_or(f64::NAN),
+                    se: r.value("se")?,
+                    n_derived: r.int("n_derived")?,
+                })
+            })
+            .await?;
         out.sort_by(|a, b| {
             a.flow
                 .cmp(&b.flow)
@@ -165,25 +174,22 @@ impl Database {
     /// The `mirror_consistency` view of a campaign, sorted (flow, relation, model, sign
     /// descending, φ, quantity).
     pub async fn mirror(&self, campaign: &str) -> Result<Vec<MirrorRow>, ReportError> {
-        let t = self.rows(View::Mirror, campaign).await?;
-        let mut out = Vec::new();
-        for r in t.iter() {
-            let Some(quantity) = r.quantity()? else {
-                continue;
-            };
-            out.push(MirrorRow {
-                flow: r.parse("flow")?,
-                relation: r.text("relation")?,
-                model_a: r.parse("model_a")?,
-                sign_a: r.sign("sign_a")?,
-                model_b: r.parse("model_b")?,
-                sign_b: r.sign("sign_b")?,
-                phi: r.coord("phi")?,
-                quantity,
-                discrepancy: r.value("discrepancy")?.unwrap_or(f64::NAN),
-                se: r.value("se")?,
-            });
-        }
+        let mut out = self
+            .read_rows(View::Mirror, campaign, |r, quantity| {
+                Ok(MirrorRow {
+                    flow: r.parse("flow")?,
+                    relation: r.text("relation")?,
+                    model_a: r.parse("model_a")?,
+                    sign_a: r.sign("sign_a")?,
+                    model_b: r.parse("model_b")?,
+                    sign_b: r.sign("sign_b")?,
+                    phi: r.coord("phi")?,
+                    quantity,
+                    discrepancy: r.value("discrepancy")?.unwrap_or(f64::NAN),
+                    se: r.value("se")?,
+                })
+            })
+            .await?;
         out.sort_by(|a, b| {
             (
                 a.flow,
