@@ -11,7 +11,11 @@ use tokio::task::JoinError;
 use super::{Ctx, Outcome, Slot, retrying, set_progress};
 use crate::store::{ClaimedJob, Failure, Store, StoreResult};
 
-pub(super) async fn run_job<S: Store>(ctx: Arc<Ctx<S>>, job: ClaimedJob, slot: Slot) -> StoreResult<Outcome> {
+pub(super) async fn run_job<S: Store>(
+    ctx: Arc<Ctx<S>>,
+    job: ClaimedJob,
+    slot: Slot,
+) -> StoreResult<Outcome> {
     let checkpoint = ctx.opts.checkpoint_dir.join(format!("{}.ckpt", job.id));
     let resumed = checkpoint.exists();
     if resumed {

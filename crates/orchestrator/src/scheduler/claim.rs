@@ -15,7 +15,11 @@ use crate::owner::{Owner, now};
 use crate::store::{Store, StoreResult};
 
 /// Re-queues running jobs whose owner is gone; returns how many.
-pub(super) async fn requeue_stale<S: Store>(store: &S, owner: &Owner, timeout: Duration) -> StoreResult<u64> {
+pub(super) async fn requeue_stale<S: Store>(
+    store: &S,
+    owner: &Owner,
+    timeout: Duration,
+) -> StoreResult<u64> {
     let t = now();
     let mut n = 0;
     for lease in store.leases().await? {
@@ -55,7 +59,10 @@ pub(super) async fn heartbeat_loop<S: Store>(ctx: Arc<Ctx<S>>) {
 
 /// Claims and runs jobs until none is left or a stop is requested; returns
 /// (completed, failed) counts.
-pub(super) async fn claim_loop<S: Store>(ctx: &Arc<Ctx<S>>, campaign: &str) -> StoreResult<(u64, u64)> {
+pub(super) async fn claim_loop<S: Store>(
+    ctx: &Arc<Ctx<S>>,
+    campaign: &str,
+) -> StoreResult<(u64, u64)> {
     let semaphore = Arc::new(Semaphore::new(ctx.opts.workers));
     let free = Arc::new(Mutex::new((0..ctx.opts.workers).rev().collect::<Vec<_>>()));
     let mut set: JoinSet<StoreResult<Outcome>> = JoinSet::new();

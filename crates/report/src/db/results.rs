@@ -34,9 +34,8 @@ impl Database {
     /// a result stored before the fabric existed reads 0 for it, and is left out of the
     /// fabric's means.
     fn stored_result(&self, job: &JobResult, json: &str) -> Result<(RunResult, bool), ReportError> {
-        let bad = |e: serde_json::Error| {
-            self.corrupt(format!("result_json of job {}: {e}", job.id))
-        };
+        let bad =
+            |e: serde_json::Error| self.corrupt(format!("result_json of job {}: {e}", job.id));
         let value: serde_json::Value = serde_json::from_str(json).map_err(bad)?;
         let has_fabric = value.get("fabric_d").is_some_and(|v| !v.is_null());
         Ok((serde_json::from_value(value).map_err(bad)?, has_fabric))
