@@ -179,7 +179,7 @@ fn chirality_parity_view_matches_the_aggregates() {
         .get(Flow::Extension, Model::Gear, 0.7, -1, Quantity::Z)
         .unwrap();
     assert_eq!(z.n, 2);
-    assert_eq!(data.info.phi, [0.5, 0.7]);
+    assert_eq!(data.info.campaign.phi, [0.5, 0.7]);
     assert_eq!(data.scenes.len(), 4);
     assert!(data.scenes.iter().all(|(m, s)| {
         s.as_ref()
