@@ -3,6 +3,7 @@
 
 mod campaign_cmd;
 mod cluster_cmd;
+mod error_line;
 mod run_cmd;
 
 use clap::{Parser, Subcommand};
@@ -76,7 +77,7 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_line::error_line(&e));
             std::process::ExitCode::FAILURE
         }
     }
