@@ -1,4 +1,4 @@
--- Lookup tables and the aggregate views over seeds (PHYSICS.md §5, §5.1).
+-- Lookup tables and the aggregate views over seeds (docs/physics.md §5, §5.1).
 --
 -- The bundled SQLite is built without SQLITE_ENABLE_MATH_FUNCTIONS, so views carry the
 -- squared standard error `se2` (never sqrt): se = sqrt(se2). `oddflow results` takes the
@@ -31,7 +31,7 @@ INSERT INTO models (name, ord, chirality) VALUES
 CREATE TABLE flows (name TEXT PRIMARY KEY, ord INTEGER NOT NULL UNIQUE);
 INSERT INTO flows (name, ord) VALUES ('shear', 0), ('extension', 1);
 
--- Pairs of state points that a symmetry maps onto each other (PHYSICS.md §5.1):
+-- Pairs of state points that a symmetry maps onto each other (docs/physics.md §5.1):
 -- shear, reflection x -> -x: (m, s) <-> (mirror m, -s);
 -- extension, reflection y -> -y: (m, s) <-> (mirror m, s); 90-degree rotation: (m, s) <-> (m, -s).
 -- odd_parity is the factor on odd quantities; even quantities are equal.

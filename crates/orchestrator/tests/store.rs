@@ -242,3 +242,47 @@ async fn campaigns_queued_before_numerics_revision_two_stay_queryable_and_labell
     .await;
     assert!(n > 0);
 }
+
+#[tokio::test]
+async fn a_database_that_applied_the_views_before_their_comment_change_still_opens() {
+    // the checksum a database records for the views migration as shipped before its
+    // comments were reworded (SHA-384 of that text, as stored in every such database)
+    let old = "0DC37E773B2F481A553A9FA21CFC4C521B893A166A382B7A379FF074EA9FB48E0F989749B17CF32491C2E91DD27EDB27";
+    let old: Vec<u8> = (0..old.len() / 2)
+        .map(|k| u8::from_str_radix(&old[2 * k..2 * k + 2], 16).unwrap())
+        .collect();
+    let db = temp_db("store-comment-revision");
+    let store = open(&db).await;
+    let c = campaign("kept", r#""smooth""#, r#""shear""#, "1", "1", "");
+    store.register(&c, None).await.unwrap();
+    let current: Vec<u8> =
+        sqlx::query_scalar("SELECT checksum FROM _sqlx_migrations WHERE version = 20251213000001")
+            .fetch_one(store.pool())
+            .await
+            .unwrap();
+    assert_ne!(current, old, "the comments have changed since");
+    sqlx::query("UPDATE _sqlx_migrations SET checksum = ? WHERE version = 20251213000001")
+        .bind(&old)
+        .execute(store.pool())
+        .await
+        .unwrap();
+    store.close().await;
+    // reopened read-write: the old checksum is accepted and replaced, nothing is lost
+    let store = open(&db).await;
+    let after: Vec<u8> =
+        sqlx::query_scalar("SELECT checksum FROM _sqlx_migrations WHERE version = 20251213000001")
+            .fetch_one(store.pool())
+            .await
+            .unwrap();
+    assert_eq!(after, current);
+    assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM jobs").await, 1);
+    store.close().await;
+    // any other checksum is still refused
+    let store = open(&db).await;
+    sqlx::query("UPDATE _sqlx_migrations SET checksum = X'00' WHERE version = 20251213000001")
+        .execute(store.pool())
+        .await
+        .unwrap();
+    store.close().await;
+    assert!(SqliteStore::open(&db, &StoreOptions::default()).await.is_err());
+}

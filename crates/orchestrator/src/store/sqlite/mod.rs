@@ -57,6 +57,23 @@ pub struct SqliteStore {
 
 static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations");
 
+/// Migrations whose text changed after databases applied it in comments only: the version
+/// and the SHA-384 checksum (hex) of the text those databases applied. Opening such a
+/// database records the current text's checksum instead, so that a comment does not stop
+/// it from opening; a checksum that matches neither is still refused.
+const COMMENT_ONLY_REVISIONS: &[(i64, &str)] = &[(
+    // the views' comments named the physics document by an earlier name
+    20251213000001,
+    "0DC37E773B2F481A553A9FA21CFC4C521B893A166A382B7A379FF074EA9FB48E0F989749B17CF32491C2E91DD27EDB27",
+)];
+
+/// Bytes of an upper- or lower-case hex string (the constants above).
+fn hex_bytes(hex: &str) -> Vec<u8> {
+    (0..hex.len() / 2)
+        .map(|k| u8::from_str_radix(&hex[2 * k..2 * k + 2], 16).unwrap_or(0))
+        .collect()
+}
+
 impl SqliteStore {
     /// Opens (or creates) the database and brings its schema up to date.
     pub async fn open(path: &Path, opts: &StoreOptions) -> StoreResult<SqliteStore> {
@@ -185,6 +202,7 @@ impl SqliteStore {
                 known,
             });
         }
+        self.accept_comment_revisions().await?;
         MIGRATOR
             .run(&self.pool)
             .await
@@ -199,6 +217,40 @@ impl SqliteStore {
                 sqlx::migrate::MigrateError::Execute(e) if is_locked(&e) => self.locked(),
                 cause => OrchestratorError::migrate(&self.path, cause),
             })
+    }
+
+    /// Brings the checksums of migrations applied before a comment-only change
+    /// ([`COMMENT_ONLY_REVISIONS`]) to the current text's.
+    async fn accept_comment_revisions(&self) -> StoreResult<()> {
+        if !self.has_migrations().await? {
+            return Ok(());
+        }
+        for &(version, old) in COMMENT_ONLY_REVISIONS {
+            let Some(m) = MIGRATOR.iter().find(|m| m.version == version) else {
+                continue;
+            };
+            let old = hex_bytes(old);
+            // read first: only a database that applied the older text is written to
+            let applied: Option<Vec<u8>> =
+                sqlx::query_scalar("SELECT checksum FROM _sqlx_migrations WHERE version = ?")
+                    .bind(version)
+                    .fetch_optional(&self.pool)
+                    .await
+                    .map_err(self.err("reading the schema version"))?;
+            if applied.as_deref() != Some(&old[..]) {
+                continue;
+            }
+            sqlx::query(
+                "UPDATE _sqlx_migrations SET checksum = ? WHERE version = ? AND checksum = ?",
+            )
+            .bind(&m.checksum[..])
+            .bind(version)
+            .bind(old)
+            .execute(&self.pool)
+            .await
+            .map_err(self.err("updating a migration's checksum"))?;
+        }
+        Ok(())
     }
 
     /// The newest applied migration that this binary does not know, if any.
