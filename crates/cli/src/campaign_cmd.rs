@@ -74,6 +74,14 @@ pub(crate) struct CampaignArgs {
     /// Progress display.
     #[arg(long, value_enum, default_value_t = ProgressMode::Auto)]
     progress: ProgressMode,
+    /// Run nothing: predict the campaign's CPU-hours (per job and in total) and its wall
+    /// time on --workers workers, from the finished runs in --db (the bench's figures
+    /// when it has none), and say what the prediction rests on.
+    #[arg(long)]
+    estimate: bool,
+    /// With --estimate: also print the estimate as one JSON object, the last line.
+    #[arg(long, requires = "estimate")]
+    json: bool,
 }
 
 /// Flags of `oddflow results`.
@@ -195,6 +203,16 @@ pub(crate) fn engine() -> Engine {
 /// `oddflow campaign FILE`: runs every pending job, then prints the summary.
 pub(crate) fn main_campaign(args: CampaignArgs) -> anyhow::Result<()> {
     let campaign = Campaign::load(&args.file)?;
+    if args.estimate {
+        let workers = usize::from(args.workers);
+        return crate::estimate_cmd::main_estimate(
+            &campaign,
+            &args.db,
+            args.busy_timeout,
+            workers,
+            args.json,
+        );
+    }
     runtime()?.block_on(run(args, campaign))
 }
 

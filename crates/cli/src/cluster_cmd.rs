@@ -187,9 +187,11 @@ pub(crate) struct SlurmArgs {
     /// CPUs per task; the worker runs this many jobs at once.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
     cpus_per_task: u16,
-    /// Time limit per task, HH:MM:SS (or D-HH:MM:SS).
-    #[arg(long, default_value = "04:00:00")]
-    time: String,
+    /// Time limit per task, HH:MM:SS (or D-HH:MM:SS) [default: the cost estimate's wall
+    /// time on tasks × cpus-per-task workers, at its upper end plus 10 %, rounded up to
+    /// a quarter hour; see `oddflow campaign FILE --estimate`].
+    #[arg(long)]
+    time: Option<String>,
     /// Partition.
     #[arg(long)]
     partition: Option<String>,
@@ -227,7 +229,9 @@ pub(crate) fn main_slurm(args: SlurmArgs) -> anyhow::Result<()> {
         "--db {}: allowed: a postgres:// URL that every node reaches (a SQLite file cannot be shared by nodes)",
         redact(&args.db)
     );
-    check_time(&args.time)?;
+    if let Some(t) = &args.time {
+        check_time(t)?;
+    }
     let lease = positive_seconds("lease-timeout", args.lease_timeout)?;
     let heartbeat = positive_seconds("heartbeat", args.heartbeat)?;
     anyhow::ensure!(
@@ -267,18 +271,29 @@ pub(crate) fn main_slurm(args: SlurmArgs) -> anyhow::Result<()> {
     let out = absolute(&args.out.clone().unwrap_or_else(|| {
         PathBuf::from("results/slurm").join(format!("{}.sbatch", campaign.name))
     }));
-    runtime()?.block_on(async {
+    let workers = args.tasks as usize * usize::from(args.cpus_per_task);
+    let time = runtime()?.block_on(async {
         let store = open(&args.db, 30.0, true).await?;
         crate::campaign_cmd::register(&store, &campaign, &args.file).await?;
+        let time = match &args.time {
+            Some(t) => t.clone(),
+            None => {
+                let e = crate::estimate_cmd::slurm_estimate(&campaign, &store, workers).await?;
+                let t = crate::estimate_cmd::slurm_time(&e);
+                print!("{}", e.text());
+                println!("--time not given: {t} from the estimate above");
+                t
+            }
+        };
         store.close().await;
-        anyhow::Ok(())
+        anyhow::Ok(time)
     })?;
     let script = sbatch_script(&SbatchSpec {
         campaign: &campaign.name,
         db: &args.db,
         tasks: args.tasks,
         cpus: args.cpus_per_task,
-        time: &args.time,
+        time: &time,
         partition: args.partition.as_deref(),
         checkpoints: &checkpoints,
         logs: &logs,

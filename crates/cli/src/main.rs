@@ -5,6 +5,7 @@ mod bench_cmd;
 mod campaign_cmd;
 mod claims_bench;
 mod cluster_cmd;
+mod estimate_cmd;
 mod run_cmd;
 mod stability;
 mod svg;
@@ -13,7 +14,7 @@ use clap::{Parser, Subcommand};
 
 /// Rheology of dense suspensions of chiral (ratchet) particles.
 #[derive(Parser, Debug)]
-#[command(name = "oddflow", version, about)]
+#[command(name = "oddflow", version = oddflow_orchestrator::BUILD, about)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -25,6 +25,7 @@
 mod campaign;
 mod engine;
 mod error;
+pub mod estimate;
 mod hash;
 mod job;
 mod owner;
@@ -42,9 +43,22 @@ pub use job::{JobSpec, Plan};
 pub use owner::{Lease, Owner};
 pub use scheduler::{Outcome, RunReport, RunnerOptions, checkpoint_dir, run_campaign, run_worker};
 pub use store::{
-    CampaignDefinition, CampaignStatus, Cell, ClaimedJob, DbStore, Dump, Failure, Filter,
+    BuildUse, CampaignDefinition, CampaignStatus, Cell, ClaimedJob, DbStore, Dump, Failure, Filter,
     JobResult, PgOptions, PgStore, QUANTITIES, Registration, RunningJob, SqliteStore, Store,
     StoreOptions, StoreResult, Table, View, is_postgres_url, redact,
 };
 pub use symmetry::Transform;
+
+/// The build of this program, recorded with every attempt and result: the version and
+/// the source revision it was built from (`git describe --always --dirty` at build time,
+/// or `$ODDFLOW_SOURCE_REVISION` when set then, else "unknown"), e.g. `0.1.0 (72f623076d6f)`.
+pub const BUILD: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (",
+    env!("ODDFLOW_SOURCE_REVISION"),
+    ")"
+);
+
+/// How an attempt or result stored before builds were recorded reads back.
+pub const UNKNOWN_BUILD: &str = "unknown build";
 pub use ui::{BarsReporter, LogReporter, Reporter};

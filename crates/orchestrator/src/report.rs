@@ -5,7 +5,9 @@
 use std::fmt::Write as _;
 
 use crate::owner::{Owner, now};
-use crate::store::{CampaignStatus, Cell, Filter, RunningJob, Store, StoreResult, Table, View};
+use crate::store::{
+    BuildUse, CampaignStatus, Cell, Filter, RunningJob, Store, StoreResult, Table, View,
+};
 
 /// Output format of `oddflow results`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -386,6 +388,9 @@ pub fn status_with_lease(statuses: &[CampaignStatus], lease: std::time::Duration
         .collect();
     let mut out = aligned(&header, &rows);
     for s in statuses {
+        if !s.builds.is_empty() {
+            let _ = writeln!(out, "builds of {}: {}", s.campaign, builds_list(&s.builds));
+        }
         for (label, error) in &s.failures {
             let _ = writeln!(out, "failed in {}: {label}: {error}", s.campaign);
         }
@@ -400,6 +405,34 @@ pub fn status_with_lease(statuses: &[CampaignStatus], lease: std::time::Duration
     }
     out.push_str(&workers_lines(statuses, t));
     out
+}
+
+/// The builds a campaign used, first used first: `0.1.0 (72f623076d6f): 40 results of
+/// 42 attempts; unknown build: 10 results of 10 attempts`.
+pub fn builds_list(builds: &[BuildUse]) -> String {
+    builds
+        .iter()
+        .map(|b| {
+            format!(
+                "{}: {} results of {} attempts",
+                b.build, b.results, b.attempts
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The warning of a run that adds a build the campaign has not used before (`None` for
+/// a campaign without attempts, or one this build has run already).
+pub fn new_build_warning(status: &CampaignStatus, build: &str) -> Option<String> {
+    (!status.builds.is_empty() && !status.builds.iter().any(|b| b.build == build)).then(|| {
+        format!(
+            "campaign {}: this run adds build {build}, which the campaign has not used before (so far: {}); \
+             results of different builds agree only to rounding",
+            status.campaign,
+            builds_list(&status.builds)
+        )
+    })
 }
 
 /// One line per worker process (host, pid) with running jobs: how many, and the age of

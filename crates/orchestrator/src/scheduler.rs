@@ -57,6 +57,8 @@ pub struct RunnerOptions {
     /// When nothing is pending, wait while other processes still run jobs of the campaign
     /// (they may die and leave them to us) instead of exiting.
     pub linger: bool,
+    /// The build recorded with each attempt and result: this program's, [`crate::BUILD`].
+    pub build: String,
 }
 
 impl RunnerOptions {
@@ -73,6 +75,7 @@ impl RunnerOptions {
             max_retries: 2,
             db_retry: Duration::ZERO,
             linger: false,
+            build: crate::BUILD.to_owned(),
         }
     }
 }
@@ -291,7 +294,7 @@ async fn work<S: Store>(
     std::fs::create_dir_all(&opts.checkpoint_dir)
         .map_err(OrchestratorError::io(&opts.checkpoint_dir))?;
     retrying(&opts, &stop, "reading campaign status", || {
-        announce(store.as_ref(), campaign, reporter.as_ref())
+        announce(store.as_ref(), campaign, &opts.build, reporter.as_ref())
     })
     .await?;
     let ctx = Arc::new(Ctx {
@@ -320,9 +323,17 @@ async fn work<S: Store>(
     })
 }
 
-async fn announce<S: Store>(store: &S, campaign: &str, reporter: &dyn Reporter) -> StoreResult<()> {
+async fn announce<S: Store>(
+    store: &S,
+    campaign: &str,
+    build: &str,
+    reporter: &dyn Reporter,
+) -> StoreResult<()> {
     let status = store.status(Some(campaign)).await?;
     if let Some(s) = status.first() {
+        if let Some(w) = crate::report::new_build_warning(s, build) {
+            tracing::warn!("{w}");
+        }
         let finished = s.done + s.failed;
         reporter.begin(
             campaign,
@@ -488,6 +499,13 @@ impl Tally {
 
 async fn run_job<S: Store>(ctx: Arc<Ctx<S>>, job: ClaimedJob, slot: Slot) -> StoreResult<Outcome> {
     let checkpoint = ctx.opts.checkpoint_dir.join(format!("{}.ckpt", job.id));
+    retrying(
+        &ctx.opts,
+        &ctx.stop,
+        "recording the build of an attempt",
+        || ctx.store.note_build(&job, &ctx.opts.build),
+    )
+    .await?;
     let resumed = checkpoint.exists();
     if resumed {
         retrying(&ctx.opts, &ctx.stop, "recording a resumed attempt", || {

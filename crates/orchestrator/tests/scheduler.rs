@@ -143,3 +143,81 @@ async fn a_stop_request_checkpoints_and_the_next_run_resumes() {
         assert_eq!(stored, fake_result(&scene));
     }
 }
+
+#[tokio::test]
+async fn attempts_and_results_record_their_build_and_status_lists_the_builds() {
+    use oddflow_orchestrator::report::{new_build_warning, status};
+    let db = temp_db("scheduler-builds");
+    let store = Arc::new(open(&db).await);
+    let first = campaign("b", r#""smooth""#, r#""shear""#, "1, -1", "1", "");
+    let mut o = options(&db, 10);
+    o.build = "0.1.0 (aaaaaaaaaaaa)".into();
+    assert_eq!(run(&store, &first, o, Arc::default()).await.completed, 2);
+    // the campaign grows by a seed and is resumed by another build
+    let grown = campaign("b", r#""smooth""#, r#""shear""#, "1, -1", "1, 2", "");
+    let before = store.status(Some("b")).await.unwrap().remove(0);
+    let warning = new_build_warning(&before, "0.1.0 (bbbbbbbbbbbb)").unwrap();
+    assert!(
+        warning.contains("adds build 0.1.0 (bbbbbbbbbbbb)")
+            && warning.contains("0.1.0 (aaaaaaaaaaaa): 2 results of 2 attempts"),
+        "{warning}"
+    );
+    assert_eq!(new_build_warning(&before, "0.1.0 (aaaaaaaaaaaa)"), None);
+    let mut o = options(&db, 10);
+    o.build = "0.1.0 (bbbbbbbbbbbb)".into();
+    assert_eq!(run(&store, &grown, o, Arc::default()).await.completed, 2);
+    let builds: Vec<(String, i64, i64)> = store.status(Some("b")).await.unwrap()[0]
+        .builds
+        .iter()
+        .map(|b| (b.build.clone(), b.attempts, b.results))
+        .collect();
+    assert_eq!(
+        builds,
+        [
+            ("0.1.0 (aaaaaaaaaaaa)".to_owned(), 2, 2),
+            ("0.1.0 (bbbbbbbbbbbb)".to_owned(), 2, 2)
+        ]
+    );
+    let per_seed: Vec<(i64, String)> = store
+        .job_results("b")
+        .await
+        .unwrap()
+        .into_iter()
+        .map(|j| (j.seed, j.build))
+        .collect();
+    assert!(
+        per_seed
+            .iter()
+            .all(|(seed, build)| build.contains(if *seed == 1 { "aaaa" } else { "bbbb" }))
+    );
+    // rows stored before builds were recorded read back as "unknown build"
+    sqlx::query(
+        "UPDATE results SET build = NULL WHERE job_id IN (SELECT id FROM jobs WHERE seed = 1)",
+    )
+    .execute(store.pool())
+    .await
+    .unwrap();
+    sqlx::query(
+        "UPDATE attempts SET build = NULL WHERE job_id IN (SELECT id FROM jobs WHERE seed = 1)",
+    )
+    .execute(store.pool())
+    .await
+    .unwrap();
+    let s = store.status(Some("b")).await.unwrap();
+    let text = status(&s);
+    // first used first: the unknown build ran the first seed
+    assert!(
+        text.contains(
+            "builds of b: unknown build: 2 results of 2 attempts; 0.1.0 (bbbbbbbbbbbb): 2 results of 2 attempts"
+        ),
+        "{text}"
+    );
+    let unknown = store.job_results("b").await.unwrap();
+    assert_eq!(
+        unknown
+            .iter()
+            .filter(|j| j.build == oddflow_orchestrator::UNKNOWN_BUILD)
+            .count(),
+        2
+    );
+}

@@ -34,6 +34,9 @@ pub struct CampaignCounts {
     pub derived: i64,
     /// Still pending or running.
     pub unfinished: i64,
+    /// The builds that made the results, first used first: (build, results); results
+    /// stored before builds were recorded count as "unknown build".
+    pub builds: Vec<(String, i64)>,
 }
 
 /// A campaign's parameters, from its stored definition.
@@ -242,6 +245,12 @@ impl Database {
                 failed: s.failed,
                 derived: s.derived,
                 unfinished: s.pending + s.running,
+                builds: s
+                    .builds
+                    .iter()
+                    .filter(|b| b.results > 0)
+                    .map(|b| (b.build.clone(), b.results))
+                    .collect(),
             })
             .collect())
     }

@@ -90,6 +90,23 @@ fn join<T: ToString>(items: &[T]) -> String {
         .join(", ")
 }
 
+/// The builds that made the results, e.g. `0.1.0 (72f623076d6f): 40 results`.
+fn builds(builds: &[(String, i64)]) -> String {
+    if builds.is_empty() {
+        return "none yet (no results)".into();
+    }
+    let list: Vec<String> = builds
+        .iter()
+        .map(|(b, n)| format!("{b}: {n} results"))
+        .collect();
+    let mixed = if builds.len() > 1 {
+        " (mixed: builds agree only to rounding)"
+    } else {
+        ""
+    };
+    format!("{}{mixed}", list.join("; "))
+}
+
 fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
     let n = &info.counts;
     let springs = match &info.numerics {
@@ -151,6 +168,7 @@ fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
             ),
         ),
         ("spring constants", springs),
+        ("builds", builds(&n.builds)),
     ];
     let mut t = Table::new(["parameter", "value"]);
     t.rows = rows

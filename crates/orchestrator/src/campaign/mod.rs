@@ -125,8 +125,17 @@ impl Campaign {
             file: file.to_owned(),
             message,
         };
-        let mut raw: CampaignFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
         let table: toml::Table = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        // a negative N would otherwise fail as "expected usize", without the range
+        if let Some(n) = table.get("particles").and_then(toml::Value::as_integer)
+            && n < 0
+        {
+            return Err(err(format!(
+                "particles = {n}: allowed range is [{}, 200000]",
+                oddflow_runner::PARTICLES_MIN
+            )));
+        }
+        let mut raw: CampaignFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
         raw.integrator_given = table
             .get("numerics")
             .and_then(|n| n.get("integrator"))

@@ -137,6 +137,12 @@ fn bad_scene_fields_use_the_scene_messages() {
         &error_of(&GOOD.replace("particles = 60", "particles = 2")),
         &["particles = 2", "allowed range"],
     );
+    for n in ["0", "-5"] {
+        assert_mentions(
+            &error_of(&GOOD.replace("particles = 60", &format!("particles = {n}"))),
+            &[&format!("particles = {n}"), "allowed range is [4, 200000]"],
+        );
+    }
     let err = error_of(&format!("{GOOD}\n[numerics]\ndelta = -1.0\n"));
     assert_mentions(&err, &["numerics.delta = -1", "allowed range"]);
     let err = error_of(&GOOD.replace("average_from = 1.0", "average_from = 2.5"));

@@ -158,6 +158,10 @@ impl Store for DbStore {
         both!(self, s => s.note_resumed(job).await)
     }
 
+    async fn note_build(&self, job: &ClaimedJob, build: &str) -> StoreResult<()> {
+        both!(self, s => s.note_build(job, build).await)
+    }
+
     async fn heartbeat(&self, owner: &Owner, progress: &[(String, f64)]) -> StoreResult<()> {
         both!(self, s => s.heartbeat(owner, progress).await)
     }

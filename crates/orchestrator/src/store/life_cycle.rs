@@ -209,6 +209,55 @@ macro_rules! life_cycle {
             Ok(())
         }
 
+        pub(super) async fn note_build(
+            store: &$store,
+            job: &ClaimedJob,
+            build: &str,
+        ) -> StoreResult<()> {
+            sqlx::query("UPDATE attempts SET build = $1 WHERE job_id = $2 AND attempt = $3")
+                .bind(build)
+                .bind(&job.id)
+                .bind(job.attempt)
+                .execute(&store.pool)
+                .await
+                .map_err(store.err("recording the build of an attempt"))?;
+            Ok(())
+        }
+
+        /// The builds that made the attempts and results of a campaign's current
+        /// revision, in the order they were first used.
+        pub(super) async fn builds(
+            store: &$store,
+            campaign: &str,
+        ) -> StoreResult<Vec<crate::store::BuildUse>> {
+            let e = || store.err("reading the builds of a campaign");
+            let rows = sqlx::query(
+                "SELECT u.build, SUM(u.attempts) AS attempts, SUM(u.results) AS results, MIN(u.first) AS first
+                 FROM (SELECT COALESCE(a.build, 'unknown build') AS build, 1 AS attempts, 0 AS results,
+                              a.started_at AS first
+                       FROM attempts a JOIN current_jobs j ON j.id = a.job_id WHERE j.campaign = $1
+                       UNION ALL
+                       SELECT COALESCE(r.build, 'unknown build') AS build, 0 AS attempts, 1 AS results,
+                              r.committed_at AS first
+                       FROM results r JOIN current_jobs j ON j.id = r.job_id WHERE j.campaign = $1) u
+                 GROUP BY u.build ORDER BY first, u.build",
+            )
+            .bind(campaign)
+            .fetch_all(&store.pool)
+            .await
+            .map_err(e())?;
+            rows.iter()
+                .map(|r| {
+                    Ok(crate::store::BuildUse {
+                        build: r.try_get("build")?,
+                        attempts: r.try_get("attempts")?,
+                        results: r.try_get("results")?,
+                    })
+                })
+                .collect::<Result<Vec<_>, sqlx::Error>>()
+                .map_err(e())
+        }
+
         /// WHERE clause of every change that ends an attempt, with placeholders from `$k` on:
         /// id, host, pid, start, attempt.
         fn owned(k: usize) -> String {
@@ -273,6 +322,16 @@ macro_rules! life_cycle {
             insert_result(&mut tx, &job.id, result, &json, t)
                 .await
                 .map_err(e())?;
+            // the result was made by the build that ran this attempt
+            sqlx::query(
+                "UPDATE results SET build = (SELECT a.build FROM attempts a WHERE a.job_id = $1 AND a.attempt = $2)
+                 WHERE job_id = $1",
+            )
+            .bind(&job.id)
+            .bind(job.attempt)
+            .execute(&mut *tx)
+            .await
+            .map_err(e())?;
             end_attempt(&mut tx, job, "done", None).await.map_err(e())?;
             tx.commit().await.map_err(e())?;
             Ok(true)
@@ -395,7 +454,7 @@ macro_rules! life_cycle {
             let e = || store.err("reading job results");
             let rows = sqlx::query(
                 "SELECT j.id, j.model, j.variant, j.flow, j.phi, j.sign, j.seed, j.state, j.odd_parity,
-                        j.scene, r.result_json
+                        j.scene, r.result_json, COALESCE(r.build, 'unknown build') AS build
                  FROM current_jobs j
                  LEFT JOIN results r
                    ON r.job_id = (CASE WHEN j.state = 'derived' THEN j.derived_from ELSE j.id END)
@@ -421,6 +480,7 @@ macro_rules! life_cycle {
                         odd_parity: r.try_get("odd_parity")?,
                         scene: r.try_get("scene")?,
                         result_json: r.try_get("result_json")?,
+                        build: r.try_get("build")?,
                     })
                 })
                 .collect::<Result<Vec<_>, sqlx::Error>>()

@@ -100,6 +100,19 @@ pub struct CampaignStatus {
     pub failures: Vec<(String, String)>,
     /// Running jobs, with their owners' leases.
     pub running_jobs: Vec<RunningJob>,
+    /// The builds that made the current jobs' attempts and results, first used first.
+    pub builds: Vec<BuildUse>,
+}
+
+/// One build (program version and source revision, see [`crate::BUILD`]) a campaign used.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BuildUse {
+    /// The build, or [`crate::UNKNOWN_BUILD`] for rows stored before builds were recorded.
+    pub build: String,
+    /// Attempts it ran.
+    pub attempts: i64,
+    /// Results it made (committed results of the current jobs).
+    pub results: i64,
 }
 
 /// A job in state `running`, as `status` shows it.
@@ -155,6 +168,9 @@ pub struct JobResult {
     pub scene: String,
     /// The contributing `RunResult` as JSON.
     pub result_json: Option<String>,
+    /// The build that made the contributing result ([`crate::UNKNOWN_BUILD`] when not
+    /// recorded, or without a result).
+    pub build: String,
 }
 
 /// Inserting a result row, in SQL both backends run; bind with [`bind_result!`].
@@ -276,6 +292,14 @@ pub trait Store: Send + Sync + 'static {
 
     /// Records that this attempt resumed from a checkpoint.
     fn note_resumed(&self, job: &ClaimedJob) -> impl Future<Output = StoreResult<()>> + Send;
+
+    /// Records the build (see [`crate::BUILD`]) that runs this attempt; [`Store::complete`]
+    /// copies it to the result.
+    fn note_build(
+        &self,
+        job: &ClaimedJob,
+        build: &str,
+    ) -> impl Future<Output = StoreResult<()>> + Send;
 
     /// Refreshes the lease of every job `owner` runs and records their strain.
     fn heartbeat(

@@ -237,6 +237,10 @@ impl Store for PgStore {
         self.timed(jobs::note_resumed(self, job)).await
     }
 
+    async fn note_build(&self, job: &ClaimedJob, build: &str) -> StoreResult<()> {
+        self.timed(jobs::note_build(self, job, build)).await
+    }
+
     async fn heartbeat(&self, owner: &Owner, progress: &[(String, f64)]) -> StoreResult<()> {
         self.timed(jobs::heartbeat(self, owner, progress)).await
     }

@@ -313,6 +313,10 @@ impl Store for SqliteStore {
         jobs::note_resumed(self, job).await
     }
 
+    async fn note_build(&self, job: &ClaimedJob, build: &str) -> StoreResult<()> {
+        jobs::note_build(self, job, build).await
+    }
+
     async fn heartbeat(&self, owner: &Owner, progress: &[(String, f64)]) -> StoreResult<()> {
         jobs::heartbeat(self, owner, progress).await
     }
