@@ -690,3 +690,65 @@ fn passwords_come_from_the_url_pgpassword_or_pgpass_and_never_show() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn builds_are_recorded_and_slurm_takes_its_time_limit_from_the_estimate() {
+    let Some(pg) = PgServer::start() else { return };
+    let url = pg.create_db("builds");
+    let dir = temp_dir("builds");
+    let file = dir.join("tiny.toml");
+    std::fs::write(
+        &file,
+        "name = \"tiny\"\nparticles = 60\nstrain = 0.3\naverage_from = 0.1\n[grid]\n\
+         models = [\"smooth\", \"gear\"]\nflows = [\"shear\"]\nphi = [0.4, 0.6]\nrates = [1]\nseeds = [1]\n",
+    )
+    .unwrap();
+    let out = oddflow()
+        .arg("campaign")
+        .arg(&file)
+        .args(["--db", &url, "--workers", "2", "--progress", "plain"])
+        .arg("--checkpoints")
+        .arg(dir.join("ckpt"))
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let status = oddflow().args(["status", "--db", &url]).output().unwrap();
+    assert_ok(&status);
+    let version = text(&oddflow().arg("--version").output().unwrap().stdout);
+    let build = version.trim().strip_prefix("oddflow ").unwrap().to_owned();
+    assert!(
+        text(&status.stdout).contains(&format!("builds of tiny: {build}: 4 results of 4 attempts")),
+        "{}",
+        text(&status.stdout)
+    );
+    // without --time, the script's limit comes from the estimate, fitted on these runs
+    let script = dir.join("tiny.sbatch");
+    let out = oddflow()
+        .arg("slurm")
+        .arg(&file)
+        .args(["--db", &url, "--tasks", "2"])
+        .arg("--checkpoints")
+        .arg(dir.join("ckpt"))
+        .arg("--logs")
+        .arg(dir.join("logs"))
+        .arg("--out")
+        .arg(&script)
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let stdout = text(&out.stdout);
+    assert!(
+        stdout.contains("4 finished runs of numerics revision 2"),
+        "{stdout}"
+    );
+    let time = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("--time not given: "))
+        .and_then(|l| l.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no time in:\n{stdout}"));
+    let sbatch = std::fs::read_to_string(&script).unwrap();
+    assert!(
+        sbatch.contains(&format!("#SBATCH --time={time}\n")),
+        "{sbatch}"
+    );
+}

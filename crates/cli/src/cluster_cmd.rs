@@ -229,9 +229,7 @@ pub(crate) fn main_slurm(args: SlurmArgs) -> anyhow::Result<()> {
         "--db {}: allowed: a postgres:// URL that every node reaches (a SQLite file cannot be shared by nodes)",
         redact(&args.db)
     );
-    if let Some(t) = &args.time {
-        check_time(t)?;
-    }
+    args.time.as_deref().map(check_time).transpose()?;
     let lease = positive_seconds("lease-timeout", args.lease_timeout)?;
     let heartbeat = positive_seconds("heartbeat", args.heartbeat)?;
     anyhow::ensure!(
@@ -275,18 +273,11 @@ pub(crate) fn main_slurm(args: SlurmArgs) -> anyhow::Result<()> {
     let time = runtime()?.block_on(async {
         let store = open(&args.db, 30.0, true).await?;
         crate::campaign_cmd::register(&store, &campaign, &args.file).await?;
-        let time = match &args.time {
-            Some(t) => t.clone(),
-            None => {
-                let e = crate::estimate_cmd::slurm_estimate(&campaign, &store, workers).await?;
-                let t = crate::estimate_cmd::slurm_time(&e);
-                print!("{}", e.text());
-                println!("--time not given: {t} from the estimate above");
-                t
-            }
-        };
+        let time =
+            crate::estimate_cmd::slurm_time_limit(args.time.as_deref(), &campaign, &store, workers)
+                .await;
         store.close().await;
-        anyhow::Ok(time)
+        time
     })?;
     let script = sbatch_script(&SbatchSpec {
         campaign: &campaign.name,

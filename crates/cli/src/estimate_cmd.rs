@@ -79,16 +79,24 @@ pub(crate) fn slurm_time(e: &Estimate) -> String {
     }
 }
 
-/// The estimate `oddflow slurm` bases its default `--time` on, from the campaign's
-/// database.
-pub(crate) async fn slurm_estimate(
+/// The `--time` of `oddflow slurm`: `given`, else [`slurm_time`] of the estimate from the
+/// campaign's database, which is printed.
+pub(crate) async fn slurm_time_limit(
+    given: Option<&str>,
     campaign: &Campaign,
     store: &DbStore,
     workers: usize,
-) -> anyhow::Result<Estimate> {
+) -> anyhow::Result<String> {
+    if let Some(t) = given {
+        return Ok(t.to_owned());
+    }
     let runs = stored_samples(store).await?;
-    estimate(campaign, Some(&runs), workers)
-        .map_err(|m| anyhow::anyhow!("{m}; give --time HH:MM:SS instead"))
+    let e = estimate(campaign, Some(&runs), workers)
+        .map_err(|m| anyhow::anyhow!("{m}; give --time HH:MM:SS instead"))?;
+    let t = slurm_time(&e);
+    print!("{}", e.text());
+    println!("--time not given: {t} from the estimate above");
+    Ok(t)
 }
 
 #[cfg(test)]

@@ -22,6 +22,10 @@ pub const CAMPAIGN: &str = "name = \"fake\"\nparticles = 100\nstrain = 2.0\naver
 /// Jobs of [`CAMPAIGN`].
 pub const JOBS: usize = 4 * 2 * 2 * 2 * 2;
 
+/// The build recorded with the first half of the finished jobs of [`fake_database`]; the
+/// rest are stored without one, as before builds were recorded.
+pub const TEST_BUILD: &str = "0.1.0 (0123456789ab)";
+
 /// Creates `db` with [`CAMPAIGN`] registered and every job finished with a fake result
 /// (all but `leave_pending` of them).
 pub fn fake_database(db: &Path, leave_pending: usize) {
@@ -36,12 +40,16 @@ pub fn fake_database(db: &Path, leave_pending: usize) {
         let campaign = Campaign::from_toml(CAMPAIGN, Path::new("fake.toml")).unwrap();
         store.register(&campaign, None).await.unwrap();
         let owner = Owner::current();
-        for _ in 0..JOBS - leave_pending {
+        let finished = JOBS - leave_pending;
+        for i in 0..finished {
             let job = store
                 .claim("fake", &owner, "test/w0")
                 .await
                 .unwrap()
                 .expect("a pending job");
+            if i < finished / 2 {
+                store.note_build(&job, TEST_BUILD).await.unwrap();
+            }
             assert!(
                 store
                     .complete(&job, &owner, &fake_result(&job.scene))

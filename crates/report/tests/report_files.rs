@@ -89,6 +89,7 @@ fn report_from_a_fake_database_writes_every_file() {
         "Chirality parity",
         "Mirror consistency",
         "k_n",
+        "| builds | 0.1.0 (0123456789ab): 32 results; unknown build: 32 results (mixed: builds agree only to rounding) |",
     ] {
         assert!(md.contains(needle), "report.md lacks {needle:?}");
     }

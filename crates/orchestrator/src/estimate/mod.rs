@@ -228,13 +228,7 @@ fn law(
     stored: Option<&StoredRuns>,
 ) -> Result<GroupBasis, String> {
     let slope = bench_slope(model, bench);
-    let of = |set: &[CostSample], m: Model, f: Flow| -> Vec<CostSample> {
-        set.iter()
-            .filter(|s| s.model == m && s.flow == f)
-            .cloned()
-            .collect()
-    };
-    let group = of(db, model, flow);
+    let group = group_of(db, model, flow);
     if let Some(fit) = fit(&group.iter().collect::<Vec<_>>(), slope) {
         let note = if fit.b_fitted {
             String::new()
@@ -254,6 +248,35 @@ fn law(
             fit,
         });
     }
+    if let Some(g) = bench_law(model, flow, revision, slope, bench, stored) {
+        return Ok(g);
+    }
+    let covered: Vec<&str> = Model::EVERY
+        .iter()
+        .filter(|m| bench.iter().any(|s| s.model == **m))
+        .map(|m| m.name())
+        .collect();
+    Err(format!(
+        "model {}: no data for a cost estimate: no usable runs of it in {} and no bench figures (they cover {}); pass --db with a database that holds finished {} runs",
+        model.name(),
+        stored.map_or("the database (none given)".to_owned(), |s| s
+            .location
+            .clone()),
+        covered.join(", "),
+        model.name()
+    ))
+}
+
+/// The bench's law for (model, flow): its figures for the same flow, else its mirror
+/// ratchet's, else the other flow's, with what was borrowed said in the note.
+fn bench_law(
+    model: Model,
+    flow: Flow,
+    revision: u32,
+    slope: f64,
+    bench: &[CostSample],
+    stored: Option<&StoredRuns>,
+) -> Option<GroupBasis> {
     let other = match flow {
         Flow::Shear => Flow::Extension,
         Flow::Extension => Flow::Shear,
@@ -272,7 +295,7 @@ fn law(
         ),
     ];
     for (m, f, borrowed) in candidates {
-        let all = of(bench, m, f);
+        let all = group_of(bench, m, f);
         // the campaign's revision where the bench has it, else its newest
         let rev = if all.iter().any(|s| s.revision == revision) {
             revision
@@ -311,7 +334,7 @@ fn law(
                 fit.phi_range.0
             ));
         }
-        return Ok(GroupBasis {
+        return Some(GroupBasis {
             model,
             flow,
             source: "bench",
@@ -320,20 +343,15 @@ fn law(
             fit,
         });
     }
-    let covered: Vec<&str> = Model::EVERY
-        .iter()
-        .filter(|m| bench.iter().any(|s| s.model == **m))
-        .map(|m| m.name())
-        .collect();
-    Err(format!(
-        "model {}: no data for a cost estimate: no usable runs of it in {} and no bench figures (they cover {}); pass --db with a database that holds finished {} runs",
-        model.name(),
-        stored.map_or("the database (none given)".to_owned(), |s| s
-            .location
-            .clone()),
-        covered.join(", "),
-        model.name()
-    ))
+    None
+}
+
+/// The samples of one (model, flow).
+fn group_of(set: &[CostSample], m: Model, f: Flow) -> Vec<CostSample> {
+    set.iter()
+        .filter(|s| s.model == m && s.flow == f)
+        .cloned()
+        .collect()
 }
 
 /// The model whose bench N-scaling a law with a single N borrows: smooth for smooth

@@ -4,10 +4,12 @@ use std::fmt::Write as _;
 
 use super::Estimate;
 
-/// Seconds as a short duration: `45 s`, `12.5 min`, `3.2 h`, `2.1 d`.
+/// Seconds as a short duration: `0.25 s`, `45.0 s`, `12.5 min`, `3.2 h`, `2.1 d`.
 pub fn duration(seconds: f64) -> String {
-    if seconds < 60.0 {
-        format!("{seconds:.0} s")
+    if seconds < 1.0 {
+        format!("{seconds:.2} s")
+    } else if seconds < 60.0 {
+        format!("{seconds:.1} s")
     } else if seconds < 3600.0 {
         format!("{:.1} min", seconds / 60.0)
     } else if seconds < 86400.0 * 2.0 {
