@@ -4,13 +4,14 @@
 mod campaign_cmd;
 mod cluster_cmd;
 mod error_line;
+mod estimate_cmd;
 mod run_cmd;
 
 use clap::{Parser, Subcommand};
 
 /// Rheology of dense suspensions of chiral (ratchet) particles.
 #[derive(Parser, Debug)]
-#[command(name = "oddflow", version, about)]
+#[command(name = "oddflow", version = oddflow_orchestrator::BUILD, about)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -134,14 +134,9 @@ impl Solver {
         self.analyse_pattern()
     }
 
-    /// The stored upper triangle's structure, as faer reads it.
-    fn pattern(&self) -> SymbolicSparseColMatRef<'_, usize> {
-        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx)
-    }
-
     /// The symbolic analysis of the stored pattern.
     fn analyse_pattern(&mut self) -> Result<(), String> {
-        let sym = self.pattern();
+        let sym = pattern(self.n, &self.col_ptr, &self.row_idx);
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
@@ -273,7 +268,7 @@ impl Solver {
     #[cfg(test)]
     pub(crate) fn faer_factorise(&mut self) -> Result<(), String> {
         let symbolic = self.symbolic.as_ref().ok_or("no pattern")?;
-        let sym = self.pattern();
+        let sym = pattern(self.n, &self.col_ptr, &self.row_idx);
         let a = faer::sparse::SparseColMatRef::new(sym, &self.values);
         // the scratch is kept, so that timing this against the tree counts no allocation
         let buf = self.faer_stack.get_or_insert_with(|| {
@@ -341,6 +336,15 @@ impl Solver {
         }
         m
     }
+}
+
+/// The structure of an n × n upper triangle stored column by column, as faer reads it.
+fn pattern<'a>(
+    n: usize,
+    col_ptr: &'a [usize],
+    row_idx: &'a [usize],
+) -> SymbolicSparseColMatRef<'a, usize> {
+    SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx)
 }
 
 #[cfg(test)]

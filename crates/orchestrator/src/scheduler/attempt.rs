@@ -17,6 +17,13 @@ pub(super) async fn run_job<S: Store>(
     slot: Slot,
 ) -> StoreResult<Outcome> {
     let checkpoint = ctx.opts.checkpoint_dir.join(format!("{}.ckpt", job.id));
+    retrying(
+        &ctx.opts,
+        &ctx.stop,
+        "recording the build of an attempt",
+        || ctx.store.note_build(&job, &ctx.opts.build),
+    )
+    .await?;
     let resumed = checkpoint.exists();
     if resumed {
         retrying(&ctx.opts, &ctx.stop, "recording a resumed attempt", || {

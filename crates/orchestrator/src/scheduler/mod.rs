@@ -62,6 +62,8 @@ pub struct RunnerOptions {
     /// When nothing is pending, wait while other processes still run jobs of the campaign
     /// (they may die and leave them to us) instead of exiting.
     pub linger: bool,
+    /// The build recorded with each attempt and result: this program's, [`crate::BUILD`].
+    pub build: String,
 }
 
 impl RunnerOptions {
@@ -78,6 +80,7 @@ impl RunnerOptions {
             max_retries: 2,
             db_retry: Duration::ZERO,
             linger: false,
+            build: crate::BUILD.to_owned(),
         }
     }
 }

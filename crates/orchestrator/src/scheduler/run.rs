@@ -117,7 +117,7 @@ async fn work<S: Store>(
     std::fs::create_dir_all(&opts.checkpoint_dir)
         .map_err(OrchestratorError::io(&opts.checkpoint_dir))?;
     retrying(&opts, &stop, "reading campaign status", || {
-        announce(store.as_ref(), campaign, reporter.as_ref())
+        announce(store.as_ref(), campaign, &opts.build, reporter.as_ref())
     })
     .await?;
     let ctx = Arc::new(Ctx {
@@ -146,9 +146,17 @@ async fn work<S: Store>(
     })
 }
 
-async fn announce<S: Store>(store: &S, campaign: &str, reporter: &dyn Reporter) -> StoreResult<()> {
+async fn announce<S: Store>(
+    store: &S,
+    campaign: &str,
+    build: &str,
+    reporter: &dyn Reporter,
+) -> StoreResult<()> {
     let status = store.status(Some(campaign)).await?;
     if let Some(s) = status.first() {
+        if let Some(w) = crate::report::new_build_warning(s, build) {
+            tracing::warn!("{w}");
+        }
         let finished = s.done + s.failed;
         reporter.begin(
             campaign,

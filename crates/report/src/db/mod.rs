@@ -33,6 +33,9 @@ pub struct CampaignCounts {
     pub derived: i64,
     /// Still pending or running.
     pub unfinished: i64,
+    /// The builds that made the results, first used first: (build, results); results
+    /// stored before builds were recorded count as "unknown build".
+    pub builds: Vec<(String, i64)>,
 }
 
 /// A campaign's parameters, from its stored definition.
@@ -223,6 +226,12 @@ impl Database {
                 failed: s.failed,
                 derived: s.derived,
                 unfinished: s.pending + s.running,
+                builds: s
+                    .builds
+                    .iter()
+                    .filter(|b| b.results > 0)
+                    .map(|b| (b.build.clone(), b.results))
+                    .collect(),
             })
             .collect())
     }
