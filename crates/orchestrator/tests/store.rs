@@ -284,5 +284,9 @@ async fn a_database_that_applied_the_views_before_their_comment_change_still_ope
         .await
         .unwrap();
     store.close().await;
-    assert!(SqliteStore::open(&db, &StoreOptions::default()).await.is_err());
+    assert!(
+        SqliteStore::open(&db, &StoreOptions::default())
+            .await
+            .is_err()
+    );
 }

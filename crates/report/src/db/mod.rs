@@ -53,7 +53,12 @@ pub struct CampaignInfo {
 
 impl CampaignInfo {
     /// The report's view of a stored campaign definition.
-    fn new(mut campaign: Campaign, counts: CampaignCounts, revision: String, symmetry: String) -> Self {
+    fn new(
+        mut campaign: Campaign,
+        counts: CampaignCounts,
+        revision: String,
+        symmetry: String,
+    ) -> Self {
         campaign.phi.sort_by(f64::total_cmp);
         CampaignInfo {
             counts,
@@ -171,12 +176,13 @@ impl Database {
             create: false,
             ..StoreOptions::default()
         };
-        let store = SqliteStore::open(&file, &opts)
-            .await
-            .map_err(|error| ReportError::Upgrade {
-                path: path.to_owned(),
-                error,
-            })?;
+        let store =
+            SqliteStore::open(&file, &opts)
+                .await
+                .map_err(|error| ReportError::Upgrade {
+                    path: path.to_owned(),
+                    error,
+                })?;
         Ok((dir, DbStore::Sqlite(store)))
     }
 
@@ -294,7 +300,12 @@ impl Database {
                 counts.name
             ))
         })?;
-        Ok(CampaignInfo::new(campaign, counts, def.revision, def.symmetry))
+        Ok(CampaignInfo::new(
+            campaign,
+            counts,
+            def.revision,
+            def.symmetry,
+        ))
     }
 }
 
@@ -308,7 +319,6 @@ pub fn shown_db(path: &Path) -> String {
         name.into_owned()
     }
 }
-
 
 #[cfg(test)]
 mod tests {

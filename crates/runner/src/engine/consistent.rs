@@ -203,7 +203,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let id = |k: usize| (pairs[k].i, pairs[k].j);
         let repeats = |now: &mut Vec<(u32, u32)>, before: &mut Vec<(u32, u32)>| {
             now.sort_unstable();
-            let r = now.iter().filter(|x| before.binary_search(x).is_ok()).count();
+            let r = now
+                .iter()
+                .filter(|x| before.binary_search(x).is_ok())
+                .count();
             std::mem::swap(now, before);
             (before.len() as u64, r as u64)
         };

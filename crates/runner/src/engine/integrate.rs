@@ -129,7 +129,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.start_stretch.clear();
         for c in &self.st.contacts {
             let on = c.active && self.spring_on(c);
-            self.start_stretch.push(if on { c.stretch } else { f64::NAN });
+            self.start_stretch
+                .push(if on { c.stretch } else { f64::NAN });
         }
     }
 

@@ -318,8 +318,14 @@ mod tests {
         // every held contact was a column of its step; repeats are a subset
         assert!(p.columns > 0, "{p:?}");
         assert!(p.held <= p.columns && p.held_repeat <= p.held, "{p:?}");
-        assert!(p.columns_repeat <= p.columns && p.column_steps <= r.steps, "{p:?}");
-        assert!(p.switch_steps <= r.steps && p.switches >= p.switch_steps, "{p:?}");
+        assert!(
+            p.columns_repeat <= p.columns && p.column_steps <= r.steps,
+            "{p:?}"
+        );
+        assert!(
+            p.switch_steps <= r.steps && p.switches >= p.switch_steps,
+            "{p:?}"
+        );
         // the columns' time is part of the consistency pass's
         assert!(p.column_seconds <= p.consistency_seconds, "{p:?}");
         assert!(p.column_cpu <= p.consistency_cpu + 1e-3, "{p:?}");
