@@ -167,8 +167,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Surface slip of pair k under the velocities and geometry of `sol`.
     #[inline]
     pub(super) fn surface_slip(&self, sol: &Solution, k: usize, gamma: Mat2, spin: f64) -> f64 {
-        let pr = self.st.pairs[k];
-        let (i, j) = (pr.i as usize, pr.j as usize);
-        super::assembly::relative_motion(&sol.geo[k], &sol.vel, i, j, gamma, spin).0
+        self.pair_motion(sol, &sol.vel, k, gamma, spin).0
     }
 }
