@@ -5,7 +5,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oddflow_runner::{
-    Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, Rule, RunOptions, RunResult, Scene,
+    Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, Relaxation, Rule, RunOptions, RunResult, Scene,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -81,10 +81,15 @@ pub(crate) struct RunArgs {
     /// (default: euler for smooth particles, implicit-stretch for every frictional model).
     #[arg(long)]
     integrator: Option<String>,
-    /// When ratchet contacts decide to stick or slide: consistent (within the step, the
-    /// default of numerics revision 2) or lagged (previous step's velocities, revision 1).
+    /// When ratchet contacts decide to stick or slide: refined (within the step, the hold
+    /// solved by refinement; the default, numerics revision 3), consistent (within the
+    /// step, revision 2) or lagged (previous step's velocities, revision 1).
     #[arg(long)]
     events: Option<String>,
+    /// Local relaxation factor of the implicit-stretch advance: exponential (the default,
+    /// numerics revision 3) or linear (revisions 1 and 2).
+    #[arg(long)]
+    relaxation: Option<String>,
     /// Lubrication regularisation δ.
     #[arg(long)]
     delta: Option<f64>,
@@ -276,6 +281,9 @@ fn numerics_overrides(
     }
     if let Some(e) = &args.events {
         n.events = e.parse::<Events>().map_err(anyhow::Error::msg)?;
+    }
+    if let Some(r) = &args.relaxation {
+        n.relaxation = r.parse::<Relaxation>().map_err(anyhow::Error::msg)?;
     }
     Ok(())
 }

@@ -36,13 +36,17 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
     let total = scene.strain;
     while engine.st.strain < total - 1e-12 {
         timing.open_if_due(engine.st.strain, engine.st.steps, || engine.profile());
-        if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+        // a checkpoint is written only where the state alone determines what follows
+        let resumable = engine.resumable_here();
+        if resumable && opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             save_checkpoint(scene, &engine.st, opts)?;
             return Err(RunError::Interrupted {
                 strain: engine.st.strain,
             });
         }
-        save_if_due(scene, &mut engine.st, opts)?;
+        if resumable {
+            save_if_due(scene, &mut engine.st, opts)?;
+        }
         write_due_snapshots(&mut engine, opts)?;
         let strain = engine.st.strain;
         let dt = engine

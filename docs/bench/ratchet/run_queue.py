@@ -103,8 +103,14 @@ def main():
         for seed in SEEDS:
             experiment(switch, seed)
     held("ratchet-cw", 3000, 0.8, 1.0, 2)
+    for switch in ("engage-interpolate", "engage-interpolate@1e-3"):
+        for seed in SEEDS:
+            experiment(switch, seed)
     for seed in SEEDS:
         experiment("stretch-exact-local", seed)
+    for switch in ("stretch-exact-local@1e-3", "stretch-exact-local,engage-interpolate"):
+        for seed in SEEDS:
+            experiment(switch, seed)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ pub use stiffness::Stiffness;
 
 use std::path::Path;
 
-use oddflow_runner::{Events, Flow, Integrator, Model, Numerics, Rule, Scene};
+use oddflow_runner::{Flow, Integrator, Model, Numerics, Rule, Scene};
 use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::error::CampaignError;
@@ -295,14 +295,13 @@ impl Campaign {
     }
 }
 
-/// The numerics of a stored definition: one stored before numerics revision 2 has no
-/// `events` and ran with [`Events::LEGACY`] (a campaign file that leaves it out takes
-/// today's default instead, through [`CampaignFile`]).
+/// The numerics of a stored definition: a field added since it was stored takes the
+/// value it ran with ([`Numerics::fill_legacy`]; no `events` is the lagged decision), while
+/// a campaign file that leaves one out takes today's default, through [`CampaignFile`].
 fn stored_numerics<'de, D: Deserializer<'de>>(d: D) -> Result<Numerics, D::Error> {
     let mut v = serde_json::Value::deserialize(d)?;
     if let Some(n) = v.as_object_mut() {
-        n.entry("events")
-            .or_insert_with(|| Events::LEGACY.name().into());
+        Numerics::fill_legacy(n);
     }
     serde_json::from_value(v).map_err(serde::de::Error::custom)
 }

@@ -68,6 +68,14 @@ pub(super) fn relative_motion(
     (w - rot, w)
 }
 
+/// Rate of change of the gap of the pair (i, j) under the velocities `v` (relative to the
+/// flow) and the affine flow, at the geometry `g`.
+#[inline]
+pub(super) fn gap_rate(g: &PairGeometry, v: &[f64], i: usize, j: usize, gamma: Mat2) -> f64 {
+    let du = velocity_of(v, j) - velocity_of(v, i) + gamma.mul_vec(g.separation);
+    du.dot(&g.normal)
+}
+
 /// One pair's contribution to the matrix and the right side.
 #[derive(Clone, Copy, Debug)]
 struct PairTerms {

@@ -17,6 +17,7 @@
 //! [`Events::Consistent`]: crate::scene::Events::Consistent
 
 use super::transitions::{Clock, engage, release};
+use crate::scene::Events;
 use super::{Engine, Solution};
 use oddflow_boundary::Boundary;
 use oddflow_contact::{ContactState, FrictionLaw, spring_force};
@@ -28,7 +29,7 @@ use std::time::Instant;
 const CONSISTENCY_SOLVES: usize = 64;
 /// Tolerance on the decision variable χ·w (in a|ṡ|) of a contact held on the switching
 /// surface.
-const HOLD_TOLERANCE: f64 = 1e-9;
+pub(super) const HOLD_TOLERANCE: f64 = 1e-9;
 /// Largest number of projected Gauss–Seidel sweeps on one box problem.
 const PGS_SWEEPS: usize = 500;
 /// The sweeps stop once no β_k moves by this much or more in a sweep.
@@ -37,9 +38,9 @@ const PGS_TOLERANCE: f64 = 1e-13;
 /// One engaged contact whose full spring would reverse its decision variable, with the
 /// fraction α of its spring that is applied.
 #[derive(Clone, Copy, Debug)]
-struct Held {
-    k: usize,
-    alpha: f64,
+pub(super) struct Held {
+    pub(super) k: usize,
+    pub(super) alpha: f64,
 }
 
 /// Work space of the consistency pass, reused from step to step.
@@ -47,16 +48,16 @@ struct Held {
 pub(super) struct HoldBuffers {
     /// Contacts held on the switching surface in the current step, and which pairs they
     /// are.
-    held: Vec<Held>,
-    is_held: Vec<bool>,
+    pub(super) held: Vec<Held>,
+    pub(super) is_held: Vec<bool>,
     /// V₁: the velocities with every engaged contact at its full spring.
-    base: Vec<f64>,
+    pub(super) base: Vec<f64>,
     /// Responses v_l to removing each held contact's spring, one column each.
-    responses: Vec<f64>,
+    pub(super) responses: Vec<f64>,
     /// d₁, the response matrix D (row-major) and β of the box problem.
-    d1: Vec<f64>,
-    dm: Vec<f64>,
-    beta: Vec<f64>,
+    pub(super) d1: Vec<f64>,
+    pub(super) dm: Vec<f64>,
+    pub(super) beta: Vec<f64>,
     /// Engagements and releases the pass decided in the current step.
     pub(super) switches: usize,
     /// Profile only: the pairs (i, j) that were columns and that were held in the step
@@ -64,13 +65,18 @@ pub(super) struct HoldBuffers {
     prev_columns: Vec<(u32, u32)>,
     prev_held: Vec<(u32, u32)>,
     ids: Vec<(u32, u32)>,
+    /// Revision 3: the responses kept within the current block, and d and β at the start
+    /// of a refinement round.
+    pub(super) carried: super::refine::Carried,
+    pub(super) d_start: Vec<f64>,
+    pub(super) beta_start: Vec<f64>,
 }
 
 /// What the hold iteration did: extra solves taken, and whether it converged before its
 /// cap.
-struct HoldOutcome {
-    solves: usize,
-    converged: bool,
+pub(super) struct HoldOutcome {
+    pub(super) solves: usize,
+    pub(super) converged: bool,
 }
 
 /// Projected Gauss–Seidel on the box complementarity problem of the m×m matrix `dm`
@@ -78,7 +84,7 @@ struct HoldOutcome {
 /// β_k = 1, and = 0 in between. `beta` holds the starting point and receives the result;
 /// a non-positive diagonal sets β_k = 1. Returns the sweeps taken (at most
 /// [`PGS_SWEEPS`]).
-fn projected_gauss_seidel(dm: &[f64], d1: &[f64], beta: &mut [f64]) -> u64 {
+pub(super) fn projected_gauss_seidel(dm: &[f64], d1: &[f64], beta: &mut [f64]) -> u64 {
     let m = d1.len();
     let mut sweeps = 0;
     for _ in 0..PGS_SWEEPS {
@@ -105,6 +111,23 @@ fn projected_gauss_seidel(dm: &[f64], d1: &[f64], beta: &mut [f64]) -> u64 {
     sweeps
 }
 
+/// The fraction of the step before during which free contact `c`, whose decision
+/// variable is `d` now (engaging), should already have been engaged: from the linear
+/// interpolation of its decision variable between the two step starts, or since its
+/// formation when it formed in that step.
+#[inline]
+fn engaged_fraction(c: &ContactState, d: f64) -> f64 {
+    if c.formed < 1.0 {
+        return c.formed.max(0.0);
+    }
+    let (before, now) = (c.last_decision, d);
+    if before * now < 0.0 {
+        now / (now - before)
+    } else {
+        0.0
+    }
+}
+
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Decision variable of contact k under the velocities `v` and the geometry of `sol`:
     /// χ·w for rules that engage on the centres' motion, χ times the surface slip for those
@@ -125,7 +148,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Change of contact k's decision variable under a velocity response `v` (no affine
     /// part: the decision variable is affine in the responses' weights).
     #[inline]
-    fn decision_response(&self, sol: &Solution, v: &[f64], k: usize) -> f64 {
+    pub(super) fn decision_response(&self, sol: &Solution, v: &[f64], k: usize) -> f64 {
         let pr = self.st.pairs[k];
         let (i, j) = (pr.i as usize, pr.j as usize);
         let g = &sol.geo[k];
@@ -140,7 +163,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Tangential load of contact k's engaged teeth on the right side (force on i,
     /// torques on i and j): the spring of the stretch beyond what free teeth keep,
     /// scaled by `scale`, added to `rhs`.
-    fn add_tangential(&self, sol: &Solution, rhs: &mut [f64], k: usize, scale: f64) {
+    pub(super) fn add_tangential(&self, sol: &Solution, rhs: &mut [f64], k: usize, scale: f64) {
         let pr = self.st.pairs[k];
         let (i, j) = (pr.i as usize, pr.j as usize);
         let g = &sol.geo[k];
@@ -171,7 +194,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         buf.beta.clear();
         // teeth that hold until their spring unloads are never held on a switching surface
         let hold = !self.rule.releases_on_unload();
-        let outcome = if hold {
+        let outcome = if hold && self.scene.numerics.events == Events::Refined {
+            self.hold_refined(sol, &mut buf)?
+        } else if hold {
             self.hold_reversed(sol, &mut buf)?
         } else {
             HoldOutcome {
@@ -292,7 +317,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Adds to the held set the engaged contacts, loaded beyond what free teeth keep, whose
     /// decision variable the current velocities make negative.
-    fn add_candidates(&self, sol: &Solution, buf: &mut HoldBuffers, gamma: Mat2, spin: f64) {
+    pub(super) fn add_candidates(&self, sol: &Solution, buf: &mut HoldBuffers, gamma: Mat2, spin: f64) {
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
             if c.active
@@ -360,6 +385,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     fn settle_free(&mut self, sol: &Solution, hold: bool, clock: Clock) -> usize {
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
+        let resolve = self.resolves_engagement();
         let mut switched = 0;
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
@@ -369,13 +395,20 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 continue;
             }
             // sticks() reads the chirality itself, so undo it on the decision variable
-            let x = F::decision(self.decision(sol, &sol.vel, k, gamma, spin));
+            let d = self.decision(sol, &sol.vel, k, gamma, spin);
+            let x = F::decision(d);
             let stuck = F::sticks(x, c.stuck);
             if stuck != c.stuck {
                 switched += 1;
                 let mut keep = self.switch_stretch(&c);
                 if stuck && self.flags.engage_backdate {
-                    keep += self.backdated_stretch(sol, k, gamma, spin);
+                    keep += self.backdated_stretch(sol, k, gamma, spin, 0.5);
+                }
+                if stuck && resolve {
+                    let f = engaged_fraction(&c, d);
+                    if f > 0.0 {
+                        keep += self.backdated_stretch(sol, k, gamma, spin, f);
+                    }
                 }
                 let c = &mut self.st.contacts[k];
                 if stuck {
@@ -384,23 +417,39 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     release(c, keep, clock, &mut self.st.engagement);
                 }
             }
+            if resolve {
+                // a free contact remembers its decision variable for the next step; an
+                // engaged one forgets it
+                let c = &mut self.st.contacts[k];
+                c.last_decision = if c.stuck { 0.0 } else { d };
+                c.formed = 1.0;
+            }
         }
         switched
     }
 
-    /// Experiment ([`BenchFlags::engage_backdate`]): the stretch contact k's slip gathers
-    /// over half the step before, as if its teeth had engaged at the middle of that step.
+    /// Experiments ([`BenchFlags::engage_backdate`], [`BenchFlags::engage_interpolate`]):
+    /// the stretch contact k's slip gathers over the last `fraction` of the step before, as
+    /// if its teeth had engaged then.
     ///
     /// [`BenchFlags::engage_backdate`]: super::BenchFlags::engage_backdate
-    fn backdated_stretch(&self, sol: &Solution, k: usize, gamma: Mat2, spin: f64) -> f64 {
-        let half = 0.5 * self.last_dt;
+    /// [`BenchFlags::engage_interpolate`]: super::BenchFlags::engage_interpolate
+    fn backdated_stretch(
+        &self,
+        sol: &Solution,
+        k: usize,
+        gamma: Mat2,
+        spin: f64,
+        fraction: f64,
+    ) -> f64 {
+        let span = fraction * self.last_dt;
         let slip = self.surface_slip(sol, k, gamma, spin);
         let slip = if self.implicit_stretch() {
-            self.relax_locally(slip, sol, k, half)
+            self.relax_locally(slip, sol, k, span)
         } else {
             slip
         };
-        slip * half
+        slip * span
     }
 }
 

@@ -3,6 +3,7 @@
 
 use super::transitions::release;
 use super::{Engine, Solution};
+use crate::scene::Relaxation;
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 use oddflow_geometry::{Mat2, Mat2Ext};
@@ -102,9 +103,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
     }
 
-    /// Contact k's slip as the implicit-stretch advance takes it over dt: divided by
-    /// 1 + x, the linearly implicit relaxation in its own pair's resistance,
-    /// x = dt k_t a m (times the exact local relaxation (1 − e⁻ˣ)/x with
+    /// Contact k's slip as the implicit-stretch advance takes it over dt: times the local
+    /// relaxation factor of the scene's [`Relaxation`] in its own pair's resistance,
+    /// x = dt k_t a m: 1/(1 + x), or the exact (1 − e⁻ˣ)/x (also with the experiment
     /// [`BenchFlags::stretch_exact_local`]).
     ///
     /// [`BenchFlags::stretch_exact_local`]: super::BenchFlags::stretch_exact_local
@@ -112,7 +113,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     pub(super) fn relax_locally(&self, slip: f64, sol: &Solution, k: usize, dt: f64) -> f64 {
         let kt = self.contact.kt * sol.geo[k].mean_radius();
         let x = dt * kt * sol.mobility[k];
-        if !self.flags.stretch_exact_local {
+        let exponential = self.scene.numerics.relaxation == Relaxation::Exponential;
+        if !(exponential || self.flags.stretch_exact_local) {
             slip / (1.0 + x)
         } else if x > 1e-6 {
             slip * (-(-x).exp_m1() / x)

@@ -17,6 +17,8 @@
 //!   result is a [`Solution`] the step passes on;
 //! - [`consistent`]: the consistent engagement decision and the hold on the switching
 //!   surface (numerics revision 2), with its projected Gauss–Seidel;
+//! - [`refine`]: the hold of revision 3, solved by refinement with responses kept
+//!   within a block of steps;
 //! - [`transitions`]: contact formation and breaking, and the one `engage` / `release`
 //!   every path uses;
 //! - [`integrate`]: moving particles, advancing stretches, the midpoint corrector;
@@ -28,11 +30,13 @@ mod consistent;
 mod integrate;
 mod neighbours;
 mod observe;
+mod refine;
 mod stats;
 mod step;
 mod transitions;
 
 pub(crate) use assembly::Solution;
+pub(crate) use refine::HOLD_BLOCK;
 pub(crate) use stats::thread_cpu_seconds;
 pub use stats::{BenchFlags, Engagement, Profile};
 
@@ -232,6 +236,23 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     #[inline]
     fn implicit_tangential(&self) -> bool {
         self.scene.numerics.integrator == Integrator::ImplicitContacts
+    }
+
+    /// Whether the saved state alone determines the rest of the run from here: always,
+    /// except within a block of revision 3's hold, whose kept responses are not saved
+    /// ([`HOLD_BLOCK`]).
+    pub(crate) fn resumable_here(&self) -> bool {
+        !F::SWITCHING
+            || self.scene.numerics.events != crate::scene::Events::Refined
+            || self.st.steps % HOLD_BLOCK == 0
+    }
+
+    /// Whether a free contact the consistent decision engages is engaged as of the instant
+    /// within the step before at which it should have (the experiment
+    /// [`BenchFlags::engage_interpolate`]).
+    #[inline]
+    fn resolves_engagement(&self) -> bool {
+        self.flags.engage_interpolate
     }
 
     /// Whether an active contact carries a tangential spring: gear-like and Coulomb

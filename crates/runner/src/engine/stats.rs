@@ -159,6 +159,13 @@ pub struct Profile {
     pub column_cpu: f64,
     #[serde(default)]
     pub consistency_cpu: f64,
+    /// Revision 3's hold: rounds of the refinement (one single solve each), and the
+    /// columns solved for held contacts without a kept response (or when the kept ones
+    /// were computed afresh).
+    #[serde(default)]
+    pub refine_rounds: u64,
+    #[serde(default)]
+    pub fresh_columns: u64,
 }
 
 /// CPU time consumed so far by the calling thread, in seconds (Linux scheduler
@@ -207,6 +214,8 @@ impl Profile {
             solve_cpu: self.solve_cpu - earlier.solve_cpu,
             column_cpu: self.column_cpu - earlier.column_cpu,
             consistency_cpu: self.consistency_cpu - earlier.consistency_cpu,
+            refine_rounds: self.refine_rounds - earlier.refine_rounds,
+            fresh_columns: self.fresh_columns - earlier.fresh_columns,
             ..*self
         }
     }
@@ -240,11 +249,16 @@ pub struct BenchFlags {
     /// Experiment, changes results: a step in which the consistent decision engages or
     /// releases a contact is half as long.
     pub halve_switch_steps: bool,
+    /// Experiment, changes results: a free contact the consistent decision engages is
+    /// engaged as of the instant its decision variable crossed zero in the step before,
+    /// by linear interpolation between its values at the two step starts (or as of its
+    /// formation, when it formed in that step), with the stretch its slip gathers since.
+    pub engage_interpolate: bool,
 }
 
 impl BenchFlags {
     /// Sets the switches named in the comma-separated `list` (phase-cpu, stretch-end-slip,
-    /// stretch-exact-local, engage-backdate, halve-switch-steps).
+    /// stretch-exact-local, engage-backdate, halve-switch-steps, engage-interpolate).
     pub fn with_switches(mut self, list: &str) -> Result<Self, String> {
         for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             let flag = match name {
@@ -253,11 +267,12 @@ impl BenchFlags {
                 "stretch-exact-local" => &mut self.stretch_exact_local,
                 "engage-backdate" => &mut self.engage_backdate,
                 "halve-switch-steps" => &mut self.halve_switch_steps,
+                "engage-interpolate" => &mut self.engage_interpolate,
                 _ => {
                     return Err(format!(
                         "bench-switch: unknown value {name:?}; allowed: phase-cpu, \
                          stretch-end-slip, stretch-exact-local, engage-backdate, \
-                         halve-switch-steps"
+                         halve-switch-steps, engage-interpolate"
                     ));
                 }
             };

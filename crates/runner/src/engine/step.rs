@@ -1,7 +1,7 @@
 //! The step driver: the order of the phases of one time step and its length.
 
 use super::{Engine, Solution};
-use crate::scene::{Events, Integrator};
+use crate::scene::Integrator;
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 use oddflow_geometry::Mat2;
@@ -24,7 +24,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let dt_implicit = (d_max / self.st.last_speed.max(1.0)).min(max_dt);
         self.solve_into(sol, implicit.then_some(dt_implicit))?;
         let mut switched = false;
-        if F::SWITCHING && self.scene.numerics.events == Events::Consistent {
+        if F::SWITCHING && self.scene.numerics.events.consistent() {
             let t0 = Instant::now();
             let c0 = self.phase_cpu();
             self.make_consistent(sol)?;

@@ -10,7 +10,6 @@
 //! new gap by [`Engine::update_contacts`].
 
 use super::{Engagement, Engine};
-use crate::scene::Events;
 use oddflow_boundary::Boundary;
 use oddflow_contact::{ContactState, FrictionLaw, coulomb_cap};
 
@@ -47,6 +46,19 @@ pub(super) fn release(c: &mut ContactState, stretch: f64, at: Clock, stats: &mut
     c.stretch = stretch;
 }
 
+/// The fraction of a step of length `dt` during which a pair that closed at `closing`
+/// speed has been in contact, from its gap `gap` ≤ 0 at the end of the step (1 when the
+/// closing speed cannot explain the overlap within the step).
+#[inline]
+fn formed_fraction(gap: f64, closing: f64, dt: f64) -> f64 {
+    let overlap = (-gap).max(0.0);
+    if closing * dt > overlap {
+        overlap / (closing * dt)
+    } else {
+        1.0
+    }
+}
+
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// The clock of a transition at the current step.
     #[inline]
@@ -66,15 +78,15 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if self.mu_free == 0.0 { 0.0 } else { c.stretch }
     }
 
-    /// Contact formation and breaking at the new positions. With [`Events::Lagged`] the
+    /// Contact formation and breaking at the new positions. With [`Events::Lagged`](crate::scene::Events::Lagged) the
     /// ratchet rule is applied here with the velocities of the step just taken (`vel`,
-    /// solved at the start of the step); with [`Events::Consistent`] a new contact starts
+    /// solved at the start of the step); with the consistent decisions a new contact starts
     /// free and the next step's solve decides.
     pub(super) fn update_contacts(&mut self, vel: &[f64]) {
         let h = self.st.cell.basis();
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
-        let consistent = self.scene.numerics.events == Events::Consistent;
+        let consistent = self.scene.numerics.events.consistent();
         let clock = self.clock();
         if F::TANGENTIAL && clock.in_window {
             self.st.engagement.window_steps += 1;
@@ -90,8 +102,16 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 c = ContactState::default();
             } else if F::SWITCHING && consistent {
                 if !c.active {
+                    let formed = if self.resolves_engagement() {
+                        let (i, j) = (pr.i as usize, pr.j as usize);
+                        let closing = -super::assembly::gap_rate(&g, vel, i, j, gamma);
+                        formed_fraction(g.gap, closing, self.last_dt)
+                    } else {
+                        0.0
+                    };
                     c = ContactState {
                         active: true,
+                        formed,
                         ..ContactState::default()
                     };
                 }

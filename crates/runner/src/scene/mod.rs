@@ -6,7 +6,7 @@ mod kinds;
 mod numerics;
 
 pub use kinds::{Flow, Model, Rule};
-pub use numerics::{Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics};
+pub use numerics::{Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics, Relaxation};
 
 use serde::{Deserialize, Serialize};
 
@@ -218,10 +218,10 @@ impl Scene {
             ));
         }
         let default_rule_or_consistent =
-            self.rule == Rule::Centre && free == 0.0 || self.numerics.events == Events::Consistent;
+            self.rule == Rule::Centre && free == 0.0 || self.numerics.events.consistent();
         if !default_rule_or_consistent {
             return Err(format!(
-                "numerics.events = {}: rule = {}, mu_free = {free} need events = \"consistent\"",
+                "numerics.events = {}: rule = {}, mu_free = {free} need events = \"consistent\" or \"resolved\"",
                 self.numerics.events, self.rule
             ));
         }
@@ -264,14 +264,15 @@ impl Scene {
         parts.join(" ")
     }
 
-    /// A scene from the canonical JSON a store kept: a scene stored before numerics
-    /// revision 2 has no `numerics.events` and was run with [`Events::LEGACY`], while a
-    /// scene file or campaign written by hand that leaves it out takes today's default.
+    /// A scene from the canonical JSON a store kept: a scene stored before a numerics
+    /// field existed reads back with the value it ran with ([`Numerics::fill_legacy`]: no
+    /// `numerics.events` is [`Events::LEGACY`], no `numerics.relaxation` is
+    /// [`Relaxation::LEGACY`]), while a scene file or campaign written by hand that leaves
+    /// them out takes today's defaults.
     pub fn from_stored_json(text: &str) -> Result<Scene, serde_json::Error> {
         let mut v: serde_json::Value = serde_json::from_str(text)?;
         if let Some(n) = v.get_mut("numerics").and_then(|n| n.as_object_mut()) {
-            n.entry("events")
-                .or_insert_with(|| serde_json::Value::from(Events::LEGACY.name()));
+            Numerics::fill_legacy(n);
         }
         serde_json::from_value(v)
     }

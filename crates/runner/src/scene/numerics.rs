@@ -117,31 +117,47 @@ pub enum Events {
     /// that keeps it there (a Filippov sliding mode; A. F. Filippov, *Differential
     /// Equations with Discontinuous Righthand Sides*, Kluwer 1988, §2.4), and lets go
     /// only when even α = 0 leaves χ·w ≤ 0. The factorisation is reused for the extra
-    /// solves.
+    /// solves, one per contact held.
     Consistent,
+    /// Numerics revision 3 (the default): the decision of [`Events::Consistent`], with the
+    /// hold's box problem solved by refinement on the step's factorisation, reusing the
+    /// responses of the held contacts from earlier steps of a block, so that its cost
+    /// grows with N like one factorisation instead of one solve per held contact, and
+    /// without a cap on the contacts held (revision 2 stops at 64 extra solves a step,
+    /// which N = 3000 exceeds in 99.5 % of the steps). The held fractions agree with the
+    /// box problem of revision 2 to the decision tolerance (docs/physics.md §3.2).
+    Refined,
 }
 
 impl Events {
     /// Every mode, oldest first.
-    pub const ALL: [Events; 2] = [Events::Lagged, Events::Consistent];
+    pub const ALL: [Events; 3] = [Events::Lagged, Events::Consistent, Events::Refined];
 
     /// Name as used in scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Events::Lagged => "lagged",
             Events::Consistent => "consistent",
+            Events::Refined => "refined",
         }
     }
 
     /// What scenes stored before the field existed used.
     pub const LEGACY: Events = Events::Lagged;
 
-    /// The numerics revision this mode belongs to: 1 lagged, 2 consistent.
+    /// The numerics revision this mode belongs to: 1 lagged, 2 consistent, 3 refined.
     pub fn revision(self) -> u32 {
         match self {
             Events::Lagged => 1,
             Events::Consistent => 2,
+            Events::Refined => 3,
         }
+    }
+
+    /// Whether the decision is taken with the velocities the step itself produces
+    /// (revisions 2 and 3).
+    pub fn consistent(self) -> bool {
+        self != Events::Lagged
     }
 }
 
@@ -157,15 +173,77 @@ impl std::str::FromStr for Events {
         match Events::ALL.into_iter().find(|e| e.name() == s) {
             Some(e) => Ok(e),
             None => Err(format!(
-                "events: unknown value {s:?}; allowed: lagged, consistent"
+                "events: unknown value {s:?}; allowed: lagged, consistent, refined"
+            )),
+        }
+    }
+}
+
+/// The local relaxation factor of the implicit-stretch advance ξ ← ξ + dt·slip·f(x),
+/// x = dt k_t ā μ the stiffness of the contact's spring over the step against its pair's
+/// surface-slip mobility μ.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Relaxation {
+    /// f = 1/(1 + x), the linearly implicit (backward Euler) factor (revisions 1 and 2).
+    /// At d_max = 2e-3 it leaves ratchet II's λ/η 20 % low (0.0807 ± 0.0043 against
+    /// 0.1005 ± 0.0081 converged, five seeds, docs/bench/ratchet.md).
+    Linear,
+    /// f = (1 − e⁻ˣ)/x, the exact solution of the local linear relaxation over the step
+    /// (an exponential integrator; M. Hochbruck and A. Ostermann, "Exponential
+    /// integrators", Acta Numerica 19, 2010): the same as dt → 0, and no error of its own
+    /// where x is large (numerics revision 3).
+    Exponential,
+}
+
+impl Relaxation {
+    /// Every factor, oldest first.
+    pub const ALL: [Relaxation; 2] = [Relaxation::Linear, Relaxation::Exponential];
+
+    /// What scenes stored before the field existed used.
+    pub const LEGACY: Relaxation = Relaxation::Linear;
+
+    /// Name as used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Relaxation::Linear => "linear",
+            Relaxation::Exponential => "exponential",
+        }
+    }
+
+    /// The numerics revision this factor brings: 3 for the exponential one (the linear
+    /// one is that of every earlier revision).
+    pub fn revision(self) -> u32 {
+        match self {
+            Relaxation::Linear => 1,
+            Relaxation::Exponential => 3,
+        }
+    }
+}
+
+impl std::fmt::Display for Relaxation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Relaxation {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match Relaxation::ALL.into_iter().find(|r| r.name() == s) {
+            Some(r) => Ok(r),
+            None => Err(format!(
+                "relaxation: unknown value {s:?}; allowed: linear, exponential"
             )),
         }
     }
 }
 
 /// The numerics revision of the current defaults. Revision 1 took ratchet decisions with
-/// the previous step's velocities; revision 2 takes them consistently within the step.
-pub const NUMERICS_REVISION: u32 = 2;
+/// the previous step's velocities; revision 2 takes them consistently within the step;
+/// revision 3 solves the hold by refinement and advances the stretches with the exact local
+/// relaxation ([`Relaxation::Exponential`]).
+pub const NUMERICS_REVISION: u32 = 3;
 
 /// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
 /// small radius a, times in 1/|ṡ|, stiffnesses in F0/a with F0 = 6πη0a²|ṡ|).
@@ -197,17 +275,34 @@ pub struct Numerics {
     /// particle has moved half of it. Default 0.1 (measured at N = 3000: a 0.4 skin saves
     /// symbolic analyses but costs more in fill than it saves, 25 % slower per step).
     pub skin: f64,
-    /// When ratchet contacts decide to stick or slide. Default `consistent` (numerics
-    /// revision 2). Scenes stored by a store before the field existed were run with
+    /// When ratchet contacts decide to stick or slide. Default `refined` (numerics
+    /// revision 3). Scenes stored by a store before the field existed were run with
     /// `lagged` (revision 1): read them with [`Scene::from_stored_json`].
     pub events: Events,
+    /// The local relaxation factor of [`Integrator::ImplicitStretch`]'s stretch advance.
+    /// Default `exponential` (numerics revision 3); scenes stored before the field existed
+    /// ran with `linear`.
+    pub relaxation: Relaxation,
 }
 
 impl Numerics {
     /// The numerics revision these settings belong to: 1 for the lagged ratchet decision,
-    /// 2 for the decision consistent within the step.
+    /// 2 for the decision consistent within the step, 3 for the refined hold or the
+    /// exponential stretch relaxation.
     pub fn revision(&self) -> u32 {
-        self.events.revision()
+        self.events.revision().max(self.relaxation.revision())
+    }
+
+    /// Fills in, in the JSON object of stored numerics, the value every field added since
+    /// the first revision had before it existed, so that what was stored reads back as
+    /// what it ran with ([`Events::LEGACY`], [`Relaxation::LEGACY`]).
+    pub fn fill_legacy(numerics: &mut serde_json::Map<String, serde_json::Value>) {
+        numerics
+            .entry("events")
+            .or_insert_with(|| Events::LEGACY.name().into());
+        numerics
+            .entry("relaxation")
+            .or_insert_with(|| Relaxation::LEGACY.name().into());
     }
 }
 
@@ -223,7 +318,8 @@ impl Default for Numerics {
             integrator: Integrator::Euler,
             sample_every: 0.01,
             skin: 0.1,
-            events: Events::Consistent,
+            events: Events::Refined,
+            relaxation: Relaxation::Exponential,
         }
     }
 }
