@@ -5,7 +5,8 @@ use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oddflow_runner::{
-    Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, Relaxation, Rule, RunOptions, RunResult, Scene,
+    Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, Relaxation, Rule, RunOptions,
+    RunResult, Scene,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

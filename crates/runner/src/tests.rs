@@ -427,20 +427,93 @@ fn consistent_steps_leave_no_engaged_contact_reversed_and_no_free_one_engaging()
 }
 
 #[test]
+fn the_refined_hold_gives_the_box_problems_answer_on_dense_steps() {
+    // Revision 3 solves the hold by refinement with responses kept from earlier steps;
+    // revision 2 solves the box problem with fresh responses. From the same state, each
+    // step must hold and release the same contacts, leave every held one on the
+    // switching surface under an independent fresh solve with the stretch it keeps, and
+    // agree on the held stretches.
+    let mut scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 5, 150, 1.0);
+    scene.average_from = 0.0;
+    let radii = packing::radii(scene.particles);
+    let area = packing::cell_area(&radii, scene.phi);
+    let st = initial_state::<LeesEdwards>(&scene, &radii, area.sqrt()).expect("state");
+    let mut e = Engine::<LeesEdwards, Ratchet<true>>::new(&scene, radii, area, st).expect("engine");
+    let (mut compared, mut held, mut worst_d, mut worst_stretch) = (0, 0, 0.0f64, 0.0f64);
+    for _ in 0..300 {
+        let start = e.st.contacts.clone();
+        e.scene.numerics.events = crate::Events::Consistent;
+        e.solve(None).expect("solve");
+        e.consistent().expect("box problem");
+        let exact = e.st.contacts.clone();
+        e.st.contacts = start;
+        e.scene.numerics.events = crate::Events::Refined;
+        e.solve(None).expect("solve");
+        e.consistent().expect("refined hold");
+        let refined = e.st.contacts.clone();
+        let gamma = e.st.cell.velocity_gradient();
+        let spin = e.st.cell.background_spin();
+        for (k, (a, b)) in exact.iter().zip(&refined).enumerate() {
+            assert_eq!((a.active, a.stuck), (b.active, b.stuck), "contact {k}");
+            let scale = a.stretch.abs().max(1e-12);
+            worst_stretch = worst_stretch.max((a.stretch - b.stretch).abs() / scale);
+        }
+        // the refined states under a fresh solve: no engaged contact with a load of its
+        // own reversed beyond the decision tolerance, held ones on the surface
+        e.solve(None).expect("fresh solve");
+        for (k, c) in e.st.contacts.iter().enumerate() {
+            if c.active && c.stuck && c.stretch != 0.0 {
+                let d = e.decision(&e.sol, &e.sol.vel, k, gamma, spin);
+                worst_d = worst_d.max((-d).max(0.0));
+            }
+        }
+        held +=
+            e.st.contacts
+                .iter()
+                .zip(&exact)
+                .filter(|(c, a)| c.stuck && a.stuck && c.stretch != 0.0)
+                .count();
+        compared += 1;
+        let s = e.st.strain;
+        e.step(1.0 - s).expect("step");
+    }
+    eprintln!(
+        "{held} held over {compared} steps; worst reversal {worst_d:e}, stretches {worst_stretch:e}"
+    );
+    assert!(compared == 300 && held > 0, "{compared} steps, {held} held");
+    assert!(
+        worst_d <= 1e-9,
+        "an engaged contact reversed by {worst_d:e}"
+    );
+    assert!(
+        worst_stretch <= 1e-6,
+        "held stretches differ by {worst_stretch:e} relative"
+    );
+}
+
+#[test]
 fn scenes_stored_without_the_events_field_read_back_as_numerics_revision_one() {
     let scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 1, 100, 2.0);
-    assert_eq!(scene.numerics.events, crate::Events::Consistent);
+    assert_eq!(scene.numerics.events, crate::Events::Refined);
+    assert_eq!(scene.numerics.relaxation, crate::Relaxation::Exponential);
     assert_eq!(scene.numerics.revision(), crate::NUMERICS_REVISION);
     let text = serde_json::to_string(&scene).unwrap();
     assert_eq!(Scene::from_stored_json(&text).unwrap(), scene);
     let mut v = serde_json::to_value(&scene).unwrap();
+    // stored by revision 2: consistent events, no relaxation field
+    v["numerics"].as_object_mut().unwrap().remove("relaxation");
+    v["numerics"]["events"] = "consistent".into();
+    let two = Scene::from_stored_json(&v.to_string()).unwrap();
+    assert_eq!(two.numerics.relaxation, crate::Relaxation::Linear);
+    assert_eq!(two.numerics.revision(), 2);
     v["numerics"].as_object_mut().unwrap().remove("events");
     let old = Scene::from_stored_json(&v.to_string()).unwrap();
     assert_eq!(old.numerics.events, crate::Events::Lagged);
     assert_eq!(old.numerics.revision(), 1);
-    // written by hand without the field: today's default
+    // written by hand without the fields: today's defaults
     let by_hand: Scene = serde_json::from_value(v).unwrap();
-    assert_eq!(by_hand.numerics.events, crate::Events::Consistent);
+    assert_eq!(by_hand.numerics.events, crate::Events::Refined);
+    assert_eq!(by_hand.numerics.revision(), crate::NUMERICS_REVISION);
 }
 
 #[test]

@@ -88,6 +88,9 @@ fn resumed_run_is_bit_identical_to_an_uninterrupted_one() {
         Events::Lagged,
     ));
     cases.push((Model::RatchetCw, Flow::Extension, None, Events::Consistent));
+    // revision 3's refined hold keeps responses within blocks of steps
+    cases.push((Model::RatchetCcw, Flow::Shear, None, Events::Refined));
+    cases.push((Model::RatchetCw, Flow::Extension, None, Events::Refined));
     for (model, flow, integrator, events) in cases {
         let mut scene = Scene::new(model, flow, 0.65, -1, 3, 100, 1.2);
         scene.average_from = 0.2;

@@ -353,8 +353,10 @@ mod numerics_tests {
     #[test]
     fn campaigns_queued_before_revision_two_are_labelled_old() {
         assert_eq!(numerics_label("lagged"), "1 (old)");
-        assert_eq!(numerics_label("consistent"), "2");
-        assert_eq!(numerics_label("consistent,lagged"), "1+2");
+        assert_eq!(numerics_label("consistent"), "2 (old)");
+        assert_eq!(numerics_label("consistent,lagged"), "1+2 (old)");
+        assert_eq!(numerics_label("refined"), "3");
+        assert_eq!(numerics_label("consistent,refined"), "2+3");
         assert_eq!(numerics_label(""), "-");
     }
 }

@@ -17,8 +17,8 @@
 //! [`Events::Consistent`]: crate::scene::Events::Consistent
 
 use super::transitions::{Clock, engage, release};
-use crate::scene::Events;
 use super::{Engine, Solution};
+use crate::scene::Events;
 use oddflow_boundary::Boundary;
 use oddflow_contact::{ContactState, FrictionLaw, spring_force};
 use oddflow_geometry::{Mat2, Vec2};
@@ -317,7 +317,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Adds to the held set the engaged contacts, loaded beyond what free teeth keep, whose
     /// decision variable the current velocities make negative.
-    pub(super) fn add_candidates(&self, sol: &Solution, buf: &mut HoldBuffers, gamma: Mat2, spin: f64) {
+    pub(super) fn add_candidates(
+        &self,
+        sol: &Solution,
+        buf: &mut HoldBuffers,
+        gamma: Mat2,
+        spin: f64,
+    ) {
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
             if c.active

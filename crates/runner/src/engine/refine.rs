@@ -224,8 +224,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.profile.fresh_columns += missing.len() as u64;
         for (c, &k) in missing.iter().enumerate() {
             let excess = self.excess_stretch(sol, k);
-            buf.carried
-                .keep(self.pair_id(k), &buf.responses[c * ndof..(c + 1) * ndof], excess);
+            buf.carried.keep(
+                self.pair_id(k),
+                &buf.responses[c * ndof..(c + 1) * ndof],
+                excess,
+            );
         }
         Ok(missing.len())
     }
@@ -290,7 +293,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         for h in &buf.held {
             buf.d1.push(self.decision(sol, &sol.vel, h.k, gamma, spin));
         }
-        broyden(&mut buf.dm, &buf.beta_start, &buf.beta, &buf.d_start, &buf.d1);
+        broyden(
+            &mut buf.dm,
+            &buf.beta_start,
+            &buf.beta,
+            &buf.d_start,
+            &buf.d1,
+        );
         Ok(complementarity_gap(&buf.beta, &buf.d1, &buf.dm))
     }
 }
@@ -308,7 +317,10 @@ mod tests {
         assert_eq!(complementarity_gap(&[0.0], &[-0.25], &[1.0]), 0.25);
         assert_eq!(complementarity_gap(&[1.0], &[0.5], &[1.0]), 0.5);
         let eye2 = [1.0, 0.0, 0.0, 1.0];
-        assert_eq!(complementarity_gap(&[0.5, 0.0], &[-0.125, 1.0], &eye2), 0.125);
+        assert_eq!(
+            complementarity_gap(&[0.5, 0.0], &[-0.125, 1.0], &eye2),
+            0.125
+        );
         // a contact with a non-positive diagonal is let go whatever its d
         assert_eq!(complementarity_gap(&[1.0], &[0.5], &[-1.0]), 0.0);
     }

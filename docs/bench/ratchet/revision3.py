@@ -1,0 +1,53 @@
+#!/usr/bin/env python3
+"""Five seeds of every ratchet scene of revision 2's table at the revision 3 default, one
+run at a time, appended to revision3.csv (rows already present are skipped, so the queue
+resumes). Usage: revision3.py ODDFLOW_BINARY [SCENE ...] (scenes as model-flow-phi)."""
+import csv, json, os, subprocess, sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+OUT = os.path.join(HERE, "revision3.csv")
+FIELDS = ["scene", "seed", "eta", "lambda_over_eta", "steps", "cpu_seconds", "revision",
+          "held_per_step", "refine_rounds_per_step", "fresh_columns_per_step"]
+SCENES = ["ratchet-ccw-shear-0.7", "ratchet-cw-shear-0.7", "ratchet-ccw-extension-0.7",
+          "ratchet-cw-extension-0.7", "ratchet-ccw-shear-0.75", "ratchet-cw-shear-0.75",
+          "ratchet-ccw-extension-0.75"]
+
+
+def present():
+    if not os.path.exists(OUT):
+        return set()
+    with open(OUT) as f:
+        return {(r["scene"], r["seed"]) for r in csv.DictReader(f)}
+
+
+def main():
+    binary = sys.argv[1]
+    scenes = sys.argv[2:] or SCENES
+    for scene in scenes:
+        model, flow, phi = scene.rsplit("-", 2)
+        for seed in range(1, 6):
+            if (scene, str(seed)) in present():
+                continue
+            out = subprocess.run(
+                [binary, "run", "--json", "--profile", "--model", model, "--flow", flow,
+                 "--phi", phi, "--rate", "+1", "--particles", "500", "--strain", "8",
+                 "--seed", str(seed)], capture_output=True, text=True, check=True)
+            v = json.loads(out.stdout.strip().splitlines()[-1])
+            p, steps = v["profile"], max(v["profile"]["window_steps"], 1)
+            new = not os.path.exists(OUT)
+            with open(OUT, "a", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=FIELDS)
+                if new:
+                    w.writeheader()
+                w.writerow({
+                    "scene": scene, "seed": seed, "eta": v["eta"],
+                    "lambda_over_eta": v["lambda_over_eta"], "steps": v["steps"],
+                    "cpu_seconds": p["window_cpu_seconds"],
+                    "revision": v.get("numerics_revision", ""),
+                    "held_per_step": p["held"] / steps,
+                    "refine_rounds_per_step": p.get("refine_rounds", 0) / steps,
+                    "fresh_columns_per_step": p.get("fresh_columns", 0) / steps})
+
+
+if __name__ == "__main__":
+    main()
