@@ -118,11 +118,12 @@ fn runs_of_another_numerics_revision_are_used_and_the_revision_named() {
     assert_ok(&out);
     let current = campaign_file(&dir, "new", "60", r#""smooth", "gear""#, "");
     let (v, stdout) = estimate_json(&current, &db);
-    assert_eq!(v["numerics_revision"], 2);
+    let current = oddflow_runner::NUMERICS_REVISION;
+    assert_eq!(v["numerics_revision"], current);
     assert!(
-        stdout.contains(
-            "has no runs at numerics revision 2 (the campaign's): fitted on its runs of revision 1"
-        ),
+        stdout.contains(&format!(
+            "has no runs at numerics revision {current} (the campaign's): fitted on its runs of revision 1"
+        )),
         "{stdout}"
     );
     assert!(

@@ -737,10 +737,11 @@ fn builds_are_recorded_and_slurm_takes_its_time_limit_from_the_estimate() {
         .unwrap();
     assert_ok(&out);
     let stdout = text(&out.stdout);
-    assert!(
-        stdout.contains("4 finished runs of numerics revision 2"),
-        "{stdout}"
+    let runs = format!(
+        "4 finished runs of numerics revision {}",
+        oddflow_runner::NUMERICS_REVISION
     );
+    assert!(stdout.contains(&runs), "{stdout}");
     let time = stdout
         .lines()
         .find_map(|l| l.strip_prefix("--time not given: "))

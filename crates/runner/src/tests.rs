@@ -354,6 +354,48 @@ fn a_contact_its_own_spring_would_reverse_is_held_on_the_switching_surface() {
 }
 
 #[test]
+fn the_midpoint_corrector_keeps_the_consistency_passs_states_and_solves_its_own_velocities() {
+    // With the midpoint integrator the consistency pass decides at the start of the step
+    // (the hold's α, engagements, releases); the predictor moves to the half step with the
+    // pass's velocities, and the corrector solves there with the pass's contact states.
+    // So the held stretch α ξ is kept, and the stretch then advances over the step with
+    // the corrector's slip, not with the pass's.
+    let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
+    let mut e = two_particle::<LeesEdwards, Ratchet<false>>(Flow::Shear, 1, Model::RatchetCcw, n);
+    e.scene.numerics.integrator = crate::Integrator::Midpoint;
+    let reversing = if decision_with(&mut e, true, 0.05) < 0.0 {
+        0.05
+    } else {
+        -0.05
+    };
+    let k = e.st.contacts.iter().position(|c| c.active).unwrap();
+    // the pass alone, from the start state: α ξ and the pass's slip
+    let start = e.st.contacts.clone();
+    let _ = decision_with(&mut e, true, reversing);
+    e.consistent().expect("consistent");
+    let held = e.st.contacts[k].stretch;
+    let pass_slip = e.motion(k).0;
+    assert!(e.st.contacts[k].stuck && held.abs() < reversing.abs() && held != 0.0);
+    // one midpoint step from the same start
+    e.st.contacts = start;
+    let _ = decision_with(&mut e, true, reversing);
+    let dt = e.step(1e-4).expect("step");
+    let c = e.st.contacts[k];
+    let corrector_slip = e.motion(k).0;
+    assert!(c.stuck, "still held");
+    let expected = held + dt * corrector_slip;
+    assert!(
+        (c.stretch - expected).abs() <= 1e-12 * expected.abs(),
+        "stretch {} against α ξ + dt·slip(corrector) = {expected}",
+        c.stretch
+    );
+    assert!(
+        (corrector_slip - pass_slip).abs() > 1e-9 * pass_slip.abs().max(1e-12),
+        "the corrector solves its own velocities: {corrector_slip} against {pass_slip}"
+    );
+}
+
+#[test]
 fn the_lagged_decision_steps_with_an_engaged_contact_moving_against_its_teeth() {
     // The same reversing stretch under numerics revision 1: the step is taken with the
     // full spring and χ·w < 0, and the contact lets go only after it (a step late).

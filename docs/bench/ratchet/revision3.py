@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Five seeds of every ratchet scene of revision 2's table at the revision 3 default, one
 run at a time, appended to revision3.csv (rows already present are skipped, so the queue
-resumes). Usage: revision3.py ODDFLOW_BINARY [SCENE ...] (scenes as model-flow-phi)."""
+resumes). Usage: revision3.py ODDFLOW_BINARY [SCENE ...] (scenes as model-flow-phi, with
+an optional "+linear" or "+consistent" suffix: revision 3 with the linear relaxation of
+revision 2, or with the hold of revision 2)."""
 import csv, json, os, subprocess, sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -24,14 +26,17 @@ def main():
     binary = sys.argv[1]
     scenes = sys.argv[2:] or SCENES
     for scene in scenes:
-        model, flow, phi = scene.rsplit("-", 2)
+        name, _, variant = scene.partition("+")
+        model, flow, phi = name.rsplit("-", 2)
+        extra = {"": [], "linear": ["--relaxation", "linear"],
+                 "consistent": ["--events", "consistent"]}[variant]
         for seed in range(1, 6):
             if (scene, str(seed)) in present():
                 continue
             out = subprocess.run(
                 [binary, "run", "--json", "--profile", "--model", model, "--flow", flow,
                  "--phi", phi, "--rate", "+1", "--particles", "500", "--strain", "8",
-                 "--seed", str(seed)], capture_output=True, text=True, check=True)
+                 "--seed", str(seed)] + extra, capture_output=True, text=True, check=True)
             v = json.loads(out.stdout.strip().splitlines()[-1])
             p, steps = v["profile"], max(v["profile"]["window_steps"], 1)
             new = not os.path.exists(OUT)
