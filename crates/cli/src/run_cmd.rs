@@ -6,6 +6,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oddflow_runner::{
     Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, Rule, RunOptions, RunResult, Scene,
+    StepControl,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -85,6 +86,10 @@ pub(crate) struct RunArgs {
     /// default of numerics revision 2) or lagged (previous step's velocities, revision 1).
     #[arg(long)]
     events: Option<String>,
+    /// What sets the step: fastest (the fastest particle, numerics revisions 1 and 2; the
+    /// default) or pair-rms (the pair rates, revision 3).
+    #[arg(long)]
+    step_control: Option<String>,
     /// Lubrication regularisation δ.
     #[arg(long)]
     delta: Option<f64>,
@@ -276,6 +281,9 @@ fn numerics_overrides(
     }
     if let Some(e) = &args.events {
         n.events = e.parse::<Events>().map_err(anyhow::Error::msg)?;
+    }
+    if let Some(c) = &args.step_control {
+        n.step_control = c.parse::<StepControl>().map_err(anyhow::Error::msg)?;
     }
     Ok(())
 }

@@ -10,6 +10,8 @@ mod packing;
 mod result;
 #[cfg(test)]
 mod rule_tests;
+#[cfg(test)]
+mod control_tests;
 mod sampling;
 mod scene;
 mod simulate;
@@ -22,7 +24,7 @@ pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{EngagementSummary, Progress, RunError, RunResult};
 pub use scene::{
     Events, Flow, Integrator, MU_MAX, Model, NUMERICS_REVISION, Numerics, PARTICLES_MIN, PHI_MAX,
-    Rule, Scene, default_stiffness,
+    Rule, Scene, StepControl, default_stiffness,
 };
 
 use cell::Cell;

@@ -12,6 +12,7 @@
 //!
 //! The rooms, each owning the fields it writes:
 //! - [`step`]: the step driver (step size, the order of the phases);
+//! - [`control`]: the step control by the pair rates (numerics revision 3);
 //! - [`neighbours`]: the pair list, the matrix pattern and when to rebuild them;
 //! - [`assembly`]: the pair terms, the spring linearisation, assembly and the solve, whose
 //!   result is a [`Solution`] the step passes on;
@@ -25,6 +26,7 @@
 
 mod assembly;
 mod consistent;
+mod control;
 mod integrate;
 mod neighbours;
 mod observe;

@@ -1,7 +1,7 @@
 //! The step driver: the order of the phases of one time step and its length.
 
 use super::{Engine, Solution};
-use crate::scene::{Events, Integrator};
+use crate::scene::{Events, Integrator, StepControl};
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 use oddflow_geometry::Mat2;
@@ -43,7 +43,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let t_update = Instant::now();
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
-        let speed = self.fastest(sol, gamma, spin);
+        let speed = match self.scene.numerics.step_control {
+            StepControl::Fastest => self.fastest(sol, gamma, spin),
+            StepControl::PairRms => self.pair_rms_speed(sol, gamma, spin),
+        };
         let mut dt = if implicit {
             dt_implicit
         } else {
@@ -93,7 +96,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// The speed that sets the step: the largest non-affine particle speed and contact
     /// surface slip, and at least 1 (in a|ṡ|).
-    fn fastest(&self, sol: &Solution, gamma: Mat2, spin: f64) -> f64 {
+    pub(super) fn fastest(&self, sol: &Solution, gamma: Mat2, spin: f64) -> f64 {
         let mut speed: f64 = 1.0;
         for p in 0..self.radii.len() {
             speed = speed.max(sol.u(p).norm());

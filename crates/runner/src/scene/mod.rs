@@ -6,7 +6,7 @@ mod kinds;
 mod numerics;
 
 pub use kinds::{Flow, Model, Rule};
-pub use numerics::{Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics};
+pub use numerics::{Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics, StepControl};
 
 use serde::{Deserialize, Serialize};
 
@@ -267,11 +267,15 @@ impl Scene {
     /// A scene from the canonical JSON a store kept: a scene stored before numerics
     /// revision 2 has no `numerics.events` and was run with [`Events::LEGACY`], while a
     /// scene file or campaign written by hand that leaves it out takes today's default.
+    /// A stored scene without `numerics.step_control` ran with [`StepControl::LEGACY`]
+    /// (the canonical JSON leaves that value out).
     pub fn from_stored_json(text: &str) -> Result<Scene, serde_json::Error> {
         let mut v: serde_json::Value = serde_json::from_str(text)?;
         if let Some(n) = v.get_mut("numerics").and_then(|n| n.as_object_mut()) {
             n.entry("events")
                 .or_insert_with(|| serde_json::Value::from(Events::LEGACY.name()));
+            n.entry("step_control")
+                .or_insert_with(|| serde_json::Value::from(StepControl::LEGACY.name()));
         }
         serde_json::from_value(v)
     }

@@ -163,6 +163,77 @@ impl std::str::FromStr for Events {
     }
 }
 
+/// What sets the length of a step (docs/bench/step_control.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StepControl {
+    /// Numerics revisions 1 and 2: dt = d_max / max(1, max_p |U'_p|, max |slip|), the
+    /// fastest particle's non-affine speed and the fastest surface slip of an active
+    /// contact. Its steps per strain grow with N (the extreme value of the rattlers'
+    /// speeds) while the stress, an average over pairs, does not follow them.
+    #[default]
+    Fastest,
+    /// Numerics revision 3: dt = d_max / max(1, s), s the root mean square over the
+    /// interacting pairs (active contacts and lubricated gaps within the cut-off) of their
+    /// relative normal velocity and the surface slip of contacts that carry a spring, the
+    /// rates at which overlaps, gaps and stretches change; capped where safety needs it,
+    /// pair by pair (no closing pair covers more than a quarter of its room to the overlap
+    /// bound in one step) and particle by particle (no particle moves more than a quarter
+    /// of the neighbour skin in one step). A particle without an interacting pair enters
+    /// only the skin cap.
+    PairRms,
+}
+
+impl StepControl {
+    /// Every control, oldest first.
+    pub const ALL: [StepControl; 2] = [StepControl::Fastest, StepControl::PairRms];
+
+    /// What scenes stored before the field existed used.
+    pub const LEGACY: StepControl = StepControl::Fastest;
+
+    /// Name as used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            StepControl::Fastest => "fastest",
+            StepControl::PairRms => "pair-rms",
+        }
+    }
+
+    /// The numerics revision this control belongs to: 1 fastest (the control of
+    /// revisions 1 and 2 alike, so that it leaves a scene's revision to its events), 3
+    /// pair-rms.
+    pub fn revision(self) -> u32 {
+        match self {
+            StepControl::Fastest => 1,
+            StepControl::PairRms => 3,
+        }
+    }
+
+    /// Whether this is [`StepControl::LEGACY`] (left out of the canonical JSON, so that
+    /// scenes that run with it keep their job hashes).
+    pub fn is_legacy(&self) -> bool {
+        *self == Self::LEGACY
+    }
+}
+
+impl std::fmt::Display for StepControl {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for StepControl {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match StepControl::ALL.into_iter().find(|c| c.name() == s) {
+            Some(c) => Ok(c),
+            None => Err(format!(
+                "step_control: unknown value {s:?}; allowed: fastest, pair-rms"
+            )),
+        }
+    }
+}
+
 /// The numerics revision of the current defaults. Revision 1 took ratchet decisions with
 /// the previous step's velocities; revision 2 takes them consistently within the step.
 pub const NUMERICS_REVISION: u32 = 2;
@@ -201,13 +272,17 @@ pub struct Numerics {
     /// revision 2). Scenes stored by a store before the field existed were run with
     /// `lagged` (revision 1): read them with [`Scene::from_stored_json`].
     pub events: Events,
+    /// What sets the length of a step. Default `fastest` (numerics revisions 1 and 2); left out
+    /// of the canonical JSON while it has that value.
+    #[serde(skip_serializing_if = "StepControl::is_legacy")]
+    pub step_control: StepControl,
 }
 
 impl Numerics {
-    /// The numerics revision these settings belong to: 1 for the lagged ratchet decision,
-    /// 2 for the decision consistent within the step.
+    /// The numerics revision these settings belong to: the later of the ratchet
+    /// decision's (1 lagged, 2 consistent) and the step control's (1 fastest, 3 pair-rms).
     pub fn revision(&self) -> u32 {
-        self.events.revision()
+        self.events.revision().max(self.step_control.revision())
     }
 }
 
@@ -224,6 +299,7 @@ impl Default for Numerics {
             sample_every: 0.01,
             skin: 0.1,
             events: Events::Consistent,
+            step_control: StepControl::Fastest,
         }
     }
 }

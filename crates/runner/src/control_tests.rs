@@ -1,0 +1,87 @@
+//! The step control by pair rates on hand-made configurations: what shrinks the step and
+//! what must not.
+
+use crate::cell::Cell;
+use crate::engine::{Engine, State};
+use crate::{Flow, Model, Scene, StepControl};
+use oddflow_boundary::{Boundary, LeesEdwards};
+use oddflow_contact::Frictionless;
+use oddflow_geometry::{Mat2Ext, Vec2};
+
+/// Smooth unit disks at `offsets` from the middle of a large sheared cell, solved once.
+fn engine_at(offsets: &[Vec2]) -> Engine<LeesEdwards, Frictionless> {
+    let mut scene = Scene::new(Model::Smooth, Flow::Shear, 0.01, 1, 1, offsets.len(), 1.0);
+    scene.numerics.step_control = StepControl::PairRms;
+    let side = 60.0;
+    let cell = LeesEdwards::build(side, 1.0, false);
+    let centre = cell.basis().mul_vec(Vec2::new(0.01, 0.02));
+    let x = offsets.iter().map(|&o| centre + o).collect();
+    let state = State::fresh(cell, x, 1.0, 0.0);
+    let radii = vec![1.0; offsets.len()];
+    let mut e = Engine::new(&scene, radii, side * side, state).expect("engine");
+    e.solve(None).expect("solve");
+    e
+}
+
+/// Velocity vector (U', Ω' per particle) with particle `p` moving at `u`.
+fn with_velocity(e: &Engine<LeesEdwards, Frictionless>, p: usize, u: Vec2) -> Vec<f64> {
+    let mut v = e.sol.vel.clone();
+    v[3 * p] = u.x;
+    v[3 * p + 1] = u.y;
+    v
+}
+
+#[test]
+fn a_rattler_moving_fast_through_empty_space_does_not_shrink_the_step() {
+    // a lubricated pair in the middle, and a third disk 20 a away from both
+    let x = Vec2::new(1.0, 0.0);
+    let e = engine_at(&[-x * 1.05, x * 1.05, Vec2::new(0.0, 20.0)]);
+    let (old_rest, new_rest) = e.step_speeds(&e.sol.vel);
+    let fast = with_velocity(&e, 2, Vec2::new(8.0, -6.0));
+    let (old_fast, new_fast) = e.step_speeds(&fast);
+    // the old control follows the rattler: ten times shorter steps
+    assert!(old_fast >= 10.0 - 1e-12 && old_fast > 5.0 * old_rest, "{old_rest} → {old_fast}");
+    // the new one does not see it at all
+    assert_eq!(new_fast.to_bits(), new_rest.to_bits(), "{new_rest} → {new_fast}");
+    // until it could move a quarter of the skin in one step, which it may not
+    let faster = with_velocity(&e, 2, Vec2::new(80.0, -60.0));
+    let (_, capped) = e.step_speeds(&faster);
+    let dt = e.scene.numerics.d_max / capped;
+    assert!((dt * 100.0 - 0.25 * e.scene.numerics.skin).abs() < 1e-12, "dt = {dt}");
+}
+
+#[test]
+fn two_particles_closing_a_lubricated_gap_shrink_the_step() {
+    // reduced gap 0.1, inside the cut-off 0.5: closing at a relative speed of 20 a|ṡ|
+    let x = Vec2::new(1.0, 0.0);
+    let e = engine_at(&[-x * 1.05, x * 1.05]);
+    let (_, rest) = e.step_speeds(&e.sol.vel);
+    let mut closing = with_velocity(&e, 0, x * 10.0);
+    closing[3] = -10.0;
+    let (_, fast) = e.step_speeds(&closing);
+    assert!(rest < 2.0, "at rest: {rest}");
+    assert!(fast > 19.0 && fast > 10.0 * rest, "closing: {rest} → {fast}");
+    // the same pair opening its gap beyond the cut-off does not interact, nor count
+    let far = engine_at(&[-x * 1.4, x * 1.4]);
+    let mut apart = with_velocity(&far, 0, x * 10.0);
+    apart[3] = -10.0;
+    let (_, far_fast) = far.step_speeds(&apart);
+    assert!(far_fast < 2.0, "beyond the cut-off: {far_fast}");
+}
+
+#[test]
+fn a_pair_near_the_overlap_bound_caps_its_own_step() {
+    // overlap 0.495 against the bound's 0.5, closing at 2 a|ṡ|: the pair may cover at most
+    // a quarter of its room 0.005 in the step, shorter than d_max / rms allows
+    let x = Vec2::new(1.0, 0.0);
+    let e = engine_at(&[-x * 0.7525, x * 0.7525]);
+    let gap = e.gap(0);
+    assert!((gap + 0.495).abs() < 1e-9, "gap {gap}");
+    let mut closing = vec![0.0; e.sol.vel.len()];
+    closing[0] = 1.0;
+    closing[3] = -1.0;
+    let (_, speed) = e.step_speeds(&closing);
+    let dt = e.scene.numerics.d_max / speed;
+    assert!(dt < e.scene.numerics.d_max / 2.0, "the cap binds: dt = {dt}");
+    assert!(dt * 2.0 <= 0.25 * 0.005 * (1.0 + 1e-9), "dt = {dt}");
+}
