@@ -85,3 +85,23 @@ fn a_pair_near_the_overlap_bound_caps_its_own_step() {
     assert!(dt < e.scene.numerics.d_max / 2.0, "the cap binds: dt = {dt}");
     assert!(dt * 2.0 <= 0.25 * 0.005 * (1.0 + 1e-9), "dt = {dt}");
 }
+
+#[test]
+fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
+    let mut scene = Scene::new(Model::Gear, Flow::Shear, 0.7, 1, 1, 100, 1.0);
+    let legacy = serde_json::to_string(&scene).expect("json");
+    // the old control keeps the canonical JSON (and job hashes) it had before the field
+    assert!(!legacy.contains("step_control"), "{legacy}");
+    assert_eq!(scene.numerics.revision(), 2);
+    scene.numerics.events = crate::Events::Lagged;
+    assert_eq!(scene.numerics.revision(), 1, "lagged runs stay revision 1");
+    scene.numerics.step_control = StepControl::PairRms;
+    assert_eq!(scene.numerics.revision(), 3);
+    let text = serde_json::to_string(&scene).expect("json");
+    assert!(text.contains(r#""step_control":"pair-rms""#), "{text}");
+    assert_eq!(Scene::from_stored_json(&text).expect("stored"), scene);
+    let old = Scene::from_stored_json(&legacy).expect("stored");
+    assert_eq!(old.numerics.step_control, StepControl::Fastest);
+    let err = "step".parse::<StepControl>().expect_err("unknown");
+    assert!(err.contains("step_control") && err.contains("pair-rms"), "{err}");
+}

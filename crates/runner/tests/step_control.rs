@@ -26,17 +26,12 @@ fn pair_rms(model: Model, flow: Flow, phi: f64, particles: usize, strain: f64) -
 fn the_new_control_gives_the_same_bits_on_one_and_two_threads() {
     for model in [Model::Smooth, Model::Gear] {
         let scene = pair_rms(model, Flow::Shear, 0.7, 1500, 0.05);
-        let with = |threads| {
-            run(
-                &scene,
-                &RunOptions {
-                    threads,
-                    ..Default::default()
-                },
-            )
-            .expect("run")
+        let on = |threads| RunOptions {
+            threads,
+            ..Default::default()
         };
-        let (one, two) = (with(1), with(2));
+        let (one, two) = (run(&scene, &on(1)), run(&scene, &on(2)));
+        let (one, two) = (one.expect("one thread"), two.expect("two threads"));
         assert_eq!(exact(&one), exact(&two), "{model}: one thread against two");
         let fastest = run(
             &Scene {
@@ -77,16 +72,14 @@ fn a_run_with_the_new_control_resumes_bit_identically() {
         };
         let stop = AtomicBool::new(false);
         let progress = |p: oddflow_runner::Progress| stop.store(p.strain > 0.7, Ordering::Relaxed);
-        let first = run(
-            &scene,
-            &RunOptions {
-                checkpoint: Some(ck.clone()),
-                stop: Some(&stop),
-                progress: Some(&progress),
-                threads,
-                ..Default::default()
-            },
-        );
+        let interrupted = RunOptions {
+            progress: Some(&progress),
+            stop: Some(&stop),
+            threads,
+            checkpoint: Some(ck.clone()),
+            ..Default::default()
+        };
+        let first = run(&scene, &interrupted);
         assert!(
             matches!(first, Err(RunError::Interrupted { strain }) if strain > 0.7 && strain < 1.2),
             "{name}: expected an interruption, got {first:?}"
