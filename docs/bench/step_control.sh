@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# Measurements of docs/bench/step_control.md: steps per strain against N, and the
+# five-seed validation with CPU per strain, old (fastest) and new (pair-rms) step control.
+# usage: docs/bench/step_control.sh BIN [scaling|seeds|all]
+# Resumable: a row already in its CSV is skipped. One simulation at a time.
+set -u
+bin=$1; what=${2:-all}
+here=$(cd "$(dirname "$0")" && pwd)
+scaling=$here/step_control_scaling.csv
+seeds=$here/step_control_seeds.csv
+[ -f "$scaling" ] || echo "model,particles,control,d_max,seed,window_strain,window_steps,steps_per_strain,window_cpu_seconds,cpu_per_strain,max_overlap,failure" > "$scaling"
+[ -f "$seeds" ] || echo "scene,control,integrator,d_max,seed,eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure" > "$seeds"
+
+# one run; prints its JSON summary line (or nothing on failure, the error on stderr)
+one() { local d; d=$(mktemp -d); "$bin" run "$@" --json --profile --out "$d" 2>"$d.err" | tail -1; tail -1 "$d.err" >&2; rm -rf "$d" "$d.err"; }
+
+row() { python3 -c '
+import json, sys
+keys = sys.argv[1].split(","); pre = sys.argv[2]; t0 = float(sys.argv[3]); t1 = float(sys.argv[4])
+line = sys.stdin.read().strip()
+try:
+    d = json.loads(line)
+except Exception:
+    print(pre + "," * (len(keys) - 1) + "failed"); sys.exit()
+p = d.get("profile", {}); w = t1 - t0
+v = dict(d, window_strain=w, window_steps=p.get("window_steps"), window_cpu_seconds=p.get("window_cpu_seconds"))
+v["steps_per_strain"] = v["window_steps"] / w
+v["cpu_per_strain"] = v["window_cpu_seconds"] / w
+v["failure"] = ""
+print(pre + "," + ",".join(str(v[k]) for k in keys))' "$@"; }
+
+if [ "$what" = scaling ] || [ "$what" = all ]; then
+  # the old and the new control back to back at each N, then the new one at d_max = 1e-3
+  for model in smooth gear; do for n in 250 500 1000 2000 4000; do
+  for spec in "fastest 0.002" "pair-rms 0.002" "pair-rms 0.001"; do
+    set -- $spec; control=$1; dmax=$2
+    key="$model,$n,$control,$dmax,1"
+    grep -q "^$key," "$scaling" && continue
+    one --model $model --flow shear --phi 0.7 --rate +1 --seed 1 --particles $n --strain 1.5 \
+        --average-from 0.5 --time-from 0.5 --step-control $control --d-max $dmax \
+      | row window_strain,window_steps,steps_per_strain,window_cpu_seconds,cpu_per_strain,max_overlap,failure "$key" 0.5 1.5 >> "$scaling"
+  done; done; done
+fi
+
+if [ "$what" = seeds ] || [ "$what" = all ]; then
+  # scene control d_max; the references are the old control at a quarter (smooth) and
+  # half (gear) of the default d_max
+  for spec in "smooth pair-rms 0.002" "gear pair-rms 0.002" "smooth fastest 0.002" \
+              "gear fastest 0.002" "smooth fastest 0.0005" "gear fastest 0.001" \
+              "smooth pair-rms 0.001" "gear pair-rms 0.001" "smooth pair-rms 0.0005" \
+              "gear pair-rms 0.0005"; do
+    set -- $spec; model=$1; control=$2; dmax=$3
+    for seed in 1 2 3 4 5; do
+      integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
+      key="$model-shear-0.7,$control,$integrator,$dmax,$seed"
+      grep -q "^$key," "$seeds" && continue
+      one --model $model --flow shear --phi 0.7 --rate +1 --seed $seed --particles 500 --strain 8 \
+          --average-from 2 --time-from 2 --d-max $dmax --step-control $control \
+        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
+    done
+  done
+fi

@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""Tables of docs/bench/step_control.md. With --scaling: steps and CPU per strain against N
+from step_control_scaling.csv, with the exponents of a least-squares fit in log N. Else the
+five-seed table from step_control_seeds.csv: mean η and
+λ/η over seeds 1-5 per setting, σ₅ = (standard deviation over seeds)/√5, and the
+deviation from the scene's reference in units of the reference's σ₅ and of the combined
+σ₅ of both points; steps per strain and CPU seconds per strain over the averaging window."""
+import csv, math, os, sys
+from collections import defaultdict
+
+here = os.path.dirname(os.path.abspath(__file__))
+
+def slope(xs, ys):
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+
+if "--scaling" in sys.argv:
+    rows = list(csv.DictReader(open(os.path.join(here, "step_control_scaling.csv"))))
+    d = {(r["model"], int(r["particles"]), r["control"], r["d_max"]): r for r in rows if not r["failure"]}
+    settings = [("fastest", "0.002"), ("pair-rms", "0.002"), ("pair-rms", "0.001")]
+    head = " | ".join(f"{c} {dm}: steps, CPU s" for c, dm in settings)
+    for m in ("smooth", "gear"):
+        print(f"| model | N | {head} | CPU fastest / pair-rms 2e-3 |")
+        print("|---|---|" + "---|" * (len(settings) + 1))
+        ns = sorted({n for (mm, n, _, _) in d if mm == m})
+        for n in ns:
+            cells = []
+            for c, dm in settings:
+                r = d.get((m, n, c, dm))
+                cells.append(f"{float(r['steps_per_strain']):.0f}, {float(r['cpu_per_strain']):.2f}" if r else "–")
+            a, b = d.get((m, n, "fastest", "0.002")), d.get((m, n, "pair-rms", "0.002"))
+            ratio = f"{float(a['cpu_per_strain']) / float(b['cpu_per_strain']):.1f}×" if a and b else "–"
+            print(f"| {m} | {n} | " + " | ".join(cells) + f" | {ratio} |")
+        print()
+        for c, dm in settings:
+            pts = [(n, d[(m, n, c, dm)]) for n in ns if (m, n, c, dm) in d]
+            if len(pts) < 2:
+                continue
+            xs = [math.log(n) for n, _ in pts]
+            st = [float(r["steps_per_strain"]) for _, r in pts]
+            cp = [float(r["cpu_per_strain"]) for _, r in pts]
+            print(f"- {m}, {c} {dm}: steps per strain N = {pts[-1][0]} / N = {pts[0][0]}: "
+                  f"{st[-1] / st[0]:.2f}, spread {min(st) / (sum(st) / len(st)) - 1:+.0%} … "
+                  f"{max(st) / (sum(st) / len(st)) - 1:+.0%} about the mean; CPU per strain ∝ "
+                  f"N^{slope(xs, [math.log(v) for v in cp]):.2f}, steps ∝ N^{slope(xs, [math.log(v) for v in st]):.3f}")
+        print()
+    sys.exit()
+rows = list(csv.DictReader(open(os.path.join(here, "step_control_seeds.csv"))))
+# reference of each scene: the old control at the finest d_max measured
+REF = {"smooth-shear-0.7": ("fastest", "0.0005"), "gear-shear-0.7": ("fastest", "0.001")}
+
+groups = defaultdict(list)
+for r in rows:
+    if not r["failure"]:
+        groups[(r["scene"], r["control"], r["d_max"])].append(r)
+
+def stats(rs, key):
+    v = [float(r[key]) for r in rs]
+    m = sum(v) / len(v)
+    sd = math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1)) if len(v) > 1 else float("nan")
+    return m, sd / math.sqrt(len(v))
+
+print("| scene | control | d_max | seeds | steps/strain | CPU s/strain | η ± σ₅ | Δη/σ₅,ref | Δη/σ₅,comb | λ/η ± σ₅ | Δ(λ/η)/σ₅,ref | Δ(λ/η)/σ₅,comb |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+for (scene, control, d) in sorted(groups, key=lambda k: (k[0], k[1], -float(k[2]))):
+    rs = groups[(scene, control, d)]
+    ref = groups.get((scene,) + REF.get(scene, ("", "")))
+    steps = sum(float(r["window_steps"]) for r in rs) / len(rs) / 6.0
+    cpu = sum(float(r["cpu_per_strain"]) for r in rs) / len(rs)
+    cells = [scene, control, d, str(len(rs)), f"{steps:.0f}", f"{cpu:.2f}"]
+    for key, fmt in (("eta", "{:.2f}"), ("lambda_over_eta", "{:.4f}")):
+        m, s = stats(rs, key)
+        cells.append(f"{fmt.format(m)} ± {fmt.format(s)}")
+        if ref and ref is not rs:
+            mr, sr = stats(ref, key)
+            cells.append(f"{(m - mr) / sr:+.1f}")
+            cells.append(f"{(m - mr) / math.hypot(s, sr):+.1f}")
+        else:
+            cells += ["ref", "ref"]
+    print("| " + " | ".join(cells) + " |")
