@@ -6,7 +6,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oddflow_runner::{
     Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, Relaxation, Rule, RunOptions,
-    RunResult, Scene,
+    RunResult, Scene, StepControl,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -91,6 +91,10 @@ pub(crate) struct RunArgs {
     /// numerics revision 3) or linear (revisions 1 and 2).
     #[arg(long)]
     relaxation: Option<String>,
+    /// What sets the step: fastest (the fastest particle, numerics revisions 1 and 2; the
+    /// default) or pair-rms (the pair rates, revision 3).
+    #[arg(long)]
+    step_control: Option<String>,
     /// Lubrication regularisation δ.
     #[arg(long)]
     delta: Option<f64>,
@@ -285,6 +289,9 @@ fn numerics_overrides(
     }
     if let Some(r) = &args.relaxation {
         n.relaxation = r.parse::<Relaxation>().map_err(anyhow::Error::msg)?;
+    }
+    if let Some(c) = &args.step_control {
+        n.step_control = c.parse::<StepControl>().map_err(anyhow::Error::msg)?;
     }
     Ok(())
 }

@@ -4,6 +4,8 @@
 
 mod cell;
 mod checkpoint;
+#[cfg(test)]
+mod control_tests;
 mod engine;
 mod output;
 mod packing;
@@ -22,7 +24,7 @@ pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{EngagementSummary, Progress, RunError, RunResult};
 pub use scene::{
     Events, Flow, Integrator, MU_MAX, Model, NUMERICS_REVISION, Numerics, PARTICLES_MIN, PHI_MAX,
-    Relaxation, Rule, Scene, default_stiffness,
+    Relaxation, Rule, Scene, StepControl, default_stiffness,
 };
 
 use cell::Cell;

@@ -37,7 +37,7 @@ use std::time::Instant;
 /// starts.
 pub(crate) const HOLD_BLOCK: u64 = 32;
 /// Rounds of the refinement before the kept responses are computed afresh.
-const ROUNDS_BEFORE_REFRESH: usize = 6;
+const ROUNDS_BEFORE_REFRESH: usize = 10;
 /// Rounds in all before the step gives up with an error (the exact responses converge in
 /// one; this bounds a numerically broken step).
 const ROUNDS_MAX: usize = 40;

@@ -6,7 +6,9 @@ mod kinds;
 mod numerics;
 
 pub use kinds::{Flow, Model, Rule};
-pub use numerics::{Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics, Relaxation};
+pub use numerics::{
+    Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics, Relaxation, StepControl,
+};
 
 use serde::{Deserialize, Serialize};
 

@@ -239,6 +239,77 @@ impl std::str::FromStr for Relaxation {
     }
 }
 
+/// What sets the length of a step (docs/bench/step_control.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StepControl {
+    /// Numerics revisions 1 and 2: dt = d_max / max(1, max_p |U'_p|, max |slip|), the
+    /// fastest particle's non-affine speed and the fastest surface slip of an active
+    /// contact. Its steps per strain grow with N (the extreme value of the rattlers'
+    /// speeds) while the stress, an average over pairs, does not follow them.
+    #[default]
+    Fastest,
+    /// Numerics revision 3: dt = d_max / max(1, s), s the root mean square over the
+    /// interacting pairs (active contacts and lubricated gaps within the cut-off) of their
+    /// relative normal velocity and the surface slip of contacts that carry a spring, the
+    /// rates at which overlaps, gaps and stretches change; capped where safety needs it,
+    /// pair by pair (no closing pair covers more than a quarter of its room to the overlap
+    /// bound in one step) and particle by particle (no particle moves more than a quarter
+    /// of the neighbour skin in one step). A particle without an interacting pair enters
+    /// only the skin cap.
+    PairRms,
+}
+
+impl StepControl {
+    /// Every control, oldest first.
+    pub const ALL: [StepControl; 2] = [StepControl::Fastest, StepControl::PairRms];
+
+    /// What scenes stored before the field existed used.
+    pub const LEGACY: StepControl = StepControl::Fastest;
+
+    /// Name as used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            StepControl::Fastest => "fastest",
+            StepControl::PairRms => "pair-rms",
+        }
+    }
+
+    /// The numerics revision this control belongs to: 1 fastest (the control of
+    /// revisions 1 and 2 alike, so that it leaves a scene's revision to its events), 3
+    /// pair-rms.
+    pub fn revision(self) -> u32 {
+        match self {
+            StepControl::Fastest => 1,
+            StepControl::PairRms => 3,
+        }
+    }
+
+    /// Whether this is [`StepControl::LEGACY`] (left out of the canonical JSON, so that
+    /// scenes that run with it keep their job hashes).
+    pub fn is_legacy(&self) -> bool {
+        *self == Self::LEGACY
+    }
+}
+
+impl std::fmt::Display for StepControl {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for StepControl {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match StepControl::ALL.into_iter().find(|c| c.name() == s) {
+            Some(c) => Ok(c),
+            None => Err(format!(
+                "step_control: unknown value {s:?}; allowed: fastest, pair-rms"
+            )),
+        }
+    }
+}
+
 /// The numerics revision of the current defaults. Revision 1 took ratchet decisions with
 /// the previous step's velocities; revision 2 takes them consistently within the step;
 /// revision 3 solves the hold by refinement and advances the stretches with the exact local
@@ -283,19 +354,28 @@ pub struct Numerics {
     /// Default `exponential` (numerics revision 3); scenes stored before the field existed
     /// ran with `linear`.
     pub relaxation: Relaxation,
+    /// What sets the length of a step. Default `fastest` (every revision so far); left out
+    /// of the canonical JSON while it has that value. `pair-rms` belongs to revision 3.
+    #[serde(skip_serializing_if = "StepControl::is_legacy")]
+    pub step_control: StepControl,
 }
 
 impl Numerics {
-    /// The numerics revision these settings belong to: 1 for the lagged ratchet decision,
-    /// 2 for the decision consistent within the step, 3 for the refined hold or the
-    /// exponential stretch relaxation.
+    /// The numerics revision these settings belong to: the latest of the ratchet
+    /// decision's (1 lagged, 2 consistent, 3 refined), the stretch relaxation's (linear
+    /// for every revision, 3 exponential) and the step control's (fastest for every
+    /// revision, 3 pair-rms).
     pub fn revision(&self) -> u32 {
-        self.events.revision().max(self.relaxation.revision())
+        self.events
+            .revision()
+            .max(self.relaxation.revision())
+            .max(self.step_control.revision())
     }
 
     /// Fills in, in the JSON object of stored numerics, the value every field added since
     /// the first revision had before it existed, so that what was stored reads back as
-    /// what it ran with ([`Events::LEGACY`], [`Relaxation::LEGACY`]).
+    /// what it ran with ([`Events::LEGACY`], [`Relaxation::LEGACY`],
+    /// [`StepControl::LEGACY`]).
     pub fn fill_legacy(numerics: &mut serde_json::Map<String, serde_json::Value>) {
         numerics
             .entry("events")
@@ -303,6 +383,9 @@ impl Numerics {
         numerics
             .entry("relaxation")
             .or_insert_with(|| Relaxation::LEGACY.name().into());
+        numerics
+            .entry("step_control")
+            .or_insert_with(|| StepControl::LEGACY.name().into());
     }
 }
 
@@ -320,6 +403,7 @@ impl Default for Numerics {
             skin: 0.1,
             events: Events::Refined,
             relaxation: Relaxation::Exponential,
+            step_control: StepControl::Fastest,
         }
     }
 }
