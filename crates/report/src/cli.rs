@@ -38,6 +38,17 @@ pub struct ReportArgs {
     /// the paper's open conventions.
     #[arg(long)]
     pub rules: bool,
+    /// Write the verdict page instead (OUT/verdict.md): the paper's eight statements
+    /// judged on this database's campaign (the main campaign, default rule) and on every
+    /// rule of the rules study.
+    #[arg(long, conflicts_with = "rules")]
+    pub verdict: bool,
+    /// Database of the rules study the verdict page compares with (read-only).
+    #[arg(long, default_value = "docs/results/rules/rules.sqlite")]
+    pub rules_db: PathBuf,
+    /// Campaign of the rules study.
+    #[arg(long, default_value = "rules")]
+    pub rules_campaign: String,
 }
 
 fn positive(s: &str) -> Result<f64, String> {
@@ -86,6 +97,17 @@ pub fn main(args: ReportArgs) -> Result<(), ReportError> {
         if let Some(f) = files.first() {
             println!("  {}", f.display());
         }
+        return Ok(());
+    }
+    if args.verdict {
+        let path = crate::verdict::generate(
+            &args.db,
+            args.campaign.as_deref(),
+            &args.rules_db,
+            &args.rules_campaign,
+            &args.out,
+        )?;
+        println!("wrote {}", path.display());
         return Ok(());
     }
     let summary = generate(&args.options())?;

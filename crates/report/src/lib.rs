@@ -28,6 +28,7 @@ mod report;
 pub mod rules;
 pub mod snapshot;
 pub mod trends;
+pub mod verdict;
 
 pub use db::{CampaignCounts, CampaignInfo, Database, StiffnessRow};
 pub use error::ReportError;

@@ -20,6 +20,7 @@
 
 use oddflow_runner::{Flow, Model};
 
+use super::margin::{self, Comparison, Test};
 use crate::data::{Aggregates, Quantity, model_label, same_phi};
 use crate::format::num;
 
@@ -120,6 +121,7 @@ pub fn agree(a: Val, b: Val, k: f64) -> bool {
 pub(crate) struct Ledger<'a> {
     agg: &'a Aggregates,
     pub(crate) lines: Vec<String>,
+    pub(crate) comparisons: Vec<Comparison>,
     pub(crate) missing: Vec<String>,
     pub(crate) failed: usize,
 }
@@ -129,6 +131,7 @@ impl<'a> Ledger<'a> {
         Ledger {
             agg,
             lines: Vec::new(),
+            comparisons: Vec::new(),
             missing: Vec::new(),
             failed: 0,
         }
@@ -206,27 +209,50 @@ impl<'a> Ledger<'a> {
             .push(format!("{} {line}", if ok { "pass" } else { "FAIL" }));
     }
 
+    /// Records one comparison, its line and its margin.
+    fn compare(&mut self, ok: bool, line: String, c: Cmp<'_>) {
+        self.comparisons.push(Comparison {
+            ctx: c.ctx.to_owned(),
+            phi: margin::ctx_phi(c.ctx),
+            label: c.label,
+            subject: (c.subject.0.to_owned(), c.subject.1),
+            reference: c.reference.map(|(n, v)| (n.to_owned(), v)),
+            ok,
+            sigmas: c.sigmas,
+            test: c.test,
+        });
+        self.record(ok, line);
+    }
+
     /// `name < bound`.
     pub(crate) fn below(&mut self, ctx: &str, name: &str, x: Val, bound: f64) {
-        self.record(
+        let c = Cmp::new(Test::Below, ctx, format!("{name} < {}", num(bound)), (name, x));
+        self.compare(
             below(x, bound),
             format!("{ctx}: {name} = {x} < {}", num(bound)),
+            c.margin(margin::below(x, bound)),
         );
     }
 
     /// `name > bound`.
     pub(crate) fn above(&mut self, ctx: &str, name: &str, x: Val, bound: f64) {
-        self.record(
+        let c = Cmp::new(Test::Above, ctx, format!("{name} > {}", num(bound)), (name, x));
+        self.compare(
             above(x, bound),
             format!("{ctx}: {name} = {x} > {}", num(bound)),
+            c.margin(margin::above(x, bound)),
         );
     }
 
     /// `a > b`.
     pub(crate) fn greater(&mut self, ctx: &str, (na, a): (&str, Val), (nb, b): (&str, Val)) {
-        self.record(
+        let d = a.sub(b);
+        let mut c = Cmp::new(Test::Greater, ctx, format!("{na} > {nb}"), (na, a));
+        c.reference = Some((nb, b));
+        self.compare(
             greater(a, b),
-            format!("{ctx}: {na} = {a} > {nb} = {b} (difference {})", a.sub(b)),
+            format!("{ctx}: {na} = {a} > {nb} = {b} (difference {d})"),
+            c.margin(margin::greater(a, b)),
         );
     }
 
@@ -238,9 +264,11 @@ impl<'a> Ledger<'a> {
         (na, a): (&str, Val),
         (nb, b): (&str, Val),
     ) {
-        self.record(
+        let c = Cmp::new(Test::Between, ctx, format!("{nx} between {na} and {nb}"), (nx, x));
+        self.compare(
             between(x, a, b),
             format!("{ctx}: {nx} = {x} between {na} = {a} and {nb} = {b}"),
+            c.margin(margin::between(x, a, b)),
         );
     }
 
@@ -252,9 +280,11 @@ impl<'a> Ledger<'a> {
         (na, a): (&str, Val),
         (nb, b): (&str, Val),
     ) {
-        self.record(
+        let c = Cmp::new(Test::NotOutside, ctx, format!("{nx} not outside [{na}, {nb}]"), (nx, x));
+        self.compare(
             not_outside(x, a, b),
             format!("{ctx}: {nx} = {x} not outside [{na} = {a}, {nb} = {b}] by more than 1 SE"),
+            c.margin(margin::not_outside(x, a, b)),
         );
     }
 
@@ -265,22 +295,38 @@ impl<'a> Ledger<'a> {
         } else {
             ""
         };
-        self.record(
+        let mut c = Cmp::new(Test::Small, ctx, format!("{nx} ≈ 0 compared with {ns}"), (nx, x));
+        c.reference = Some((ns, s));
+        self.compare(
             small(x, s, APPROX_FRACTION),
             format!(
                 "{ctx}: {nx} = {x} ≈ 0 compared with {ns} = {s} (|x| + SE = {} < {APPROX_FRACTION}·(|s| − SE) = {}{unresolved})",
                 num(x.mean.abs() + x.se),
                 num(APPROX_FRACTION * (s.mean.abs() - s.se))
             ),
+            c.margin(margin::small(x, s)),
         );
     }
 
     /// `a = b` within [`AGREE_SE`] standard errors.
     pub(crate) fn agree(&mut self, ctx: &str, (na, a): (&str, Val), (nb, b): (&str, Val)) {
         let d = a.sub(b);
-        self.record(
+        let mut c = Cmp::new(Test::Agree, ctx, format!("{na} = {nb} within {AGREE_SE} SE"), (na, a));
+        c.reference = Some((nb, b));
+        self.compare(
             agree(a, b, AGREE_SE),
             format!("{ctx}: {na} = {a} equals {nb} = {b} within {AGREE_SE} SE (difference {d})"),
+            c.margin(margin::agree(a, b)),
+        );
+    }
+
+    /// `x` not positive beyond one standard error.
+    pub(crate) fn not_positive(&mut self, ctx: &str, name: &str, x: Val) {
+        let c = Cmp::new(Test::NotPositive, ctx, format!("{name} not positive"), (name, x));
+        self.compare(
+            !above(x, 0.0),
+            format!("{ctx}: {name} = {x} not positive beyond 1 SE"),
+            c.margin(margin::below(x, 0.0)),
         );
     }
 
@@ -301,15 +347,47 @@ impl<'a> Ledger<'a> {
         );
         for w in series.windows(2) {
             let ((pa, a), (pb, b)) = (w[0], w[1]);
-            self.record(
+            let ctx = format!("{name} φ={pa}→{pb}");
+            let mut c = Cmp::new(Test::NoDrop, &ctx, format!("{name}: no drop beyond 1 SE"), ("|x|", b.abs()));
+            c.reference = Some(("|x| before", a.abs()));
+                self.compare(
                 !greater(a.abs(), b.abs()),
                 format!(
                     "{name}: no drop beyond 1 SE from φ={pa} ({}) to φ={pb} ({})",
                     a.abs(),
                     b.abs()
                 ),
+                c.margin(margin::greater(b.abs(), a.abs())),
             );
         }
+    }
+}
+
+/// The parts of a [`Comparison`] a ledger method knows before it decides.
+struct Cmp<'a> {
+    ctx: &'a str,
+    label: String,
+    subject: (&'a str, Val),
+    reference: Option<(&'a str, Val)>,
+    sigmas: f64,
+    test: Test,
+}
+
+impl<'a> Cmp<'a> {
+    fn new(test: Test, ctx: &'a str, label: String, subject: (&'a str, Val)) -> Cmp<'a> {
+        Cmp {
+            ctx,
+            label,
+            subject,
+            reference: None,
+            sigmas: 0.0,
+            test,
+        }
+    }
+
+    fn margin(mut self, sigmas: f64) -> Cmp<'a> {
+        self.sigmas = sigmas;
+        self
     }
 }
 

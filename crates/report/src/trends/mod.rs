@@ -10,6 +10,7 @@
 
 pub mod checks;
 mod extension;
+pub mod margin;
 mod shear;
 
 use oddflow_runner::Flow;
@@ -53,6 +54,8 @@ pub struct TrendResult {
     pub status: Status,
     /// One line per comparison: `pass`/`FAIL`, the comparison and its numbers.
     pub lines: Vec<String>,
+    /// The same comparisons with their margins in standard errors, in the same order.
+    pub comparisons: Vec<margin::Comparison>,
     /// The points that were needed but missing.
     pub missing: Vec<String>,
     /// A remark on conventions the outcome depends on (the sign of θ in extension).
@@ -138,6 +141,7 @@ pub(crate) fn finish(spec: Spec, mut ledger: Ledger<'_>, note: Option<String>) -
         criterion: spec.criterion,
         status,
         lines: ledger.lines,
+        comparisons: ledger.comparisons,
         missing: ledger.missing,
         note,
     }

@@ -3,7 +3,7 @@
 
 use oddflow_runner::{Flow, Model};
 
-use super::checks::{Ledger, PHI_EPS, Val, above};
+use super::checks::{Ledger, PHI_EPS, Val};
 use super::{Spec, TrendInput, TrendResult, finish};
 use crate::data::Quantity;
 
@@ -233,10 +233,7 @@ fn crossing(l: &mut Ledger<'_>, grid: &[f64]) {
         return;
     };
     let c = ctx(mid);
-    l.record(
-        !above(odd, 0.0),
-        format!("{c}: odd(λ/η) = {odd} not positive beyond 1 SE"),
-    );
+    l.not_positive(&c, "odd(λ/η)", odd);
     for p in [before, after] {
         if let Some((_, o)) = l.chirality(Flow::Shear, p, Quantity::LambdaOverEta) {
             l.greater(

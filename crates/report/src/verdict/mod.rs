@@ -1,0 +1,184 @@
+//! The verdict page (`oddflow report --verdict`): one verdict per statement of the paper.
+//! The eight trends of [`crate::trends`] are evaluated on the main campaign under the
+//! default contact rule and on every rule of the rules study, under each of the four
+//! conventions the paper leaves open ([`Convention`]); each comparison's margin in
+//! standard errors ([`crate::trends::margin`]) turns a trend's outcome into
+//! - **PASS**: every comparison holds beyond one standard error;
+//! - **FAIL**: some comparison is contradicted beyond its errors;
+//! - **not decidable**: nothing is contradicted, but some comparison is unresolved
+//!   (within one standard error of its boundary) or a point it needs is missing.
+//!
+//! A rule is judged by the convention that reads it best. For every statement no rule
+//! meets, the page says why from the data ([`why`]).
+
+mod page;
+#[cfg(test)]
+mod tests;
+mod why;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use oddflow_runner::{Flow, Model};
+
+use crate::data::Aggregates;
+use crate::rules::{self, ContactStats, Convention, RulesData};
+use crate::trends::margin::Outcome;
+use crate::{CampaignInfo, Database, ReportError, Status, TrendInput, TrendResult, evaluate};
+
+pub use page::page;
+
+/// The verdict on one statement.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Verdict {
+    /// Some comparison is contradicted beyond its errors.
+    Fail,
+    /// Nothing contradicted, something unresolved or missing.
+    Undecided,
+    /// Every comparison holds.
+    Pass,
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Verdict::Pass => "PASS",
+            Verdict::Fail => "FAIL",
+            Verdict::Undecided => "not decidable",
+        })
+    }
+}
+
+/// The verdict of one evaluated trend.
+pub fn classify(t: &TrendResult) -> Verdict {
+    match t.status {
+        Status::Pass => Verdict::Pass,
+        _ if t
+            .comparisons
+            .iter()
+            .any(|c| c.outcome() == Outcome::Contradicted) =>
+        {
+            Verdict::Fail
+        }
+        _ => Verdict::Undecided,
+    }
+}
+
+/// The eight trends of one set of aggregates under each convention, ours first.
+#[derive(Clone, Debug)]
+pub struct Judged {
+    /// Per convention (in [`Convention::ALL`] order), the eight trends.
+    pub by_convention: Vec<(Convention, Vec<TrendResult>)>,
+}
+
+impl Judged {
+    /// Evaluates `agg` under the four conventions.
+    pub fn new(agg: &Aggregates) -> Judged {
+        Judged {
+            by_convention: Convention::ALL
+                .iter()
+                .map(|&c| (c, evaluate(&TrendInput::from_aggregates(&c.apply(agg)))))
+                .collect(),
+        }
+    }
+
+    /// Trend `number` (1–8) under convention `k`.
+    pub fn trend(&self, k: usize, number: u8) -> &TrendResult {
+        &self.by_convention[k].1[usize::from(number) - 1]
+    }
+
+    /// The best verdict on trend `number` over the conventions, and the first convention
+    /// that gives it.
+    pub fn best(&self, number: u8) -> (Verdict, usize) {
+        let mut best = (Verdict::Fail, 0);
+        for k in 0..self.by_convention.len() {
+            let v = classify(self.trend(k, number));
+            if v > best.0 || k == 0 {
+                best = (v, k);
+            }
+        }
+        best
+    }
+}
+
+/// Where a set of results came from.
+#[derive(Clone, Debug)]
+pub struct Source {
+    /// The database as named on the command line.
+    pub db: String,
+    /// The campaign's definition and counts.
+    pub info: CampaignInfo,
+}
+
+/// What the verdict page is made of.
+#[derive(Clone, Debug)]
+pub struct VerdictData {
+    /// The main campaign.
+    pub main: Source,
+    /// Its aggregates under the default rule.
+    pub main_aggregates: Aggregates,
+    /// Its contact statistics (default rule), keyed as [`RulesData::contacts`].
+    pub main_contacts: BTreeMap<(String, Flow, Model, i64), ContactStats>,
+    /// The rules study.
+    pub rules_source: Source,
+    /// Its variants.
+    pub rules: RulesData,
+}
+
+/// Reads one campaign's definition (read-only).
+async fn source(db: &Path, campaign: Option<&str>) -> Result<(Database, Source), ReportError> {
+    let database = Database::open(db).await?;
+    let counts = database.choose_campaign(campaign).await?;
+    let info = database.campaign_info(counts).await?;
+    let shown = crate::db::shown_db(db);
+    Ok((database, Source { db: shown, info }))
+}
+
+/// Reads the main campaign and the rules study (both read-only).
+pub async fn load(
+    main_db: &Path,
+    campaign: Option<&str>,
+    rules_db: &Path,
+    rules_campaign: &str,
+) -> Result<VerdictData, ReportError> {
+    let (database, main) = source(main_db, campaign).await?;
+    let name = main.info.counts.name.clone();
+    let main_aggregates = database.aggregates(&name).await?;
+    let main_contacts = database
+        .engagement(&name)
+        .await?
+        .into_iter()
+        .filter(|((v, ..), _)| v.is_empty())
+        .collect();
+    database.close().await;
+    let (database, rules_source) = source(rules_db, Some(rules_campaign)).await?;
+    database.close().await;
+    let rules = rules::load(rules_db, rules_campaign).await?;
+    Ok(VerdictData {
+        main,
+        main_aggregates,
+        main_contacts,
+        rules_source,
+        rules,
+    })
+}
+
+/// Reads both databases and writes `OUT/verdict.md`; returns its path.
+pub fn generate(
+    main_db: &Path,
+    campaign: Option<&str>,
+    rules_db: &Path,
+    rules_campaign: &str,
+    out: &Path,
+) -> Result<PathBuf, ReportError> {
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(ReportError::io(main_db))?;
+    let data = runtime.block_on(load(main_db, campaign, rules_db, rules_campaign))?;
+    drop(runtime);
+    std::fs::create_dir_all(out).map_err(ReportError::io(out))?;
+    let path = out.join("verdict.md");
+    std::fs::write(&path, page(&data)).map_err(ReportError::io(&path))?;
+    Ok(path)
+}
