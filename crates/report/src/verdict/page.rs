@@ -248,7 +248,7 @@ pub fn page(d: &VerdictData) -> String {
         .iter()
         .map(|(v, a)| (variant_name(v), Judged::new(a)))
         .collect();
-    let claims: Vec<&str> = main.by_convention[0].1.iter().map(|t| t.claim).collect();
+    let claims: Vec<&str> = main.by_convention[0].1.iter().map(|t| t.title).collect();
     let mut s = String::new();
     header(&mut s, d);
     summary(&mut s, &main, &rules, &claims);
