@@ -226,7 +226,12 @@ impl<'a> Ledger<'a> {
 
     /// `name < bound`.
     pub(crate) fn below(&mut self, ctx: &str, name: &str, x: Val, bound: f64) {
-        let c = Cmp::new(Test::Below, ctx, format!("{name} < {}", num(bound)), (name, x));
+        let c = Cmp::new(
+            Test::Below,
+            ctx,
+            format!("{name} < {}", num(bound)),
+            (name, x),
+        );
         self.compare(
             below(x, bound),
             format!("{ctx}: {name} = {x} < {}", num(bound)),
@@ -236,7 +241,12 @@ impl<'a> Ledger<'a> {
 
     /// `name > bound`.
     pub(crate) fn above(&mut self, ctx: &str, name: &str, x: Val, bound: f64) {
-        let c = Cmp::new(Test::Above, ctx, format!("{name} > {}", num(bound)), (name, x));
+        let c = Cmp::new(
+            Test::Above,
+            ctx,
+            format!("{name} > {}", num(bound)),
+            (name, x),
+        );
         self.compare(
             above(x, bound),
             format!("{ctx}: {name} = {x} > {}", num(bound)),
@@ -264,7 +274,12 @@ impl<'a> Ledger<'a> {
         (na, a): (&str, Val),
         (nb, b): (&str, Val),
     ) {
-        let c = Cmp::new(Test::Between, ctx, format!("{nx} between {na} and {nb}"), (nx, x));
+        let c = Cmp::new(
+            Test::Between,
+            ctx,
+            format!("{nx} between {na} and {nb}"),
+            (nx, x),
+        );
         self.compare(
             between(x, a, b),
             format!("{ctx}: {nx} = {x} between {na} = {a} and {nb} = {b}"),
@@ -280,7 +295,12 @@ impl<'a> Ledger<'a> {
         (na, a): (&str, Val),
         (nb, b): (&str, Val),
     ) {
-        let c = Cmp::new(Test::NotOutside, ctx, format!("{nx} not outside [{na}, {nb}]"), (nx, x));
+        let c = Cmp::new(
+            Test::NotOutside,
+            ctx,
+            format!("{nx} not outside [{na}, {nb}]"),
+            (nx, x),
+        );
         self.compare(
             not_outside(x, a, b),
             format!("{ctx}: {nx} = {x} not outside [{na} = {a}, {nb} = {b}] by more than 1 SE"),
@@ -295,7 +315,12 @@ impl<'a> Ledger<'a> {
         } else {
             ""
         };
-        let mut c = Cmp::new(Test::Small, ctx, format!("{nx} ≈ 0 compared with {ns}"), (nx, x));
+        let mut c = Cmp::new(
+            Test::Small,
+            ctx,
+            format!("{nx} ≈ 0 compared with {ns}"),
+            (nx, x),
+        );
         c.reference = Some((ns, s));
         self.compare(
             small(x, s, APPROX_FRACTION),
@@ -311,7 +336,12 @@ impl<'a> Ledger<'a> {
     /// `a = b` within [`AGREE_SE`] standard errors.
     pub(crate) fn agree(&mut self, ctx: &str, (na, a): (&str, Val), (nb, b): (&str, Val)) {
         let d = a.sub(b);
-        let mut c = Cmp::new(Test::Agree, ctx, format!("{na} = {nb} within {AGREE_SE} SE"), (na, a));
+        let mut c = Cmp::new(
+            Test::Agree,
+            ctx,
+            format!("{na} = {nb} within {AGREE_SE} SE"),
+            (na, a),
+        );
         c.reference = Some((nb, b));
         self.compare(
             agree(a, b, AGREE_SE),
@@ -322,7 +352,12 @@ impl<'a> Ledger<'a> {
 
     /// `x` not positive beyond one standard error.
     pub(crate) fn not_positive(&mut self, ctx: &str, name: &str, x: Val) {
-        let c = Cmp::new(Test::NotPositive, ctx, format!("{name} not positive"), (name, x));
+        let c = Cmp::new(
+            Test::NotPositive,
+            ctx,
+            format!("{name} not positive"),
+            (name, x),
+        );
         self.compare(
             !above(x, 0.0),
             format!("{ctx}: {name} = {x} not positive beyond 1 SE"),
@@ -348,9 +383,14 @@ impl<'a> Ledger<'a> {
         for w in series.windows(2) {
             let ((pa, a), (pb, b)) = (w[0], w[1]);
             let ctx = format!("{name} φ={pa}→{pb}");
-            let mut c = Cmp::new(Test::NoDrop, &ctx, format!("{name}: no drop beyond 1 SE"), ("|x|", b.abs()));
+            let mut c = Cmp::new(
+                Test::NoDrop,
+                &ctx,
+                format!("{name}: no drop beyond 1 SE"),
+                ("|x|", b.abs()),
+            );
             c.reference = Some(("|x| before", a.abs()));
-                self.compare(
+            self.compare(
                 !greater(a.abs(), b.abs()),
                 format!(
                     "{name}: no drop beyond 1 SE from φ={pa} ({}) to φ={pb} ({})",

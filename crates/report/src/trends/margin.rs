@@ -254,12 +254,24 @@ mod tests {
     fn failures_are_unresolved_within_one_standard_error_and_contradicted_beyond() {
         assert_eq!(cmp(true, 3.0, Test::Greater).outcome(), Outcome::Holds);
         assert_eq!(cmp(false, 0.7, Test::Small).outcome(), Outcome::Unresolved);
-        assert_eq!(cmp(false, -0.99, Test::Below).outcome(), Outcome::Unresolved);
-        assert_eq!(cmp(false, -1.01, Test::Above).outcome(), Outcome::Contradicted);
+        assert_eq!(
+            cmp(false, -0.99, Test::Below).outcome(),
+            Outcome::Unresolved
+        );
+        assert_eq!(
+            cmp(false, -1.01, Test::Above).outcome(),
+            Outcome::Contradicted
+        );
         // a tolerance is only failed beyond itself
-        assert_eq!(cmp(false, -2.5, Test::Agree).outcome(), Outcome::Contradicted);
+        assert_eq!(
+            cmp(false, -2.5, Test::Agree).outcome(),
+            Outcome::Contradicted
+        );
         assert_eq!(cmp(true, -1.5, Test::Agree).outcome(), Outcome::Holds);
-        assert_eq!(cmp(false, -1.2, Test::NoDrop).outcome(), Outcome::Contradicted);
+        assert_eq!(
+            cmp(false, -1.2, Test::NoDrop).outcome(),
+            Outcome::Contradicted
+        );
     }
 
     #[test]

@@ -123,7 +123,8 @@ fn summary(s: &mut String, main: &Judged, rules: &[(String, Judged)], claims: &[
 pub(super) fn unmet(main: &Judged, rules: &[(String, Judged)]) -> Vec<u8> {
     (1..=8u8)
         .filter(|&n| {
-            main.best(n).0 != Verdict::Pass && rules.iter().all(|(_, j)| j.best(n).0 != Verdict::Pass)
+            main.best(n).0 != Verdict::Pass
+                && rules.iter().all(|(_, j)| j.best(n).0 != Verdict::Pass)
         })
         .collect()
 }

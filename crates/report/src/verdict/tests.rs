@@ -58,7 +58,10 @@ fn the_paper_s_pattern_passes_with_its_margins() {
     assert!((margin_of(&t, "even(λ/η) < 0", 0.6) - 10.0).abs() < 1e-9);
     // |odd| at 0.65 above |odd| at the crossing: 0.029 / (0.01·√2)
     let m = margin_of(&t, "|odd|(φ=0.65) > |odd|(φ=0.7)", 0.7);
-    assert!((m - 0.029 / (0.01 * std::f64::consts::SQRT_2)).abs() < 1e-9, "{m}");
+    assert!(
+        (m - 0.029 / (0.01 * std::f64::consts::SQRT_2)).abs() < 1e-9,
+        "{m}"
+    );
 }
 
 #[test]
@@ -74,7 +77,11 @@ fn a_failure_within_one_standard_error_is_not_decidable() {
     assert!(!c.ok && c.outcome() == Outcome::Unresolved);
     assert!((c.sigmas - 0.5).abs() < 1e-9, "{}", c.sigmas);
     // and nothing is contradicted
-    assert!(t.comparisons.iter().all(|c| c.outcome() != Outcome::Contradicted));
+    assert!(
+        t.comparisons
+            .iter()
+            .all(|c| c.outcome() != Outcome::Contradicted)
+    );
 }
 
 #[test]
@@ -138,7 +145,9 @@ fn an_unresolved_comparison_says_what_more_data_could_do() {
     );
     assert!(text.contains("cannot be decided there"), "{text}");
     assert!(
-        text.contains("At φ = 0.5, if the means held, the errors would have to shrink 4.0× (about 16×"),
+        text.contains(
+            "At φ = 0.5, if the means held, the errors would have to shrink 4.0× (about 16×"
+        ),
         "{text}"
     );
 }

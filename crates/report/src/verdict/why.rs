@@ -29,7 +29,12 @@ impl Context<'_> {
     }
 
     fn stats(&self, model: Model, phi: f64) -> Option<&ContactStats> {
-        let key = (String::new(), Flow::Shear, model, (phi * 1e9).round() as i64);
+        let key = (
+            String::new(),
+            Flow::Shear,
+            model,
+            (phi * 1e9).round() as i64,
+        );
         self.data.main_contacts.get(&key)
     }
 }
@@ -75,7 +80,10 @@ fn shrink(c: &Comparison) -> Option<f64> {
 
 /// " (0.19–0.47 of its reference, …)" for "≈" comparisons.
 fn fraction_clause(cs: &[&Comparison]) -> String {
-    let fractions: Vec<f64> = cs.iter().filter_map(|c| c.fraction_of_reference()).collect();
+    let fractions: Vec<f64> = cs
+        .iter()
+        .filter_map(|c| c.fraction_of_reference())
+        .collect();
     if fractions.len() != cs.len() || cs.is_empty() {
         return String::new();
     }
@@ -94,8 +102,7 @@ fn fraction_clause(cs: &[&Comparison]) -> String {
 /// Whether the reference of an "≈" comparison is within two standard errors of zero.
 fn weak_reference(c: &Comparison) -> bool {
     c.fraction_of_reference().is_some()
-        && c
-            .reference
+        && c.reference
             .as_ref()
             .is_some_and(|(_, s)| s.mean.abs() < 2.0 * s.se)
 }
@@ -234,7 +241,10 @@ fn ratchets_across_the_gap(
     let gap = g.mean - s.mean;
     let pos = |x: f64| (x - s.mean) / gap;
     let engaged = |m: Model| get(m, Quantity::StuckFraction).map(|v| percent(v.mean));
-    let (si, sii) = (cx.stats(Model::RatchetCw, phi)?, cx.stats(Model::RatchetCcw, phi)?);
+    let (si, sii) = (
+        cx.stats(Model::RatchetCw, phi)?,
+        cx.stats(Model::RatchetCcw, phi)?,
+    );
     let gear = cx.stats(Model::Gear, phi);
     let (pi, pii) = (pos(i.mean), pos(ii.mean));
     let what = if q == Quantity::Z {
@@ -263,7 +273,8 @@ fn ratchets_across_the_gap(
         num(sii.lifetime_strain),
         num(si.releases),
         num(sii.releases),
-        gear.map(|g| format!(" (gear-like: {})", num(g.releases))).unwrap_or_default()
+        gear.map(|g| format!(" (gear-like: {})", num(g.releases)))
+            .unwrap_or_default()
     );
     if q == Quantity::Z {
         let mut why = Vec::new();
@@ -278,7 +289,11 @@ fn ratchets_across_the_gap(
                 out,
                 " Contacts that hold gather neighbours, so Z follows how long contacts last: {}{}.",
                 why.join(", and "),
-                if why.len() == 2 { ", so both ratchets meet in between" } else { "" }
+                if why.len() == 2 {
+                    ", so both ratchets meet in between"
+                } else {
+                    ""
+                }
             );
         }
     } else if (0.2..0.8).contains(&pos(0.5 * (i.mean + ii.mean))) {
@@ -306,7 +321,10 @@ fn odd_sign(cx: &Context<'_>) -> Option<String> {
             continue;
         }
         odd.push((p, o));
-        if let (Some(fi), Some(fii)) = (cx.stats(Model::RatchetCw, p), cx.stats(Model::RatchetCcw, p)) {
+        if let (Some(fi), Some(fii)) = (
+            cx.stats(Model::RatchetCw, p),
+            cx.stats(Model::RatchetCcw, p),
+        ) {
             if fi.n_fabric > 0 && fii.n_fabric > 0 {
                 let f = 0.5 * (fi.fabric_g - fii.fabric_g);
                 fabric.push(f);
@@ -315,7 +333,10 @@ fn odd_sign(cx: &Context<'_>) -> Option<String> {
                 }
             }
         }
-        let e = |m| cx.val(Flow::Shear, m, p, Quantity::StuckFraction).map(|v| v.mean);
+        let e = |m| {
+            cx.val(Flow::Shear, m, p, Quantity::StuckFraction)
+                .map(|v| v.mean)
+        };
         if let (Some(a), Some(b)) = (e(Model::RatchetCw), e(Model::RatchetCcw)) {
             engaged.push((a, b));
         }
@@ -373,7 +394,11 @@ fn odd_sign(cx: &Context<'_>) -> Option<String> {
                     crate::rules::variant_name(v),
                     fmt_phi(p0),
                     fmt_phi(p1),
-                    if strict { " (both beyond 1σ)" } else { " (not resolved)" }
+                    if strict {
+                        " (both beyond 1σ)"
+                    } else {
+                        " (not resolved)"
+                    }
                 )
             })
         })
@@ -381,7 +406,11 @@ fn odd_sign(cx: &Context<'_>) -> Option<String> {
     if changes.is_empty() {
         out.push_str(" No rule's odd part changes sign.");
     } else {
-        let _ = write!(out, " Sign changes in the rules study: {}.", changes.join("; "));
+        let _ = write!(
+            out,
+            " Sign changes in the rules study: {}.",
+            changes.join("; ")
+        );
     }
     Some(out)
 }
@@ -442,11 +471,14 @@ pub(super) fn conventions(s: &mut String, cx: &Context<'_>) {
         let _ = writeln!(s);
     }
     let _ = writeln!(s);
-    let all: Vec<&Judged> = std::iter::once(main).chain(cx.rules.iter().map(|(_, j)| j)).collect();
+    let all: Vec<&Judged> = std::iter::once(main)
+        .chain(cx.rules.iter().map(|(_, j)| j))
+        .collect();
     let same: Vec<u8> = (1..=8u8)
         .filter(|&n| {
             all.iter().all(|j| {
-                (0..j.by_convention.len()).all(|k| classify(j.trend(k, n)) == classify(j.trend(0, n)))
+                (0..j.by_convention.len())
+                    .all(|k| classify(j.trend(k, n)) == classify(j.trend(0, n)))
             })
         })
         .collect();
@@ -455,7 +487,11 @@ pub(super) fn conventions(s: &mut String, cx: &Context<'_>) {
     let _ = writeln!(
         s,
         "- The verdict is the same under all four conventions, for the main campaign and every rule, for statements {}{}.",
-        if same.is_empty() { "none".into() } else { joined(&same) },
+        if same.is_empty() {
+            "none".into()
+        } else {
+            joined(&same)
+        },
         if differ.is_empty() {
             String::new()
         } else {
@@ -473,8 +509,16 @@ pub(super) fn conventions(s: &mut String, cx: &Context<'_>) {
         let moves: Vec<String> = (1..main.by_convention.len())
             .filter_map(|k| {
                 let other = labels(k);
-                let new: Vec<&str> = other.iter().filter(|l| !ours.contains(l)).map(String::as_str).collect();
-                let gone: Vec<&str> = ours.iter().filter(|l| !other.contains(l)).map(String::as_str).collect();
+                let new: Vec<&str> = other
+                    .iter()
+                    .filter(|l| !ours.contains(l))
+                    .map(String::as_str)
+                    .collect();
+                let gone: Vec<&str> = ours
+                    .iter()
+                    .filter(|l| !other.contains(l))
+                    .map(String::as_str)
+                    .collect();
                 (!new.is_empty() || !gone.is_empty()).then(|| {
                     let mut m = format!("with {}", main.by_convention[k].0.label());
                     if !new.is_empty() {
@@ -526,7 +570,11 @@ fn approx_fraction(s: &mut String, main: &Judged) {
         }
         let t = main.trend(k, n);
         let failing: Vec<&Comparison> = t.comparisons.iter().filter(|c| !c.ok).collect();
-        if failing.is_empty() || !failing.iter().all(|c| c.fraction_of_reference().is_some() && c.label.contains('≈')) {
+        if failing.is_empty()
+            || !failing
+                .iter()
+                .all(|c| c.fraction_of_reference().is_some() && c.label.contains('≈'))
+        {
             continue;
         }
         let needed: Option<f64> = failing
@@ -543,8 +591,9 @@ fn approx_fraction(s: &mut String, main: &Judged) {
                 Some(f) => format!(
                     "it would pass in the main campaign if \"≈\" allowed up to {f:.2} of the reference"
                 ),
-                None => "no tolerance would make it pass, because a reference is not resolved beyond 1σ"
-                    .into(),
+                None =>
+                    "no tolerance would make it pass, because a reference is not resolved beyond 1σ"
+                        .into(),
             }
         );
     }
