@@ -27,8 +27,8 @@ const SETTINGS: [(Option<Integrator>, f64, Events, &str); 3] = [
     (
         None,
         2e-3,
-        Events::Refined,
-        "campaign default, numerics revision 3",
+        Events::Consistent,
+        "campaign default, numerics revision 2",
     ),
     (
         Some(Integrator::Euler),

@@ -79,7 +79,48 @@ def held():
               f"{rng('consistency_cpu', True)} | {min(ratio):.2f}–{max(ratio):.2f} | "
               f"{min(per_col):.0f}–{max(per_col):.0f} |")
 
+# five-seed references of revision 2's table (consistent decision at d_max = 5e-4; Euler at
+# φ = 0.70, implicit-stretch at 0.75): η, its se, λ/η, its se
+REFERENCE = {
+    "ratchet-ccw-shear-0.7": (49.27, 0.49, 0.1005, 0.0081),
+    "ratchet-cw-shear-0.7": (36.65, 0.15, -0.1890, 0.0035),
+    "ratchet-ccw-extension-0.7": (41.88, 0.31, 0.0831, 0.0061),
+    "ratchet-cw-extension-0.7": (41.89, 0.13, -0.0818, 0.0063),
+    "ratchet-ccw-shear-0.75": (92.90, 1.26, 0.1479, 0.0086),
+    "ratchet-cw-shear-0.75": (59.27, 0.72, -0.1574, 0.0100),
+    "ratchet-ccw-extension-0.75": (76.40, 0.92, 0.1248, 0.0065),
+}
+VARIANT = {"": "refined hold, exponential relaxation",
+           "linear": "refined hold, linear relaxation",
+           "consistent": "revision 2 hold, exponential relaxation"}
+
+
+def revision3():
+    rows = defaultdict(list)
+    with open(os.path.join(HERE, "revision3.csv")) as f:
+        for r in csv.DictReader(f):
+            rows[r["scene"]].append(r)
+    print("| scene | numerics | seeds | η | λ/η | Δη/σ | Δ(λ/η)/σ | steps/strain | held/step "
+          "| rounds/step | fresh columns/step |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for key, rs in rows.items():
+        scene, _, variant = key.partition("+")
+        eta, eta_se = mean_se([float(r["eta"]) for r in rs])
+        lam, lam_se = mean_se([float(r["lambda_over_eta"]) for r in rs])
+        ref = REFERENCE[scene]
+        d_eta = (eta - ref[0]) / math.hypot(eta_se, ref[1])
+        d_lam = (lam - ref[2]) / math.hypot(lam_se, ref[3])
+        per = lambda k: sum(float(r[k]) for r in rs) / len(rs)
+        steps = sum(float(r["steps"]) for r in rs) / len(rs) / STRAIN
+        print(f"| {scene} | {VARIANT[variant]} | {len(rs)} | {eta:.2f} ± {eta_se:.2f} | "
+              f"{lam:.4f} ± {lam_se:.4f} | {d_eta:+.1f} | {d_lam:+.1f} | {steps:.0f} | "
+              f"{per('held_per_step'):.1f} | {per('refine_rounds_per_step'):.2f} | "
+              f"{per('fresh_columns_per_step'):.2f} |")
+
+
 if __name__ == "__main__":
     held()
     print()
     experiment()
+    print()
+    revision3()

@@ -342,7 +342,8 @@ pub fn numerics_label(events: &str) -> String {
         return "-".into();
     }
     let list: Vec<String> = revs.iter().map(|r| r.to_string()).collect();
-    let current = revs.contains(&oddflow_runner::NUMERICS_REVISION);
+    // "(old)" when every revision is older than the current default's
+    let current = revs.iter().any(|&r| r >= oddflow_runner::NUMERICS_REVISION);
     format!("{}{}", list.join("+"), if current { "" } else { " (old)" })
 }
 
@@ -353,8 +354,8 @@ mod numerics_tests {
     #[test]
     fn campaigns_queued_before_revision_two_are_labelled_old() {
         assert_eq!(numerics_label("lagged"), "1 (old)");
-        assert_eq!(numerics_label("consistent"), "2 (old)");
-        assert_eq!(numerics_label("consistent,lagged"), "1+2 (old)");
+        assert_eq!(numerics_label("consistent"), "2");
+        assert_eq!(numerics_label("consistent,lagged"), "1+2");
         assert_eq!(numerics_label("refined"), "3");
         assert_eq!(numerics_label("consistent,refined"), "2+3");
         assert_eq!(numerics_label(""), "-");

@@ -119,7 +119,7 @@ pub enum Events {
     /// only when even α = 0 leaves χ·w ≤ 0. The factorisation is reused for the extra
     /// solves, one per contact held.
     Consistent,
-    /// Numerics revision 3 (the default): the decision of [`Events::Consistent`], with the
+    /// Numerics revision 3: the decision of [`Events::Consistent`], with the
     /// hold's box problem solved by refinement on the step's factorisation, reusing the
     /// responses of the held contacts from earlier steps of a block, so that its cost
     /// grows with N like one factorisation instead of one solve per held contact, and
@@ -192,7 +192,9 @@ pub enum Relaxation {
     /// f = (1 − e⁻ˣ)/x, the exact solution of the local linear relaxation over the step
     /// (an exponential integrator; M. Hochbruck and A. Ostermann, "Exponential
     /// integrators", Acta Numerica 19, 2010): the same as dt → 0, and no error of its own
-    /// where x is large (numerics revision 3).
+    /// where x is large (numerics revision 3). At d_max = 2e-3 it brings ratchet II's λ/η
+    /// onto the converged value (0.1014 ± 0.0033, and 0.1071 ± 0.0031 at 1e-3), but η in
+    /// extension moves 1.7–2.7σ₅ below the reference (docs/bench/ratchet.md §3).
     Exponential,
 }
 
@@ -202,6 +204,12 @@ impl Relaxation {
 
     /// What scenes stored before the field existed used.
     pub const LEGACY: Relaxation = Relaxation::Linear;
+
+    /// Whether this is [`Relaxation::LEGACY`] (left out of the canonical JSON, so that
+    /// the scenes of earlier revisions keep their hashes).
+    pub fn is_legacy(&self) -> bool {
+        *self == Relaxation::LEGACY
+    }
 
     /// Name as used in scene files and on the command line.
     pub fn name(self) -> &'static str {
@@ -312,9 +320,11 @@ impl std::str::FromStr for StepControl {
 
 /// The numerics revision of the current defaults. Revision 1 took ratchet decisions with
 /// the previous step's velocities; revision 2 takes them consistently within the step;
-/// revision 3 solves the hold by refinement and advances the stretches with the exact local
-/// relaxation ([`Relaxation::Exponential`]).
-pub const NUMERICS_REVISION: u32 = 3;
+/// revision 3 (options, not yet the default: docs/bench/ratchet.md) solves the hold by
+/// refinement, advances the stretches with the exact local relaxation
+/// ([`Relaxation::Exponential`]) or sets the step by the pairs' rates
+/// ([`StepControl::PairRms`]).
+pub const NUMERICS_REVISION: u32 = 2;
 
 /// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
 /// small radius a, times in 1/|ṡ|, stiffnesses in F0/a with F0 = 6πη0a²|ṡ|).
@@ -346,13 +356,14 @@ pub struct Numerics {
     /// particle has moved half of it. Default 0.1 (measured at N = 3000: a 0.4 skin saves
     /// symbolic analyses but costs more in fill than it saves, 25 % slower per step).
     pub skin: f64,
-    /// When ratchet contacts decide to stick or slide. Default `refined` (numerics
-    /// revision 3). Scenes stored by a store before the field existed were run with
+    /// When ratchet contacts decide to stick or slide. Default `consistent` (numerics
+    /// revision 2; `refined` is revision 3). Scenes stored by a store before the field existed were run with
     /// `lagged` (revision 1): read them with [`Scene::from_stored_json`].
     pub events: Events,
     /// The local relaxation factor of [`Integrator::ImplicitStretch`]'s stretch advance.
-    /// Default `exponential` (numerics revision 3); scenes stored before the field existed
-    /// ran with `linear`.
+    /// Default `linear` (every revision so far), left out of the canonical JSON while it
+    /// has that value; `exponential` belongs to revision 3.
+    #[serde(skip_serializing_if = "Relaxation::is_legacy")]
     pub relaxation: Relaxation,
     /// What sets the length of a step. Default `fastest` (every revision so far); left out
     /// of the canonical JSON while it has that value. `pair-rms` belongs to revision 3.
@@ -401,8 +412,8 @@ impl Default for Numerics {
             integrator: Integrator::Euler,
             sample_every: 0.01,
             skin: 0.1,
-            events: Events::Refined,
-            relaxation: Relaxation::Exponential,
+            events: Events::Consistent,
+            relaxation: Relaxation::Linear,
             step_control: StepControl::Fastest,
         }
     }
