@@ -11,6 +11,7 @@
 //! A rule is judged by the convention that reads it best. For every statement no rule
 //! meets, the page says why from the data ([`why`]).
 
+mod conventions;
 mod page;
 #[cfg(test)]
 mod tests;

@@ -276,6 +276,6 @@ pub fn page(d: &VerdictData) -> String {
         }
         let _ = writeln!(s);
     }
-    why::conventions(&mut s, &cx);
+    super::conventions::conventions(&mut s, &cx);
     s
 }
