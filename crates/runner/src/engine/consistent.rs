@@ -160,6 +160,28 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         F::decision(x)
     }
 
+    /// One of the consistency pass's extra solves on the step's factorisation, in place:
+    /// `columns` right sides in one multi-column solve, or one single solve (`None`),
+    /// timed as the pass's solves. A non-finite velocity fails the step.
+    pub(super) fn extra_solve(
+        &mut self,
+        rhs: &mut [f64],
+        columns: Option<usize>,
+    ) -> Result<(), String> {
+        let t0 = Instant::now();
+        let c0 = self.phase_cpu();
+        match columns {
+            Some(n) => self.solver.solve_many_in_place(rhs, n),
+            None => self.solver.solve_in_place(rhs),
+        }
+        self.profile.column_seconds += t0.elapsed().as_secs_f64();
+        self.profile.column_cpu += self.phase_cpu() - c0;
+        if rhs.iter().any(|x| !x.is_finite()) {
+            return Err("non-finite velocity from a consistency solve".into());
+        }
+        Ok(())
+    }
+
     /// Tangential load of contact k's engaged teeth on the right side (force on i,
     /// torques on i and j): the spring of the stretch beyond what free teeth keep,
     /// scaled by `scale`, added to `rhs`.
@@ -287,15 +309,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let at = start + (idx - before) * ndof;
                 self.add_tangential(sol, &mut buf.responses[at..at + ndof], k, -1.0);
             }
-            let t0 = Instant::now();
-            let c0 = self.phase_cpu();
-            self.solver
-                .solve_many_in_place(&mut buf.responses[start..], fresh);
-            self.profile.column_seconds += t0.elapsed().as_secs_f64();
-            self.profile.column_cpu += self.phase_cpu() - c0;
-            if buf.responses[start..].iter().any(|x| !x.is_finite()) {
-                return Err("non-finite velocity from a consistency solve".into());
-            }
+            self.extra_solve(&mut buf.responses[start..], Some(fresh))?;
             solves += fresh;
             self.box_problem(sol, buf, gamma, spin);
             self.st.engagement.pgs_sweeps +=

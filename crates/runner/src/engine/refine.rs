@@ -31,7 +31,6 @@ use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 use oddflow_geometry::Mat2;
 use std::collections::BTreeMap;
-use std::time::Instant;
 
 /// Steps per block: kept responses live at most this long, and checkpoints fall on block
 /// starts.
@@ -212,15 +211,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         for (c, &k) in missing.iter().enumerate() {
             self.add_tangential(sol, &mut buf.responses[c * ndof..(c + 1) * ndof], k, -1.0);
         }
-        let t0 = Instant::now();
-        let c0 = self.phase_cpu();
-        self.solver
-            .solve_many_in_place(&mut buf.responses, missing.len());
-        self.profile.column_seconds += t0.elapsed().as_secs_f64();
-        self.profile.column_cpu += self.phase_cpu() - c0;
-        if buf.responses.iter().any(|x| !x.is_finite()) {
-            return Err("non-finite velocity from a consistency solve".into());
-        }
+        self.extra_solve(&mut buf.responses, Some(missing.len()))?;
         self.profile.fresh_columns += missing.len() as u64;
         for (c, &k) in missing.iter().enumerate() {
             let excess = self.excess_stretch(sol, k);
@@ -278,14 +269,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 self.add_tangential(sol, &mut buf.responses, h.k, -b);
             }
         }
-        let t0 = Instant::now();
-        let c0 = self.phase_cpu();
-        self.solver.solve_in_place(&mut buf.responses);
-        self.profile.column_seconds += t0.elapsed().as_secs_f64();
-        self.profile.column_cpu += self.phase_cpu() - c0;
-        if buf.responses.iter().any(|x| !x.is_finite()) {
-            return Err("non-finite velocity from a consistency solve".into());
-        }
+        self.extra_solve(&mut buf.responses, None)?;
         for ((v, &b), &dv) in sol.vel.iter_mut().zip(&buf.base).zip(&buf.responses) {
             *v = b + dv;
         }
