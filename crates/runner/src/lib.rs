@@ -7,6 +7,8 @@ mod checkpoint;
 #[cfg(test)]
 mod control_tests;
 mod engine;
+#[cfg(test)]
+mod order_tests;
 mod output;
 mod packing;
 mod result;

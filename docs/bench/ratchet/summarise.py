@@ -99,11 +99,11 @@ def revision3():
     rows = defaultdict(list)
     with open(os.path.join(HERE, "revision3.csv")) as f:
         for r in csv.DictReader(f):
-            rows[r["scene"]].append(r)
-    print("| scene | numerics | seeds | η | λ/η | Δη/σ | Δ(λ/η)/σ | steps/strain | held/step "
-          "| rounds/step | fresh columns/step |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for key, rs in rows.items():
+            rows[(r["scene"], r.get("average_from") or "3")].append(r)
+    print("| scene | numerics | averaged from | seeds | η | λ/η | Δη/σ | Δ(λ/η)/σ | steps/strain "
+          "| held/step | rounds/step | fresh columns/step |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for (key, start), rs in sorted(rows.items(), key=lambda kv: (kv[0][1], kv[0][0])):
         scene, _, variant = key.partition("+")
         eta, eta_se = mean_se([float(r["eta"]) for r in rs])
         lam, lam_se = mean_se([float(r["lambda_over_eta"]) for r in rs])
@@ -112,7 +112,7 @@ def revision3():
         d_lam = (lam - ref[2]) / math.hypot(lam_se, ref[3])
         per = lambda k: sum(float(r[k]) for r in rs) / len(rs)
         steps = sum(float(r["steps"]) for r in rs) / len(rs) / STRAIN
-        print(f"| {scene} | {VARIANT[variant]} | {len(rs)} | {eta:.2f} ± {eta_se:.2f} | "
+        print(f"| {scene} | {VARIANT[variant]} | {start} | {len(rs)} | {eta:.2f} ± {eta_se:.2f} | "
               f"{lam:.4f} ± {lam_se:.4f} | {d_eta:+.1f} | {d_lam:+.1f} | {steps:.0f} | "
               f"{per('held_per_step'):.1f} | {per('refine_rounds_per_step'):.2f} | "
               f"{per('fresh_columns_per_step'):.2f} |")
