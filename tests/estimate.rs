@@ -104,7 +104,8 @@ fn runs_of_another_numerics_revision_are_used_and_the_revision_named() {
         "old",
         "60",
         r#""smooth", "gear""#,
-        "[numerics]\nevents = \"lagged\"\n",
+        // revision 1 in full: its decision and its stretch relaxation
+        "[numerics]\nevents = \"lagged\"\nrelaxation = \"linear\"\n",
     );
     let db = dir.join("old.sqlite");
     let out = oddflow()

@@ -128,6 +128,9 @@ fn every_view_gives_the_same_bits_in_both_stores() {
             (b[0].jobs, b[0].done, b[0].derived)
         );
         assert_eq!(a[0].checkpoint_every, Some(0.25));
+        // both stores label the campaign with the revision of its stored numerics
+        assert_eq!(a[0].numerics, oddflow_runner::NUMERICS_REVISION.to_string());
+        assert_eq!(a[0].numerics, b[0].numerics);
         assert_eq!(b[0].checkpoint_every, Some(0.25));
     });
     let _ = std::fs::remove_dir_all(&dir);

@@ -1,6 +1,7 @@
 //! Section `seeds`: the question a single-seed front cannot settle: is the steady-state
-//! error of the campaign default (numerics revision 2: the model's default integrator at
-//! d_max = 2e-3, ratchet decisions consistent within the step) below the statistical
+//! error of the campaign default of numerics revision 2 (the model's default integrator at
+//! d_max = 2e-3, ratchet decisions consistent within the step, the linear relaxation;
+//! docs/bench/seeds.csv; revision 3's table is docs/bench/ratchet.md §3) below the statistical
 //! error of a five-seed campaign point? Each scene runs five seeds at the default, at the
 //! revision 1 default (explicit Euler, lagged decisions) and at the reference (explicit
 //! Euler, consistent, d_max = 5e-4); the seed means are compared with their standard
@@ -28,7 +29,7 @@ const SETTINGS: [(Option<Integrator>, f64, Events, &str); 3] = [
         None,
         2e-3,
         Events::Consistent,
-        "campaign default, numerics revision 2",
+        "numerics revision 2 default",
     ),
     (
         Some(Integrator::Euler),
@@ -77,6 +78,8 @@ fn job_scene(scenes: &[SceneId], (a, b, seed): Job, n: usize, strain: f64) -> Sc
     sc.numerics.integrator = integrator_of(b, model);
     sc.numerics.d_max = d_max;
     sc.numerics.events = events;
+    // every setting of this table is of revision 2 or older
+    sc.numerics.relaxation = oddflow_runner::Relaxation::Linear;
     sc
 }
 

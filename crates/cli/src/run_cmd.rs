@@ -82,13 +82,14 @@ pub(crate) struct RunArgs {
     /// (default: euler for smooth particles, implicit-stretch for every frictional model).
     #[arg(long)]
     integrator: Option<String>,
-    /// When ratchet contacts decide to stick or slide: consistent (within the step, the
-    /// default of numerics revision 2), refined (within the step, the hold solved by
-    /// refinement; revision 3) or lagged (previous step's velocities, revision 1).
+    /// When ratchet contacts decide to stick or slide: refined (within the step, no cap
+    /// on the contacts held; numerics revision 3, the default), consistent (within the
+    /// step, at most 64 held a step; revision 2) or lagged (previous step's velocities,
+    /// revision 1).
     #[arg(long)]
     events: Option<String>,
-    /// Local relaxation factor of the implicit-stretch advance: linear (the default) or
-    /// exponential (numerics revision 3).
+    /// Local relaxation factor of the implicit-stretch advance: exponential (numerics
+    /// revision 3, the default) or linear (revisions 1 and 2).
     #[arg(long)]
     relaxation: Option<String>,
     /// What sets the step: fastest (the fastest particle, numerics revisions 1 and 2; the

@@ -228,7 +228,7 @@ async fn campaigns_queued_before_numerics_revision_two_stay_queryable_and_labell
     store.register(&c, None).await.unwrap();
     finish_all(&store, "old", fake_result).await;
     // what a store written before revision 2 holds: scenes without numerics.events
-    sqlx::query("UPDATE jobs SET scene = json_remove(scene, '$.numerics.events')")
+    sqlx::query("UPDATE jobs SET scene = json_remove(scene, '$.numerics.events', '$.numerics.relaxation', '$.numerics.step_control')")
         .execute(store.pool())
         .await
         .unwrap();

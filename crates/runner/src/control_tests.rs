@@ -105,6 +105,9 @@ fn a_pair_near_the_overlap_bound_caps_its_own_step() {
 #[test]
 fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
     let mut scene = Scene::new(Model::Gear, Flow::Shear, 0.7, 1, 1, 100, 1.0);
+    // revision 2's numerics
+    scene.numerics.events = crate::Events::Consistent;
+    scene.numerics.relaxation = crate::Relaxation::Linear;
     let legacy = serde_json::to_string(&scene).expect("json");
     // the old control keeps the canonical JSON (and job hashes) it had before the field
     assert!(!legacy.contains("step_control"), "{legacy}");

@@ -481,6 +481,8 @@ fn the_refined_hold_gives_the_box_problems_answer_on_dense_steps() {
     let area = packing::cell_area(&radii, scene.phi);
     let st = initial_state::<LeesEdwards>(&scene, &radii, area.sqrt()).expect("state");
     let mut e = Engine::<LeesEdwards, Ratchet<true>>::new(&scene, radii, area, st).expect("engine");
+    // at this size the candidates fit in the direct columns: refine anyway
+    e.flags.refine_always = true;
     let (mut compared, mut held, mut worst_d, mut worst_stretch) = (0, 0, 0.0f64, 0.0f64);
     for _ in 0..300 {
         let start = e.st.contacts.clone();
@@ -536,27 +538,30 @@ fn the_refined_hold_gives_the_box_problems_answer_on_dense_steps() {
 #[test]
 fn scenes_stored_without_the_events_field_read_back_as_numerics_revision_one() {
     let scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 1, 100, 2.0);
-    assert_eq!(scene.numerics.events, crate::Events::Consistent);
-    assert_eq!(scene.numerics.relaxation, crate::Relaxation::Linear);
+    assert_eq!(scene.numerics.events, crate::Events::Refined);
+    assert_eq!(scene.numerics.relaxation, crate::Relaxation::Exponential);
     assert_eq!(scene.numerics.revision(), crate::NUMERICS_REVISION);
     let text = serde_json::to_string(&scene).unwrap();
     assert_eq!(Scene::from_stored_json(&text).unwrap(), scene);
-    let mut v = serde_json::to_value(&scene).unwrap();
-    // the default relaxation is left out of the canonical JSON; a revision 3 scene keeps
-    // its own
+    // the default relaxation is written out; that of revision 2 is left out of the
+    // canonical JSON (so revision 2's scenes keep their hashes) and reads back as itself
+    let v = serde_json::to_value(&scene).unwrap();
+    assert_eq!(v["numerics"]["relaxation"], "exponential");
+    let mut two = scene.clone();
+    two.numerics.events = crate::Events::Consistent;
+    two.numerics.relaxation = crate::Relaxation::Linear;
+    let mut v = serde_json::to_value(&two).unwrap();
     assert!(v["numerics"].get("relaxation").is_none());
-    let mut three = scene.clone();
-    three.numerics.relaxation = crate::Relaxation::Exponential;
-    let text = serde_json::to_string(&three).unwrap();
-    assert_eq!(Scene::from_stored_json(&text).unwrap(), three);
-    assert_eq!(three.numerics.revision(), 3);
+    assert_eq!(Scene::from_stored_json(&v.to_string()).unwrap(), two);
+    assert_eq!(two.numerics.revision(), 2);
     v["numerics"].as_object_mut().unwrap().remove("events");
     let old = Scene::from_stored_json(&v.to_string()).unwrap();
     assert_eq!(old.numerics.events, crate::Events::Lagged);
     assert_eq!(old.numerics.revision(), 1);
     // written by hand without the fields: today's defaults
     let by_hand: Scene = serde_json::from_value(v).unwrap();
-    assert_eq!(by_hand.numerics.events, crate::Events::Consistent);
+    assert_eq!(by_hand.numerics.events, crate::Events::Refined);
+    assert_eq!(by_hand.numerics.relaxation, crate::Relaxation::Exponential);
     assert_eq!(by_hand.numerics.revision(), crate::NUMERICS_REVISION);
 }
 

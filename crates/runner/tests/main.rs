@@ -2,7 +2,8 @@
 //! checkpoint, the dilute limit, overlap and stretch bounds at φ = 0.75, and input errors.
 
 use oddflow_runner::{
-    Checkpointing, Events, Flow, Integrator, Model, RunError, RunOptions, RunResult, Scene, run,
+    BenchFlags, Checkpointing, Events, Flow, Integrator, Model, RunError, RunOptions, RunResult,
+    Scene, run, run_profiled,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -77,28 +78,68 @@ fn same_seed_gives_bit_identical_output() {
 #[test]
 fn resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     // every integrator with the consistent decision, the lagged one, and the other flow
-    let mut cases: Vec<(Model, Flow, Option<Integrator>, Events)> = Integrator::ALL
+    let mut cases: Vec<(Model, Flow, Option<Integrator>, Events, bool)> = Integrator::ALL
         .into_iter()
-        .map(|i| (Model::RatchetCcw, Flow::Shear, Some(i), Events::Consistent))
+        .map(|i| {
+            (
+                Model::RatchetCcw,
+                Flow::Shear,
+                Some(i),
+                Events::Consistent,
+                false,
+            )
+        })
         .collect();
     cases.push((
         Model::RatchetCcw,
         Flow::Shear,
         Some(Integrator::Euler),
         Events::Lagged,
+        false,
     ));
-    cases.push((Model::RatchetCw, Flow::Extension, None, Events::Consistent));
-    // revision 3's refined hold keeps responses within blocks of steps
-    cases.push((Model::RatchetCcw, Flow::Shear, None, Events::Refined));
-    cases.push((Model::RatchetCw, Flow::Extension, None, Events::Refined));
-    for (model, flow, integrator, events) in cases {
+    cases.push((
+        Model::RatchetCw,
+        Flow::Extension,
+        None,
+        Events::Consistent,
+        false,
+    ));
+    // revision 3's hold: direct at this size, and refining on every step (which keeps
+    // responses within blocks of steps)
+    for refine_always in [false, true] {
+        cases.push((
+            Model::RatchetCcw,
+            Flow::Shear,
+            None,
+            Events::Refined,
+            refine_always,
+        ));
+        cases.push((
+            Model::RatchetCw,
+            Flow::Extension,
+            None,
+            Events::Refined,
+            refine_always,
+        ));
+    }
+    for (model, flow, integrator, events, refine_always) in cases {
+        let flags = BenchFlags {
+            refine_always,
+            ..Default::default()
+        };
+        let run =
+            |scene: &Scene, opts: &RunOptions<'_>| run_profiled(scene, opts, flags).map(|(r, _)| r);
         let mut scene = Scene::new(model, flow, 0.65, -1, 3, 100, 1.2);
         scene.average_from = 0.2;
         if let Some(i) = integrator {
             scene.numerics.integrator = i;
         }
         scene.numerics.events = events;
-        let flow = format!("{flow} {} {events}", scene.numerics.integrator);
+        let flow = format!(
+            "{flow} {} {events}{}",
+            scene.numerics.integrator,
+            if refine_always { " refine-always" } else { "" }
+        );
         let reference = run(&scene, &RunOptions::default()).expect("run");
         let dir = tmpdir(&format!("resume{model}{}", flow.replace(' ', "-")));
         let ck = Checkpointing {

@@ -3,8 +3,9 @@
 run at a time, appended to revision3.csv (rows already present are skipped, so the queue
 resumes). Usage: revision3.py [--average-from S] ODDFLOW_BINARY [SCENE ...] (S: the strain
 averaging starts at, 3 unless given; revision 2's references average from 2; scenes as model-flow-phi, with
-an optional "+linear" or "+consistent" suffix: revision 3 with the linear relaxation of
-revision 2, or with the hold of revision 2)."""
+an optional "+linear", "+consistent" or "+revision2" suffix: revision 3 with the linear
+relaxation of revision 2, with the hold of revision 2, or revision 2 itself; "coulomb" is
+Coulomb friction with μ = 1)."""
 import csv, json, os, subprocess, sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -35,7 +36,10 @@ def main():
         model, flow, phi = name.rsplit("-", 2)
         extra = {"": ["--events", "refined", "--relaxation", "exponential"],
                  "linear": ["--events", "refined", "--relaxation", "linear"],
-                 "consistent": ["--events", "consistent", "--relaxation", "exponential"]}[variant]
+                 "consistent": ["--events", "consistent", "--relaxation", "exponential"],
+                 "revision2": ["--events", "consistent", "--relaxation", "linear"]}[variant]
+        if model == "coulomb":
+            extra = extra + ["--mu", "1"]
         for seed in range(1, 6):
             if (scene, str(seed), average_from) in present():
                 continue

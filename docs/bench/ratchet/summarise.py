@@ -89,10 +89,13 @@ REFERENCE = {
     "ratchet-ccw-shear-0.75": (92.90, 1.26, 0.1479, 0.0086),
     "ratchet-cw-shear-0.75": (59.27, 0.72, -0.1574, 0.0100),
     "ratchet-ccw-extension-0.75": (76.40, 0.92, 0.1248, 0.0065),
+    # gear-like, explicit Euler at d_max = 5e-4 (docs/bench/events/runs.jsonl)
+    "gear-shear-0.7": (139.64, 1.81, -0.0216, 0.0087),
 }
 VARIANT = {"": "refined hold, exponential relaxation",
            "linear": "refined hold, linear relaxation",
-           "consistent": "revision 2 hold, exponential relaxation"}
+           "consistent": "revision 2 hold, exponential relaxation",
+           "revision2": "revision 2"}
 
 
 def revision3():
@@ -107,9 +110,21 @@ def revision3():
         scene, _, variant = key.partition("+")
         eta, eta_se = mean_se([float(r["eta"]) for r in rs])
         lam, lam_se = mean_se([float(r["lambda_over_eta"]) for r in rs])
-        ref = REFERENCE[scene]
-        d_eta = (eta - ref[0]) / math.hypot(eta_se, ref[1])
-        d_lam = (lam - ref[2]) / math.hypot(lam_se, ref[3])
+        # scenes without a converged reference are compared with revision 2 at the same
+        # step and window (the "+revision2" rows)
+        ref = REFERENCE.get(scene)
+        if variant == "revision2" or ref is None:
+            base = rows.get((scene + "+revision2", start), [])
+            if variant == "revision2" or len(base) < 2:
+                ref = None
+            else:
+                ref = (*mean_se([float(r["eta"]) for r in base]),
+                       *mean_se([float(r["lambda_over_eta"]) for r in base]))
+        if ref is None:
+            d_eta = d_lam = float("nan")
+        else:
+            d_eta = (eta - ref[0]) / math.hypot(eta_se, ref[1])
+            d_lam = (lam - ref[2]) / math.hypot(lam_se, ref[3])
         per = lambda k: sum(float(r[k]) for r in rs) / len(rs)
         steps = sum(float(r["steps"]) for r in rs) / len(rs) / STRAIN
         print(f"| {scene} | {VARIANT[variant]} | {start} | {len(rs)} | {eta:.2f} ± {eta_se:.2f} | "

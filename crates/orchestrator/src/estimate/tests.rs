@@ -95,7 +95,8 @@ fn without_runs_it_falls_back_to_the_bench_and_says_so() {
 #[test]
 fn runs_of_another_revision_are_used_and_the_revision_named() {
     let c = campaign("\"smooth\"", "");
-    assert_eq!(e_revision(&c), 2);
+    let current = oddflow_runner::NUMERICS_REVISION;
+    assert_eq!(e_revision(&c), current);
     let runs = stored(vec![
         run(Model::Smooth, Flow::Shear, 0.5, 500, 1, 1.0),
         run(Model::Smooth, Flow::Shear, 0.7, 500, 1, 2.0),
@@ -104,10 +105,10 @@ fn runs_of_another_revision_are_used_and_the_revision_named() {
     ]);
     let e = estimate(&c, Some(&runs), 4).unwrap();
     assert!(
-        e.basis
-            .iter()
-            .any(|b| b.contains("no runs at numerics revision 2")
-                && b.contains("fitted on its runs of revision 1")),
+        e.basis.iter().any(
+            |b| b.contains(&format!("no runs at numerics revision {current}"))
+                && b.contains("fitted on its runs of revision 1")
+        ),
         "{:?}",
         e.basis
     );

@@ -327,14 +327,28 @@ pub(crate) fn job_label(
     format!("{id} {model} {flow} phi={phi} rate={sign:+} seed={seed}")
 }
 
-/// The numerics label of a campaign from the distinct `numerics.events` values of its
-/// jobs (comma separated): the revision numbers, "(old)" when none is current.
-pub fn numerics_label(events: &str) -> String {
-    let mut revs: Vec<u32> = events
-        .split(',')
-        .filter(|e| !e.is_empty())
-        .filter_map(|e| e.parse::<oddflow_runner::Events>().ok())
-        .map(oddflow_runner::Events::revision)
+/// Separates the distinct stored numerics objects that the status query hands to
+/// [`numerics_label`] (the record separator, which JSON text never holds unescaped).
+pub const NUMERICS_SEPARATOR: char = '\u{1e}';
+
+/// The numerics revision of one stored `numerics` object (fields added since revision 1
+/// read as what they were before they existed), `None` when it does not parse.
+fn stored_revision(json: &str) -> Option<u32> {
+    let mut v: serde_json::Value = serde_json::from_str(json).ok()?;
+    oddflow_runner::Numerics::fill_legacy(v.as_object_mut()?);
+    serde_json::from_value::<oddflow_runner::Numerics>(v)
+        .ok()
+        .map(|n| n.revision())
+}
+
+/// The numerics label of a campaign from the distinct stored `numerics` objects of its
+/// jobs (JSON, separated by [`NUMERICS_SEPARATOR`]): the revision numbers (each the
+/// latest of its decision, relaxation and step control), "(old)" when none is current.
+pub fn numerics_label(numerics: &str) -> String {
+    let mut revs: Vec<u32> = numerics
+        .split(NUMERICS_SEPARATOR)
+        .filter(|n| !n.trim().is_empty())
+        .filter_map(stored_revision)
         .collect();
     revs.sort_unstable();
     revs.dedup();
@@ -349,15 +363,48 @@ pub fn numerics_label(events: &str) -> String {
 
 #[cfg(test)]
 mod numerics_tests {
-    use super::numerics_label;
+    use super::{NUMERICS_SEPARATOR, numerics_label};
+
+    /// Stored numerics as a scene of today writes them, with `fields` over the defaults
+    /// (a field set to null is left out, as a store of an earlier revision left it).
+    fn stored(fields: serde_json::Value) -> String {
+        let mut v = serde_json::to_value(oddflow_runner::Numerics::default()).unwrap();
+        for (k, x) in fields.as_object().unwrap() {
+            if x.is_null() {
+                v.as_object_mut().unwrap().remove(k);
+            } else {
+                v[k] = x.clone();
+            }
+        }
+        v.to_string()
+    }
+
+    fn label(list: &[serde_json::Value]) -> String {
+        let joined: Vec<String> = list.iter().map(|f| stored(f.clone())).collect();
+        numerics_label(&joined.join(&NUMERICS_SEPARATOR.to_string()))
+    }
 
     #[test]
-    fn campaigns_queued_before_revision_two_are_labelled_old() {
-        assert_eq!(numerics_label("lagged"), "1 (old)");
-        assert_eq!(numerics_label("consistent"), "2");
-        assert_eq!(numerics_label("consistent,lagged"), "1+2");
-        assert_eq!(numerics_label("refined"), "3");
-        assert_eq!(numerics_label("consistent,refined"), "2+3");
+    fn a_campaign_is_labelled_with_the_revisions_of_its_stored_numerics() {
+        use serde_json::json;
+        let rev2 = json!({"events": "consistent", "relaxation": null, "step_control": null});
+        let current = oddflow_runner::NUMERICS_REVISION;
+        // written before the events field existed: revision 1
+        let rev1 = json!({"events": null, "relaxation": null, "step_control": null});
+        assert_eq!(label(&[rev1.clone()]), "1 (old)");
+        let two = if current > 2 { "2 (old)" } else { "2" };
+        assert_eq!(label(&[rev2.clone()]), two);
+        assert_eq!(label(&[rev1, rev2.clone()]), format!("1+2{}", &two[1..]));
+        // any one part of revision 3 makes it revision 3
+        for part in [
+            json!({"events": "refined", "relaxation": null, "step_control": null}),
+            json!({"events": "consistent", "relaxation": "exponential", "step_control": null}),
+            json!({"events": "consistent", "relaxation": null, "step_control": "pair-rms"}),
+        ] {
+            assert_eq!(label(&[part.clone()]), "3");
+            assert_eq!(label(&[rev2.clone(), part]), "2+3");
+        }
+        assert_eq!(label(&[json!({})]), current.to_string());
         assert_eq!(numerics_label(""), "-");
     }
 }

@@ -217,9 +217,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         // teeth that hold until their spring unloads are never held on a switching surface
         let hold = !self.rule.releases_on_unload();
         let outcome = if hold && self.scene.numerics.events == Events::Refined {
-            self.hold_refined(sol, &mut buf)?
+            self.hold_direct_or_refined(sol, &mut buf)?
         } else if hold {
-            self.hold_reversed(sol, &mut buf)?
+            self.hold_reversed(sol, &mut buf, CONSISTENCY_SOLVES)?
         } else {
             HoldOutcome {
                 solves: 0,
@@ -241,6 +241,36 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.profile.switches += self.hold.switches as u64;
         self.profile.switch_steps += u64::from(self.hold.switches > 0);
         Ok(())
+    }
+
+    /// The hold of revision 3: the direct one of revision 2 (a fresh column per candidate)
+    /// while the step's candidates fit in [`CONSISTENCY_SOLVES`] columns, and where they do
+    /// not, the refinement from V₁ without a cap ([`refine`](super::refine)). Both solve
+    /// the same box problem to [`HOLD_TOLERANCE`].
+    fn hold_direct_or_refined(
+        &mut self,
+        sol: &mut Solution,
+        buf: &mut HoldBuffers,
+    ) -> Result<HoldOutcome, String> {
+        let cap = if self.flags.refine_always {
+            0
+        } else {
+            CONSISTENCY_SOLVES
+        };
+        let direct = self.hold_reversed(sol, buf, cap)?;
+        if direct.converged {
+            return Ok(direct);
+        }
+        buf.held.clear();
+        buf.is_held.fill(false);
+        buf.responses.clear();
+        buf.beta.clear();
+        sol.vel.copy_from_slice(&buf.base);
+        let refined = self.hold_refined(sol, buf)?;
+        Ok(HoldOutcome {
+            solves: direct.solves + refined.solves,
+            converged: true,
+        })
     }
 
     /// Profile counts of the step's columns and held contacts, and of those that were
@@ -274,11 +304,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// The hold iteration: finds the engaged contacts the current velocities reverse,
     /// solves the box problem over all candidates so far, and updates `sol.vel` to
-    /// V = V₁ + Σ β_l v_l, until no new candidate appears or the solves reach their cap.
+    /// V = V₁ + Σ β_l v_l, until no new candidate appears or the solves would pass `cap`.
     fn hold_reversed(
         &mut self,
         sol: &mut Solution,
         buf: &mut HoldBuffers,
+        cap: usize,
     ) -> Result<HoldOutcome, String> {
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
@@ -294,7 +325,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 });
             }
             let fresh = buf.held.len() - before;
-            if solves + fresh > CONSISTENCY_SOLVES {
+            if solves + fresh > cap {
                 buf.held.truncate(before);
                 return Ok(HoldOutcome {
                     solves,

@@ -254,11 +254,15 @@ pub struct BenchFlags {
     /// by linear interpolation between its values at the two step starts (or as of its
     /// formation, when it formed in that step), with the stretch its slip gathers since.
     pub engage_interpolate: bool,
+    /// Check, changes results only within the decision tolerance: the hold of revision 3
+    /// refines on every step, also where the candidates fit in the direct columns.
+    pub refine_always: bool,
 }
 
 impl BenchFlags {
     /// Sets the switches named in the comma-separated `list` (phase-cpu, stretch-end-slip,
-    /// stretch-exact-local, engage-backdate, halve-switch-steps, engage-interpolate).
+    /// stretch-exact-local, engage-backdate, halve-switch-steps, engage-interpolate,
+    /// refine-always).
     pub fn with_switches(mut self, list: &str) -> Result<Self, String> {
         for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             let flag = match name {
@@ -268,11 +272,12 @@ impl BenchFlags {
                 "engage-backdate" => &mut self.engage_backdate,
                 "halve-switch-steps" => &mut self.halve_switch_steps,
                 "engage-interpolate" => &mut self.engage_interpolate,
+                "refine-always" => &mut self.refine_always,
                 _ => {
                     return Err(format!(
                         "bench-switch: unknown value {name:?}; allowed: phase-cpu, \
                          stretch-end-slip, stretch-exact-local, engage-backdate, \
-                         halve-switch-steps, engage-interpolate"
+                         halve-switch-steps, engage-interpolate, refine-always"
                     ));
                 }
             };

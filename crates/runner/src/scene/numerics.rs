@@ -110,22 +110,22 @@ pub enum Events {
     /// step sizes in use it chatters with lifetimes of one or two steps and carries a
     /// step-dependent fraction of its force (docs/physics.md §6.2).
     Lagged,
-    /// Numerics revision 2 (the default): the decision is taken with the velocities the
+    /// Numerics revision 2: the decision is taken with the velocities the
     /// step itself produces. Free contacts whose motion engages the teeth engage at once;
     /// an engaged contact whose full spring would reverse its decision variable χ·w is
     /// held on the switching surface χ·w = 0 by the fraction α ∈ [0, 1] of its spring
     /// that keeps it there (a Filippov sliding mode; A. F. Filippov, *Differential
     /// Equations with Discontinuous Righthand Sides*, Kluwer 1988, §2.4), and lets go
     /// only when even α = 0 leaves χ·w ≤ 0. The factorisation is reused for the extra
-    /// solves, one per contact held.
+    /// solves, one per contact held, at most 64 a step: a step with more candidates
+    /// holds none (at N = 3000, 99.5 % of the steps).
     Consistent,
-    /// Numerics revision 3: the decision of [`Events::Consistent`], with the
-    /// hold's box problem solved by refinement on the step's factorisation, reusing the
-    /// responses of the held contacts from earlier steps of a block, so that its cost
-    /// grows with N like one factorisation instead of one solve per held contact, and
-    /// without a cap on the contacts held (revision 2 stops at 64 extra solves a step,
-    /// which N = 3000 exceeds in 99.5 % of the steps). The held fractions agree with the
-    /// box problem of revision 2 to the decision tolerance (docs/physics.md §3.2).
+    /// Numerics revision 3 (the default): the decision of [`Events::Consistent`] without
+    /// its cap. While a step's candidates fit in 64 columns the box problem is solved as
+    /// revision 2 solves it; beyond, by refinement on the step's factorisation, reusing
+    /// the responses of the held contacts from earlier steps of a block. The held
+    /// fractions are those of the box problem to the decision tolerance either way
+    /// (docs/physics.md §3.2).
     Refined,
 }
 
@@ -192,9 +192,9 @@ pub enum Relaxation {
     /// f = (1 − e⁻ˣ)/x, the exact solution of the local linear relaxation over the step
     /// (an exponential integrator; M. Hochbruck and A. Ostermann, "Exponential
     /// integrators", Acta Numerica 19, 2010): the same as dt → 0, and no error of its own
-    /// where x is large (numerics revision 3). At d_max = 2e-3 it brings ratchet II's λ/η
-    /// onto the converged value (0.1014 ± 0.0033, and 0.1071 ± 0.0031 at 1e-3), but η in
-    /// extension moves 1.7–2.7σ₅ below the reference (docs/bench/ratchet.md §3).
+    /// where x is large (numerics revision 3, the default). At d_max = 2e-3 it brings
+    /// ratchet II's λ/η onto the converged value (0.1014 ± 0.0033, and 0.1071 ± 0.0031
+    /// at 1e-3; docs/bench/ratchet.md §3).
     Exponential,
 }
 
@@ -320,11 +320,10 @@ impl std::str::FromStr for StepControl {
 
 /// The numerics revision of the current defaults. Revision 1 took ratchet decisions with
 /// the previous step's velocities; revision 2 takes them consistently within the step;
-/// revision 3 (options, not yet the default: docs/bench/ratchet.md) solves the hold by
-/// refinement, advances the stretches with the exact local relaxation
-/// ([`Relaxation::Exponential`]) or sets the step by the pairs' rates
-/// ([`StepControl::PairRms`]).
-pub const NUMERICS_REVISION: u32 = 2;
+/// revision 3 (the default) holds without a cap ([`Events::Refined`]) and advances the
+/// stretches with the exact local relaxation ([`Relaxation::Exponential`]); the step
+/// control by the pairs' rates ([`StepControl::PairRms`]) is a revision-3 option.
+pub const NUMERICS_REVISION: u32 = 3;
 
 /// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
 /// small radius a, times in 1/|ṡ|, stiffnesses in F0/a with F0 = 6πη0a²|ṡ|).
@@ -356,13 +355,13 @@ pub struct Numerics {
     /// particle has moved half of it. Default 0.1 (measured at N = 3000: a 0.4 skin saves
     /// symbolic analyses but costs more in fill than it saves, 25 % slower per step).
     pub skin: f64,
-    /// When ratchet contacts decide to stick or slide. Default `consistent` (numerics
-    /// revision 2; `refined` is revision 3). Scenes stored by a store before the field existed were run with
+    /// When ratchet contacts decide to stick or slide. Default `refined` (numerics
+    /// revision 3; `consistent` is revision 2). Scenes stored by a store before the field existed were run with
     /// `lagged` (revision 1): read them with [`Scene::from_stored_json`].
     pub events: Events,
     /// The local relaxation factor of [`Integrator::ImplicitStretch`]'s stretch advance.
-    /// Default `linear` (every revision so far), left out of the canonical JSON while it
-    /// has that value; `exponential` belongs to revision 3.
+    /// Default `exponential` (revision 3); `linear`, that of revisions 1 and 2, is left
+    /// out of the canonical JSON, so that their scenes keep their job hashes.
     #[serde(skip_serializing_if = "Relaxation::is_legacy")]
     pub relaxation: Relaxation,
     /// What sets the length of a step. Default `fastest` (every revision so far); left out
@@ -412,8 +411,8 @@ impl Default for Numerics {
             integrator: Integrator::Euler,
             sample_every: 0.01,
             skin: 0.1,
-            events: Events::Consistent,
-            relaxation: Relaxation::Linear,
+            events: Events::Refined,
+            relaxation: Relaxation::Exponential,
             step_control: StepControl::Fastest,
         }
     }

@@ -56,9 +56,9 @@ async fn add_timing(store: &PgStore, s: &mut CampaignStatus) -> StoreResult<()> 
                  WHERE j.campaign = $1 AND j.state = 'done') AS mean_seconds,
                 (SELECT COALESCE(SUM(COALESCE(j.progress, 0) / (j.scene::JSONB ->> 'strain')::DOUBLE PRECISION), 0)
                  FROM current_jobs j WHERE j.campaign = $1 AND j.state = 'running') AS running_fraction,
-                (SELECT STRING_AGG(d.e, ',' ORDER BY d.e) FROM (SELECT DISTINCT
-                    COALESCE(j.scene::JSONB #>> '{numerics,events}', 'lagged') AS e
-                    FROM current_jobs j WHERE j.campaign = $1) d) AS events",
+                (SELECT STRING_AGG(d.n, CHR(30) ORDER BY d.n) FROM (SELECT DISTINCT
+                    (j.scene::JSONB -> 'numerics')::TEXT AS n
+                    FROM current_jobs j WHERE j.campaign = $1) d) AS numerics",
     )
     .bind(&s.campaign)
     .fetch_one(&store.pool)
@@ -66,8 +66,8 @@ async fn add_timing(store: &PgStore, s: &mut CampaignStatus) -> StoreResult<()> 
     .map_err(e())?;
     s.mean_job_seconds = row.try_get("mean_seconds").map_err(e())?;
     s.running_fraction = row.try_get("running_fraction").map_err(e())?;
-    let events: Option<String> = row.try_get("events").map_err(e())?;
-    s.numerics = crate::store::numerics_label(events.as_deref().unwrap_or(""));
+    let numerics: Option<String> = row.try_get("numerics").map_err(e())?;
+    s.numerics = crate::store::numerics_label(numerics.as_deref().unwrap_or(""));
     Ok(())
 }
 

@@ -61,9 +61,9 @@ async fn add_timing(store: &SqliteStore, s: &mut CampaignStatus) -> StoreResult<
                  WHERE j.campaign = ?1 AND j.state = 'done') AS mean_seconds,
                 (SELECT TOTAL(COALESCE(j.progress, 0) / json_extract(j.scene, '$.strain')) FROM current_jobs j
                  WHERE j.campaign = ?1 AND j.state = 'running') AS running_fraction,
-                (SELECT GROUP_CONCAT(e, ',') FROM (SELECT DISTINCT
-                    COALESCE(json_extract(j.scene, '$.numerics.events'), 'lagged') AS e
-                    FROM current_jobs j WHERE j.campaign = ?1 ORDER BY e)) AS events",
+                (SELECT GROUP_CONCAT(n, char(30)) FROM (SELECT DISTINCT
+                    json_extract(j.scene, '$.numerics') AS n
+                    FROM current_jobs j WHERE j.campaign = ?1 ORDER BY n)) AS numerics",
     )
     .bind(&s.campaign)
     .fetch_one(&store.pool)
@@ -71,8 +71,8 @@ async fn add_timing(store: &SqliteStore, s: &mut CampaignStatus) -> StoreResult<
     .map_err(e())?;
     s.mean_job_seconds = row.try_get("mean_seconds").map_err(e())?;
     s.running_fraction = row.try_get("running_fraction").map_err(e())?;
-    let events: Option<String> = row.try_get("events").map_err(e())?;
-    s.numerics = crate::store::numerics_label(events.as_deref().unwrap_or(""));
+    let numerics: Option<String> = row.try_get("numerics").map_err(e())?;
+    s.numerics = crate::store::numerics_label(numerics.as_deref().unwrap_or(""));
     Ok(())
 }
 
