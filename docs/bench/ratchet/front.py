@@ -6,7 +6,8 @@ the queue resumes across sittings, and two queues on disjoint scenes can share t
 
 Usage: front.py ODDFLOW_BINARY [SCENE ...]   (scenes as model-flow-phi; default: both
 ratchets in both flows at phi = 0.70 and 0.75)
-       front.py --table                     (prints the front from front.csv)"""
+       front.py --table                     (prints the front from front.csv)
+       front.py --plot                      (writes front.svg from front.csv)"""
 import csv, json, math, os, subprocess, sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -63,9 +64,28 @@ def run(binary, scene, scheme, d_max):
     return row
 
 
+def single_run_sd():
+    """Per scene, the seed-to-seed standard deviation of one run (η, λ/η): from the five
+    seeds of revision 3's default over the same window (revision3.csv, averaged from 2)."""
+    sys.path.insert(0, HERE)
+    from summarise import mean_se
+    rows = {}
+    with open(os.path.join(HERE, "revision3.csv")) as f:
+        for r in csv.DictReader(f):
+            if r["average_from"] == AVERAGE_FROM and "+" not in r["scene"]:
+                rows.setdefault(r["scene"], []).append(r)
+    out = {}
+    for scene, rs in rows.items():
+        n = len(rs)
+        out[scene] = tuple(mean_se([float(r[k]) for r in rs])[1] * math.sqrt(n)
+                           for k in ("eta", "lambda_over_eta"))
+    return out
+
+
 def table():
     sys.path.insert(0, HERE)
     from summarise import REFERENCE
+    sd = single_run_sd()
     with open(OUT) as f:
         rows = list(csv.DictReader(f))
     print("| scene | scheme | d_max | η | λ/η | Δη/s | Δ(λ/η)/s | steps/strain | CPU s/strain |")
@@ -76,10 +96,10 @@ def table():
                   "| | | | | |")
             continue
         eta, lam = float(r["eta"]), float(r["lambda_over_eta"])
-        # s: the seed-to-seed standard deviation of the reference (se · √5), the error
-        # bar of a single run
+        # s: the seed-to-seed standard deviation of one run at the default, the error bar
+        # of a single run
         ref = REFERENCE[r["scene"]]
-        s_eta, s_lam = ref[1] * math.sqrt(5), ref[3] * math.sqrt(5)
+        s_eta, s_lam = sd[r["scene"]]
         steps = float(r["steps"]) / float(STRAIN)
         cpu = float(r["cpu_seconds"]) / float(STRAIN)
         print(f"| {r['scene']} | {r['scheme']} | {r['d_max']} | {eta:.2f} | {lam:.4f} | "
@@ -87,9 +107,81 @@ def table():
               f"{steps:.0f} | {cpu:.2f} |")
 
 
+def points():
+    """(scene, scheme, d_max, CPU s/strain, error) of every finished run; the error is the
+    larger of |Δη| and |Δ(λ/η)| in units of one run's seed-to-seed deviation."""
+    sys.path.insert(0, HERE)
+    from summarise import REFERENCE
+    sd = single_run_sd()
+    with open(OUT) as f:
+        for r in csv.DictReader(f):
+            if r["failure"]:
+                continue
+            ref = REFERENCE[r["scene"]]
+            s_eta, s_lam = sd[r["scene"]]
+            err = max(abs(float(r["eta"]) - ref[0]) / s_eta,
+                      abs(float(r["lambda_over_eta"]) - ref[2]) / s_lam)
+            yield (r["scene"], r["scheme"], float(r["d_max"]),
+                   float(r["cpu_seconds"]) / float(STRAIN), err)
+
+
+def plot():
+    """front.svg: one panel per scene, CPU per strain (log) against the error, a marker
+    per run, one colour per scheme, marker size growing with d_max."""
+    pts = list(points())
+    colours = dict(zip(SCHEMES, ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
+                                 "#8c564b"]))
+    scenes = [s for s in SCENES if any(p[0] == s for p in pts)]
+    w, h, cols = 300, 220, 4
+    rows = max(1, -(-len(scenes) // cols))
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{cols * w}" '
+           f'height="{rows * h + 40 + 18 * len(SCHEMES)}" font-family="sans-serif" '
+           'font-size="11">']
+    cpu = [p[3] for p in pts] or [1.0]
+    lo, hi = math.log10(min(cpu)) - 0.05, math.log10(max(cpu)) + 0.05
+    top = max([p[4] for p in pts] + [3.0])
+    for i, scene in enumerate(scenes):
+        x0, y0 = (i % cols) * w + 45, (i // cols) * h + 20
+        pw, ph = w - 60, h - 55
+        out.append(f'<rect x="{x0}" y="{y0}" width="{pw}" height="{ph}" fill="none" '
+                   'stroke="#888"/>')
+        out.append(f'<text x="{x0 + pw / 2}" y="{y0 - 5}" text-anchor="middle">{scene}</text>')
+        # one run's deviation: the band an unbiased setting falls in two times out of three
+        y1 = y0 + ph - ph * 1.0 / top
+        out.append(f'<line x1="{x0}" x2="{x0 + pw}" y1="{y1}" y2="{y1}" stroke="#bbb" '
+                   'stroke-dasharray="3,3"/>')
+        out.append(f'<text x="{x0 - 4}" y="{y1 + 4}" text-anchor="end">1</text>')
+        out.append(f'<text x="{x0 - 4}" y="{y0 + 4}" text-anchor="end">{top:.0f}</text>')
+        out.append(f'<text x="{x0 + pw / 2}" y="{y0 + ph + 28}" text-anchor="middle">'
+                   'CPU s per strain (log)</text>')
+        for tick in range(math.ceil(lo), math.floor(hi) + 1):
+            tx = x0 + pw * (tick - lo) / (hi - lo)
+            out.append(f'<text x="{tx}" y="{y0 + ph + 13}" text-anchor="middle">'
+                       f'{10 ** tick:g}</text>')
+        for (_, scheme, d, c, e) in (p for p in pts if p[0] == scene):
+            px = x0 + pw * (math.log10(c) - lo) / (hi - lo)
+            py = y0 + ph - ph * min(e, top) / top
+            r = 2.5 + 1.5 * math.log2(d / 1e-3)
+            out.append(f'<circle cx="{px:.1f}" cy="{py:.1f}" r="{r:.1f}" fill="none" '
+                       f'stroke="{colours[scheme]}" stroke-width="1.5"/>')
+    y = rows * h + 30
+    out.append(f'<text x="10" y="{y}">error: max(|Δη|, |Δ(λ/η)|) from the five-seed reference, '
+               'in the seed-to-seed deviation of one run at the default; circles grow with '
+               'd_max (1e-3, 2e-3, 4e-3)</text>')
+    for k, scheme in enumerate(SCHEMES):
+        out.append(f'<circle cx="20" cy="{y + 14 + 18 * k}" r="4" fill="none" '
+                   f'stroke="{colours[scheme]}" stroke-width="1.5"/>')
+        out.append(f'<text x="30" y="{y + 18 + 18 * k}">{scheme}</text>')
+    out.append("</svg>")
+    with open(os.path.join(HERE, "front.svg"), "w") as f:
+        f.write("\n".join(out) + "\n")
+
+
 def main():
     if sys.argv[1:] == ["--table"]:
         return table()
+    if sys.argv[1:] == ["--plot"]:
+        return plot()
     binary, scenes = sys.argv[1], sys.argv[2:] or SCENES
     for scene in scenes:
         for scheme in SCHEMES:

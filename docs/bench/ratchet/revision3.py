@@ -4,7 +4,8 @@ run at a time, appended to revision3.csv (rows already present are skipped, so t
 resumes). Usage: revision3.py [--average-from S] ODDFLOW_BINARY [SCENE ...] (S: the strain
 averaging starts at, 3 unless given; revision 2's references average from 2; scenes as model-flow-phi, with
 an optional "+linear", "+consistent" or "+revision2" suffix: revision 3 with the linear
-relaxation of revision 2, with the hold of revision 2, or revision 2 itself; "coulomb" is
+relaxation of revision 2, with the hold of revision 2, revision 2 itself, or revision 3
+with the pair-rms step control at d_max = 1e-3 ("+pair-rms"); "coulomb" is
 Coulomb friction with μ = 1)."""
 import csv, json, os, subprocess, sys
 
@@ -37,7 +38,9 @@ def main():
         extra = {"": ["--events", "refined", "--relaxation", "exponential"],
                  "linear": ["--events", "refined", "--relaxation", "linear"],
                  "consistent": ["--events", "consistent", "--relaxation", "exponential"],
-                 "revision2": ["--events", "consistent", "--relaxation", "linear"]}[variant]
+                 "revision2": ["--events", "consistent", "--relaxation", "linear"],
+                 "pair-rms": ["--events", "refined", "--relaxation", "exponential",
+                              "--step-control", "pair-rms", "--d-max", "1e-3"]}[variant]
         if model == "coulomb":
             extra = extra + ["--mu", "1"]
         for seed in range(1, 6):

@@ -95,7 +95,8 @@ REFERENCE = {
 VARIANT = {"": "refined hold, exponential relaxation",
            "linear": "refined hold, linear relaxation",
            "consistent": "revision 2 hold, exponential relaxation",
-           "revision2": "revision 2"}
+           "revision2": "revision 2",
+           "pair-rms": "revision 3, pair-rms step control, d_max 1e-3"}
 
 
 def revision3():
