@@ -10,6 +10,8 @@ ratchets in both flows at phi = 0.70 and 0.75)
        front.py --plot                      (writes front.svg from front.csv)"""
 import csv, json, math, os, subprocess, sys
 
+from run_queue import append  # the CSV log's one-row append (header on a new file)
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 OUT = os.path.join(HERE, "front.csv")
 FIELDS = ["scene", "scheme", "d_max", "seed", "eta", "lambda_over_eta", "steps",
@@ -34,15 +36,6 @@ def present():
         return set()
     with open(OUT) as f:
         return {(r["scene"], r["scheme"], r["d_max"], r["seed"]) for r in csv.DictReader(f)}
-
-
-def append(row):
-    new = not os.path.exists(OUT)
-    with open(OUT, "a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        if new:
-            w.writeheader()
-        w.writerow(row)
 
 
 def run(binary, scene, scheme, d_max):
@@ -188,7 +181,7 @@ def main():
             for d_max in D_VALUES:
                 if (scene, scheme, d_max, str(SEED)) in present():
                     continue
-                append(run(binary, scene, scheme, d_max))
+                append(OUT, FIELDS, run(binary, scene, scheme, d_max))
 
 
 if __name__ == "__main__":
