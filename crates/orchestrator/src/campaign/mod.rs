@@ -298,7 +298,7 @@ impl Campaign {
 /// The numerics of a stored definition: a field added since it was stored takes the
 /// value it ran with ([`Numerics::fill_legacy`]; no `events` is the lagged decision), while
 /// a campaign file that leaves one out takes today's default, through [`CampaignFile`].
-fn stored_numerics<'de, D: Deserializer<'de>>(d: D) -> Result<Numerics, D::Error> {
+pub(crate) fn stored_numerics<'de, D: Deserializer<'de>>(d: D) -> Result<Numerics, D::Error> {
     let mut v = serde_json::Value::deserialize(d)?;
     if let Some(n) = v.as_object_mut() {
         Numerics::fill_legacy(n);

@@ -334,9 +334,7 @@ pub const NUMERICS_SEPARATOR: char = '\u{1e}';
 /// The numerics revision of one stored `numerics` object (fields added since revision 1
 /// read as what they were before they existed), `None` when it does not parse.
 fn stored_revision(json: &str) -> Option<u32> {
-    let mut v: serde_json::Value = serde_json::from_str(json).ok()?;
-    oddflow_runner::Numerics::fill_legacy(v.as_object_mut()?);
-    serde_json::from_value::<oddflow_runner::Numerics>(v)
+    crate::campaign::stored_numerics(&mut serde_json::Deserializer::from_str(json))
         .ok()
         .map(|n| n.revision())
 }
