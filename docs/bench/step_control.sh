@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Measurements of docs/bench/step_control.md: steps per strain against N, and the
-# five-seed validation with CPU per strain, old (fastest) and new (pair-rms) step control.
-# usage: docs/bench/step_control.sh BIN [scaling|seeds|all]
+# five-seed validation with CPU per strain, old (fastest) and new (pair-rms, error) step
+# control. For the error control the d_max column holds its tolerance.
+# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|all]
 # Resumable: a row already in its CSV is skipped. One simulation at a time.
 set -u
 bin=$1; what=${2:-all}
@@ -32,12 +33,15 @@ print(pre + "," + ",".join(str(v[k]) for k in keys))' "$@"; }
 if [ "$what" = scaling ] || [ "$what" = all ]; then
   # the old and the new control back to back at each N, then the new one at d_max = 1e-3
   for model in smooth gear; do for n in 250 500 1000 2000 4000; do
-  for spec in "fastest 0.002" "pair-rms 0.002" "pair-rms 0.001"; do
+  # the error control (last; its tolerance in the d_max column) came a session later
+  tol=$([ $model = smooth ] && echo 1.5e-5 || echo 3e-5)
+  for spec in "fastest 0.002" "pair-rms 0.002" "pair-rms 0.001" "error $tol"; do
     set -- $spec; control=$1; dmax=$2
     key="$model,$n,$control,$dmax,1"
     grep -q "^$key," "$scaling" && continue
+    if [ $control = error ]; then setting="--tolerance $dmax"; else setting="--d-max $dmax"; fi
     one --model $model --flow shear --phi 0.7 --rate +1 --seed 1 --particles $n --strain 1.5 \
-        --average-from 0.5 --time-from 0.5 --step-control $control --d-max $dmax \
+        --average-from 0.5 --time-from 0.5 --step-control $control $setting \
       | row window_strain,window_steps,steps_per_strain,window_cpu_seconds,cpu_per_strain,max_overlap,failure "$key" 0.5 1.5 >> "$scaling"
   done; done; done
 fi
@@ -56,6 +60,21 @@ if [ "$what" = seeds ] || [ "$what" = all ]; then
       grep -q "^$key," "$seeds" && continue
       one --model $model --flow shear --phi 0.7 --rate +1 --seed $seed --particles 500 --strain 8 \
           --average-from 2 --time-from 2 --d-max $dmax --step-control $control \
+        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
+    done
+  done
+fi
+
+if [ "$what" = error-seeds ] || [ "$what" = all ]; then
+  # the error control (numerics revision 4) at its tolerance, default d_max
+  for spec in "smooth 3e-5" "smooth 1.5e-5" "smooth 7e-6" "gear 3e-5" "gear 1e-4"; do
+    set -- $spec; model=$1; tol=$2
+    for seed in 1 2 3 4 5; do
+      integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
+      key="$model-shear-0.7,error,$integrator,$tol,$seed"
+      grep -q "^$key," "$seeds" && continue
+      one --model $model --flow shear --phi 0.7 --rate +1 --seed $seed --particles 500 --strain 8 \
+          --average-from 2 --time-from 2 --step-control error --tolerance $tol \
         | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
     done
   done

@@ -93,9 +93,14 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     relaxation: Option<String>,
     /// What sets the step: fastest (the fastest particle, numerics revisions 1 and 2; the
-    /// default) or pair-rms (the pair rates, revision 3).
+    /// default), pair-rms (the pair rates, revision 3) or error (the step's own error
+    /// estimate held at --tolerance, revision 4).
     #[arg(long)]
     step_control: Option<String>,
+    /// Tolerance of the error step control on the local error of a step, root mean square
+    /// over the interacting pairs, in a (default 1.5e-5).
+    #[arg(long)]
+    tolerance: Option<f64>,
     /// Lubrication regularisation δ.
     #[arg(long)]
     delta: Option<f64>,
@@ -273,6 +278,9 @@ fn numerics_overrides(
     }
     if let Some(v) = args.delta {
         n.delta = v;
+    }
+    if let Some(v) = args.tolerance {
+        n.tolerance = Some(v);
     }
     if let Some(v) = args.tau_n {
         n.tau_n = v;

@@ -103,6 +103,34 @@ fn a_pair_near_the_overlap_bound_caps_its_own_step() {
 }
 
 #[test]
+fn the_error_estimate_ignores_a_rattler_and_follows_a_closing_gap() {
+    // a lubricated pair in the middle, and a third disk 20 a away from both
+    let x = Vec2::new(1.0, 0.0);
+    let mut e = engine_at(&[-x * 1.05, x * 1.05, Vec2::new(0.0, 20.0)]);
+    e.scene.numerics.step_control = StepControl::Error;
+    e.scene.numerics.tolerance = Some(1e-6);
+    let rest = e.sol.vel.clone();
+    let dt = 1e-3;
+    let (still, calm) = e.error_plan(&rest, &rest, dt);
+    assert_eq!(still, 0.0, "no rate changed");
+    assert!(calm > dt, "an error-free step lets the next grow: {calm}");
+    // the rattler speeds up from rest to 10 a|ṡ| between the two solves: no pair sees it
+    let rattler = with_velocity(&e, 2, Vec2::new(8.0, -6.0));
+    let (error, next) = e.error_plan(&rest, &rattler, dt);
+    assert_eq!((error, next.to_bits()), (0.0, calm.to_bits()));
+    // the pair starts closing at 2 a|ṡ| (each disk at 1): its normal rate changes by 2,
+    // so the estimate is ½ dt · 2 over the one interacting pair
+    let mut closing = with_velocity(&e, 0, x);
+    closing[3] = -1.0;
+    let (error, next) = e.error_plan(&rest, &closing, dt);
+    assert!((error - dt).abs() < 1e-15, "estimate {error}");
+    // a thousand times the tolerance, for the first estimate: H211PI takes the step by
+    // 0.9 (tol / error)^(1/12 + 1/12) = 0.9 · 10^(−1/2)
+    let expected = 0.9 * 10f64.powf(-0.5) * dt;
+    assert!((next - expected).abs() < 1e-15, "{dt} → {next}");
+}
+
+#[test]
 fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
     let mut scene = Scene::new(Model::Gear, Flow::Shear, 0.7, 1, 1, 100, 1.0);
     // revision 2's numerics
@@ -123,7 +151,22 @@ fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
     assert_eq!(old.numerics.step_control, StepControl::Fastest);
     let err = "step".parse::<StepControl>().expect_err("unknown");
     assert!(
-        err.contains("step_control") && err.contains("pair-rms"),
+        err.contains("step_control") && err.contains("pair-rms") && err.contains("error"),
+        "{err}"
+    );
+    // the error control is revision 4, and its tolerance is recorded only when given
+    scene.numerics.step_control = StepControl::Error;
+    assert_eq!(scene.numerics.revision(), 4);
+    let text = serde_json::to_string(&scene).expect("json");
+    assert!(!text.contains("tolerance"), "{text}");
+    scene.numerics.tolerance = Some(3e-5);
+    let text = serde_json::to_string(&scene).expect("json");
+    assert!(text.contains(r#""tolerance":0.00003"#), "{text}");
+    assert_eq!(Scene::from_stored_json(&text).expect("stored"), scene);
+    scene.numerics.tolerance = Some(-1e-5);
+    let err = scene.validate().expect_err("negative tolerance");
+    assert!(
+        err.contains("numerics.tolerance") && err.contains("(0, 0.01]"),
         "{err}"
     );
 }

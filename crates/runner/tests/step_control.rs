@@ -1,6 +1,7 @@
-//! The step control by pair rates (numerics revision 3) through the public entry point:
-//! same bits on one and two threads, bit-identical resume from a checkpoint, and no overlap
-//! beyond the bound at frictional jamming over three decades of stiffness.
+//! The step controls by pair rates (numerics revision 3) and by the step's error (revision
+//! 4) through the public entry point: same bits on one and two threads, bit-identical
+//! resume from a checkpoint, and no overlap beyond the bound at frictional jamming over
+//! three decades of stiffness.
 
 use oddflow_runner::{
     Checkpointing, Flow, Integrator, Model, RunError, RunOptions, RunResult, Scene, StepControl,
@@ -15,24 +16,41 @@ fn exact(r: &RunResult) -> String {
     serde_json::to_string(&r).expect("json")
 }
 
-fn pair_rms(model: Model, flow: Flow, phi: f64, particles: usize, strain: f64) -> Scene {
+/// The two controls that follow the pairs rather than the fastest particle.
+const CONTROLS: [StepControl; 2] = [StepControl::PairRms, StepControl::Error];
+
+fn controlled(
+    control: StepControl,
+    model: Model,
+    flow: Flow,
+    phi: f64,
+    particles: usize,
+    strain: f64,
+) -> Scene {
     let mut scene = Scene::new(model, flow, phi, 1, 4, particles, strain);
     scene.average_from = 0.1 * strain;
-    scene.numerics.step_control = StepControl::PairRms;
+    scene.numerics.step_control = control;
     scene
 }
 
 #[test]
 fn the_new_control_gives_the_same_bits_on_one_and_two_threads() {
-    for model in [Model::Smooth, Model::Gear] {
-        let scene = pair_rms(model, Flow::Shear, 0.7, 1500, 0.05);
+    for (model, control) in [Model::Smooth, Model::Gear]
+        .into_iter()
+        .flat_map(|m| CONTROLS.map(|c| (m, c)))
+    {
+        let scene = controlled(control, model, Flow::Shear, 0.7, 1500, 0.05);
         let on = |threads| RunOptions {
             threads,
             ..Default::default()
         };
         let (one, two) = (run(&scene, &on(1)), run(&scene, &on(2)));
         let (one, two) = (one.expect("one thread"), two.expect("two threads"));
-        assert_eq!(exact(&one), exact(&two), "{model}: one thread against two");
+        assert_eq!(
+            exact(&one),
+            exact(&two),
+            "{model}, {control}: one thread against two"
+        );
         let fastest = run(
             &Scene {
                 numerics: oddflow_runner::Numerics {
@@ -46,7 +64,7 @@ fn the_new_control_gives_the_same_bits_on_one_and_two_threads() {
         .expect("run");
         assert!(
             one.steps < fastest.steps,
-            "{model}: {} against {}",
+            "{model}, {control}: {} against {}",
             one.steps,
             fastest.steps
         );
@@ -66,12 +84,17 @@ fn a_run_with_the_new_control_resumes_bit_identically() {
             2,
         ),
     ];
-    for (model, flow, integrator, threads) in cases {
-        let mut scene = pair_rms(model, flow, 0.65, 100, 1.2);
+    for ((model, flow, integrator, threads), control) in
+        cases.into_iter().flat_map(|c| CONTROLS.map(|k| (c, k)))
+    {
+        let mut scene = controlled(control, model, flow, 0.65, 100, 1.2);
         if let Some(i) = integrator {
             scene.numerics.integrator = i;
         }
-        let name = format!("{model}-{flow}-{}-{threads}", scene.numerics.integrator);
+        let name = format!(
+            "{control}-{model}-{flow}-{}-{threads}",
+            scene.numerics.integrator
+        );
         let reference = run(&scene, &RunOptions::default()).expect("run");
         let dir =
             std::env::temp_dir().join(format!("oddflow-control-{}-{name}", std::process::id()));
@@ -113,17 +136,20 @@ fn a_run_with_the_new_control_resumes_bit_identically() {
 fn no_overlap_beyond_the_bound_at_frictional_jamming_over_three_decades_of_stiffness() {
     // gear-like disks at φ = 0.78, k_n from 1e4 to 1e7 (k_t = k_n / 2): every run ends
     // with a result whose largest overlap stays below the bound 0.5 a
-    for kn in [1e4, 1e5, 1e6, 1e7] {
-        let mut scene = pair_rms(Model::Gear, Flow::Shear, 0.78, 100, 0.3);
+    for (kn, control) in [1e4, 1e5, 1e6, 1e7]
+        .into_iter()
+        .flat_map(|k| CONTROLS.map(|c| (k, c)))
+    {
+        let mut scene = controlled(control, Model::Gear, Flow::Shear, 0.78, 100, 0.3);
         scene.numerics.kn = Some(kn);
         scene.numerics.kt = Some(0.5 * kn);
         match run(&scene, &RunOptions::default()) {
             Ok(r) => assert!(
                 r.max_overlap < 0.5 && r.eta.is_finite(),
-                "k_n = {kn}: overlap {}",
+                "k_n = {kn}, {control}: overlap {}",
                 r.max_overlap
             ),
-            Err(e) => panic!("k_n = {kn}: {e}"),
+            Err(e) => panic!("k_n = {kn}, {control}: {e}"),
         }
     }
 }

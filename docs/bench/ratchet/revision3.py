@@ -5,7 +5,8 @@ resumes). Usage: revision3.py [--average-from S] ODDFLOW_BINARY [SCENE ...] (S: 
 averaging starts at, 3 unless given; revision 2's references average from 2; scenes as model-flow-phi, with
 an optional "+linear", "+consistent" or "+revision2" suffix: revision 3 with the linear
 relaxation of revision 2, with the hold of revision 2, revision 2 itself, or revision 3
-with the pair-rms step control at d_max = 1e-3 ("+pair-rms"); "coulomb" is
+with the pair-rms step control at d_max = 1e-3 ("+pair-rms"), or revision 3 with the
+error step control of revision 4 at the tolerance T ("+error:T"); "coulomb" is
 Coulomb friction with μ = 1)."""
 import csv, json, os, subprocess, sys
 
@@ -35,12 +36,15 @@ def main():
     for scene in scenes:
         name, _, variant = scene.partition("+")
         model, flow, phi = name.rsplit("-", 2)
+        variant, _, tolerance = variant.partition(":")
         extra = {"": ["--events", "refined", "--relaxation", "exponential"],
                  "linear": ["--events", "refined", "--relaxation", "linear"],
                  "consistent": ["--events", "consistent", "--relaxation", "exponential"],
                  "revision2": ["--events", "consistent", "--relaxation", "linear"],
                  "pair-rms": ["--events", "refined", "--relaxation", "exponential",
-                              "--step-control", "pair-rms", "--d-max", "1e-3"]}[variant]
+                              "--step-control", "pair-rms", "--d-max", "1e-3"],
+                 "error": ["--events", "refined", "--relaxation", "exponential",
+                           "--step-control", "error", "--tolerance", tolerance]}[variant]
         if model == "coulomb":
             extra = extra + ["--mu", "1"]
         for seed in range(1, 6):

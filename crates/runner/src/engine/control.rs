@@ -20,12 +20,35 @@
 //! particle that takes part in no interacting pair enters only the second, which at the
 //! default skin binds only at non-affine speeds above 12.5 a|ṡ| (d_max = 2e-3), where the
 //! old control took steps over six times shorter.
+//!
+//! The control by the step's error ([`StepControl::Error`], numerics revision 4) keeps the
+//! local error of the pair quantities at a tolerance instead. An explicit Euler step moves
+//! every gap, overlap and stretch with the rate of its start; Heun's method would move it
+//! with the mean of the rates at the start and at the end. Their difference,
+//! ½ dt (r(tₙ₊₁) − r(tₙ)), is the classical embedded estimate of Euler's local error
+//! (Hairer, Nørsett and Wanner, §II.4; for overdamped particles, F. Sammüller and
+//! M. Schmidt, "Adaptive Brownian dynamics", J. Chem. Phys. 155, 134107 (2021)), and the
+//! rates at the end of one step are those the next step solves for anyway, so it costs no
+//! solve. The estimate of the step just taken is the root mean square over the interacting
+//! pairs of ½ dt |Δr|, with r the normal rate and the surface slip of contacts that carry
+//! a spring; the rattlers enter it only through the pairs they are in. A PI controller
+//! (G. Söderlind, "Digital filters in adaptive time-stepping", ACM TOMS 29, 2003: H211PI)
+//! sets the step after next from the last two estimates, since the step about to be taken
+//! must be known before its solve when springs are implicit, and the caps of `pair-rms`
+//! plus one on the affine flow's stretch of the neighbour list bound it where safety
+//! needs it. What the control carries from step to step ([`ControlMemory`]) is saved in
+//! checkpoints, so a resumed run takes the same steps.
+//!
+//! [`StepControl::Error`]: crate::scene::StepControl::Error
 
+use super::assembly::{gap_rate, relative_motion};
 use super::{Engine, OVERLAP_BOUND, Solution};
+use crate::scene::ERROR_TOLERANCE;
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 use oddflow_geometry::{Mat2, Mat2Ext, Vec2};
 use oddflow_sparse::DOF;
+use serde::{Deserialize, Serialize};
 
 /// Share of its room to the overlap bound that a closing pair may cover in one step.
 pub(super) const OVERLAP_ROOM: f64 = 0.25;
@@ -34,6 +57,37 @@ pub(super) const OVERLAP_ROOM: f64 = 0.25;
 /// a pair can come at most twice this share of the skin closer than the list guarantees,
 /// within that one step.
 pub(super) const SKIN_SHARE: f64 = 0.25;
+
+/// Exponent of each of the last two error estimates in the PI controller: H211PI's
+/// β₁ = β₂ = 1/6 (Söderlind 2003, Table 1) over the order k = 2 of the estimate (a local
+/// error ∝ dt²).
+const PI_BETA: f64 = 1.0 / 12.0;
+/// Safety factor on the controller's step, and the most one step may grow or shrink by.
+const PI_SAFETY: f64 = 0.9;
+const PI_GROWTH: f64 = 2.0;
+const PI_SHRINK: f64 = 0.2;
+
+/// What [`StepControl::Error`] carries from one step to the next (empty under the other
+/// controls, and then left out of checkpoints).
+///
+/// [`StepControl::Error`]: crate::scene::StepControl::Error
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub(crate) struct ControlMemory {
+    /// The velocities (relative to the flow) of the last step's solve.
+    pub(crate) vel: Vec<f64>,
+    /// The length of the last step.
+    pub(crate) dt: f64,
+    /// The error estimate of the step before it (0: none yet).
+    pub(crate) error: f64,
+    /// The step planned for the next solve (0: none yet).
+    pub(crate) next: f64,
+}
+
+impl ControlMemory {
+    pub(crate) fn is_empty(&self) -> bool {
+        self.vel.is_empty() && self.next == 0.0
+    }
+}
 
 /// What the control found in one solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -102,6 +156,114 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     }
 }
 
+impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// Under [`StepControl::Error`]: the step planned for the solve about to be made (d_max
+    /// before the first step).
+    ///
+    /// [`StepControl::Error`]: crate::scene::StepControl::Error
+    pub(super) fn planned_step(&self) -> f64 {
+        let next = self.st.control.next;
+        if next > 0.0 {
+            next
+        } else {
+            self.scene.numerics.d_max
+        }
+    }
+
+    /// Root mean square over the interacting pairs of the change of their rates (normal
+    /// rate, and surface slip where a spring is on) from the velocities `before` to those
+    /// of `sol`, both read at the geometry of `sol` (0 without interacting pairs).
+    pub(crate) fn rate_change(
+        &self,
+        sol: &Solution,
+        before: &[f64],
+        gamma: Mat2,
+        spin: f64,
+    ) -> f64 {
+        let (mut sum, mut pairs) = (0.0, 0usize);
+        for k in 0..self.st.pairs.len() {
+            let c = &self.st.contacts[k];
+            let g = &sol.geo[k];
+            if self.coefficients(g, c).is_none() {
+                continue;
+            }
+            let pr = self.st.pairs[k];
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            let dn = gap_rate(g, &sol.vel, i, j, gamma) - gap_rate(g, before, i, j, gamma);
+            let mut change = dn * dn;
+            if F::TANGENTIAL && c.active && self.spring_on(c) {
+                let (now, _) = relative_motion(g, &sol.vel, i, j, gamma, spin);
+                let (then, _) = relative_motion(g, before, i, j, gamma, spin);
+                change += (now - then) * (now - then);
+            }
+            sum += change;
+            pairs += 1;
+        }
+        if pairs > 0 {
+            (sum / pairs as f64).sqrt()
+        } else {
+            0.0
+        }
+    }
+
+    /// The error control after the solve of a step (velocities in `sol`): estimates the
+    /// last step's error, plans the step after this one and remembers what the next step
+    /// needs. `planned` is this step's planned length (already bounded by the run's
+    /// `max_dt`) and `explicit` whether this step may still be shortened to the caps of its
+    /// own solve. Returns this step's length.
+    pub(super) fn error_control(
+        &mut self,
+        sol: &Solution,
+        (gamma, spin): (Mat2, f64),
+        planned: f64,
+        explicit: bool,
+    ) -> f64 {
+        let cap = self
+            .pair_rates(sol, gamma, spin)
+            .cap
+            .min(self.affine_cap(gamma));
+        let dt = if explicit { planned.min(cap) } else { planned };
+        let tol = self.scene.numerics.tolerance.unwrap_or(ERROR_TOLERANCE);
+        let mut memory = std::mem::take(&mut self.st.control);
+        let error = if memory.vel.len() == sol.vel.len() {
+            0.5 * memory.dt * self.rate_change(sol, &memory.vel, gamma, spin)
+        } else {
+            0.0
+        };
+        let ratio = |e: f64| if e > 0.0 { tol / e } else { f64::INFINITY };
+        let earlier = if memory.error > 0.0 {
+            memory.error
+        } else {
+            error
+        };
+        let factor = PI_SAFETY * ratio(error).powf(PI_BETA) * ratio(earlier).powf(PI_BETA);
+        let factor = if factor.is_nan() { 1.0 } else { factor };
+        memory.next = (dt * factor.clamp(PI_SHRINK, PI_GROWTH)).min(cap);
+        memory.vel.clear();
+        memory.vel.extend_from_slice(&sol.vel);
+        memory.dt = dt;
+        memory.error = error;
+        self.st.control = memory;
+        self.profile.error_estimate += error;
+        dt
+    }
+
+    /// Longest step over which the affine flow stretches the largest pair range by no more
+    /// than [`SKIN_SHARE`] of the neighbour skin (∞ without flow).
+    fn affine_cap(&self, gamma: Mat2) -> f64 {
+        let g = (gamma.m11 * gamma.m11
+            + gamma.m12 * gamma.m12
+            + gamma.m21 * gamma.m21
+            + gamma.m22 * gamma.m22)
+            .sqrt();
+        if g > 0.0 {
+            SKIN_SHARE * self.scene.numerics.skin / (self.max_range * g)
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 /// Views for the tests.
 #[cfg(test)]
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
@@ -116,5 +278,22 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             self.fastest(&sol, gamma, spin),
             self.pair_rms_speed(&sol, gamma, spin),
         )
+    }
+
+    /// The error control's estimate and the step it plans after a step of length `dt`
+    /// from the velocities `before` to `now` (engine's own geometry).
+    pub(crate) fn error_plan(&mut self, before: &[f64], now: &[f64], dt: f64) -> (f64, f64) {
+        let mut sol = self.sol.clone();
+        sol.vel.copy_from_slice(now);
+        self.st.control = ControlMemory {
+            vel: before.to_vec(),
+            dt,
+            error: 0.0,
+            next: dt,
+        };
+        let gamma = self.st.cell.velocity_gradient();
+        let spin = self.st.cell.background_spin();
+        self.error_control(&sol, (gamma, spin), dt, true);
+        (self.st.control.error, self.st.control.next)
     }
 }

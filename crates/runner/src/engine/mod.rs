@@ -12,7 +12,8 @@
 //!
 //! The rooms, each owning the fields it writes:
 //! - [`step`]: the step driver (step size, the order of the phases);
-//! - [`control`]: the step control by the pair rates (numerics revision 3);
+//! - [`control`]: the step controls by the pair rates (numerics revision 3) and by the
+//!   step's error (revision 4);
 //! - [`neighbours`]: the pair list, the matrix pattern and when to rebuild them;
 //! - [`assembly`]: the pair terms, the spring linearisation, assembly and the solve, whose
 //!   result is a [`Solution`] the step passes on;
@@ -45,6 +46,7 @@ pub use stats::{BenchFlags, Engagement, Profile};
 use crate::sampling::Sampler;
 use crate::scene::{Integrator, Rule, Scene};
 use consistent::HoldBuffers;
+use control::ControlMemory;
 use oddflow_boundary::{Boundary, NeighbourGrid, PairImage};
 use oddflow_contact::{ContactParams, ContactState, FrictionLaw, dashpot_coefficients};
 use oddflow_geometry::{Mat2, Mat2Ext, PairGeometry, Vec2};
@@ -73,6 +75,9 @@ pub(crate) struct State<B> {
     /// Engagement episodes of ratchet contacts that ended inside the averaging window.
     #[serde(default)]
     pub(crate) engagement: Engagement,
+    /// What the error step control carries from one step to the next ([`control`]).
+    #[serde(default, skip_serializing_if = "ControlMemory::is_empty")]
+    pub(crate) control: ControlMemory,
 }
 
 impl<B> State<B> {
@@ -99,6 +104,7 @@ impl<B> State<B> {
             next_checkpoint: 0.0,
             next_snapshot: 0,
             engagement: Engagement::default(),
+            control: ControlMemory::default(),
         }
     }
 }

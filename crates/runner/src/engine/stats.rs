@@ -166,6 +166,10 @@ pub struct Profile {
     pub refine_rounds: u64,
     #[serde(default)]
     pub fresh_columns: u64,
+    /// Sum over steps of the error control's estimate of the step's local error (a;
+    /// `step_control = "error"` only).
+    #[serde(default)]
+    pub error_estimate: f64,
 }
 
 /// CPU time consumed so far by the calling thread, in seconds (Linux scheduler
@@ -216,6 +220,7 @@ impl Profile {
             consistency_cpu: self.consistency_cpu - earlier.consistency_cpu,
             refine_rounds: self.refine_rounds - earlier.refine_rounds,
             fresh_columns: self.fresh_columns - earlier.fresh_columns,
+            error_estimate: self.error_estimate - earlier.error_estimate,
             ..*self
         }
     }

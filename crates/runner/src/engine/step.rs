@@ -20,8 +20,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             integrator,
             Integrator::ImplicitSprings | Integrator::ImplicitContacts
         );
+        let control = self.scene.numerics.step_control;
         // implicit springs are linearised over a step set by the previous step's speeds
-        let dt_implicit = (d_max / self.st.last_speed.max(1.0)).min(max_dt);
+        // (or planned by the error control)
+        let dt_implicit = if control == StepControl::Error {
+            self.planned_step().min(max_dt)
+        } else {
+            (d_max / self.st.last_speed.max(1.0)).min(max_dt)
+        };
         self.solve_into(sol, implicit.then_some(dt_implicit))?;
         let mut switched = false;
         if F::SWITCHING && self.scene.numerics.events.consistent() {
@@ -43,14 +49,24 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let t_update = Instant::now();
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
-        let speed = match self.scene.numerics.step_control {
-            StepControl::Fastest => self.fastest(sol, gamma, spin),
-            StepControl::PairRms => self.pair_rms_speed(sol, gamma, spin),
-        };
-        let mut dt = if implicit {
-            dt_implicit
-        } else {
-            (d_max / speed).min(max_dt)
+        let (speed, mut dt) = match control {
+            StepControl::Error => {
+                let dt = self.error_control(sol, (gamma, spin), dt_implicit, !implicit);
+                (d_max / dt, dt)
+            }
+            StepControl::Fastest | StepControl::PairRms => {
+                let speed = if control == StepControl::Fastest {
+                    self.fastest(sol, gamma, spin)
+                } else {
+                    self.pair_rms_speed(sol, gamma, spin)
+                };
+                let dt = if implicit {
+                    dt_implicit
+                } else {
+                    (d_max / speed).min(max_dt)
+                };
+                (speed, dt)
+            }
         };
         if switched && self.flags.halve_switch_steps {
             dt *= 0.5;

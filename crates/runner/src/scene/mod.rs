@@ -7,7 +7,8 @@ mod numerics;
 
 pub use kinds::{Flow, Model, Rule};
 pub use numerics::{
-    Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics, Relaxation, StepControl,
+    ERROR_TOLERANCE, Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics, Relaxation,
+    StepControl,
 };
 
 use serde::{Deserialize, Serialize};
@@ -172,6 +173,9 @@ impl Scene {
         range("numerics.d_max", n.d_max, 0.0, 0.1, true)?;
         range("numerics.sample_every", n.sample_every, 0.0, 10.0, true)?;
         range("numerics.skin", n.skin, 0.0, 5.0, false)?;
+        if let Some(tol) = n.tolerance {
+            range("numerics.tolerance", tol, 0.0, 0.01, true)?;
+        }
         self.validate_friction()
     }
 

@@ -266,11 +266,22 @@ pub enum StepControl {
     /// of the neighbour skin in one step). A particle without an interacting pair enters
     /// only the skin cap.
     PairRms,
+    /// Numerics revision 4: dt from the step's own error, the embedded estimate of explicit
+    /// Euler against Heun's method on the quantities the stress depends on (the gaps,
+    /// overlaps and stretches of the interacting pairs), in a root-mean-square norm over
+    /// the pairs, held at [`Numerics::tolerance`] by a PI controller; with the caps of
+    /// `pair-rms` and one on the affine flow's stretch of the neighbour list
+    /// (docs/bench/step_control.md).
+    Error,
 }
 
 impl StepControl {
     /// Every control, oldest first.
-    pub const ALL: [StepControl; 2] = [StepControl::Fastest, StepControl::PairRms];
+    pub const ALL: [StepControl; 3] = [
+        StepControl::Fastest,
+        StepControl::PairRms,
+        StepControl::Error,
+    ];
 
     /// What scenes stored before the field existed used.
     pub const LEGACY: StepControl = StepControl::Fastest;
@@ -280,16 +291,18 @@ impl StepControl {
         match self {
             StepControl::Fastest => "fastest",
             StepControl::PairRms => "pair-rms",
+            StepControl::Error => "error",
         }
     }
 
     /// The numerics revision this control belongs to: 1 fastest (the control of
     /// revisions 1 and 2 alike, so that it leaves a scene's revision to its events), 3
-    /// pair-rms.
+    /// pair-rms, 4 error.
     pub fn revision(self) -> u32 {
         match self {
             StepControl::Fastest => 1,
             StepControl::PairRms => 3,
+            StepControl::Error => 4,
         }
     }
 
@@ -312,7 +325,7 @@ impl std::str::FromStr for StepControl {
         match StepControl::ALL.into_iter().find(|c| c.name() == s) {
             Some(c) => Ok(c),
             None => Err(format!(
-                "step_control: unknown value {s:?}; allowed: fastest, pair-rms"
+                "step_control: unknown value {s:?}; allowed: fastest, pair-rms, error"
             )),
         }
     }
@@ -322,8 +335,15 @@ impl std::str::FromStr for StepControl {
 /// the previous step's velocities; revision 2 takes them consistently within the step;
 /// revision 3 (the default) holds without a cap ([`Events::Refined`]) and advances the
 /// stretches with the exact local relaxation ([`Relaxation::Exponential`]); the step
-/// control by the pairs' rates ([`StepControl::PairRms`]) is a revision-3 option.
+/// control by the pairs' rates ([`StepControl::PairRms`]) is a revision-3 option, the
+/// control by the step's error ([`StepControl::Error`]) a revision-4 one.
 pub const NUMERICS_REVISION: u32 = 3;
+
+/// The tolerance of [`StepControl::Error`] when a scene names none: the root mean square
+/// over the interacting pairs of the local error one step makes in their gaps and
+/// stretches, in a. At 1.5e-5 smooth disks at φ = 0.70, N = 500, take about as many steps
+/// per strain (1047) as `pair-rms` at d_max = 1e-3 (docs/bench/step_control.md).
+pub const ERROR_TOLERANCE: f64 = 1.5e-5;
 
 /// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
 /// small radius a, times in 1/|ṡ|, stiffnesses in F0/a with F0 = 6πη0a²|ṡ|).
@@ -368,13 +388,18 @@ pub struct Numerics {
     /// of the canonical JSON while it has that value. `pair-rms` belongs to revision 3.
     #[serde(skip_serializing_if = "StepControl::is_legacy")]
     pub step_control: StepControl,
+    /// The tolerance of [`StepControl::Error`] on the local error of a step (in a); `None`
+    /// is [`ERROR_TOLERANCE`], and is left out of the canonical JSON. Read by no other
+    /// control.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
 }
 
 impl Numerics {
     /// The numerics revision these settings belong to: the latest of the ratchet
     /// decision's (1 lagged, 2 consistent, 3 refined), the stretch relaxation's (linear
     /// for every revision, 3 exponential) and the step control's (fastest for every
-    /// revision, 3 pair-rms).
+    /// revision, 3 pair-rms, 4 error).
     pub fn revision(&self) -> u32 {
         self.events
             .revision()
@@ -414,6 +439,7 @@ impl Default for Numerics {
             events: Events::Refined,
             relaxation: Relaxation::Exponential,
             step_control: StepControl::Fastest,
+            tolerance: None,
         }
     }
 }
