@@ -170,3 +170,55 @@ fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
         "{err}"
     );
 }
+
+#[test]
+fn the_error_estimate_of_an_implicit_stretch_is_filtered_by_its_relaxation_factor() {
+    use crate::Integrator;
+    use crate::tests::two_particle_with;
+    use oddflow_contact::InfinitelyFrictional;
+    // two gear-like disks in contact (k_t = 5e3), solved once under Euler and under the
+    // implicit stretch advance; between two solves the second disk's spin changes by 1,
+    // which changes the contact's surface slip by a = 1 and leaves its normal rate alone
+    let n = Vec2::new(1.0, -1.0) / 2f64.sqrt();
+    let engine = |integrator: Integrator| {
+        let mut e = two_particle_with::<LeesEdwards, InfinitelyFrictional>(
+            Flow::Shear,
+            1,
+            Model::Gear,
+            n,
+            |s| s.numerics.integrator = integrator,
+        );
+        e.solve(None).expect("solve");
+        e
+    };
+    let (euler, implicit) = (
+        engine(Integrator::Euler),
+        engine(Integrator::ImplicitStretch),
+    );
+    let k = implicit
+        .st
+        .contacts
+        .iter()
+        .position(|c| c.active)
+        .expect("contact");
+    assert!(implicit.st.contacts[k].stuck, "gear-like teeth hold");
+    let dt = 1e-3;
+    let change = |e: &Engine<LeesEdwards, InfinitelyFrictional>| {
+        let mut before = e.sol.vel.clone();
+        before[5] -= 1.0;
+        let gamma = e.st.cell.velocity_gradient();
+        let spin = e.st.cell.background_spin();
+        e.rate_change(&e.sol, &before, (gamma, spin), dt)
+    };
+    // the one interacting pair: the explicit estimate reads the slip change itself
+    let explicit = change(&euler);
+    assert!((explicit - 1.0).abs() < 1e-12, "{explicit}");
+    // the implicit advance relaxes it by 1 + x, x = dt k_t a m, stiff here (x > 1)
+    let x = dt * 5e3 * implicit.sol.mobility[k];
+    assert!(x > 1.0, "x = {x}");
+    let filtered = change(&implicit);
+    assert!(
+        (filtered * (1.0 + x) - explicit).abs() < 1e-12,
+        "{filtered} · (1 + {x}) against {explicit}"
+    );
+}
