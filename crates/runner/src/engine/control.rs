@@ -31,8 +31,7 @@
 //! rates at the end of one step are those the next step solves for anyway, so it costs no
 //! solve. The estimate of the step just taken is the root mean square over the interacting
 //! pairs of ½ dt |Δr|, with r the normal rate and the surface slip of contacts that carry
-//! a spring (filtered where the stretch advance is implicit, [`Engine::rate_change`]); the
-//! rattlers enter it only through the pairs they are in. A PI controller
+//! a spring; the rattlers enter it only through the pairs they are in. A PI controller
 //! (G. Söderlind, "Digital filters in adaptive time-stepping", ACM TOMS 29, 2003: H211PI)
 //! sets the step after next from the last two estimates, since the step about to be taken
 //! must be known before its solve when springs are implicit, and the caps of `pair-rms`
@@ -173,21 +172,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Root mean square over the interacting pairs of the change of their rates (normal
     /// rate, and surface slip where a spring is on) from the velocities `before` to those
-    /// of `sol`, both read at the geometry of `sol` (0 without interacting pairs). Where
-    /// the stretches advance implicitly in their own pair's resistance, a slip change is
-    /// filtered by that implicit factor 1/(1 + x), x = dt k_t a m over the step `dt` it
-    /// estimates: the estimate of an explicit formula overstates the error an implicit one
-    /// makes on a stiff component by 1 + x (L. F. Shampine, "Implementation of implicit
-    /// formulas for the solution of ODEs", SIAM J. Sci. Stat. Comput. 1, 1980; E. Hairer
-    /// and G. Wanner, *Solving Ordinary Differential Equations II*, Springer 1996, §IV.8).
+    /// of `sol`, both read at the geometry of `sol` (0 without interacting pairs).
     pub(crate) fn rate_change(
         &self,
         sol: &Solution,
         before: &[f64],
-        (gamma, spin): (Mat2, f64),
-        dt: f64,
+        gamma: Mat2,
+        spin: f64,
     ) -> f64 {
-        let filter = self.implicit_stretch();
         let (mut sum, mut pairs) = (0.0, 0usize);
         for k in 0..self.st.pairs.len() {
             let c = &self.st.contacts[k];
@@ -202,12 +194,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             if F::TANGENTIAL && c.active && self.spring_on(c) {
                 let (now, _) = relative_motion(g, &sol.vel, i, j, gamma, spin);
                 let (then, _) = relative_motion(g, before, i, j, gamma, spin);
-                let mut slip = now - then;
-                if filter {
-                    let x = dt * self.contact.kt * g.mean_radius() * sol.mobility[k];
-                    slip /= 1.0 + x;
-                }
-                change += slip * slip;
+                change += (now - then) * (now - then);
             }
             sum += change;
             pairs += 1;
@@ -239,7 +226,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let tol = self.scene.numerics.tolerance.unwrap_or(ERROR_TOLERANCE);
         let mut memory = std::mem::take(&mut self.st.control);
         let error = if memory.vel.len() == sol.vel.len() {
-            0.5 * memory.dt * self.rate_change(sol, &memory.vel, (gamma, spin), memory.dt)
+            0.5 * memory.dt * self.rate_change(sol, &memory.vel, gamma, spin)
         } else {
             0.0
         };
