@@ -2,7 +2,7 @@
 # Measurements of docs/bench/step_control.md: steps per strain against N, and the
 # five-seed validation with CPU per strain, old (fastest) and new (pair-rms, error) step
 # control. For the error control the d_max column holds its tolerance.
-# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|all]
+# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|all]
 # Resumable: a row already in its CSV is skipped. One simulation at a time.
 set -u
 bin=$1; what=${2:-all}
@@ -76,6 +76,28 @@ if [ "$what" = error-seeds ] || [ "$what" = all ]; then
       one --model $model --flow shear --phi 0.7 --rate +1 --seed $seed --particles 500 --strain 8 \
           --average-from 2 --time-from 2 --step-control error --tolerance $tol \
         | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
+    done
+  done
+fi
+
+if [ "$what" = scenes ] || [ "$what" = all ]; then
+  # the other scenes of the validation (extension at 0.70, both flows at 0.75): pair-rms at
+  # d_max = 1e-3 first, then the references (the old control at the finest d_max of the
+  # shear table: 5e-4 smooth, 1e-3 gear-like)
+  for spec in "smooth extension 0.7" "gear extension 0.7" "smooth shear 0.75" "gear shear 0.75" \
+              "smooth extension 0.75" "gear extension 0.75"; do
+    set -- $spec; model=$1; flow=$2; phi=$3
+    ref=$([ $model = smooth ] && echo 0.0005 || echo 0.001)
+    for setting in "pair-rms 0.001" "fastest $ref"; do
+      set -- $setting; control=$1; dmax=$2
+      for seed in 1 2 3 4 5; do
+        integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
+        key="$model-$flow-$phi,$control,$integrator,$dmax,$seed"
+        grep -q "^$key," "$seeds" && continue
+        one --model $model --flow $flow --phi $phi --rate +1 --seed $seed --particles 500 --strain 8 \
+            --average-from 2 --time-from 2 --d-max $dmax --step-control $control \
+          | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
+      done
     done
   done
 fi

@@ -17,9 +17,12 @@ def slope(xs, ys):
 if "--scaling" in sys.argv:
     rows = list(csv.DictReader(open(os.path.join(here, "step_control_scaling.csv"))))
     d = {(r["model"], int(r["particles"]), r["control"], r["d_max"]): r for r in rows if not r["failure"]}
-    settings = [("fastest", "0.002"), ("pair-rms", "0.002"), ("pair-rms", "0.001")]
-    head = " | ".join(f"{c} {dm}: steps, CPU s" for c, dm in settings)
+    # the error control's tolerance is in the d_max column
+    tolerance = {"smooth": "1.5e-5", "gear": "3e-5"}
     for m in ("smooth", "gear"):
+        settings = [("fastest", "0.002"), ("pair-rms", "0.002"), ("pair-rms", "0.001"),
+                    ("error", tolerance[m])]
+        head = " | ".join(f"{c} {dm}: steps, CPU s" for c, dm in settings)
         print(f"| model | N | {head} | CPU fastest / pair-rms 2e-3 |")
         print("|---|---|" + "---|" * (len(settings) + 1))
         ns = sorted({n for (mm, n, _, _) in d if mm == m})
@@ -47,7 +50,7 @@ if "--scaling" in sys.argv:
     sys.exit()
 rows = list(csv.DictReader(open(os.path.join(here, "step_control_seeds.csv"))))
 # reference of each scene: the old control at the finest d_max measured
-REF = {"smooth-shear-0.7": ("fastest", "0.0005"), "gear-shear-0.7": ("fastest", "0.001")}
+REF = {"smooth": ("fastest", "0.0005"), "gear": ("fastest", "0.001")}
 
 groups = defaultdict(list)
 for r in rows:
@@ -64,7 +67,7 @@ print("| scene | control | d_max | seeds | steps/strain | CPU s/strain | η ± �
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 for (scene, control, d) in sorted(groups, key=lambda k: (k[0], k[1], -float(k[2]))):
     rs = groups[(scene, control, d)]
-    ref = groups.get((scene,) + REF.get(scene, ("", "")))
+    ref = groups.get((scene,) + REF.get(scene.split("-")[0], ("", "")))
     steps = sum(float(r["window_steps"]) for r in rs) / len(rs) / 6.0
     cpu = sum(float(r["cpu_per_strain"]) for r in rs) / len(rs)
     cells = [scene, control, d, str(len(rs)), f"{steps:.0f}", f"{cpu:.2f}"]

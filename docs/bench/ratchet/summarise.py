@@ -99,6 +99,18 @@ VARIANT = {"": "refined hold, exponential relaxation",
            "pair-rms": "revision 3, pair-rms step control, d_max 1e-3"}
 
 
+def variant_name(variant):
+    """The numerics column of a variant, "error:T" and "error-unfiltered:T" included."""
+    name, _, tol = variant.partition(":")
+    if name == "error":
+        return f"revision 3, error step control, tolerance {tol}"
+    if name == "error-filtered":
+        return f"revision 3, error step control with the implicit filter, tolerance {tol}"
+    if name == "d-max":
+        return f"revision 3 at d_max {tol}"
+    return VARIANT[variant]
+
+
 def revision3():
     rows = defaultdict(list)
     with open(os.path.join(HERE, "revision3.csv")) as f:
@@ -128,7 +140,7 @@ def revision3():
             d_lam = (lam - ref[2]) / math.hypot(lam_se, ref[3])
         per = lambda k: sum(float(r[k]) for r in rs) / len(rs)
         steps = sum(float(r["steps"]) for r in rs) / len(rs) / STRAIN
-        print(f"| {scene} | {VARIANT[variant]} | {start} | {len(rs)} | {eta:.2f} ± {eta_se:.2f} | "
+        print(f"| {scene} | {variant_name(variant)} | {start} | {len(rs)} | {eta:.2f} ± {eta_se:.2f} | "
               f"{lam:.4f} ± {lam_se:.4f} | {d_eta:+.1f} | {d_lam:+.1f} | {steps:.0f} | "
               f"{per('held_per_step'):.1f} | {per('refine_rounds_per_step'):.2f} | "
               f"{per('fresh_columns_per_step'):.2f} |")

@@ -45,8 +45,8 @@ use super::assembly::{gap_rate, relative_motion};
 use super::{Engine, OVERLAP_BOUND, Solution};
 use crate::scene::ERROR_TOLERANCE;
 use oddflow_boundary::Boundary;
-use oddflow_contact::FrictionLaw;
-use oddflow_geometry::{Mat2, Mat2Ext, Vec2};
+use oddflow_contact::{ContactState, FrictionLaw};
+use oddflow_geometry::{Mat2, Mat2Ext, PairGeometry, Vec2};
 use oddflow_sparse::DOF;
 use serde::{Deserialize, Serialize};
 
@@ -101,20 +101,29 @@ pub(crate) struct PairRates {
 }
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// The interacting pairs (active contacts, and gaps inside the lubrication cut-off) at
+    /// the geometry of `sol`: index, contact state, geometry and particles (i, j).
+    fn interacting<'a>(
+        &'a self,
+        sol: &'a Solution,
+    ) -> impl Iterator<Item = (usize, &'a ContactState, &'a PairGeometry, (usize, usize))> + 'a
+    {
+        (0..self.st.pairs.len()).filter_map(move |k| {
+            let (c, g) = (&self.st.contacts[k], &sol.geo[k]);
+            let pr = self.st.pairs[k];
+            self.coefficients(g, c)
+                .map(|_| (k, c, g, (pr.i as usize, pr.j as usize)))
+        })
+    }
+
     /// The rates of the interacting pairs and the caps under the velocities of `sol`.
     pub(crate) fn pair_rates(&self, sol: &Solution, gamma: Mat2, spin: f64) -> PairRates {
         let mut sum = 0.0;
         let mut pairs = 0usize;
         let mut cap = f64::INFINITY;
         let v = &sol.vel;
-        for k in 0..self.st.pairs.len() {
-            let c = &self.st.contacts[k];
-            let g = &sol.geo[k];
-            if self.coefficients(g, c).is_none() {
-                continue;
-            }
-            let pr = self.st.pairs[k];
-            let (i, j) = (DOF * pr.i as usize, DOF * pr.j as usize);
+        for (k, c, g, (i, j)) in self.interacting(sol) {
+            let (i, j) = (DOF * i, DOF * j);
             let du = Vec2::new(v[j] - v[i], v[j + 1] - v[i + 1]) + gamma.mul_vec(g.separation);
             let vn = du.dot(&g.normal);
             let mut rate2 = vn * vn;
@@ -181,14 +190,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         spin: f64,
     ) -> f64 {
         let (mut sum, mut pairs) = (0.0, 0usize);
-        for k in 0..self.st.pairs.len() {
-            let c = &self.st.contacts[k];
-            let g = &sol.geo[k];
-            if self.coefficients(g, c).is_none() {
-                continue;
-            }
-            let pr = self.st.pairs[k];
-            let (i, j) = (pr.i as usize, pr.j as usize);
+        for (_, c, g, (i, j)) in self.interacting(sol) {
             let dn = gap_rate(g, &sol.vel, i, j, gamma) - gap_rate(g, before, i, j, gamma);
             let mut change = dn * dn;
             if F::TANGENTIAL && c.active && self.spring_on(c) {
