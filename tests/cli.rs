@@ -89,6 +89,11 @@ fn negative_numbers_are_refused_by_range_naming_the_field() {
             "-10",
             "numerics.kn = -10: allowed range is (0, 1000000000]",
         ),
+        (
+            "--tolerance",
+            "-1e-5",
+            "numerics.tolerance = -0.00001: allowed range is (0, 0.01]",
+        ),
     ] {
         let args = with(flag, value);
         let args: Vec<&str> = args.iter().map(String::as_str).collect();

@@ -402,6 +402,11 @@ mod numerics_tests {
             assert_eq!(label(&[part.clone()]), "3");
             assert_eq!(label(&[rev2.clone(), part]), "2+3");
         }
+        // the error step control is revision 4, with or without a tolerance of its own
+        let error = json!({"step_control": "error"});
+        let tolerance = json!({"step_control": "error", "tolerance": 3e-5});
+        assert_eq!(label(&[error.clone()]), "4");
+        assert_eq!(label(&[rev2.clone(), error, tolerance]), "2+4");
         assert_eq!(label(&[json!({})]), current.to_string());
         assert_eq!(numerics_label(""), "-");
     }
