@@ -94,6 +94,12 @@ fn negative_numbers_are_refused_by_range_naming_the_field() {
             "-1e-5",
             "numerics.tolerance = -0.00001: allowed range is (0, 0.01]",
         ),
+        // a negative number in scientific notation is a number too
+        (
+            "--d-max",
+            "-2e-3",
+            "numerics.d_max = -0.002: allowed range is (0, 0.1]",
+        ),
     ] {
         let args = with(flag, value);
         let args: Vec<&str> = args.iter().map(String::as_str).collect();

@@ -21,13 +21,13 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     model: Option<String>,
     /// Friction coefficient of the coulomb model.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     mu: Option<f64>,
     /// Ratchets: friction coefficient of engaged teeth (default inf).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     mu_lock: Option<f64>,
     /// Ratchets: friction coefficient of free teeth (default 0).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     mu_free: Option<f64>,
     /// Ratchets: when teeth engage and let go: centre (default), slip, one-way,
     /// centre-hold.
@@ -37,7 +37,7 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     flow: Option<String>,
     /// Areal fraction φ.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     phi: Option<f64>,
     /// Sign of the rate: +1 or -1.
     #[arg(long, allow_hyphen_values = true)]
@@ -49,10 +49,10 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     particles: Option<i128>,
     /// Total strain.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     strain: Option<f64>,
     /// Strain where averaging starts (default 3; 0 with a warning for shorter runs).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     average_from: Option<f64>,
     /// Start from the mirror image of the seed's configuration.
     #[arg(long)]
@@ -70,13 +70,13 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     json: bool,
     /// Normal stiffness k_n (default: the table of the reference runs).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     kn: Option<f64>,
     /// Tangential stiffness k_t.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     kt: Option<f64>,
     /// Step control d_max (largest displacement per step).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     d_max: Option<f64>,
     /// Integrator: euler, midpoint, implicit-springs, implicit-contacts, implicit-stretch
     /// (default: euler for smooth particles, implicit-stretch for every frictional model).
@@ -99,22 +99,22 @@ pub(crate) struct RunArgs {
     step_control: Option<String>,
     /// Tolerance of the error step control on the local error of a step, root mean square
     /// over the interacting pairs, in a (default 1.5e-5).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
     /// Lubrication regularisation δ.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     delta: Option<f64>,
     /// Normal dashpot relaxation time τ_n (0: squeeze coefficient 1/δ at contact).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     tau_n: Option<f64>,
     /// Strain between stress samples.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     sample_every: Option<f64>,
     /// Add the per-phase time profile and the peak memory to the JSON summary.
     #[arg(long)]
     profile: bool,
     /// Open the profile's timed window at this strain (benchmarks; 0 times the whole run).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     time_from: f64,
     /// Benchmark switches, comma separated (phase-cpu; experiments that change results:
     /// stretch-end-slip, stretch-exact-local, engage-backdate, halve-switch-steps).
