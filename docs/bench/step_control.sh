@@ -2,7 +2,7 @@
 # Measurements of docs/bench/step_control.md: steps per strain against N, and the
 # five-seed validation with CPU per strain, old (fastest) and new (pair-rms, error) step
 # control. For the error control the d_max column holds its tolerance.
-# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|all]
+# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|jamming|all]
 # Resumable: a row already in its CSV is skipped. One simulation at a time.
 set -u
 bin=$1; what=${2:-all}
@@ -98,6 +98,22 @@ if [ "$what" = scenes ] || [ "$what" = all ]; then
             --average-from 2 --time-from 2 --d-max $dmax --step-control $control \
           | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
       done
+    done
+  done
+fi
+
+if [ "$what" = jamming ] || [ "$what" = all ]; then
+  # gear-like at φ = 0.75, where pair-rms at 1e-3 fails: the default (fastest 2e-3) and the
+  # error control against the reference of "scenes"
+  for setting in "fastest 0.002" "error 1e-4"; do
+    set -- $setting; control=$1; value=$2
+    if [ $control = error ]; then arg="--tolerance $value"; else arg="--d-max $value"; fi
+    for seed in 1 2 3 4 5; do
+      key="gear-shear-0.75,$control,implicit-stretch,$value,$seed"
+      grep -q "^$key," "$seeds" && continue
+      one --model gear --flow shear --phi 0.75 --rate +1 --seed $seed --particles 500 --strain 8 \
+          --average-from 2 --time-from 2 --step-control $control $arg \
+        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
     done
   done
 fi

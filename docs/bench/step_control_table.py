@@ -78,6 +78,8 @@ for (scene, control, d) in sorted(groups, key=lambda k: (k[0], k[1], -float(k[2]
             mr, sr = stats(ref, key)
             cells.append(f"{(m - mr) / sr:+.1f}")
             cells.append(f"{(m - mr) / math.hypot(s, sr):+.1f}")
-        else:
+        elif ref is rs:
             cells += ["ref", "ref"]
+        else:
+            cells += ["–", "–"]
     print("| " + " | ".join(cells) + " |")
