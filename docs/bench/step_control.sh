@@ -2,7 +2,8 @@
 # Measurements of docs/bench/step_control.md: steps per strain against N, and the
 # five-seed validation with CPU per strain, old (fastest) and new (pair-rms, error) step
 # control. For the error control the d_max column holds its tolerance.
-# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|jamming|all]
+# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|jamming|large|all]
+# (large: SEEDS="1 3 5" runs only those seeds, so two queues can share the seeds)
 # Resumable: a row already in its CSV is skipped. One simulation at a time.
 set -u
 bin=$1; what=${2:-all}
@@ -114,6 +115,21 @@ if [ "$what" = jamming ] || [ "$what" = all ]; then
       one --model gear --flow shear --phi 0.75 --rate +1 --seed $seed --particles 500 --strain 8 \
           --average-from 2 --time-from 2 --step-control $control $arg \
         | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
+    done
+  done
+fi
+
+if [ "$what" = large ] || [ "$what" = all ]; then
+  # does a fixed step lose accuracy with N? smooth, shear 0.70, N = 2000, strain 6 averaged
+  # from 2: pair-rms at 1e-3 (a fixed step of 1e-3 there) against the old control at 5e-4
+  for setting in "pair-rms 0.001" "fastest 0.0005"; do
+    set -- $setting; control=$1; dmax=$2
+    for seed in ${SEEDS:-1 2 3 4 5}; do
+      key="smooth-shear-0.7-n2000,$control,euler,$dmax,$seed"
+      grep -q "^$key," "$seeds" && continue
+      one --model smooth --flow shear --phi 0.7 --rate +1 --seed $seed --particles 2000 --strain 6 \
+          --average-from 2 --time-from 2 --d-max $dmax --step-control $control \
+        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 6 >> "$seeds"
     done
   done
 fi

@@ -68,7 +68,9 @@ print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 for (scene, control, d) in sorted(groups, key=lambda k: (k[0], k[1], -float(k[2]))):
     rs = groups[(scene, control, d)]
     ref = groups.get((scene,) + REF.get(scene.split("-")[0], ("", "")))
-    steps = sum(float(r["window_steps"]) for r in rs) / len(rs) / 6.0
+    # averaging window 2 … 8, or 2 … 6 for the N = 2000 runs
+    window = 4.0 if scene.endswith("-n2000") else 6.0
+    steps = sum(float(r["window_steps"]) for r in rs) / len(rs) / window
     cpu = sum(float(r["cpu_per_strain"]) for r in rs) / len(rs)
     cells = [scene, control, d, str(len(rs)), f"{steps:.0f}", f"{cpu:.2f}"]
     for key, fmt in (("eta", "{:.2f}"), ("lambda_over_eta", "{:.4f}")):
