@@ -42,6 +42,7 @@
 //! [`StepControl::Error`]: crate::scene::StepControl::Error
 
 use super::assembly::{gap_rate, relative_motion};
+use super::neighbours::gradient_norm;
 use super::{Engine, OVERLAP_BOUND, Solution};
 use crate::scene::ERROR_TOLERANCE;
 use oddflow_boundary::Boundary;
@@ -253,11 +254,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Longest step over which the affine flow stretches the largest pair range by no more
     /// than [`SKIN_SHARE`] of the neighbour skin (∞ without flow).
     fn affine_cap(&self, gamma: Mat2) -> f64 {
-        let g = (gamma.m11 * gamma.m11
-            + gamma.m12 * gamma.m12
-            + gamma.m21 * gamma.m21
-            + gamma.m22 * gamma.m22)
-            .sqrt();
+        let g = gradient_norm(gamma);
         if g > 0.0 {
             SKIN_SHARE * self.scene.numerics.skin / (self.max_range * g)
         } else {

@@ -15,6 +15,14 @@ fn pair_range(h_max: f64) -> impl Fn(f64, f64) -> f64 {
     move |a, b| (a + b) * (1.0 + 0.5 * h_max)
 }
 
+/// Frobenius norm of the velocity gradient: the fastest rate at which the affine flow
+/// stretches a distance.
+#[inline]
+pub(super) fn gradient_norm(gamma: Mat2) -> f64 {
+    (gamma.m11 * gamma.m11 + gamma.m12 * gamma.m12 + gamma.m21 * gamma.m21 + gamma.m22 * gamma.m22)
+        .sqrt()
+}
+
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Wraps the particles into the primary cell and rebuilds the pair list and the matrix
     /// pattern, carrying contact states over by pair identity.
@@ -81,11 +89,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// largest non-affine drift plus the affine stretch of the largest pair range.
     pub(super) fn needs_rebuild(&self, gamma: Mat2) -> bool {
         let max_drift = self.st.drift.iter().cloned().fold(0.0, f64::max);
-        let g = (gamma.m11 * gamma.m11
-            + gamma.m12 * gamma.m12
-            + gamma.m21 * gamma.m21
-            + gamma.m22 * gamma.m22)
-            .sqrt();
+        let g = gradient_norm(gamma);
         let affine = self.max_range * ((g * self.st.affine_since).exp() - 1.0);
         2.0 * max_drift + affine > self.scene.numerics.skin
     }
