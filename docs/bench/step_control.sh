@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Measurements of docs/bench/step_control.md: steps per strain against N, and the
-# five-seed validation with CPU per strain, old (fastest) and new (pair-rms, error) step
-# control. For the error control the d_max column holds its tolerance.
-# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|jamming|large|all]
+# five-seed validation with CPU per strain, old (fastest) and new (pair-rms, error, stress)
+# step control. For the error and stress controls the d_max column holds their tolerance.
+# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|jamming|large|stress|stress-scaling|default|all]
 # (large: SEEDS="1 3 5" runs only those seeds, so two queues can share the seeds)
 # Resumable: a row already in its CSV is skipped. One simulation at a time.
 set -u
@@ -130,6 +130,52 @@ if [ "$what" = large ] || [ "$what" = all ]; then
       one --model smooth --flow shear --phi 0.7 --rate +1 --seed $seed --particles 2000 --strain 6 \
           --average-from 2 --time-from 2 --d-max $dmax --step-control $control \
         | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 6 >> "$seeds"
+    done
+  done
+fi
+
+if [ "$what" = stress ] || [ "$what" = all ]; then
+  # the control by the stress's error (numerics revision 5) in every scene of the
+  # validation, at TOL (default 2e-3), the scenes where the other controls failed first
+  tol=${TOL:-2e-3}
+  for spec in "gear extension 0.7" "gear shear 0.75" "smooth extension 0.75" "smooth shear 0.75" \
+              "smooth extension 0.7" "smooth shear 0.7" "gear shear 0.7" "gear extension 0.75"; do
+    set -- $spec; model=$1; flow=$2; phi=$3
+    integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
+    for seed in 1 2 3 4 5; do
+      key="$model-$flow-$phi,stress,$integrator,$tol,$seed"
+      grep -q "^$key," "$seeds" && continue
+      one --model $model --flow $flow --phi $phi --rate +1 --seed $seed --particles 500 --strain 8 \
+          --average-from 2 --time-from 2 --step-control stress --tolerance $tol \
+        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
+    done
+  done
+fi
+
+if [ "$what" = stress-scaling ] || [ "$what" = all ]; then
+  # steps per strain against N under the stress control (shear 0.70, as "scaling")
+  tol=${TOL:-2e-3}
+  for model in smooth gear; do for n in 250 500 1000 2000 4000; do
+    key="$model,$n,stress,$tol,1"
+    grep -q "^$key," "$scaling" && continue
+    one --model $model --flow shear --phi 0.7 --rate +1 --seed 1 --particles $n --strain 1.5 \
+        --average-from 0.5 --time-from 0.5 --step-control stress --tolerance $tol \
+      | row window_strain,window_steps,steps_per_strain,window_cpu_seconds,cpu_per_strain,max_overlap,failure "$key" 0.5 1.5 >> "$scaling"
+  done; done
+fi
+
+if [ "$what" = default ] || [ "$what" = all ]; then
+  # the default (fastest, d_max 2e-3) in the scenes of "scenes" it was not yet run in
+  for spec in "smooth extension 0.7" "gear extension 0.7" "smooth shear 0.75" \
+              "smooth extension 0.75" "gear extension 0.75"; do
+    set -- $spec; model=$1; flow=$2; phi=$3
+    integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
+    for seed in 1 2 3 4 5; do
+      key="$model-$flow-$phi,fastest,$integrator,0.002,$seed"
+      grep -q "^$key," "$seeds" && continue
+      one --model $model --flow $flow --phi $phi --rate +1 --seed $seed --particles 500 --strain 8 \
+          --average-from 2 --time-from 2 --d-max 0.002 --step-control fastest \
+        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
     done
   done
 fi

@@ -93,12 +93,14 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     relaxation: Option<String>,
     /// What sets the step: fastest (the fastest particle, numerics revisions 1 and 2; the
-    /// default), pair-rms (the pair rates, revision 3) or error (the step's own error
-    /// estimate held at --tolerance, revision 4).
+    /// default), pair-rms (the pair rates, revision 3), error (the step's own error
+    /// estimate held at --tolerance, revision 4) or stress (that estimate weighted by the
+    /// pairs' share of the stress, revision 5).
     #[arg(long)]
     step_control: Option<String>,
-    /// Tolerance of the error step control on the local error of a step, root mean square
-    /// over the interacting pairs, in a (default 1.5e-5).
+    /// Tolerance of the error step control on the local error of a step: for error, the
+    /// root mean square over the interacting pairs, in a (default 1.5e-5, at most 0.01);
+    /// for stress, the stress's error relative to its scale (default 1e-3, at most 0.1).
     #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
     /// Lubrication regularisation δ.

@@ -130,6 +130,58 @@ fn the_error_estimate_ignores_a_rattler_and_follows_a_closing_gap() {
     assert!((next - expected).abs() < 1e-15, "{dt} → {next}");
 }
 
+/// Velocities relative to the flow under which every disk moves with the flow and turns
+/// with the surface of its neighbours (Ω' = −Ω∞, so that a pair along x has no surface
+/// slip), with disks 0 and 1 closing along x at a relative speed of 2 a|ṡ| when `closing`.
+fn without_slip(e: &Engine<LeesEdwards, Frictionless>, closing: bool) -> Vec<f64> {
+    let spin = e.st.cell.background_spin();
+    let mut v = vec![0.0; e.sol.vel.len()];
+    for p in 0..v.len() / 3 {
+        v[3 * p + 2] = -spin;
+    }
+    if closing {
+        v[0] = 1.0;
+        v[3] = -1.0;
+    }
+    v
+}
+
+#[test]
+fn the_stress_error_is_the_relative_force_error_of_a_closing_pair() {
+    let x = Vec2::new(1.0, 0.0);
+    let dt = 1e-3;
+    // a lubricated pair at reduced gap ĥ = 0.1 and a rattler 20 a away: the squeeze force
+    // goes as 1/(ĥ + δ), so a gap error ½ dt · 2 is a relative force error dt/(ĥ + δ)
+    let mut e = engine_at(&[-x * 1.05, x * 1.05, Vec2::new(0.0, 20.0)]);
+    e.scene.numerics.step_control = StepControl::Stress;
+    e.scene.numerics.tolerance = Some(1e-3);
+    let (rest, closing) = (without_slip(&e, false), without_slip(&e, true));
+    let (still, _) = e.error_plan(&rest, &rest, dt);
+    assert_eq!(still, 0.0, "no rate changed");
+    let (error, next) = e.error_plan(&rest, &closing, dt);
+    let expected = dt / (0.1 + e.scene.numerics.delta);
+    assert!(
+        (error - expected).abs() < 1e-12 * expected,
+        "{error} against {expected}"
+    );
+    // the rattler's speeding up changes neither the estimate nor the plan, bit for bit
+    let mut fast = closing.clone();
+    fast[6] = 8.0;
+    fast[7] = -6.0;
+    let (with_rattler, plan) = e.error_plan(&rest, &fast, dt);
+    assert_eq!(
+        (with_rattler.to_bits(), plan.to_bits()),
+        (error.to_bits(), next.to_bits())
+    );
+    // an overlap of 0.01 closing the same way: the spring force k_n ā |h| errs by
+    // k_n ā · ½ dt · 2, whatever k_n, a relative error dt / 0.01
+    let mut e = engine_at(&[-x * 0.995, x * 0.995]);
+    e.scene.numerics.step_control = StepControl::Stress;
+    let (rest, closing) = (without_slip(&e, false), without_slip(&e, true));
+    let (error, _) = e.error_plan(&rest, &closing, dt);
+    assert!((error - dt / 0.01).abs() < 1e-9 * error, "contact: {error}");
+}
+
 #[test]
 fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
     let mut scene = Scene::new(Model::Gear, Flow::Shear, 0.7, 1, 1, 100, 1.0);
@@ -167,6 +219,21 @@ fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
     let err = scene.validate().expect_err("negative tolerance");
     assert!(
         err.contains("numerics.tolerance") && err.contains("(0, 0.01]"),
+        "{err}"
+    );
+    // the control by the stress's error is revision 5; its tolerance is a relative error,
+    // allowed up to 0.1
+    scene.numerics.step_control = StepControl::Stress;
+    assert_eq!(scene.numerics.revision(), 5);
+    scene.numerics.tolerance = Some(0.05);
+    scene.validate().expect("a relative tolerance of 5 %");
+    let text = serde_json::to_string(&scene).expect("json");
+    assert!(text.contains(r#""step_control":"stress""#), "{text}");
+    assert_eq!(Scene::from_stored_json(&text).expect("stored"), scene);
+    scene.numerics.tolerance = Some(0.2);
+    let err = scene.validate().expect_err("tolerance beyond 0.1");
+    assert!(
+        err.contains("numerics.tolerance") && err.contains("(0, 0.1]"),
         "{err}"
     );
 }

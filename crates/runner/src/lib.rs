@@ -26,7 +26,8 @@ pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{EngagementSummary, Progress, RunError, RunResult};
 pub use scene::{
     ERROR_TOLERANCE, Events, Flow, Integrator, MU_MAX, Model, NUMERICS_REVISION, Numerics,
-    PARTICLES_MIN, PHI_MAX, Relaxation, Rule, Scene, StepControl, default_stiffness,
+    PARTICLES_MIN, PHI_MAX, Relaxation, Rule, STRESS_TOLERANCE, Scene, StepControl,
+    default_stiffness,
 };
 
 use cell::Cell;

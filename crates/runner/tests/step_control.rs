@@ -1,5 +1,5 @@
-//! The step controls by pair rates (numerics revision 3) and by the step's error (revision
-//! 4) through the public entry point: same bits on one and two threads, bit-identical
+//! The step controls by pair rates (numerics revision 3), by the step's error (revision 4)
+//! and by the stress's error (revision 5) through the public entry point: same bits on one and two threads, bit-identical
 //! resume from a checkpoint, and no overlap beyond the bound at frictional jamming over
 //! three decades of stiffness.
 
@@ -16,8 +16,12 @@ fn exact(r: &RunResult) -> String {
     serde_json::to_string(&r).expect("json")
 }
 
-/// The two controls that follow the pairs rather than the fastest particle.
-const CONTROLS: [StepControl; 2] = [StepControl::PairRms, StepControl::Error];
+/// The controls that follow the pairs rather than the fastest particle.
+const CONTROLS: [StepControl; 3] = [
+    StepControl::PairRms,
+    StepControl::Error,
+    StepControl::Stress,
+];
 
 fn controlled(
     control: StepControl,
@@ -62,8 +66,10 @@ fn the_new_control_gives_the_same_bits_on_one_and_two_threads() {
             &RunOptions::default(),
         )
         .expect("run");
+        // the stress control makes no such claim: at its default tolerance it takes about
+        // as many steps as `fastest` up to N = 2000 (docs/bench/step_control.md)
         assert!(
-            one.steps < fastest.steps,
+            control == StepControl::Stress || one.steps < fastest.steps,
             "{model}, {control}: {} against {}",
             one.steps,
             fastest.steps

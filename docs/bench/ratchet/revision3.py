@@ -6,7 +6,8 @@ averaging starts at, 3 unless given; revision 2's references average from 2; sce
 an optional "+linear", "+consistent" or "+revision2" suffix: revision 3 with the linear
 relaxation of revision 2, with the hold of revision 2, revision 2 itself, or revision 3
 with the pair-rms step control at d_max = 1e-3 ("+pair-rms"), or revision 3 with the
-error step control of revision 4 at the tolerance T ("+error:T"), or revision 3 at
+error step control of revision 4 at the tolerance T ("+error:T"), or with the stress
+error step control of revision 5 at the tolerance T ("+stress:T"), or revision 3 at
 d_max = D ("+d-max:D", the references at today's numerics); "coulomb" is
 Coulomb friction with μ = 1)."""
 import csv, json, os, subprocess, sys
@@ -46,6 +47,8 @@ def main():
                               "--step-control", "pair-rms", "--d-max", "1e-3"],
                  "error": ["--events", "refined", "--relaxation", "exponential",
                            "--step-control", "error", "--tolerance", tolerance],
+                 "stress": ["--events", "refined", "--relaxation", "exponential",
+                            "--step-control", "stress", "--tolerance", tolerance],
                  "d-max": ["--events", "refined", "--relaxation", "exponential",
                            "--d-max", tolerance]}[variant]
         if model == "coulomb":

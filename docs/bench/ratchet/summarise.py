@@ -100,12 +100,14 @@ VARIANT = {"": "refined hold, exponential relaxation",
 
 
 def variant_name(variant):
-    """The numerics column of a variant, "error:T" and "error-unfiltered:T" included."""
+    """The numerics column of a variant, "error:T", "error-filtered:T" and "stress:T" included."""
     name, _, tol = variant.partition(":")
     if name == "error":
         return f"revision 3, error step control, tolerance {tol}"
     if name == "error-filtered":
         return f"revision 3, error step control with the implicit filter, tolerance {tol}"
+    if name == "stress":
+        return f"revision 3, stress error step control, tolerance {tol}"
     if name == "d-max":
         return f"revision 3 at d_max {tol}"
     return VARIANT[variant]

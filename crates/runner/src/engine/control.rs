@@ -44,11 +44,11 @@
 use super::assembly::{gap_rate, relative_motion};
 use super::neighbours::gradient_norm;
 use super::{Engine, OVERLAP_BOUND, Solution};
-use crate::scene::ERROR_TOLERANCE;
+use crate::scene::StepControl;
 use oddflow_boundary::Boundary;
 use oddflow_contact::{ContactState, FrictionLaw};
-use oddflow_geometry::{Mat2, Mat2Ext, PairGeometry, Vec2};
-use oddflow_sparse::DOF;
+use oddflow_geometry::{Mat2, PairGeometry};
+use oddflow_lubrication::pair_resistance;
 use serde::{Deserialize, Serialize};
 
 /// Share of its room to the overlap bound that a closing pair may cover in one step.
@@ -121,12 +121,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     pub(crate) fn pair_rates(&self, sol: &Solution, gamma: Mat2, spin: f64) -> PairRates {
         let mut sum = 0.0;
         let mut pairs = 0usize;
-        let mut cap = f64::INFINITY;
         let v = &sol.vel;
         for (k, c, g, (i, j)) in self.interacting(sol) {
-            let (i, j) = (DOF * i, DOF * j);
-            let du = Vec2::new(v[j] - v[i], v[j + 1] - v[i + 1]) + gamma.mul_vec(g.separation);
-            let vn = du.dot(&g.normal);
+            let vn = gap_rate(g, v, i, j, gamma);
             let mut rate2 = vn * vn;
             if F::TANGENTIAL && c.active && self.spring_on(c) {
                 let (slip, _) = self.pair_motion(sol, v, k, gamma, spin);
@@ -134,6 +131,26 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             }
             sum += rate2;
             pairs += 1;
+        }
+        let rms = if pairs > 0 {
+            (sum / pairs as f64).sqrt()
+        } else {
+            0.0
+        };
+        PairRates {
+            pairs,
+            rms,
+            cap: self.caps(sol, gamma),
+        }
+    }
+
+    /// Longest step the caps allow under the velocities of `sol` (∞ when none binds): no
+    /// closing pair covers more than [`OVERLAP_ROOM`] of its room to the overlap bound, no
+    /// particle moves more than [`SKIN_SHARE`] of the neighbour skin relative to the flow.
+    fn caps(&self, sol: &Solution, gamma: Mat2) -> f64 {
+        let mut cap = f64::INFINITY;
+        for (_, _, g, (i, j)) in self.interacting(sol) {
+            let vn = gap_rate(g, &sol.vel, i, j, gamma);
             if vn < 0.0 {
                 // at the bound itself the run stops on the overlap check
                 let room = (OVERLAP_BOUND + g.gap).max(1e-9);
@@ -147,12 +164,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 cap = cap.min(skin / u);
             }
         }
-        let rms = if pairs > 0 {
-            (sum / pairs as f64).sqrt()
-        } else {
-            0.0
-        };
-        PairRates { pairs, rms, cap }
+        cap
     }
 
     /// The speed that sets the step under [`StepControl::PairRms`]: dt = d_max / speed is
@@ -209,6 +221,59 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
     }
 
+    /// Under [`StepControl::Stress`]: the local error of the last step, of length `dt`,
+    /// in the stress, relative to the stress's scale. Each interacting pair's errors in
+    /// its gap (or overlap) and stretch, ½ dt |Δr| as in [`Engine::rate_change`], enter
+    /// through how much its force changes with them: k_n ā and k_t ā for the springs of a
+    /// contact (a sliding contact's stretch sits on the Coulomb cone and has none), and
+    /// |F_n| c/ā for a lubricated gap, whose squeeze force goes as c = 1/(ĥ + δ). The sum
+    /// of the force errors times the pairs' lengths is taken relative to the sum of the
+    /// pairs' force dipoles r |F|, so that a pair counts by its share of the stress and a
+    /// rattler not at all (0 without interacting pairs or forces).
+    ///
+    /// [`StepControl::Stress`]: crate::scene::StepControl::Stress
+    pub(crate) fn stress_error(
+        &self,
+        sol: &Solution,
+        before: &[f64],
+        dt: f64,
+        (gamma, spin): (Mat2, f64),
+    ) -> f64 {
+        let (mut error, mut scale) = (0.0, 0.0);
+        let (kn, kt) = (self.contact.kn, self.contact.kt);
+        for (_, c, g, (i, j)) in self.interacting(sol) {
+            let vn = gap_rate(g, &sol.vel, i, j, gamma);
+            let dn = 0.5 * dt * (vn - gap_rate(g, before, i, j, gamma)).abs();
+            let (slip, _) = relative_motion(g, &sol.vel, i, j, gamma, spin);
+            let abar = g.mean_radius();
+            let length = g.radius_i + g.radius_j;
+            let (force, force_error) = if c.active {
+                let normal = kn * abar * g.gap.abs();
+                let mut force_error = kn * abar * dn;
+                let mut tangential = 0.0;
+                if F::TANGENTIAL && self.spring_on(c) {
+                    tangential = kt * abar * c.stretch.abs();
+                    if !c.sliding {
+                        let (then, _) = relative_motion(g, before, i, j, gamma, spin);
+                        force_error += kt * abar * 0.5 * dt * (slip - then).abs();
+                    }
+                }
+                (normal + tangential, force_error)
+            } else {
+                let (cs, cl) = self
+                    .coefficients(g, c)
+                    .expect("an interacting pair has coefficients");
+                let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
+                let squeeze = res.xa[0].abs() * vn.abs();
+                let shear = res.ya[0].abs() * slip.abs();
+                (squeeze + shear, squeeze * cs * dn / abar)
+            };
+            error += length * force_error;
+            scale += length * force;
+        }
+        if scale > 0.0 { error / scale } else { 0.0 }
+    }
+
     /// The error control after the solve of a step (velocities in `sol`): estimates the
     /// last step's error, plans the step after this one and remembers what the next step
     /// needs. `planned` is this step's planned length (already bounded by the run's
@@ -221,17 +286,16 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         planned: f64,
         explicit: bool,
     ) -> f64 {
-        let cap = self
-            .pair_rates(sol, gamma, spin)
-            .cap
-            .min(self.affine_cap(gamma));
+        let cap = self.caps(sol, gamma).min(self.affine_cap(gamma));
         let dt = if explicit { planned.min(cap) } else { planned };
-        let tol = self.scene.numerics.tolerance.unwrap_or(ERROR_TOLERANCE);
+        let tol = self.scene.numerics.error_tolerance();
         let mut memory = std::mem::take(&mut self.st.control);
-        let error = if memory.vel.len() == sol.vel.len() {
-            0.5 * memory.dt * self.rate_change(sol, &memory.vel, gamma, spin)
-        } else {
+        let error = if memory.vel.len() != sol.vel.len() {
             0.0
+        } else if self.scene.numerics.step_control == StepControl::Stress {
+            self.stress_error(sol, &memory.vel, memory.dt, (gamma, spin))
+        } else {
+            0.5 * memory.dt * self.rate_change(sol, &memory.vel, gamma, spin)
         };
         let ratio = |e: f64| if e > 0.0 { tol / e } else { f64::INFINITY };
         let earlier = if memory.error > 0.0 {

@@ -23,7 +23,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let control = self.scene.numerics.step_control;
         // implicit springs are linearised over a step set by the previous step's speeds
         // (or planned by the error control)
-        let dt_implicit = if control == StepControl::Error {
+        let dt_implicit = if control.by_error() {
             self.planned_step().min(max_dt)
         } else {
             (d_max / self.st.last_speed.max(1.0)).min(max_dt)
@@ -50,7 +50,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
         let (speed, mut dt) = match control {
-            StepControl::Error => {
+            StepControl::Error | StepControl::Stress => {
                 let dt = self.error_control(sol, (gamma, spin), dt_implicit, !implicit);
                 (d_max / dt, dt)
             }

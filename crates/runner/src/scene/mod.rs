@@ -8,7 +8,7 @@ mod numerics;
 pub use kinds::{Flow, Model, Rule};
 pub use numerics::{
     ERROR_TOLERANCE, Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics, Relaxation,
-    StepControl,
+    STRESS_TOLERANCE, StepControl,
 };
 
 use serde::{Deserialize, Serialize};
@@ -174,7 +174,8 @@ impl Scene {
         range("numerics.sample_every", n.sample_every, 0.0, 10.0, true)?;
         range("numerics.skin", n.skin, 0.0, 5.0, false)?;
         if let Some(tol) = n.tolerance {
-            range("numerics.tolerance", tol, 0.0, 0.01, true)?;
+            let (_, max) = n.step_control.tolerance_default_and_max();
+            range("numerics.tolerance", tol, 0.0, max, true)?;
         }
         self.validate_friction()
     }

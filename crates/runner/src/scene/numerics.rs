@@ -273,14 +273,21 @@ pub enum StepControl {
     /// `pair-rms` and one on the affine flow's stretch of the neighbour list
     /// (docs/bench/step_control.md).
     Error,
+    /// Numerics revision 5: as `error`, but the norm is the stress's: each pair's local
+    /// error in its gap, overlap and stretch is weighted by how much the pair's force
+    /// changes with it, and the sum over pairs is taken relative to the sum of the pairs'
+    /// force dipoles, so that [`Numerics::tolerance`] is a relative error of the stress
+    /// per step and each pair counts by its share of the stress.
+    Stress,
 }
 
 impl StepControl {
     /// Every control, oldest first.
-    pub const ALL: [StepControl; 3] = [
+    pub const ALL: [StepControl; 4] = [
         StepControl::Fastest,
         StepControl::PairRms,
         StepControl::Error,
+        StepControl::Stress,
     ];
 
     /// What scenes stored before the field existed used.
@@ -292,17 +299,33 @@ impl StepControl {
             StepControl::Fastest => "fastest",
             StepControl::PairRms => "pair-rms",
             StepControl::Error => "error",
+            StepControl::Stress => "stress",
         }
     }
 
     /// The numerics revision this control belongs to: 1 fastest (the control of
     /// revisions 1 and 2 alike, so that it leaves a scene's revision to its events), 3
-    /// pair-rms, 4 error.
+    /// pair-rms, 4 error, 5 stress.
     pub fn revision(self) -> u32 {
         match self {
             StepControl::Fastest => 1,
             StepControl::PairRms => 3,
             StepControl::Error => 4,
+            StepControl::Stress => 5,
+        }
+    }
+
+    /// Whether the step is planned by a controller on the step's error estimate (and the
+    /// control keeps a [`Numerics::tolerance`] and a memory from step to step).
+    pub fn by_error(self) -> bool {
+        matches!(self, StepControl::Error | StepControl::Stress)
+    }
+
+    /// The tolerance used when a scene names none, and the largest one allowed.
+    pub fn tolerance_default_and_max(self) -> (f64, f64) {
+        match self {
+            StepControl::Stress => (STRESS_TOLERANCE, 0.1),
+            _ => (ERROR_TOLERANCE, 0.01),
         }
     }
 
@@ -325,7 +348,7 @@ impl std::str::FromStr for StepControl {
         match StepControl::ALL.into_iter().find(|c| c.name() == s) {
             Some(c) => Ok(c),
             None => Err(format!(
-                "step_control: unknown value {s:?}; allowed: fastest, pair-rms, error"
+                "step_control: unknown value {s:?}; allowed: fastest, pair-rms, error, stress"
             )),
         }
     }
@@ -344,6 +367,10 @@ pub const NUMERICS_REVISION: u32 = 3;
 /// stretches, in a. At 1.5e-5 smooth disks at φ = 0.70, N = 500, take about as many steps
 /// per strain (1047) as `pair-rms` at d_max = 1e-3 (docs/bench/step_control.md).
 pub const ERROR_TOLERANCE: f64 = 1.5e-5;
+
+/// The tolerance of [`StepControl::Stress`] when a scene names none: the local error one
+/// step makes in the stress, relative to the sum of the pairs' force dipoles.
+pub const STRESS_TOLERANCE: f64 = 1e-3;
 
 /// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
 /// small radius a, times in 1/|ṡ|, stiffnesses in F0/a with F0 = 6πη0a²|ṡ|).
@@ -388,9 +415,10 @@ pub struct Numerics {
     /// of the canonical JSON while it has that value. `pair-rms` belongs to revision 3.
     #[serde(skip_serializing_if = "StepControl::is_legacy")]
     pub step_control: StepControl,
-    /// The tolerance of [`StepControl::Error`] on the local error of a step (in a); `None`
-    /// is [`ERROR_TOLERANCE`], and is left out of the canonical JSON. Read by no other
-    /// control.
+    /// The tolerance of [`StepControl::Error`] on the local error of a step (in a), or of
+    /// [`StepControl::Stress`] on its relative error in the stress; `None` is
+    /// [`ERROR_TOLERANCE`] or [`STRESS_TOLERANCE`], and is left out of the canonical JSON.
+    /// Read by no other control.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
 }
@@ -399,7 +427,7 @@ impl Numerics {
     /// The numerics revision these settings belong to: the latest of the ratchet
     /// decision's (1 lagged, 2 consistent, 3 refined), the stretch relaxation's (linear
     /// for every revision, 3 exponential) and the step control's (fastest for every
-    /// revision, 3 pair-rms, 4 error).
+    /// revision, 3 pair-rms, 4 error, 5 stress).
     pub fn revision(&self) -> u32 {
         self.events
             .revision()
@@ -421,6 +449,14 @@ impl Numerics {
         numerics
             .entry("step_control")
             .or_insert_with(|| StepControl::LEGACY.name().into());
+    }
+}
+
+impl Numerics {
+    /// The tolerance of the step control by error: the scene's, or the control's default.
+    pub fn error_tolerance(&self) -> f64 {
+        self.tolerance
+            .unwrap_or(self.step_control.tolerance_default_and_max().0)
     }
 }
 
