@@ -2,7 +2,7 @@
 # Measurements of docs/bench/step_control.md: steps per strain against N, and the
 # five-seed validation with CPU per strain, old (fastest) and new (pair-rms, error, stress)
 # step control. For the error and stress controls the d_max column holds their tolerance.
-# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|jamming|large|stress|stress-scaling|default|all]
+# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|jamming|large|stress|stress-scaling|n10000|default|all]
 # (large: SEEDS="1 3 5" runs only those seeds, so two queues can share the seeds)
 # Resumable: a row already in its CSV is skipped. One simulation at a time.
 set -u
@@ -178,4 +178,18 @@ if [ "$what" = default ] || [ "$what" = all ]; then
         | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
     done
   done
+fi
+
+if [ "$what" = n10000 ] || [ "$what" = all ]; then
+  # N = 10 000, the top of the step-control issue's range: the old control and the stress
+  # control, back to back per model
+  for model in smooth gear; do for spec in "fastest 0.002" "stress 2e-3"; do
+    set -- $spec; control=$1; value=$2
+    if [ $control = stress ]; then setting="--tolerance $value"; else setting="--d-max $value"; fi
+    key="$model,10000,$control,$value,1"
+    grep -q "^$key," "$scaling" && continue
+    one --model $model --flow shear --phi 0.7 --rate +1 --seed 1 --particles 10000 --strain 1.5 \
+        --average-from 0.5 --time-from 0.5 --step-control $control $setting \
+      | row window_strain,window_steps,steps_per_strain,window_cpu_seconds,cpu_per_strain,max_overlap,failure "$key" 0.5 1.5 >> "$scaling"
+  done; done
 fi

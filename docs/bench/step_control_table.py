@@ -17,11 +17,11 @@ def slope(xs, ys):
 if "--scaling" in sys.argv:
     rows = list(csv.DictReader(open(os.path.join(here, "step_control_scaling.csv"))))
     d = {(r["model"], int(r["particles"]), r["control"], r["d_max"]): r for r in rows if not r["failure"]}
-    # the error control's tolerance is in the d_max column
+    # the error and stress controls' tolerances are in the d_max column
     tolerance = {"smooth": "1.5e-5", "gear": "3e-5"}
     for m in ("smooth", "gear"):
         settings = [("fastest", "0.002"), ("pair-rms", "0.002"), ("pair-rms", "0.001"),
-                    ("error", tolerance[m])]
+                    ("error", tolerance[m]), ("stress", "2e-3")]
         head = " | ".join(f"{c} {dm}: steps, CPU s" for c, dm in settings)
         print(f"| model | N | {head} | CPU fastest / pair-rms 2e-3 |")
         print("|---|---|" + "---|" * (len(settings) + 1))

@@ -26,8 +26,19 @@ SCHEMES = {
     "implicit-stretch": [],
     "implicit-stretch, revision 2": ["--events", "consistent", "--relaxation", "linear"],
     "implicit-stretch, pair-rms": ["--step-control", "pair-rms"],
+    "implicit-stretch, error": ["--step-control", "error"],
+    "implicit-stretch, stress": ["--step-control", "stress"],
 }
 D_VALUES = ["4e-3", "2e-3", "1e-3"]
+# the step controls by error take a tolerance, not a d_max: for them the d_max column
+# holds the tolerance (coarse to fine) and d_max stays at its default
+TOLERANCES = {"implicit-stretch, error": ["1e-4", "3e-5", "1e-5"],
+              "implicit-stretch, stress": ["4e-3", "2e-3", "1e-3"]}
+
+
+def values(scheme):
+    """The settings of a scheme, coarse to fine: d_max, or the tolerance (TOLERANCES)."""
+    return TOLERANCES.get(scheme, D_VALUES)
 STRAIN, AVERAGE_FROM, SEED = "8", "2", 1
 
 
@@ -42,7 +53,11 @@ def run(binary, scene, scheme, d_max):
     model, flow, phi = scene.rsplit("-", 2)
     cmd = [binary, "run", "--json", "--profile", "--model", model, "--flow", flow,
            "--phi", phi, "--rate", "+1", "--particles", "500", "--strain", STRAIN,
-           "--average-from", AVERAGE_FROM, "--seed", str(SEED), "--d-max", d_max]
+           "--average-from", AVERAGE_FROM, "--seed", str(SEED)]
+    if scheme in TOLERANCES:
+        cmd += ["--tolerance", d_max]
+    else:
+        cmd += ["--d-max", d_max]
     out = subprocess.run(cmd + SCHEMES[scheme], capture_output=True, text=True)
     row = {"scene": scene, "scheme": scheme, "d_max": d_max, "seed": SEED}
     lines = out.stdout.strip().splitlines()
@@ -114,7 +129,7 @@ def points():
             s_eta, s_lam = sd[r["scene"]]
             err = max(abs(float(r["eta"]) - ref[0]) / s_eta,
                       abs(float(r["lambda_over_eta"]) - ref[2]) / s_lam)
-            yield (r["scene"], r["scheme"], float(r["d_max"]),
+            yield (r["scene"], r["scheme"], values(r["scheme"]).index(r["d_max"]),
                    float(r["cpu_seconds"]) / float(STRAIN), err)
 
 
@@ -123,7 +138,7 @@ def plot():
     per run, one colour per scheme, marker size growing with d_max."""
     pts = list(points())
     colours = dict(zip(SCHEMES, ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
-                                 "#8c564b"]))
+                                 "#8c564b", "#e377c2", "#17becf"]))
     scenes = [s for s in SCENES if any(p[0] == s for p in pts)]
     w, h, cols = 300, 220, 4
     rows = max(1, -(-len(scenes) // cols))
@@ -154,13 +169,13 @@ def plot():
         for (_, scheme, d, c, e) in (p for p in pts if p[0] == scene):
             px = x0 + pw * (math.log10(c) - lo) / (hi - lo)
             py = y0 + ph - ph * min(e, top) / top
-            r = 2.5 + 1.5 * math.log2(d / 1e-3)
+            r = 2.5 + 1.5 * (2 - d)
             out.append(f'<circle cx="{px:.1f}" cy="{py:.1f}" r="{r:.1f}" fill="none" '
                        f'stroke="{colours[scheme]}" stroke-width="1.5"/>')
     y = rows * h + 30
     out.append(f'<text x="10" y="{y}">error: max(|Δη|, |Δ(λ/η)|) from the five-seed reference, '
                'in the seed-to-seed deviation of one run at the default; circles grow with '
-               'd_max (1e-3, 2e-3, 4e-3)</text>')
+               'the setting (d_max 1e-3, 2e-3, 4e-3; tolerance fine to coarse)</text>')
     for k, scheme in enumerate(SCHEMES):
         out.append(f'<circle cx="20" cy="{y + 14 + 18 * k}" r="4" fill="none" '
                    f'stroke="{colours[scheme]}" stroke-width="1.5"/>')
@@ -178,7 +193,7 @@ def main():
     binary, scenes = sys.argv[1], sys.argv[2:] or SCENES
     for scene in scenes:
         for scheme in SCHEMES:
-            for d_max in D_VALUES:
+            for d_max in values(scheme):
                 if (scene, scheme, d_max, str(SEED)) in present():
                     continue
                 append(OUT, FIELDS, run(binary, scene, scheme, d_max))
