@@ -90,9 +90,10 @@ fn negative_numbers_are_refused_by_range_naming_the_field() {
             "numerics.kn = -10: allowed range is (0, 1000000000]",
         ),
         (
+            // the default control (stress) takes a relative tolerance of up to 0.1
             "--tolerance",
             "-1e-5",
-            "numerics.tolerance = -0.00001: allowed range is (0, 0.01]",
+            "numerics.tolerance = -0.00001: allowed range is (0, 0.1]",
         ),
         // a negative number in scientific notation is a number too
         (

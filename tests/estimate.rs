@@ -104,8 +104,8 @@ fn runs_of_another_numerics_revision_are_used_and_the_revision_named() {
         "old",
         "60",
         r#""smooth", "gear""#,
-        // revision 1 in full: its decision and its stretch relaxation
-        "[numerics]\nevents = \"lagged\"\nrelaxation = \"linear\"\n",
+        // revision 1 in full: its decision, its stretch relaxation and its step control
+        "[numerics]\nevents = \"lagged\"\nrelaxation = \"linear\"\nstep_control = \"fastest\"\n",
     );
     let db = dir.join("old.sqlite");
     let out = oddflow()

@@ -2,7 +2,7 @@
 # Measurements of docs/bench/step_control.md: steps per strain against N, and the
 # five-seed validation with CPU per strain, old (fastest) and new (pair-rms, error, stress)
 # step control. For the error and stress controls the d_max column holds their tolerance.
-# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|jamming|large|stress|stress-scaling|n10000|default|all]
+# usage: docs/bench/step_control.sh BIN [scaling|seeds|error-seeds|scenes|jamming|large|stress|stress-scaling|n10000|default|dilute|all]
 # (large: SEEDS="1 3 5" runs only those seeds, so two queues can share the seeds)
 # Resumable: a row already in its CSV is skipped. One simulation at a time.
 set -u
@@ -192,4 +192,24 @@ if [ "$what" = n10000 ] || [ "$what" = all ]; then
         --average-from 0.5 --time-from 0.5 --step-control $control $setting \
       | row window_strain,window_steps,steps_per_strain,window_cpu_seconds,cpu_per_strain,max_overlap,failure "$key" 0.5 1.5 >> "$scaling"
   done; done
+fi
+
+if [ "$what" = dilute ] || [ "$what" = all ]; then
+  # below jamming, where the stress control's steps grow to the caps: the stress control,
+  # the default and a reference (the old control at 5e-4), shear at φ = 0.30 and 0.50
+  for spec in "smooth 0.3" "smooth 0.5" "gear 0.5" "ratchet-ccw 0.5"; do
+    set -- $spec; model=$1; phi=$2
+    integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
+    for setting in "stress 2e-3" "fastest 0.002" "fastest 0.0005"; do
+      set -- $setting; control=$1; value=$2
+      if [ $control = stress ]; then arg="--tolerance $value"; else arg="--d-max $value"; fi
+      for seed in 1 2 3 4 5; do
+        key="$model-shear-$phi,$control,$integrator,$value,$seed"
+        grep -q "^$key," "$seeds" && continue
+        one --model $model --flow shear --phi $phi --rate +1 --seed $seed --particles 500 --strain 8 \
+            --average-from 2 --time-from 2 --step-control $control $arg \
+          | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
+      done
+    done
+  done
 fi

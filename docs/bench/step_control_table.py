@@ -49,8 +49,9 @@ if "--scaling" in sys.argv:
         print()
     sys.exit()
 rows = list(csv.DictReader(open(os.path.join(here, "step_control_seeds.csv"))))
-# reference of each scene: the old control at the finest d_max measured
-REF = {"smooth": ("fastest", "0.0005"), "gear": ("fastest", "0.001")}
+# reference of each scene: the old control at a fine d_max (the first of these measured)
+REF = {"smooth": [("fastest", "0.0005")], "gear": [("fastest", "0.001"), ("fastest", "0.0005")],
+       "ratchet": [("fastest", "0.0005")]}
 
 groups = defaultdict(list)
 for r in rows:
@@ -63,11 +64,17 @@ def stats(rs, key):
     sd = math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1)) if len(v) > 1 else float("nan")
     return m, sd / math.sqrt(len(v))
 
+def reference(scene):
+    for setting in REF.get(scene.split("-")[0], []):
+        if (scene,) + setting in groups:
+            return groups[(scene,) + setting]
+    return None
+
 print("| scene | control | d_max | seeds | steps/strain | CPU s/strain | η ± σ₅ | Δη/σ₅,ref | Δη/σ₅,comb | λ/η ± σ₅ | Δ(λ/η)/σ₅,ref | Δ(λ/η)/σ₅,comb |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 for (scene, control, d) in sorted(groups, key=lambda k: (k[0], k[1], -float(k[2]))):
     rs = groups[(scene, control, d)]
-    ref = groups.get((scene,) + REF.get(scene.split("-")[0], ("", "")))
+    ref = reference(scene)
     # averaging window 2 … 8, or 2 … 6 for the N = 2000 runs
     window = 4.0 if scene.endswith("-n2000") else 6.0
     steps = sum(float(r["window_steps"]) for r in rs) / len(rs) / window
@@ -85,3 +92,26 @@ for (scene, control, d) in sorted(groups, key=lambda k: (k[0], k[1], -float(k[2]
         else:
             cells += ["–", "–"]
     print("| " + " | ".join(cells) + " |")
+
+# χ² of each setting against the references, in combined σ₅, over the scenes at N = 500
+# where the default (fastest 2e-3) and the stress control (2e-3) both have five seeds
+pairs = [("fastest", "0.002"), ("stress", "2e-3")]
+scenes = sorted({k[0] for k in groups if not k[0].endswith("-n2000")
+                 and all(len(groups.get((k[0],) + p, [])) == 5 for p in pairs)
+                 and reference(k[0]) is not None})
+print()
+for control, d in pairs:
+    chi2, worst, steps = 0.0, (0.0, ""), []
+    for scene in scenes:
+        rs, ref = groups[(scene, control, d)], reference(scene)
+        for key in ("eta", "lambda_over_eta"):
+            (m, s), (mr, sr) = stats(rs, key), stats(ref, key)
+            z = (m - mr) / math.hypot(s, sr)
+            chi2 += z * z
+            worst = max(worst, (abs(z), f"{scene} {key} {z:+.1f}"))
+        steps.append(sum(float(r["window_steps"]) for r in rs) / 5 / 6.0)
+    base = [sum(float(r["window_steps"]) for r in groups[(sc, "fastest", "0.002")]) / 5 / 6.0
+            for sc in scenes]
+    ratio = [a / b for a, b in zip(steps, base)]
+    print(f"- {control} {d}: χ² = {chi2:.1f} over {2 * len(scenes)} values ({len(scenes)} scenes); "
+          f"largest {worst[1]}; steps per strain {min(ratio):.2f}–{max(ratio):.2f}× the default's")

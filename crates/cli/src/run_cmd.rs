@@ -75,7 +75,8 @@ pub(crate) struct RunArgs {
     /// Tangential stiffness k_t.
     #[arg(long, allow_hyphen_values = true)]
     kt: Option<f64>,
-    /// Step control d_max (largest displacement per step).
+    /// Step control d_max (largest displacement per step under fastest and pair-rms; the
+    /// first step under error and stress).
     #[arg(long, allow_hyphen_values = true)]
     d_max: Option<f64>,
     /// Integrator: euler, midpoint, implicit-springs, implicit-contacts, implicit-stretch
@@ -92,15 +93,15 @@ pub(crate) struct RunArgs {
     /// revision 3, the default) or linear (revisions 1 and 2).
     #[arg(long)]
     relaxation: Option<String>,
-    /// What sets the step: fastest (the fastest particle, numerics revisions 1 and 2; the
-    /// default), pair-rms (the pair rates, revision 3), error (the step's own error
-    /// estimate held at --tolerance, revision 4) or stress (that estimate weighted by the
-    /// pairs' share of the stress, revision 5).
+    /// What sets the step: stress (the step's error estimate in the stress's norm, held at
+    /// --tolerance; numerics revision 5, the default), fastest (the fastest particle,
+    /// revisions 1 to 4), pair-rms (the pair rates, revision 3) or error (the step's error
+    /// estimate over the pairs, revision 4).
     #[arg(long)]
     step_control: Option<String>,
     /// Tolerance of the error step control on the local error of a step: for error, the
     /// root mean square over the interacting pairs, in a (default 1.5e-5, at most 0.01);
-    /// for stress, the stress's error relative to its scale (default 1e-3, at most 0.1).
+    /// for stress, the stress's error relative to its scale (default 2e-3, at most 0.1).
     #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
     /// Lubrication regularisation δ.

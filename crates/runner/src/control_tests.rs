@@ -188,6 +188,7 @@ fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
     // revision 2's numerics
     scene.numerics.events = crate::Events::Consistent;
     scene.numerics.relaxation = crate::Relaxation::Linear;
+    scene.numerics.step_control = StepControl::Fastest;
     let legacy = serde_json::to_string(&scene).expect("json");
     // the old control keeps the canonical JSON (and job hashes) it had before the field
     assert!(!legacy.contains("step_control"), "{legacy}");

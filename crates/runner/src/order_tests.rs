@@ -23,6 +23,7 @@ fn collide(scheme: Scheme, distance: f64, to: f64, steps: u32) -> (Vec2, f64, f6
     scene.numerics.kt = Some(5e3);
     // the step is set by the caller alone
     scene.numerics.d_max = 1e6;
+    scene.numerics.step_control = crate::StepControl::Fastest;
     scene.numerics.integrator = integrator;
     scene.numerics.relaxation = relaxation;
     scene.numerics.events = events;

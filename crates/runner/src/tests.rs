@@ -550,6 +550,7 @@ fn scenes_stored_without_the_events_field_read_back_as_numerics_revision_one() {
     let mut two = scene.clone();
     two.numerics.events = crate::Events::Consistent;
     two.numerics.relaxation = crate::Relaxation::Linear;
+    two.numerics.step_control = crate::StepControl::Fastest;
     let mut v = serde_json::to_value(&two).unwrap();
     assert!(v["numerics"].get("relaxation").is_none());
     assert_eq!(Scene::from_stored_json(&v.to_string()).unwrap(), two);

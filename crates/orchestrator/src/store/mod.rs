@@ -393,20 +393,28 @@ mod numerics_tests {
         let two = if current > 2 { "2 (old)" } else { "2" };
         assert_eq!(label(&[rev2.clone()]), two);
         assert_eq!(label(&[rev1, rev2.clone()]), format!("1+2{}", &two[1..]));
+        let old = |r: u32| if r < current { " (old)" } else { "" };
         // any one part of revision 3 makes it revision 3
         for part in [
             json!({"events": "refined", "relaxation": null, "step_control": null}),
             json!({"events": "consistent", "relaxation": "exponential", "step_control": null}),
             json!({"events": "consistent", "relaxation": null, "step_control": "pair-rms"}),
         ] {
-            assert_eq!(label(&[part.clone()]), "3");
-            assert_eq!(label(&[rev2.clone(), part]), "2+3");
+            assert_eq!(label(&[part.clone()]), format!("3{}", old(3)));
+            assert_eq!(label(&[rev2.clone(), part]), format!("2+3{}", old(3)));
         }
         // the error step control is revision 4, with or without a tolerance of its own
         let error = json!({"step_control": "error"});
         let tolerance = json!({"step_control": "error", "tolerance": 3e-5});
-        assert_eq!(label(&[error.clone()]), "4");
-        assert_eq!(label(&[rev2.clone(), error, tolerance]), "2+4");
+        assert_eq!(label(&[error.clone()]), format!("4{}", old(4)));
+        assert_eq!(
+            label(&[rev2.clone(), error, tolerance]),
+            format!("2+4{}", old(4))
+        );
+        // the stress step control is revision 5
+        let stress = json!({"step_control": "stress"});
+        assert_eq!(label(&[stress.clone()]), format!("5{}", old(5)));
+        assert_eq!(label(&[rev2.clone(), stress]), format!("2+5{}", old(5)));
         assert_eq!(label(&[json!({})]), current.to_string());
         assert_eq!(numerics_label(""), "-");
     }

@@ -1,5 +1,6 @@
 //! Step control by the rates the stress depends on ([`StepControl::PairRms`], numerics
-//! revision 3).
+//! revision 3), and by the error of a step in them ([`StepControl::Error`], revision 4)
+//! or in the stress ([`StepControl::Stress`], revision 5, the default).
 //!
 //! The stress is a sum over interacting pairs: lubrication forces of the gaps within the
 //! cut-off, spring forces of the overlaps and of the tangential stretches. In one explicit
@@ -39,7 +40,12 @@
 //! needs it. What the control carries from step to step ([`ControlMemory`]) is saved in
 //! checkpoints, so a resumed run takes the same steps.
 //!
+//! The control by the stress's error ([`StepControl::Stress`]) is the same controller on
+//! another norm: each pair's errors in its gap and stretch weighted by how much its force
+//! changes with them, summed relative to the pairs' force dipoles ([`Engine::stress_error`]).
+//!
 //! [`StepControl::Error`]: crate::scene::StepControl::Error
+//! [`StepControl::Stress`]: crate::scene::StepControl::Stress
 
 use super::assembly::{gap_rate, relative_motion};
 use super::neighbours::gradient_norm;

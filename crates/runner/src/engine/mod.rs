@@ -12,8 +12,8 @@
 //!
 //! The rooms, each owning the fields it writes:
 //! - [`step`]: the step driver (step size, the order of the phases);
-//! - [`control`]: the step controls by the pair rates (numerics revision 3) and by the
-//!   step's error (revision 4);
+//! - [`control`]: the step controls by the pair rates (numerics revision 3), by the
+//!   step's error (revision 4) and by the stress's error (revision 5, the default);
 //! - [`neighbours`]: the pair list, the matrix pattern and when to rebuild them;
 //! - [`assembly`]: the pair terms, the spring linearisation, assembly and the solve, whose
 //!   result is a [`Solution`] the step passes on;

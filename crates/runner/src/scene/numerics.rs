@@ -251,7 +251,8 @@ impl std::str::FromStr for Relaxation {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum StepControl {
-    /// Numerics revisions 1 and 2: dt = d_max / max(1, max_p |U'_p|, max |slip|), the
+    /// Numerics revisions 1 to 4 (the default up to revision 4): dt = d_max / max(1,
+    /// max_p |U'_p|, max |slip|), the
     /// fastest particle's non-affine speed and the fastest surface slip of an active
     /// contact. Its steps per strain grow with N (the extreme value of the rattlers'
     /// speeds) while the stress, an average over pairs, does not follow them.
@@ -273,7 +274,7 @@ pub enum StepControl {
     /// `pair-rms` and one on the affine flow's stretch of the neighbour list
     /// (docs/bench/step_control.md).
     Error,
-    /// Numerics revision 5: as `error`, but the norm is the stress's: each pair's local
+    /// Numerics revision 5 (the default): as `error`, but the norm is the stress's: each pair's local
     /// error in its gap, overlap and stretch is weighted by how much the pair's force
     /// changes with it, and the sum over pairs is taken relative to the sum of the pairs'
     /// force dipoles, so that [`Numerics::tolerance`] is a relative error of the stress
@@ -356,11 +357,12 @@ impl std::str::FromStr for StepControl {
 
 /// The numerics revision of the current defaults. Revision 1 took ratchet decisions with
 /// the previous step's velocities; revision 2 takes them consistently within the step;
-/// revision 3 (the default) holds without a cap ([`Events::Refined`]) and advances the
-/// stretches with the exact local relaxation ([`Relaxation::Exponential`]); the step
-/// control by the pairs' rates ([`StepControl::PairRms`]) is a revision-3 option, the
-/// control by the step's error ([`StepControl::Error`]) a revision-4 one.
-pub const NUMERICS_REVISION: u32 = 3;
+/// revision 3 holds without a cap ([`Events::Refined`]) and advances the stretches with
+/// the exact local relaxation ([`Relaxation::Exponential`]); the step control by the
+/// pairs' rates ([`StepControl::PairRms`]) is a revision-3 option, the control by the
+/// step's error ([`StepControl::Error`]) a revision-4 one; revision 5 (the default) sets
+/// the step by the stress's error ([`StepControl::Stress`]).
+pub const NUMERICS_REVISION: u32 = 5;
 
 /// The tolerance of [`StepControl::Error`] when a scene names none: the root mean square
 /// over the interacting pairs of the local error one step makes in their gaps and
@@ -369,8 +371,12 @@ pub const NUMERICS_REVISION: u32 = 3;
 pub const ERROR_TOLERANCE: f64 = 1.5e-5;
 
 /// The tolerance of [`StepControl::Stress`] when a scene names none: the local error one
-/// step makes in the stress, relative to the sum of the pairs' force dipoles.
-pub const STRESS_TOLERANCE: f64 = 1e-3;
+/// step makes in the stress, relative to the sum of the pairs' force dipoles. At 2e-3 the
+/// five-seed values of smooth and gear-like particles in both flows at φ = 0.70 and 0.75
+/// are as close to their fine-step references as those of revision 4's default (χ² 16.4
+/// against 15.3 over 14 values) with 0.70–0.86× its steps per strain
+/// (docs/bench/step_control.md).
+pub const STRESS_TOLERANCE: f64 = 2e-3;
 
 /// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
 /// small radius a, times in 1/|ṡ|, stiffnesses in F0/a with F0 = 6πη0a²|ṡ|).
@@ -388,8 +394,8 @@ pub struct Numerics {
     /// Normal dashpot relaxation time τ_n; squeeze coefficient at contact is 4 k_n τ_n,
     /// or 1/δ when τ_n = 0. Default 1e-3 (the reference runs).
     pub tau_n: f64,
-    /// Step control: the largest displacement per step (relative to the flow), in a.
-    /// Default 2e-3.
+    /// Step control: the largest displacement per step (relative to the flow), in a, under
+    /// `fastest` and `pair-rms`; the first step under `error` and `stress`. Default 2e-3.
     pub d_max: f64,
     /// Time integrator. `Numerics::default()` says explicit Euler; scenes built for a
     /// model ([`Scene::new`], campaigns and `oddflow run` that do not name one) take
@@ -411,8 +417,9 @@ pub struct Numerics {
     /// out of the canonical JSON, so that their scenes keep their job hashes.
     #[serde(skip_serializing_if = "Relaxation::is_legacy")]
     pub relaxation: Relaxation,
-    /// What sets the length of a step. Default `fastest` (every revision so far); left out
-    /// of the canonical JSON while it has that value. `pair-rms` belongs to revision 3.
+    /// What sets the length of a step. Default `stress` (revision 5); `fastest`, that of
+    /// revisions 1 to 4, is left out of the canonical JSON, so that their scenes keep their
+    /// job hashes. `pair-rms` belongs to revision 3, `error` to revision 4.
     #[serde(skip_serializing_if = "StepControl::is_legacy")]
     pub step_control: StepControl,
     /// The tolerance of [`StepControl::Error`] on the local error of a step (in a), or of
@@ -474,7 +481,7 @@ impl Default for Numerics {
             skin: 0.1,
             events: Events::Refined,
             relaxation: Relaxation::Exponential,
-            step_control: StepControl::Fastest,
+            step_control: StepControl::Stress,
             tolerance: None,
         }
     }
