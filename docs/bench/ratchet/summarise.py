@@ -107,7 +107,7 @@ def variant_name(variant):
     if name == "error-filtered":
         return f"revision 3, error step control with the implicit filter, tolerance {tol}"
     if name == "stress":
-        return f"revision 3, stress error step control, tolerance {tol}"
+        return f"revision 5 (stress error step control), tolerance {tol}"
     if name == "d-max":
         return f"revision 3 at d_max {tol}"
     return VARIANT[variant]
