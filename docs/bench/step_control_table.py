@@ -23,7 +23,7 @@ if "--scaling" in sys.argv:
         settings = [("fastest", "0.002"), ("pair-rms", "0.002"), ("pair-rms", "0.001"),
                     ("error", tolerance[m]), ("stress", "2e-3")]
         head = " | ".join(f"{c} {dm}: steps, CPU s" for c, dm in settings)
-        print(f"| model | N | {head} | CPU fastest / pair-rms 2e-3 |")
+        print(f"| model | N | {head} | CPU fastest / stress 2e-3 |")
         print("|---|---|" + "---|" * (len(settings) + 1))
         ns = sorted({n for (mm, n, _, _) in d if mm == m})
         for n in ns:
@@ -31,7 +31,7 @@ if "--scaling" in sys.argv:
             for c, dm in settings:
                 r = d.get((m, n, c, dm))
                 cells.append(f"{float(r['steps_per_strain']):.0f}, {float(r['cpu_per_strain']):.2f}" if r else "–")
-            a, b = d.get((m, n, "fastest", "0.002")), d.get((m, n, "pair-rms", "0.002"))
+            a, b = d.get((m, n, "fastest", "0.002")), d.get((m, n, "stress", "2e-3"))
             ratio = f"{float(a['cpu_per_strain']) / float(b['cpu_per_strain']):.1f}×" if a and b else "–"
             print(f"| {m} | {n} | " + " | ".join(cells) + f" | {ratio} |")
         print()

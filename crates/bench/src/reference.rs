@@ -1,8 +1,9 @@
 //! Section `reference`: time per strain against the reference code's own figures on this
-//! machine (shear, φ = 0.70, explicit Euler, d_max = 2e-3).
+//! machine (shear, φ = 0.70, explicit Euler, d_max = 2e-3), at the reference code's step
+//! control (the fastest particle, d_max = 2e-3) and at the default numerics, back to back.
 
 use crate::{BenchArgs, Section, scenes::scene, timed::timed};
-use oddflow_runner::{BenchFlags, Flow, Model};
+use oddflow_runner::{BenchFlags, Flow, Model, NUMERICS_REVISION, StepControl};
 use std::fmt::Write as _;
 
 /// Reference code on this machine (its best single-core build, explicit Euler,
@@ -18,10 +19,11 @@ pub(crate) fn section(args: &BenchArgs) -> anyhow::Result<String> {
     let mut out = String::from(
         "## Against the reference code (shear, φ = 0.70, explicit Euler, d_max = 2e-3)\n\n",
     );
-    out.push_str("| scene | steps per strain | CPU s per strain | ms per step | reference CPU s per strain | speed-up |\n|---|---|---|---|---|---|\n");
+    out.push_str("| scene | numerics | steps per strain | CPU s per strain | ms per step | reference CPU s per strain | speed-up |\n|---|---|---|---|---|---|---|\n");
     let mut csv = String::from(
-        "scene,particles,steps_per_strain,seconds_per_strain,ms_per_step,reference_seconds_per_strain,speedup\n",
+        "scene,particles,numerics,steps_per_strain,seconds_per_strain,ms_per_step,reference_seconds_per_strain,speedup\n",
     );
+    let default_label = format!("default (revision {NUMERICS_REVISION})");
     for (name, model, n, _ref_steps, ref_cpu) in REFERENCE {
         let strain = if args.quick {
             0.3
@@ -30,24 +32,37 @@ pub(crate) fn section(args: &BenchArgs) -> anyhow::Result<String> {
         } else {
             3.0
         };
-        let t = timed(
-            &scene(model, Flow::Shear, 0.7, n, strain),
-            BenchFlags::default(),
-            &Section::Reference.runs_dir(&args.out),
-        )?;
-        let (sps, sec) = (t.steps_per_strain(), t.seconds_per_strain());
-        writeln!(
-            out,
-            "| {name} | {sps:.0} | {sec:.2} | {:.2} | {ref_cpu} | {:.1}× |",
-            1e3 * sec / sps,
-            ref_cpu / sec
-        )?;
-        writeln!(
-            csv,
-            "{name},{n},{sps:.1},{sec:.4},{:.4},{ref_cpu},{:.2}",
-            1e3 * sec / sps,
-            ref_cpu / sec
-        )?;
+        // The reference code's control first, then the default, so each pair is measured
+        // in the same few minutes.
+        for (label, fastest) in [
+            ("fastest, d_max 2e-3", true),
+            (default_label.as_str(), false),
+        ] {
+            let mut sc = scene(model, Flow::Shear, 0.7, n, strain);
+            if fastest {
+                sc.numerics.step_control = StepControl::Fastest;
+                sc.numerics.tolerance = None;
+                sc.numerics.d_max = 2e-3;
+            }
+            let t = timed(
+                &sc,
+                BenchFlags::default(),
+                &Section::Reference.runs_dir(&args.out),
+            )?;
+            let (sps, sec) = (t.steps_per_strain(), t.seconds_per_strain());
+            writeln!(
+                out,
+                "| {name} | {label} | {sps:.0} | {sec:.2} | {:.2} | {ref_cpu} | {:.1}× |",
+                1e3 * sec / sps,
+                ref_cpu / sec
+            )?;
+            writeln!(
+                csv,
+                "{name},{n},{label},{sps:.1},{sec:.4},{:.4},{ref_cpu},{:.2}",
+                1e3 * sec / sps,
+                ref_cpu / sec
+            )?;
+        }
     }
     std::fs::write(Section::Reference.file(&args.out, ".csv"), csv)?;
     out.push_str(

@@ -7,7 +7,7 @@ use crate::stats::log_log_fit;
 use crate::subprocess::ChildRun;
 use crate::{BenchArgs, Section};
 use oddflow_report::model_style;
-use oddflow_runner::{Model, Profile};
+use oddflow_runner::{Model, NUMERICS_REVISION, Profile};
 use std::fmt::Write as _;
 
 /// The particle numbers: `--sizes`, or the mode's default.
@@ -143,7 +143,7 @@ pub(crate) fn section(args: &BenchArgs) -> anyhow::Result<String> {
     let (from, strain) = if args.quick { (0.1, 0.3) } else { (0.5, 1.5) };
     let mut t = Tables {
         md: format!(
-            "## Scaling with N (shear, φ = 0.70, Euler, d_max = 2e-3, timed over strain {from} … {strain})\n\n\
+            "## Scaling with N (shear, φ = 0.70, the default numerics (revision {NUMERICS_REVISION}), timed over strain {from} … {strain})\n\n\
              | model | N | steps per strain | s per strain | ms per step | slowest / fastest repeat | peak memory (MiB) | Mflop per factorisation | GFLOP/s in factorisation |\n\
              |---|---|---|---|---|---|---|---|---|\n"
         ),

@@ -80,6 +80,7 @@ fn job_scene(scenes: &[SceneId], (a, b, seed): Job, n: usize, strain: f64) -> Sc
     sc.numerics.events = events;
     // every setting of this table is of revision 2 or older
     sc.numerics.relaxation = oddflow_runner::Relaxation::Linear;
+    sc.numerics.step_control = oddflow_runner::StepControl::Fastest;
     sc
 }
 

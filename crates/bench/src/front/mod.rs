@@ -10,7 +10,7 @@ use crate::scenes::{SceneId, both_flows, scene, scene_key, select_scenes};
 use crate::timed::timed;
 use crate::{BenchArgs, Section};
 use log::{RunId, log_front_run, read_records};
-use oddflow_runner::{BenchFlags, Flow, Integrator, Model};
+use oddflow_runner::{BenchFlags, Flow, Integrator, Model, StepControl};
 
 /// The reference setting of every scene.
 const REFERENCE: (Integrator, f64) = (Integrator::Midpoint, 5e-4);
@@ -93,6 +93,10 @@ fn run_scene(
     let run = |integrator: Integrator, d_max: f64| {
         let mut sc = scene(model, flow, phi, n, strain);
         sc.numerics.integrator = integrator;
+        // d_max is the front's knob: the step of the fastest particle, as in the
+        // reference code (under the default control of revision 5 it would only set the
+        // first step).
+        sc.numerics.step_control = StepControl::Fastest;
         sc.numerics.d_max = d_max;
         timed(&sc, BenchFlags::default(), &dir).map_err(|e| format!("{e:#}"))
     };
