@@ -94,7 +94,7 @@ for (scene, control, d) in sorted(groups, key=lambda k: (k[0], k[1], -float(k[2]
     print("| " + " | ".join(cells) + " |")
 
 # χ² of each setting against the references, in combined σ₅, over the scenes at N = 500
-# where the default (fastest 2e-3) and the stress control (2e-3) both have five seeds
+# where the default of revisions 1-4 (fastest 2e-3) and the stress control (2e-3) both have five seeds
 pairs = [("fastest", "0.002"), ("stress", "2e-3")]
 scenes = sorted({k[0] for k in groups if not k[0].endswith("-n2000")
                  and all(len(groups.get((k[0],) + p, [])) == 5 for p in pairs)
@@ -114,4 +114,4 @@ for control, d in pairs:
             for sc in scenes]
     ratio = [a / b for a, b in zip(steps, base)]
     print(f"- {control} {d}: χ² = {chi2:.1f} over {2 * len(scenes)} values ({len(scenes)} scenes); "
-          f"largest {worst[1]}; steps per strain {min(ratio):.2f}–{max(ratio):.2f}× the default's")
+          f"largest {worst[1]}; steps per strain {min(ratio):.2f}–{max(ratio):.2f}× those of fastest 2e-3")

@@ -21,7 +21,7 @@ pub(crate) fn section(args: &BenchArgs) -> anyhow::Result<String> {
     );
     out.push_str("| scene | numerics | steps per strain | CPU s per strain | ms per step | reference CPU s per strain | speed-up |\n|---|---|---|---|---|---|---|\n");
     let mut csv = String::from(
-        "scene,particles,numerics,steps_per_strain,seconds_per_strain,ms_per_step,reference_seconds_per_strain,speedup\n",
+        "model,particles,numerics,steps_per_strain,seconds_per_strain,ms_per_step,reference_seconds_per_strain,speedup\n",
     );
     let default_label = format!("default (revision {NUMERICS_REVISION})");
     for (name, model, n, _ref_steps, ref_cpu) in REFERENCE {
@@ -35,7 +35,7 @@ pub(crate) fn section(args: &BenchArgs) -> anyhow::Result<String> {
         // The reference code's control first, then the default, so each pair is measured
         // in the same few minutes.
         for (label, fastest) in [
-            ("fastest, d_max 2e-3", true),
+            ("fastest d_max 2e-3", true),
             (default_label.as_str(), false),
         ] {
             let mut sc = scene(model, Flow::Shear, 0.7, n, strain);
@@ -58,7 +58,7 @@ pub(crate) fn section(args: &BenchArgs) -> anyhow::Result<String> {
             )?;
             writeln!(
                 csv,
-                "{name},{n},{label},{sps:.1},{sec:.4},{:.4},{ref_cpu},{:.2}",
+                "{model},{n},{label},{sps:.1},{sec:.4},{:.4},{ref_cpu},{:.2}",
                 1e3 * sec / sps,
                 ref_cpu / sec
             )?;
