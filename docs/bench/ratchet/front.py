@@ -18,7 +18,8 @@ FIELDS = ["scene", "scheme", "d_max", "seed", "eta", "lambda_over_eta", "steps",
           "cpu_seconds", "revision", "failure"]
 SCENES = [f"{m}-{f}-{p}" for p in ("0.7", "0.75") for f in ("shear", "extension")
           for m in ("ratchet-ccw", "ratchet-cw")]
-# scheme name -> run flags (revision 3 defaults unless the scheme says otherwise)
+# scheme name -> run flags (revision 3 defaults, with the fastest-particle control, unless
+# the scheme says otherwise)
 SCHEMES = {
     "euler": ["--integrator", "euler"],
     "midpoint": ["--integrator", "midpoint"],
@@ -58,6 +59,10 @@ def run(binary, scene, scheme, d_max):
         cmd += ["--tolerance", d_max]
     else:
         cmd += ["--d-max", d_max]
+        if "--step-control" not in SCHEMES[scheme]:
+            # d_max is the knob of the fastest-particle control (revisions 1-4); under
+            # revision 5's default it would set only the first step
+            cmd += ["--step-control", "fastest"]
     out = subprocess.run(cmd + SCHEMES[scheme], capture_output=True, text=True)
     row = {"scene": scene, "scheme": scheme, "d_max": d_max, "seed": SEED}
     lines = out.stdout.strip().splitlines()
