@@ -10,7 +10,8 @@ use crate::error::OrchestratorError;
 use crate::store::{DbStore, StoreResult};
 
 /// CPU seconds per strain measured by the bench (`docs/bench/cpu_per_strain.csv`, from
-/// the tables of docs/bench/bench.md and docs/bench/events/cost.md).
+/// the tables of docs/bench/bench.md and docs/bench/events/cost.md, and revision 5's scaling
+/// section, docs/bench/scaling_revision5.csv).
 const BENCH_CSV: &str = include_str!("../../../../docs/bench/cpu_per_strain.csv");
 
 /// The bench's figures as samples.
