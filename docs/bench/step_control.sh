@@ -31,53 +31,61 @@ v["cpu_per_strain"] = v["window_cpu_seconds"] / w
 v["failure"] = ""
 print(pre + "," + ",".join(str(v[k]) for k in keys))' "$@"; }
 
+# the argument that gives a control its setting: a tolerance for the error controls, else d_max
+setting() { if [ "$1" = error ] || [ "$1" = stress ]; then echo "--tolerance $2"; else echo "--d-max $2"; fi; }
+
+# one run at N, shear 0.70, seed 1, timed over strain 0.5 ... 1.5, into the scaling CSV:
+# scale MODEL N CONTROL VALUE
+scale() {
+  local key="$1,$2,$3,$4,1"
+  grep -q "^$key," "$scaling" && return
+  one --model "$1" --flow shear --phi 0.7 --rate +1 --seed 1 --particles "$2" --strain 1.5 \
+      --average-from 0.5 --time-from 0.5 --step-control "$3" $(setting "$3" "$4") \
+    | row window_strain,window_steps,steps_per_strain,window_cpu_seconds,cpu_per_strain,max_overlap,failure "$key" 0.5 1.5 >> "$scaling"
+}
+
+# seeds 1-5 (or $SEEDS) of one setting, averaged and timed from strain 2, into the seeds
+# CSV: five MODEL FLOW PHI CONTROL VALUE [PARTICLES STRAIN SCENE]
+five() {
+  local model=$1 flow=$2 phi=$3 control=$4 value=$5 n=${6:-500} strain=${7:-8}
+  local scene=${8:-$1-$2-$3} integrator key seed
+  integrator=$([ "$model" = smooth ] && echo euler || echo implicit-stretch)
+  for seed in ${SEEDS:-1 2 3 4 5}; do
+    key="$scene,$control,$integrator,$value,$seed"
+    grep -q "^$key," "$seeds" && continue
+    one --model "$model" --flow "$flow" --phi "$phi" --rate +1 --seed "$seed" --particles "$n" \
+        --strain "$strain" --average-from 2 --time-from 2 --step-control "$control" \
+        $(setting "$control" "$value") \
+      | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 "$strain" >> "$seeds"
+  done
+}
+
 if [ "$what" = scaling ] || [ "$what" = all ]; then
-  # the old and the new control back to back at each N, then the new one at d_max = 1e-3
-  for model in smooth gear; do for n in 250 500 1000 2000 4000; do
+  # the old and the new control back to back at each N, then the new one at d_max = 1e-3;
   # the error control (last; its tolerance in the d_max column) came a session later
-  tol=$([ $model = smooth ] && echo 1.5e-5 || echo 3e-5)
-  for spec in "fastest 0.002" "pair-rms 0.002" "pair-rms 0.001" "error $tol"; do
-    set -- $spec; control=$1; dmax=$2
-    key="$model,$n,$control,$dmax,1"
-    grep -q "^$key," "$scaling" && continue
-    if [ $control = error ]; then setting="--tolerance $dmax"; else setting="--d-max $dmax"; fi
-    one --model $model --flow shear --phi 0.7 --rate +1 --seed 1 --particles $n --strain 1.5 \
-        --average-from 0.5 --time-from 0.5 --step-control $control $setting \
-      | row window_strain,window_steps,steps_per_strain,window_cpu_seconds,cpu_per_strain,max_overlap,failure "$key" 0.5 1.5 >> "$scaling"
-  done; done; done
+  for model in smooth gear; do for n in 250 500 1000 2000 4000; do
+    tol=$([ $model = smooth ] && echo 1.5e-5 || echo 3e-5)
+    for spec in "fastest 0.002" "pair-rms 0.002" "pair-rms 0.001" "error $tol"; do
+      scale $model $n $spec
+    done
+  done; done
 fi
 
 if [ "$what" = seeds ] || [ "$what" = all ]; then
-  # scene control d_max; the references are the old control at a quarter (smooth) and
+  # model control d_max; the references are the old control at a quarter (smooth) and
   # half (gear) of the default d_max
   for spec in "smooth pair-rms 0.002" "gear pair-rms 0.002" "smooth fastest 0.002" \
               "gear fastest 0.002" "smooth fastest 0.0005" "gear fastest 0.001" \
               "smooth pair-rms 0.001" "gear pair-rms 0.001" "smooth pair-rms 0.0005" \
               "gear pair-rms 0.0005"; do
-    set -- $spec; model=$1; control=$2; dmax=$3
-    for seed in 1 2 3 4 5; do
-      integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
-      key="$model-shear-0.7,$control,$integrator,$dmax,$seed"
-      grep -q "^$key," "$seeds" && continue
-      one --model $model --flow shear --phi 0.7 --rate +1 --seed $seed --particles 500 --strain 8 \
-          --average-from 2 --time-from 2 --d-max $dmax --step-control $control \
-        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
-    done
+    set -- $spec; five $1 shear 0.7 $2 $3
   done
 fi
 
 if [ "$what" = error-seeds ] || [ "$what" = all ]; then
   # the error control (numerics revision 4) at its tolerance, default d_max
   for spec in "smooth 3e-5" "smooth 1.5e-5" "smooth 7e-6" "gear 3e-5" "gear 1e-4"; do
-    set -- $spec; model=$1; tol=$2
-    for seed in 1 2 3 4 5; do
-      integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
-      key="$model-shear-0.7,error,$integrator,$tol,$seed"
-      grep -q "^$key," "$seeds" && continue
-      one --model $model --flow shear --phi 0.7 --rate +1 --seed $seed --particles 500 --strain 8 \
-          --average-from 2 --time-from 2 --step-control error --tolerance $tol \
-        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
-    done
+    set -- $spec; five $1 shear 0.7 error $2
   done
 fi
 
@@ -87,51 +95,25 @@ if [ "$what" = scenes ] || [ "$what" = all ]; then
   # shear table: 5e-4 smooth, 1e-3 gear-like)
   for spec in "smooth extension 0.7" "gear extension 0.7" "smooth shear 0.75" "gear shear 0.75" \
               "smooth extension 0.75" "gear extension 0.75"; do
-    set -- $spec; model=$1; flow=$2; phi=$3
-    ref=$([ $model = smooth ] && echo 0.0005 || echo 0.001)
-    for setting in "pair-rms 0.001" "fastest $ref"; do
-      set -- $setting; control=$1; dmax=$2
-      for seed in 1 2 3 4 5; do
-        integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
-        key="$model-$flow-$phi,$control,$integrator,$dmax,$seed"
-        grep -q "^$key," "$seeds" && continue
-        one --model $model --flow $flow --phi $phi --rate +1 --seed $seed --particles 500 --strain 8 \
-            --average-from 2 --time-from 2 --d-max $dmax --step-control $control \
-          | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
-      done
-    done
+    set -- $spec
+    ref=$([ $1 = smooth ] && echo 0.0005 || echo 0.001)
+    five $1 $2 $3 pair-rms 0.001
+    five $1 $2 $3 fastest $ref
   done
 fi
 
 if [ "$what" = jamming ] || [ "$what" = all ]; then
   # gear-like at φ = 0.75, where pair-rms at 1e-3 fails: the default (fastest 2e-3) and the
   # error control against the reference of "scenes"
-  for setting in "fastest 0.002" "error 1e-4"; do
-    set -- $setting; control=$1; value=$2
-    if [ $control = error ]; then arg="--tolerance $value"; else arg="--d-max $value"; fi
-    for seed in 1 2 3 4 5; do
-      key="gear-shear-0.75,$control,implicit-stretch,$value,$seed"
-      grep -q "^$key," "$seeds" && continue
-      one --model gear --flow shear --phi 0.75 --rate +1 --seed $seed --particles 500 --strain 8 \
-          --average-from 2 --time-from 2 --step-control $control $arg \
-        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
-    done
-  done
+  five gear shear 0.75 fastest 0.002
+  five gear shear 0.75 error 1e-4
 fi
 
 if [ "$what" = large ] || [ "$what" = all ]; then
   # does a fixed step lose accuracy with N? smooth, shear 0.70, N = 2000, strain 6 averaged
   # from 2: pair-rms at 1e-3 (a fixed step of 1e-3 there) against the old control at 5e-4
-  for setting in "pair-rms 0.001" "fastest 0.0005"; do
-    set -- $setting; control=$1; dmax=$2
-    for seed in ${SEEDS:-1 2 3 4 5}; do
-      key="smooth-shear-0.7-n2000,$control,euler,$dmax,$seed"
-      grep -q "^$key," "$seeds" && continue
-      one --model smooth --flow shear --phi 0.7 --rate +1 --seed $seed --particles 2000 --strain 6 \
-          --average-from 2 --time-from 2 --d-max $dmax --step-control $control \
-        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 6 >> "$seeds"
-    done
-  done
+  five smooth shear 0.7 pair-rms 0.001 2000 6 smooth-shear-0.7-n2000
+  five smooth shear 0.7 fastest 0.0005 2000 6 smooth-shear-0.7-n2000
 fi
 
 if [ "$what" = stress ] || [ "$what" = all ]; then
@@ -140,15 +122,7 @@ if [ "$what" = stress ] || [ "$what" = all ]; then
   tol=${TOL:-2e-3}
   for spec in "gear extension 0.7" "gear shear 0.75" "smooth extension 0.75" "smooth shear 0.75" \
               "smooth extension 0.7" "smooth shear 0.7" "gear shear 0.7" "gear extension 0.75"; do
-    set -- $spec; model=$1; flow=$2; phi=$3
-    integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
-    for seed in 1 2 3 4 5; do
-      key="$model-$flow-$phi,stress,$integrator,$tol,$seed"
-      grep -q "^$key," "$seeds" && continue
-      one --model $model --flow $flow --phi $phi --rate +1 --seed $seed --particles 500 --strain 8 \
-          --average-from 2 --time-from 2 --step-control stress --tolerance $tol \
-        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
-    done
+    set -- $spec; five $1 $2 $3 stress $tol
   done
 fi
 
@@ -156,60 +130,34 @@ if [ "$what" = stress-scaling ] || [ "$what" = all ]; then
   # steps per strain against N under the stress control (shear 0.70, as "scaling")
   tol=${TOL:-2e-3}
   for model in smooth gear; do for n in 250 500 1000 2000 4000; do
-    key="$model,$n,stress,$tol,1"
-    grep -q "^$key," "$scaling" && continue
-    one --model $model --flow shear --phi 0.7 --rate +1 --seed 1 --particles $n --strain 1.5 \
-        --average-from 0.5 --time-from 0.5 --step-control stress --tolerance $tol \
-      | row window_strain,window_steps,steps_per_strain,window_cpu_seconds,cpu_per_strain,max_overlap,failure "$key" 0.5 1.5 >> "$scaling"
+    scale $model $n stress $tol
   done; done
 fi
 
 if [ "$what" = default ] || [ "$what" = all ]; then
-  # the default (fastest, d_max 2e-3) in the scenes of "scenes" it was not yet run in
+  # the old default (fastest, d_max 2e-3) in the scenes of "scenes" it was not yet run in
   for spec in "smooth extension 0.7" "gear extension 0.7" "smooth shear 0.75" \
               "smooth extension 0.75" "gear extension 0.75"; do
-    set -- $spec; model=$1; flow=$2; phi=$3
-    integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
-    for seed in 1 2 3 4 5; do
-      key="$model-$flow-$phi,fastest,$integrator,0.002,$seed"
-      grep -q "^$key," "$seeds" && continue
-      one --model $model --flow $flow --phi $phi --rate +1 --seed $seed --particles 500 --strain 8 \
-          --average-from 2 --time-from 2 --d-max 0.002 --step-control fastest \
-        | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
-    done
+    set -- $spec; five $1 $2 $3 fastest 0.002
   done
 fi
 
 if [ "$what" = n10000 ] || [ "$what" = all ]; then
   # N = 10 000, the top of the step-control issue's range: the old control and the stress
   # control, back to back per model
-  for model in smooth gear; do for spec in "fastest 0.002" "stress 2e-3"; do
-    set -- $spec; control=$1; value=$2
-    if [ $control = stress ]; then setting="--tolerance $value"; else setting="--d-max $value"; fi
-    key="$model,10000,$control,$value,1"
-    grep -q "^$key," "$scaling" && continue
-    one --model $model --flow shear --phi 0.7 --rate +1 --seed 1 --particles 10000 --strain 1.5 \
-        --average-from 0.5 --time-from 0.5 --step-control $control $setting \
-      | row window_strain,window_steps,steps_per_strain,window_cpu_seconds,cpu_per_strain,max_overlap,failure "$key" 0.5 1.5 >> "$scaling"
-  done; done
+  for model in smooth gear; do
+    scale $model 10000 fastest 0.002
+    scale $model 10000 stress 2e-3
+  done
 fi
 
 if [ "$what" = dilute ] || [ "$what" = all ]; then
   # below jamming, where the stress control's steps grow to the caps: the stress control,
-  # the default and a reference (the old control at 5e-4), shear at φ = 0.30 and 0.50
+  # the old default and a reference (the old control at 5e-4), shear at φ = 0.30 and 0.50
   for spec in "smooth 0.3" "smooth 0.5" "gear 0.5" "ratchet-ccw 0.5"; do
-    set -- $spec; model=$1; phi=$2
-    integrator=$([ $model = smooth ] && echo euler || echo implicit-stretch)
+    set -- $spec
     for setting in "stress 2e-3" "fastest 0.002" "fastest 0.0005"; do
-      set -- $setting; control=$1; value=$2
-      if [ $control = stress ]; then arg="--tolerance $value"; else arg="--d-max $value"; fi
-      for seed in 1 2 3 4 5; do
-        key="$model-shear-$phi,$control,$integrator,$value,$seed"
-        grep -q "^$key," "$seeds" && continue
-        one --model $model --flow shear --phi $phi --rate +1 --seed $seed --particles 500 --strain 8 \
-            --average-from 2 --time-from 2 --step-control $control $arg \
-          | row eta,lambda_over_eta,steps,window_steps,cpu_per_strain,max_overlap,failure "$key" 2 8 >> "$seeds"
-      done
+      five $1 shear $2 $setting
     done
   done
 fi
