@@ -7,7 +7,8 @@ the queue resumes across sittings, and two queues on disjoint scenes can share t
 Usage: front.py ODDFLOW_BINARY [SCENE ...]   (scenes as model-flow-phi; default: both
 ratchets in both flows at phi = 0.70 and 0.75)
        front.py --table                     (prints the front from front.csv)
-       front.py --plot                      (writes front.svg from front.csv)"""
+       front.py --plot                      (writes front.svg from front.csv)
+       front.py --best                      (per scene: the cheapest runs within 1 s)"""
 import csv, json, math, os, subprocess, sys
 
 from run_queue import append  # the CSV log's one-row append (header on a new file)
@@ -78,21 +79,29 @@ def run(binary, scene, scheme, d_max):
 
 
 def single_run_sd():
-    """Per scene, the seed-to-seed standard deviation of one run (η, λ/η): from the five
-    seeds of revision 3's default over the same window (revision3.csv, averaged from 2)."""
-    sys.path.insert(0, HERE)
-    from summarise import mean_se
-    rows = {}
+    """Per scene, the seed-to-seed standard deviation of one run (η, λ/η), pooled over
+    every five-seed setting of the scene in revision3.csv over the same window (averaged
+    from 2): each setting's squared deviations from its own mean, over the degrees of
+    freedom of all of them. Five seeds alone give a standard deviation to about ±35 %
+    (ratchet I in extension at 0.70: 0.57 from the revision 3 default's seeds, 1.0–1.6
+    from the other settings'); pooled, a bias of one setting does not enter."""
+    groups = {}
     with open(os.path.join(HERE, "revision3.csv")) as f:
         for r in csv.DictReader(f):
-            if r["average_from"] == AVERAGE_FROM and "+" not in r["scene"]:
-                rows.setdefault(r["scene"], []).append(r)
-    out = {}
-    for scene, rs in rows.items():
-        n = len(rs)
-        out[scene] = tuple(mean_se([float(r[k]) for r in rs])[1] * math.sqrt(n)
-                           for k in ("eta", "lambda_over_eta"))
-    return out
+            if r["average_from"] == AVERAGE_FROM:
+                groups.setdefault(r["scene"], []).append(r)
+    sums = {}
+    for name, rs in groups.items():
+        if len(rs) < 3:
+            continue
+        scene = name.partition("+")[0]
+        acc = sums.setdefault(scene, [0.0, 0.0, 0])
+        for i, k in enumerate(("eta", "lambda_over_eta")):
+            xs = [float(r[k]) for r in rs]
+            m = sum(xs) / len(xs)
+            acc[i] += sum((x - m) ** 2 for x in xs)
+        acc[2] += len(rs) - 1
+    return {scene: (math.sqrt(a / n), math.sqrt(b / n)) for scene, (a, b, n) in sums.items()}
 
 
 def table():
@@ -118,6 +127,36 @@ def table():
         print(f"| {r['scene']} | {r['scheme']} | {r['d_max']} | {eta:.2f} | {lam:.4f} | "
               f"{(eta - ref[0]) / s_eta:+.1f} | {(lam - ref[2]) / s_lam:+.1f} | "
               f"{steps:.0f} | {cpu:.2f} |")
+
+
+def best():
+    """Per scene, the three cheapest runs with both |Δη| and |Δ(λ/η)| within one run's
+    seed-to-seed deviation, and the default's run (stress control, tolerance 2e-3)."""
+    sys.path.insert(0, HERE)
+    from summarise import REFERENCE
+    sd = single_run_sd()
+    with open(OUT) as f:
+        rows = [r for r in csv.DictReader(f) if not r["failure"]]
+    print("| scene | runs | cheapest within 1 s (scheme, setting: CPU s/strain, Δη/s, Δ(λ/η)/s) "
+          "| the default (stress 2e-3) |")
+    print("|---|---|---|---|")
+    for scene in SCENES:
+        rs = [r for r in rows if r["scene"] == scene]
+        if not rs:
+            continue
+        ref, (s_eta, s_lam) = REFERENCE[scene], sd[scene]
+
+        def cell(r):
+            d_eta = (float(r["eta"]) - ref[0]) / s_eta
+            d_lam = (float(r["lambda_over_eta"]) - ref[2]) / s_lam
+            cpu = float(r["cpu_seconds"]) / float(STRAIN)
+            return cpu, d_eta, d_lam, f"{r['scheme']} {r['d_max']}: {cpu:.2f}, {d_eta:+.1f}, {d_lam:+.1f}"
+
+        ok = sorted((cell(r) for r in rs), key=lambda c: c[0])
+        ok = [c[3] for c in ok if abs(c[1]) <= 1 and abs(c[2]) <= 1][:3]
+        default = [cell(r)[3] for r in rs
+                   if r["scheme"] == "implicit-stretch, stress" and r["d_max"] == "2e-3"]
+        print(f"| {scene} | {len(rs)} | {'; '.join(ok) or '—'} | {'; '.join(default) or '—'} |")
 
 
 def points():
@@ -195,6 +234,8 @@ def main():
         return table()
     if sys.argv[1:] == ["--plot"]:
         return plot()
+    if sys.argv[1:] == ["--best"]:
+        return best()
     binary, scenes = sys.argv[1], sys.argv[2:] or SCENES
     for scene in scenes:
         for scheme in SCHEMES:
