@@ -5,7 +5,8 @@ Each run appends one row to front.csv as it ends; rows already present are skipp
 the queue resumes across sittings, and two queues on disjoint scenes can share the log.
 
 Usage: front.py ODDFLOW_BINARY [SCENE ...]   (scenes as model-flow-phi; default: both
-ratchets in both flows at phi = 0.70 and 0.75)
+ratchets in both flows at phi = 0.70 and 0.75; smooth and gear-like scenes of ACHIRAL,
+against the five-seed references of step_control_seeds.csv, when named)
        front.py --table                     (prints the front from front.csv)
        front.py --plot                      (writes front.svg from front.csv)
        front.py --best                      (per scene: the cheapest runs within 1 s)"""
@@ -15,6 +16,7 @@ from run_queue import append  # the CSV log's one-row append (header on a new fi
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 OUT = os.path.join(HERE, "front.csv")
+SEEDS_CSV = os.path.join(HERE, "..", "step_control_seeds.csv")
 FIELDS = ["scene", "scheme", "d_max", "seed", "eta", "lambda_over_eta", "steps",
           "cpu_seconds", "revision", "failure"]
 SCENES = [f"{m}-{f}-{p}" for p in ("0.7", "0.75") for f in ("shear", "extension")
@@ -31,11 +33,52 @@ SCHEMES = {
     "implicit-stretch, error": ["--step-control", "error"],
     "implicit-stretch, stress": ["--step-control", "stress"],
 }
+# smooth and gear-like particles (the step-control issue's front, same method): every
+# integrator explicitly, and the three step controls at the model's default integrator
+# (explicit Euler for smooth particles, implicit-stretch for gear-like ones); named on
+# the command line, not run by default
+ACHIRAL = ["smooth-shear-0.7", "smooth-extension-0.7", "gear-shear-0.7",
+           "gear-extension-0.7", "gear-shear-0.75"]
+ACHIRAL_SCHEMES = {
+    "euler": ["--integrator", "euler"],
+    "midpoint": ["--integrator", "midpoint"],
+    "implicit-contacts": ["--integrator", "implicit-contacts"],
+    "implicit-stretch": ["--integrator", "implicit-stretch"],
+    "pair-rms": ["--step-control", "pair-rms"],
+    "error": ["--step-control", "error"],
+    "stress": ["--step-control", "stress"],
+}
+ALL_SCHEMES = list(SCHEMES) + [k for k in ACHIRAL_SCHEMES if k not in SCHEMES]
 D_VALUES = ["4e-3", "2e-3", "1e-3"]
 # the step controls by error take a tolerance, not a d_max: for them the d_max column
 # holds the tolerance (coarse to fine) and d_max stays at its default
 TOLERANCES = {"implicit-stretch, error": ["1e-4", "3e-5", "1e-5"],
-              "implicit-stretch, stress": ["4e-3", "2e-3", "1e-3"]}
+              "implicit-stretch, stress": ["4e-3", "2e-3", "1e-3"],
+              "error": ["1e-4", "3e-5", "1e-5"], "stress": ["4e-3", "2e-3", "1e-3"]}
+
+
+def schemes_of(scene):
+    """The schemes run for a scene: the ratchets' or the achiral models'."""
+    return ACHIRAL_SCHEMES if scene in ACHIRAL else SCHEMES
+
+
+def references():
+    """Per scene (η, se, λ/η, se) of its five-seed reference: the ratchets' from
+    summarise.py; smooth and gear-like particles' from step_control_seeds.csv, the
+    fastest-particle control at d_max = 5e-4 (smooth) and 1e-3 (gear-like)."""
+    sys.path.insert(0, HERE)
+    from summarise import REFERENCE, mean_se
+    out = dict(REFERENCE)
+    rows = [r for r in csv.DictReader(open(SEEDS_CSV)) if not r["failure"]]
+    for scene in ACHIRAL:
+        ref_d = "0.0005" if scene.startswith("smooth") else "0.001"
+        rs = [r for r in rows if r["scene"] == scene and r["control"] == "fastest"
+              and r["d_max"] == ref_d]
+        if len(rs) >= 3:
+            eta = mean_se([float(r["eta"]) for r in rs])
+            lam = mean_se([float(r["lambda_over_eta"]) for r in rs])
+            out[scene] = (eta[0], eta[1], lam[0], lam[1])
+    return out
 
 
 def values(scheme):
@@ -60,11 +103,11 @@ def run(binary, scene, scheme, d_max):
         cmd += ["--tolerance", d_max]
     else:
         cmd += ["--d-max", d_max]
-        if "--step-control" not in SCHEMES[scheme]:
+        if "--step-control" not in schemes_of(scene)[scheme]:
             # d_max is the knob of the fastest-particle control (revisions 1-4); under
             # revision 5's default it would set only the first step
             cmd += ["--step-control", "fastest"]
-    out = subprocess.run(cmd + SCHEMES[scheme], capture_output=True, text=True)
+    out = subprocess.run(cmd + schemes_of(scene)[scheme], capture_output=True, text=True)
     row = {"scene": scene, "scheme": scheme, "d_max": d_max, "seed": SEED}
     lines = out.stdout.strip().splitlines()
     if out.returncode != 0 or not lines:
@@ -90,6 +133,13 @@ def single_run_sd():
         for r in csv.DictReader(f):
             if r["average_from"] == AVERAGE_FROM:
                 groups.setdefault(r["scene"], []).append(r)
+    # smooth and gear-like particles: every setting of step_control_seeds.csv (strain 8
+    # averaged from 2, as here)
+    with open(SEEDS_CSV) as f:
+        for r in csv.DictReader(f):
+            if r["scene"] in ACHIRAL and not r["failure"]:
+                key = f"{r['scene']}+{r['control']}:{r['d_max']}"
+                groups.setdefault(key, []).append(r)
     sums = {}
     for name, rs in groups.items():
         if len(rs) < 3:
@@ -105,8 +155,7 @@ def single_run_sd():
 
 
 def table():
-    sys.path.insert(0, HERE)
-    from summarise import REFERENCE
+    REFERENCE = references()
     sd = single_run_sd()
     with open(OUT) as f:
         rows = list(csv.DictReader(f))
@@ -132,15 +181,14 @@ def table():
 def best():
     """Per scene, the three cheapest runs with both |Δη| and |Δ(λ/η)| within one run's
     seed-to-seed deviation, and the default's run (stress control, tolerance 2e-3)."""
-    sys.path.insert(0, HERE)
-    from summarise import REFERENCE
+    REFERENCE = references()
     sd = single_run_sd()
     with open(OUT) as f:
         rows = [r for r in csv.DictReader(f) if not r["failure"]]
     print("| scene | runs | cheapest within 1 s (scheme, setting: CPU s/strain, Δη/s, Δ(λ/η)/s) "
           "| the default (stress 2e-3) |")
     print("|---|---|---|---|")
-    for scene in SCENES:
+    for scene in SCENES + ACHIRAL:
         rs = [r for r in rows if r["scene"] == scene]
         if not rs:
             continue
@@ -155,15 +203,15 @@ def best():
         ok = sorted((cell(r) for r in rs), key=lambda c: c[0])
         ok = [c[3] for c in ok if abs(c[1]) <= 1 and abs(c[2]) <= 1][:3]
         default = [cell(r)[3] for r in rs
-                   if r["scheme"] == "implicit-stretch, stress" and r["d_max"] == "2e-3"]
+                   if r["scheme"] in ("implicit-stretch, stress", "stress")
+                   and r["d_max"] == "2e-3"]
         print(f"| {scene} | {len(rs)} | {'; '.join(ok) or '—'} | {'; '.join(default) or '—'} |")
 
 
 def points():
     """(scene, scheme, d_max, CPU s/strain, error) of every finished run; the error is the
     larger of |Δη| and |Δ(λ/η)| in units of one run's seed-to-seed deviation."""
-    sys.path.insert(0, HERE)
-    from summarise import REFERENCE
+    REFERENCE = references()
     sd = single_run_sd()
     with open(OUT) as f:
         for r in csv.DictReader(f):
@@ -181,13 +229,15 @@ def plot():
     """front.svg: one panel per scene, CPU per strain (log) against the error, a marker
     per run, one colour per scheme, marker size growing with d_max."""
     pts = list(points())
-    colours = dict(zip(SCHEMES, ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
-                                 "#8c564b", "#e377c2", "#17becf"]))
-    scenes = [s for s in SCENES if any(p[0] == s for p in pts)]
+    colours = dict(zip(ALL_SCHEMES, ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
+                                     "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22",
+                                     "#000000"]))
+    scenes = [s for s in SCENES + ACHIRAL if any(p[0] == s for p in pts)]
+    shown = [k for k in ALL_SCHEMES if any(p[1] == k for p in pts)]
     w, h, cols = 300, 220, 4
     rows = max(1, -(-len(scenes) // cols))
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{cols * w}" '
-           f'height="{rows * h + 40 + 18 * len(SCHEMES)}" font-family="sans-serif" '
+           f'height="{rows * h + 40 + 18 * len(shown)}" font-family="sans-serif" '
            'font-size="11">']
     cpu = [p[3] for p in pts] or [1.0]
     lo, hi = math.log10(min(cpu)) - 0.05, math.log10(max(cpu)) + 0.05
@@ -218,9 +268,9 @@ def plot():
                        f'stroke="{colours[scheme]}" stroke-width="1.5"/>')
     y = rows * h + 30
     out.append(f'<text x="10" y="{y}">error: max(|Δη|, |Δ(λ/η)|) from the five-seed reference, '
-               'in the seed-to-seed deviation of one run at the default; circles grow with '
+               'in one run\'s seed-to-seed deviation (pooled over five-seed settings); circles grow with '
                'the setting (d_max 1e-3, 2e-3, 4e-3; tolerance fine to coarse)</text>')
-    for k, scheme in enumerate(SCHEMES):
+    for k, scheme in enumerate(shown):
         out.append(f'<circle cx="20" cy="{y + 14 + 18 * k}" r="4" fill="none" '
                    f'stroke="{colours[scheme]}" stroke-width="1.5"/>')
         out.append(f'<text x="30" y="{y + 18 + 18 * k}">{scheme}</text>')
@@ -238,7 +288,7 @@ def main():
         return best()
     binary, scenes = sys.argv[1], sys.argv[2:] or SCENES
     for scene in scenes:
-        for scheme in SCHEMES:
+        for scheme in schemes_of(scene):
             for d_max in values(scheme):
                 if (scene, scheme, d_max, str(SEED)) in present():
                     continue
