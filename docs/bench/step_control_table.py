@@ -6,6 +6,8 @@ five-seed table from step_control_seeds.csv: mean η and
 deviation from the scene's reference in units of the reference's σ₅ and of the combined
 σ₅ of both points; steps per strain and CPU seconds per strain over the averaging window."""
 import csv, math, os, sys
+
+import seeds_reference
 from collections import defaultdict
 
 here = os.path.dirname(os.path.abspath(__file__))
@@ -49,9 +51,6 @@ if "--scaling" in sys.argv:
         print()
     sys.exit()
 rows = list(csv.DictReader(open(os.path.join(here, "step_control_seeds.csv"))))
-# reference of each scene: the old control at a fine d_max (the first of these measured)
-REF = {"smooth": [("fastest", "0.0005")], "gear": [("fastest", "0.001"), ("fastest", "0.0005")],
-       "ratchet": [("fastest", "0.0005")]}
 
 groups = defaultdict(list)
 for r in rows:
@@ -65,10 +64,7 @@ def stats(rs, key):
     return m, sd / math.sqrt(len(v))
 
 def reference(scene):
-    for setting in REF.get(scene.split("-")[0], []):
-        if (scene,) + setting in groups:
-            return groups[(scene,) + setting]
-    return None
+    return seeds_reference.reference(groups, scene)
 
 print("| scene | control | d_max | seeds | steps/strain | CPU s/strain | η ± σ₅ | Δη/σ₅,ref | Δη/σ₅,comb | λ/η ± σ₅ | Δ(λ/η)/σ₅,ref | Δ(λ/η)/σ₅,comb |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")

@@ -41,7 +41,6 @@ pub(crate) fn section(args: &BenchArgs) -> anyhow::Result<String> {
             let mut sc = scene(model, Flow::Shear, 0.7, n, strain);
             if fastest {
                 sc.numerics.step_control = StepControl::Fastest;
-                sc.numerics.tolerance = None;
                 sc.numerics.d_max = 2e-3;
             }
             let t = timed(

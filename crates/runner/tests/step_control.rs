@@ -1,7 +1,7 @@
 //! The step controls by pair rates (numerics revision 3), by the step's error (revision 4)
-//! and by the stress's error (revision 5) through the public entry point: same bits on one and two threads, bit-identical
-//! resume from a checkpoint, and no overlap beyond the bound at frictional jamming over
-//! three decades of stiffness.
+//! and by the stress's error (revision 5) through the public entry point: same bits on one
+//! and two threads, bit-identical resume from a checkpoint, and no overlap beyond the bound
+//! at frictional jamming over three decades of stiffness.
 
 use oddflow_runner::{
     Checkpointing, Flow, Integrator, Model, RunError, RunOptions, RunResult, Scene, StepControl,

@@ -64,16 +64,19 @@ def schemes_of(scene):
 
 def references():
     """Per scene (η, se, λ/η, se) of its five-seed reference: the ratchets' from
-    summarise.py; smooth and gear-like particles' from step_control_seeds.csv, the
-    fastest-particle control at d_max = 5e-4 (smooth) and 1e-3 (gear-like)."""
+    summarise.py; smooth and gear-like particles' from step_control_seeds.csv
+    (seeds_reference.py: the fastest-particle control at a fine d_max)."""
     sys.path.insert(0, HERE)
     from summarise import REFERENCE, mean_se
     out = dict(REFERENCE)
-    rows = [r for r in csv.DictReader(open(SEEDS_CSV)) if not r["failure"]]
+    sys.path.insert(0, os.path.dirname(SEEDS_CSV))
+    from seeds_reference import reference
+    groups = {}
+    for r in csv.DictReader(open(SEEDS_CSV)):
+        if not r["failure"]:
+            groups.setdefault((r["scene"], r["control"], r["d_max"]), []).append(r)
     for scene in ACHIRAL:
-        ref_d = "0.0005" if scene.startswith("smooth") else "0.001"
-        rs = [r for r in rows if r["scene"] == scene and r["control"] == "fastest"
-              and r["d_max"] == ref_d]
+        rs = reference(groups, scene) or []
         if len(rs) >= 3:
             eta = mean_se([float(r["eta"]) for r in rs])
             lam = mean_se([float(r["lambda_over_eta"]) for r in rs])

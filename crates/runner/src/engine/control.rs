@@ -107,6 +107,18 @@ pub(crate) struct PairRates {
     pub(crate) cap: f64,
 }
 
+/// Longest step in which a pair closing at `vn` covers at most [`OVERLAP_ROOM`] of its
+/// room to the overlap bound (∞ for a pair that is not closing).
+fn closing_cap(g: &PairGeometry, vn: f64) -> f64 {
+    if vn < 0.0 {
+        // at the bound itself the run stops on the overlap check
+        let room = (OVERLAP_BOUND + g.gap).max(1e-9);
+        OVERLAP_ROOM * room / -vn
+    } else {
+        f64::INFINITY
+    }
+}
+
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// The interacting pairs (active contacts, and gaps inside the lubrication cut-off) at
     /// the geometry of `sol`: index, contact state, geometry and particles (i, j).
@@ -123,10 +135,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         })
     }
 
-    /// The rates of the interacting pairs and the caps under the velocities of `sol`.
+    /// The rates of the interacting pairs and the caps under the velocities of `sol`, in
+    /// one pass over the pairs.
     pub(crate) fn pair_rates(&self, sol: &Solution, gamma: Mat2, spin: f64) -> PairRates {
         let mut sum = 0.0;
         let mut pairs = 0usize;
+        let mut cap = f64::INFINITY;
         let v = &sol.vel;
         for (k, c, g, (i, j)) in self.interacting(sol) {
             let vn = gap_rate(g, v, i, j, gamma);
@@ -137,6 +151,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             }
             sum += rate2;
             pairs += 1;
+            cap = cap.min(closing_cap(g, vn));
         }
         let rms = if pairs > 0 {
             (sum / pairs as f64).sqrt()
@@ -146,24 +161,27 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         PairRates {
             pairs,
             rms,
-            cap: self.caps(sol, gamma),
+            cap: cap.min(self.skin_cap(sol)),
         }
     }
 
     /// Longest step the caps allow under the velocities of `sol` (∞ when none binds): no
     /// closing pair covers more than [`OVERLAP_ROOM`] of its room to the overlap bound, no
     /// particle moves more than [`SKIN_SHARE`] of the neighbour skin relative to the flow.
+    /// The caps of [`Engine::pair_rates`] without its rates.
     fn caps(&self, sol: &Solution, gamma: Mat2) -> f64 {
-        let mut cap = f64::INFINITY;
-        for (_, _, g, (i, j)) in self.interacting(sol) {
-            let vn = gap_rate(g, &sol.vel, i, j, gamma);
-            if vn < 0.0 {
-                // at the bound itself the run stops on the overlap check
-                let room = (OVERLAP_BOUND + g.gap).max(1e-9);
-                cap = cap.min(OVERLAP_ROOM * room / -vn);
-            }
-        }
+        let cap = self
+            .interacting(sol)
+            .map(|(_, _, g, (i, j))| closing_cap(g, gap_rate(g, &sol.vel, i, j, gamma)))
+            .fold(f64::INFINITY, f64::min);
+        cap.min(self.skin_cap(sol))
+    }
+
+    /// Longest step in which no particle moves more than [`SKIN_SHARE`] of the neighbour
+    /// skin relative to the flow (∞ when every particle follows it).
+    fn skin_cap(&self, sol: &Solution) -> f64 {
         let skin = SKIN_SHARE * self.scene.numerics.skin;
+        let mut cap = f64::INFINITY;
         for p in 0..self.radii.len() {
             let u = sol.u(p).norm();
             if u > 0.0 {
@@ -266,9 +284,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 }
                 (normal + tangential, force_error)
             } else {
-                let (cs, cl) = self
-                    .coefficients(g, c)
-                    .expect("an interacting pair has coefficients");
+                // interacting pairs are those with coefficients
+                let Some((cs, cl)) = self.coefficients(g, c) else {
+                    continue;
+                };
                 let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
                 let squeeze = res.xa[0].abs() * vn.abs();
                 let shear = res.ya[0].abs() * slip.abs();

@@ -252,9 +252,8 @@ impl std::str::FromStr for Relaxation {
 #[serde(rename_all = "kebab-case")]
 pub enum StepControl {
     /// Numerics revisions 1 to 4 (the default up to revision 4): dt = d_max / max(1,
-    /// max_p |U'_p|, max |slip|), the
-    /// fastest particle's non-affine speed and the fastest surface slip of an active
-    /// contact. Its steps per strain grow with N (the extreme value of the rattlers'
+    /// max_p |U'_p|, max |slip|), the fastest particle's non-affine speed and the fastest
+    /// surface slip of an active contact. Its steps per strain grow with N (the extreme value of the rattlers'
     /// speeds) while the stress, an average over pairs, does not follow them.
     #[default]
     Fastest,
@@ -274,9 +273,9 @@ pub enum StepControl {
     /// `pair-rms` and one on the affine flow's stretch of the neighbour list
     /// (docs/bench/step_control.md).
     Error,
-    /// Numerics revision 5 (the default): as `error`, but the norm is the stress's: each pair's local
-    /// error in its gap, overlap and stretch is weighted by how much the pair's force
-    /// changes with it, and the sum over pairs is taken relative to the sum of the pairs'
+    /// Numerics revision 5 (the default): as `error`, but the norm is the stress's: each
+    /// pair's local error in its gap, overlap and stretch is weighted by how much the
+    /// pair's force changes with it, and the sum over pairs is taken relative to the sum of the pairs'
     /// force dipoles, so that [`Numerics::tolerance`] is a relative error of the stress
     /// per step and each pair counts by its share of the stress.
     Stress,
@@ -372,10 +371,10 @@ pub const ERROR_TOLERANCE: f64 = 1.5e-5;
 
 /// The tolerance of [`StepControl::Stress`] when a scene names none: the local error one
 /// step makes in the stress, relative to the sum of the pairs' force dipoles. At 2e-3 the
-/// five-seed values of smooth and gear-like particles in both flows at φ = 0.70 and 0.75
-/// are as close to their fine-step references as those of revision 4's default (χ² 16.4
-/// against 15.3 over 14 values) with 0.70–0.86× its steps per strain
-/// (docs/bench/step_control.md).
+/// five-seed values of smooth and gear-like particles (both flows at φ = 0.70 and 0.75,
+/// and below jamming) are as close to their fine-step references as those of revision 4's
+/// default (χ² 20.3 against 18.4 over 24 values) with 0.62–0.87× its steps per strain;
+/// at 3e-3 gear-like η at φ = 0.75 is 2.9σ low (docs/bench/step_control.md).
 pub const STRESS_TOLERANCE: f64 = 2e-3;
 
 /// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
@@ -457,9 +456,7 @@ impl Numerics {
             .entry("step_control")
             .or_insert_with(|| StepControl::LEGACY.name().into());
     }
-}
 
-impl Numerics {
     /// The tolerance of the step control by error: the scene's, or the control's default.
     pub fn error_tolerance(&self) -> f64 {
         self.tolerance
