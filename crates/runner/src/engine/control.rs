@@ -165,16 +165,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
     }
 
-    /// Longest step the caps allow under the velocities of `sol` (∞ when none binds): no
-    /// closing pair covers more than [`OVERLAP_ROOM`] of its room to the overlap bound, no
-    /// particle moves more than [`SKIN_SHARE`] of the neighbour skin relative to the flow.
-    /// The caps of [`Engine::pair_rates`] without its rates.
-    fn caps(&self, sol: &Solution, gamma: Mat2) -> f64 {
-        let cap = self
-            .interacting(sol)
+    /// Longest step the closing pairs allow under the velocities of `sol` (∞ when none
+    /// binds): no closing pair covers more than [`OVERLAP_ROOM`] of its room to the overlap
+    /// bound. With [`Engine::skin_cap`], the caps of [`Engine::pair_rates`] without its rates.
+    fn closing_caps(&self, sol: &Solution, gamma: Mat2) -> f64 {
+        self.interacting(sol)
             .map(|(_, _, g, (i, j))| closing_cap(g, gap_rate(g, &sol.vel, i, j, gamma)))
-            .fold(f64::INFINITY, f64::min);
-        cap.min(self.skin_cap(sol))
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Longest step in which no particle moves more than [`SKIN_SHARE`] of the neighbour
@@ -311,7 +308,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         planned: f64,
         explicit: bool,
     ) -> f64 {
-        let cap = self.caps(sol, gamma).min(self.affine_cap(gamma));
+        let caps = [
+            self.closing_caps(sol, gamma),
+            self.skin_cap(sol),
+            self.affine_cap(gamma),
+        ];
+        let cap = caps[0].min(caps[1]).min(caps[2]);
         let dt = if explicit { planned.min(cap) } else { planned };
         let tol = self.scene.numerics.error_tolerance();
         let mut memory = std::mem::take(&mut self.st.control);
@@ -330,7 +332,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         };
         let factor = PI_SAFETY * ratio(error).powf(PI_BETA) * ratio(earlier).powf(PI_BETA);
         let factor = if factor.is_nan() { 1.0 } else { factor };
-        memory.next = (dt * factor.clamp(PI_SHRINK, PI_GROWTH)).min(cap);
+        let wanted = dt * factor.clamp(PI_SHRINK, PI_GROWTH);
+        memory.next = wanted.min(cap);
+        if wanted > cap {
+            // which cap set the next step (the first of equal ones)
+            let which = caps.iter().position(|&c| c == cap).unwrap_or(0);
+            self.profile.cap_steps[which] += 1;
+        }
         memory.vel.clear();
         memory.vel.extend_from_slice(&sol.vel);
         memory.dt = dt;

@@ -170,6 +170,11 @@ pub struct Profile {
     /// `step_control = "error"` only).
     #[serde(default)]
     pub error_estimate: f64,
+    /// Steps of the error controls whose successor a cap shortened below what the
+    /// controller wanted, by the cap that bound: closing pairs, the neighbour skin, the
+    /// affine stretch of the neighbour list.
+    #[serde(default)]
+    pub cap_steps: [u64; 3],
 }
 
 /// CPU time consumed so far by the calling thread, in seconds (Linux scheduler
@@ -221,6 +226,7 @@ impl Profile {
             refine_rounds: self.refine_rounds - earlier.refine_rounds,
             fresh_columns: self.fresh_columns - earlier.fresh_columns,
             error_estimate: self.error_estimate - earlier.error_estimate,
+            cap_steps: std::array::from_fn(|k| self.cap_steps[k] - earlier.cap_steps[k]),
             ..*self
         }
     }
