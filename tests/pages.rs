@@ -1,6 +1,7 @@
 //! Pages generated from committed databases are what is committed, byte for byte:
-//! `docs/results/verdict.md` regenerated from `docs/results/rules/rules.sqlite` (read-only)
-//! with the command its page names.
+//! `docs/results/verdict.md` regenerated from `docs/results/paper500/paper500.sqlite` and
+//! `docs/results/rules/rules.sqlite` (read-only) with the command its page names, and the
+//! trends of `docs/results/report.md` from the first.
 
 use std::path::Path;
 use std::process::Command;
@@ -10,12 +11,16 @@ fn the_verdict_page_regenerates_byte_for_byte_from_the_committed_database() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pages-verdict");
     let _ = std::fs::remove_dir_all(&out);
-    let db = "docs/results/rules/rules.sqlite";
-    let before = std::fs::read(root.join(db)).unwrap();
+    let db = "docs/results/paper500/paper500.sqlite";
+    let rules = "docs/results/rules/rules.sqlite";
+    let before = (
+        std::fs::read(root.join(db)).unwrap(),
+        std::fs::read(root.join(rules)).unwrap(),
+    );
     let run = Command::new(env!("CARGO_BIN_EXE_oddflow"))
         .current_dir(root)
-        .args(["report", "--verdict", "--db", db, "--campaign", "rules"])
-        .args(["--rules-db", db, "--rules-campaign", "rules", "--out"])
+        .args(["report", "--verdict", "--db", db, "--campaign", "paper500"])
+        .args(["--rules-db", rules, "--rules-campaign", "rules", "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -33,9 +38,63 @@ fn the_verdict_page_regenerates_byte_for_byte_from_the_committed_database() {
             .position(|(a, b)| a != b)
             .map_or_else(|| "their lengths".into(), |i| format!("line {}", i + 1));
         panic!(
-            "docs/results/verdict.md differs from the regenerated page at {line}; regenerate it with `oddflow report --verdict --db {db} --campaign rules --out docs/results`"
+            "docs/results/verdict.md differs from the regenerated page at {line}; regenerate it with `oddflow report --verdict --db {db} --campaign paper500 --out docs/results`"
         );
     }
-    // the database is only read
+    // the databases are only read
+    assert_eq!(std::fs::read(root.join(db)).unwrap(), before.0);
+    assert_eq!(std::fs::read(root.join(rules)).unwrap(), before.1);
+}
+
+/// The section of a report page from `heading` to the next second-level heading.
+fn section<'a>(page: &'a str, heading: &str) -> &'a str {
+    let start = page
+        .find(heading)
+        .unwrap_or_else(|| panic!("no {heading:?} in the page"));
+    let rest = &page[start..];
+    let end = rest[heading.len()..]
+        .find("\n## ")
+        .map_or(rest.len(), |k| k + heading.len() + 1);
+    &rest[..end]
+}
+
+#[test]
+fn the_report_regenerates_its_trend_table_byte_for_byte_from_the_committed_database() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pages-report");
+    let _ = std::fs::remove_dir_all(&out);
+    let db = "docs/results/paper500/paper500.sqlite";
+    let before = std::fs::read(root.join(db)).unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_oddflow"))
+        .current_dir(root)
+        .args([
+            "report",
+            "--db",
+            db,
+            "--campaign",
+            "paper500",
+            "--no-snapshots",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let fresh = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let committed = std::fs::read_to_string(root.join("docs/results/report.md")).unwrap();
+    let heading = "## Trends against the paper";
+    assert!(
+        section(&fresh, heading) == section(&committed, heading),
+        "the trends of docs/results/report.md differ from those regenerated from {db}; regenerate it with `oddflow report --db {db} --campaign paper500 --out docs/results`"
+    );
+    // the same holds for the aggregates table the figures are drawn from
+    assert_eq!(
+        std::fs::read_to_string(out.join("aggregates.csv")).unwrap(),
+        std::fs::read_to_string(root.join("docs/results/aggregates.csv")).unwrap()
+    );
     assert_eq!(std::fs::read(root.join(db)).unwrap(), before);
 }
