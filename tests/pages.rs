@@ -3,24 +3,19 @@
 //! `docs/results/rules/rules.sqlite` (read-only) with the command its page names, and the
 //! trends of `docs/results/report.md` from the first.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
-#[test]
-fn the_verdict_page_regenerates_byte_for_byte_from_the_committed_database() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pages-verdict");
+/// Runs `oddflow report ARGS --out DIR` from the repository root into a fresh folder under
+/// the target's temporary directory, and returns that folder.
+fn regenerate(folder: &str, args: &[&str]) -> PathBuf {
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(folder);
     let _ = std::fs::remove_dir_all(&out);
-    let db = "docs/results/paper500/paper500.sqlite";
-    let rules = "docs/results/rules/rules.sqlite";
-    let before = (
-        std::fs::read(root.join(db)).unwrap(),
-        std::fs::read(root.join(rules)).unwrap(),
-    );
     let run = Command::new(env!("CARGO_BIN_EXE_oddflow"))
-        .current_dir(root)
-        .args(["report", "--verdict", "--db", db, "--campaign", "paper500"])
-        .args(["--rules-db", rules, "--rules-campaign", "rules", "--out"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("report")
+        .args(args)
+        .arg("--out")
         .arg(&out)
         .output()
         .unwrap();
@@ -28,6 +23,32 @@ fn the_verdict_page_regenerates_byte_for_byte_from_the_committed_database() {
         run.status.success(),
         "{}",
         String::from_utf8_lossy(&run.stderr)
+    );
+    out
+}
+
+#[test]
+fn the_verdict_page_regenerates_byte_for_byte_from_the_committed_database() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let db = "docs/results/paper500/paper500.sqlite";
+    let rules = "docs/results/rules/rules.sqlite";
+    let before = (
+        std::fs::read(root.join(db)).unwrap(),
+        std::fs::read(root.join(rules)).unwrap(),
+    );
+    let out = regenerate(
+        "pages-verdict",
+        &[
+            "--verdict",
+            "--db",
+            db,
+            "--campaign",
+            "paper500",
+            "--rules-db",
+            rules,
+            "--rules-campaign",
+            "rules",
+        ],
     );
     let fresh = std::fs::read_to_string(out.join("verdict.md")).unwrap();
     let committed = std::fs::read_to_string(root.join("docs/results/verdict.md")).unwrap();
@@ -61,28 +82,11 @@ fn section<'a>(page: &'a str, heading: &str) -> &'a str {
 #[test]
 fn the_report_regenerates_its_trend_table_byte_for_byte_from_the_committed_database() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pages-report");
-    let _ = std::fs::remove_dir_all(&out);
     let db = "docs/results/paper500/paper500.sqlite";
     let before = std::fs::read(root.join(db)).unwrap();
-    let run = Command::new(env!("CARGO_BIN_EXE_oddflow"))
-        .current_dir(root)
-        .args([
-            "report",
-            "--db",
-            db,
-            "--campaign",
-            "paper500",
-            "--no-snapshots",
-        ])
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    let out = regenerate(
+        "pages-report",
+        &["--db", db, "--campaign", "paper500", "--no-snapshots"],
     );
     let fresh = std::fs::read_to_string(out.join("report.md")).unwrap();
     let committed = std::fs::read_to_string(root.join("docs/results/report.md")).unwrap();
