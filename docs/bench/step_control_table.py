@@ -6,9 +6,9 @@ five-seed table from step_control_seeds.csv: mean η and
 deviation from the scene's reference in units of the reference's σ₅ and of the combined
 σ₅ of both points; steps per strain and CPU seconds per strain over the averaging window."""
 import csv, math, os, sys
+from collections import defaultdict
 
 import seeds_reference
-from collections import defaultdict
 
 here = os.path.dirname(os.path.abspath(__file__))
 

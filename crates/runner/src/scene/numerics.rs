@@ -253,8 +253,9 @@ impl std::str::FromStr for Relaxation {
 pub enum StepControl {
     /// Numerics revisions 1 to 4 (the default up to revision 4): dt = d_max / max(1,
     /// max_p |U'_p|, max |slip|), the fastest particle's non-affine speed and the fastest
-    /// surface slip of an active contact. Its steps per strain grow with N (the extreme value of the rattlers'
-    /// speeds) while the stress, an average over pairs, does not follow them.
+    /// surface slip of an active contact. Its steps per strain grow with N (the extreme
+    /// value of the rattlers' speeds) while the stress, an average over pairs, does not
+    /// follow them.
     #[default]
     Fastest,
     /// Numerics revision 3: dt = d_max / max(1, s), s the root mean square over the
@@ -275,9 +276,9 @@ pub enum StepControl {
     Error,
     /// Numerics revision 5 (the default): as `error`, but the norm is the stress's: each
     /// pair's local error in its gap, overlap and stretch is weighted by how much the
-    /// pair's force changes with it, and the sum over pairs is taken relative to the sum of the pairs'
-    /// force dipoles, so that [`Numerics::tolerance`] is a relative error of the stress
-    /// per step and each pair counts by its share of the stress.
+    /// pair's force changes with it, and the sum over pairs is taken relative to the sum
+    /// of the pairs' force dipoles, so that [`Numerics::tolerance`] is a relative error of
+    /// the stress per step and each pair counts by its share of the stress.
     Stress,
 }
 
