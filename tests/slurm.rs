@@ -195,6 +195,50 @@ impl Drop for Slurm {
     }
 }
 
+/// Sends `SIG<name>` to a process; whether it still exists does not matter here.
+fn signal(pid: &str, name: &str) {
+    let _ = Command::new("kill")
+        .arg(format!("-{name}"))
+        .arg(pid)
+        .status();
+}
+
+/// Stops (SIGSTOP) the worker process of a running job and returns its pid and the array
+/// task it runs in, found from the task's log, where the worker names itself
+/// `host:pid/w0` when it starts a job.
+fn freeze_a_worker_with_a_job(pg: &PgServer, logs: &Path) -> (String, String) {
+    for _ in 0..50 {
+        let pid = pg.scalar(
+            "slurm",
+            "SELECT owner_pid FROM jobs WHERE state = 'running' ORDER BY id LIMIT 1",
+        );
+        if pid.is_empty() {
+            std::thread::sleep(Duration::from_millis(20));
+            continue;
+        }
+        signal(&pid, "STOP");
+        let still = pg.scalar(
+            "slurm",
+            &format!("SELECT count(*) FROM jobs WHERE state = 'running' AND owner_pid = {pid}"),
+        );
+        let marker = format!(":{pid}/w");
+        let task = std::fs::read_dir(logs).ok().and_then(|entries| {
+            entries.flatten().find_map(|e| {
+                let path = e.path();
+                let log = std::fs::read_to_string(&path).ok()?;
+                log.contains(&marker)
+                    .then(|| path.file_stem()?.to_str().map(str::to_owned))
+                    .flatten()
+            })
+        });
+        match task {
+            Some(task) if still == "1" => return (pid, task),
+            _ => signal(&pid, "CONT"),
+        }
+    }
+    panic!("no worker held a job long enough to be stopped");
+}
+
 #[test]
 fn a_slurm_array_finishes_the_campaign_after_a_task_is_cancelled() {
     let Some(slurm) = Slurm::start() else { return };
@@ -248,21 +292,14 @@ fn a_slurm_array_finishes_the_campaign_after_a_task_is_cancelled() {
                     >= 5
         },
     );
-    let running = text(
-        &slurm
-            .cmd("squeue")
-            .args(["-h", "-r", "-t", "R", "-o", "%i", "-j", &array])
-            .output()
-            .unwrap()
-            .stdout,
-    );
-    let task = running
-        .lines()
-        .next()
-        .expect("a running task")
-        .trim()
-        .to_owned();
-    assert_ok(&slurm.cmd("scancel").arg(&task).output().unwrap());
+    // A smoke job lasts well under a second, so a task picked at random may be between
+    // jobs when its SIGTERM arrives. Freeze a worker that holds a job (its job cannot end
+    // while it is stopped), cancel that worker's task, and let it go on: Slurm's SIGTERM
+    // is then handled mid-job.
+    let (pid, task) = freeze_a_worker_with_a_job(&pg, &slurm.dir.join("logs"));
+    let cancel = slurm.cmd("scancel").arg(&task).output().unwrap();
+    signal(&pid, "CONT");
+    assert_ok(&cancel);
     wait_for(Duration::from_secs(900), "the array to finish", || {
         text(
             &slurm
