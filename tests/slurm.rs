@@ -203,24 +203,42 @@ fn signal(pid: &str, name: &str) {
         .status();
 }
 
-/// Stops (SIGSTOP) the worker process of a running job and returns its pid and the array
-/// task it runs in, found from the task's log, where the worker names itself
-/// `host:pid/w0` when it starts a job.
-fn freeze_a_worker_with_a_job(pg: &PgServer, logs: &Path) -> (String, String) {
-    for _ in 0..50 {
-        let pid = pg.scalar(
+/// Stops (SIGSTOP) a worker in the first quarter of a job and returns its pid and the
+/// array task it runs in. A job is in its first quarter while it has no checkpoint yet
+/// (the smoke campaign writes one every quarter of its strain); the task is found from its
+/// log, where the worker names itself `host:pid/w0` when it starts a job. Workers caught
+/// later in their jobs are let go on at once.
+fn freeze_a_worker_early_in_a_job(
+    pg: &PgServer,
+    logs: &Path,
+    checkpoints: &Path,
+) -> (String, String) {
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    while std::time::Instant::now() < deadline {
+        let running = pg.scalar(
             "slurm",
-            "SELECT owner_pid FROM jobs WHERE state = 'running' ORDER BY id LIMIT 1",
+            "SELECT concat_ws(' ', owner_pid, id) FROM jobs WHERE state = 'running' \
+             ORDER BY started_at DESC LIMIT 1",
         );
-        if pid.is_empty() {
-            std::thread::sleep(Duration::from_millis(20));
+        let Some((pid, job)) = running.split_once(' ') else {
+            std::thread::sleep(Duration::from_millis(5));
             continue;
-        }
-        signal(&pid, "STOP");
+        };
+        signal(pid, "STOP");
         let still = pg.scalar(
             "slurm",
-            &format!("SELECT count(*) FROM jobs WHERE state = 'running' AND owner_pid = {pid}"),
-        );
+            &format!(
+                "SELECT count(*) FROM jobs WHERE state = 'running' AND id = '{job}' \
+                 AND owner_pid = {pid}"
+            ),
+        ) == "1";
+        let checkpointed = std::fs::read_dir(checkpoints)
+            .map(|entries| {
+                entries
+                    .flatten()
+                    .any(|e| e.file_name().to_string_lossy().starts_with(job))
+            })
+            .unwrap_or(true);
         let marker = format!(":{pid}/w");
         let task = std::fs::read_dir(logs).ok().and_then(|entries| {
             entries.flatten().find_map(|e| {
@@ -232,11 +250,31 @@ fn freeze_a_worker_with_a_job(pg: &PgServer, logs: &Path) -> (String, String) {
             })
         });
         match task {
-            Some(task) if still == "1" => return (pid, task),
-            _ => signal(&pid, "CONT"),
+            Some(task) if still && !checkpointed => return (pid.to_owned(), task),
+            _ => signal(pid, "CONT"),
         }
     }
-    panic!("no worker held a job long enough to be stopped");
+    panic!("no worker was caught in the first quarter of a job within a minute");
+}
+
+/// Waits until a stopped process has SIGTERM pending (or runs again, or is gone).
+fn wait_for_pending_sigterm(pid: &str) {
+    let status = format!("/proc/{pid}/status");
+    wait_for(Duration::from_secs(30), "Slurm's SIGTERM", || {
+        let Ok(s) = std::fs::read_to_string(&status) else {
+            return true;
+        };
+        let field = |name: &str| {
+            s.lines()
+                .find_map(|l| l.strip_prefix(name))
+                .map(str::trim)
+                .unwrap_or("")
+                .to_owned()
+        };
+        let pending = u64::from_str_radix(&field("ShdPnd:"), 16).unwrap_or(0)
+            | u64::from_str_radix(&field("SigPnd:"), 16).unwrap_or(0);
+        !field("State:").starts_with('T') || pending & (1 << (15 - 1)) != 0
+    });
 }
 
 #[test]
@@ -292,12 +330,15 @@ fn a_slurm_array_finishes_the_campaign_after_a_task_is_cancelled() {
                     >= 5
         },
     );
-    // A smoke job lasts well under a second, so a task picked at random may be between
-    // jobs when its SIGTERM arrives. Freeze a worker that holds a job (its job cannot end
-    // while it is stopped), cancel that worker's task, and let it go on: Slurm's SIGTERM
-    // is then handled mid-job.
-    let (pid, task) = freeze_a_worker_with_a_job(&pg, &slurm.dir.join("logs"));
+    // A smoke job lasts well under a second, and Slurm's SIGTERM reaches a task some time
+    // after `scancel` returns, so a task picked at random may well have finished its job
+    // by then. Freeze a worker early in a job (its job cannot end while it is stopped),
+    // cancel that worker's task, and let it go on once the SIGTERM is pending: it is then
+    // handled mid-job.
+    let (pid, task) =
+        freeze_a_worker_early_in_a_job(&pg, &slurm.dir.join("logs"), &slurm.dir.join("ckpt"));
     let cancel = slurm.cmd("scancel").arg(&task).output().unwrap();
+    wait_for_pending_sigterm(&pid);
     signal(&pid, "CONT");
     assert_ok(&cancel);
     wait_for(Duration::from_secs(900), "the array to finish", || {
@@ -325,7 +366,12 @@ fn a_slurm_array_finishes_the_campaign_after_a_task_is_cancelled() {
             "SELECT count(*) FROM attempts WHERE outcome = 'interrupted'"
         ),
         "1",
-        "the cancelled task gave its job back"
+        "the cancelled task gave its job back; its log:\n{cancelled_log}\nattempts:\n{}",
+        pg.scalar(
+            "slurm",
+            "SELECT string_agg(concat_ws(' ', job_id, attempt, worker, outcome, detail), E'\\n' \
+             ORDER BY started_at) FROM attempts"
+        )
     );
     assert_eq!(
         pg.scalar("slurm", "SELECT count(*) FROM jobs WHERE state <> 'done'"),
