@@ -119,35 +119,54 @@ def main():
         "| trend | verdict (N = 500) | comparisons at the slice's φ | outcome differs | verdict with N = 3000 there |",
         "|---|---|---|---|---|",
     ]
-    changed = []
+    changed, listed, flipped = [], [], []
     for t in sorted(ts):
         verdict, checks = ts[t]
         if t not in tl:
             continue
-        at3000 = {(p, k): s for s, p, k, _ in tl[t][1]}
+        at3000 = {(p, k): (s, line) for s, p, k, line in tl[t][1]}
         shared, differs, hybrid = 0, [], []
         for s, p, k, line in checks:
             if p and all(x in phis for x in p) and (p, k) in at3000:
                 shared += 1
-                if at3000[(p, k)] != s:
-                    differs.append((s, at3000[(p, k)], line))
-                hybrid.append(at3000[(p, k)])
+                large_status, large_line = at3000[(p, k)]
+                if large_status != s:
+                    differs.append((s, large_status, line, large_line))
+                hybrid.append(large_status)
             else:
                 hybrid.append(s)
         if shared == 0:
             continue
         new = "FAIL" if "FAIL" in hybrid else ("PASS" if all(h == "pass" for h in hybrid) else "INCONCLUSIVE")
         lines.append(f"| {t} | {verdict} | {shared} | {len(differs)} | {new} |")
+        if new != verdict:
+            flipped.append(f"trend {t} ({verdict} → {new})")
+        listed.append(t)
         if differs:
             changed.append((t, differs))
     if lines[-1].startswith("|---"):
         lines.append("| – | – | 0 | – | no comparison at N = 3000 yet: its points need two seeds |")
     lines.append("")
+    if listed:
+        n_differs = sum(len(d) for _, d in changed)
+        lines += [
+            f"Verdicts that change with N: {', '.join(flipped) if flipped else 'none'}"
+            f" ({n_differs} of the comparisons repeated at N = 3000 change outcome).",
+            "",
+        ]
+    others = [t for t in sorted(ts) if t not in listed]
+    if others:
+        lines += [
+            f"Trends {', '.join(map(str, others))} make no comparison that the slice can repeat (extension,",
+            "or φ outside the slice, or a point with one seed so far), so their verdicts are N = 500's.",
+            "",
+        ]
     for t, differs in changed:
-        lines.append(f"Trend {t}, comparisons whose outcome differs (N = 500 → N = 3000):")
+        lines.append(f"Trend {t}, comparisons whose outcome differs:")
         lines.append("")
-        for a, b, line in differs:
-            lines.append(f"- {a} → {b}: {line}")
+        for a, b, small_line, large_line in differs:
+            lines.append(f"- N = 500, {a}: {small_line}")
+            lines.append(f"  N = 3000, {b}: {large_line}")
         lines.append("")
     open(OUT, "w").write("\n".join(lines).rstrip() + "\n")
 
