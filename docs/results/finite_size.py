@@ -108,6 +108,15 @@ def main():
                 cells += [fmt(a), fmt(b), d]
             lines.append(f"| {name} | {phi:g} | " + " | ".join(cells) + " |")
     lines += ["", f"Differences beyond 2σ: {', '.join(big) if big else 'none'}.", ""]
+    if big:
+        per_phi = {p: sum(f"φ = {p:g} (" in b for b in big) for p in phis}
+        count = sum(1 for m, _ in MODELS for p in phis for q, _ in QUANTITIES if delta(small.get((m, p, q)), large.get((m, p, q))) != "–")
+        lines += [
+            f"By φ, of {count} differences with both errors: "
+            + ", ".join(f"{n} at φ = {p:g}" for p, n in per_phi.items())
+            + f" beyond 2σ ({0.046 * count:.1f} expected in all from scatter alone).",
+            "",
+        ]
 
     ts, tl = trends(SMALL), trends(LARGE)
     lines += ["## Do the trend verdicts depend on N?", ""]
