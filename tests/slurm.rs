@@ -188,7 +188,7 @@ impl Drop for Slurm {
         std::thread::sleep(Duration::from_millis(500));
         for pid_file in ["slurmctld.pid", "slurmd.pid", "munge/munged.pid"] {
             if let Ok(pid) = std::fs::read_to_string(self.dir.join(pid_file)) {
-                let _ = Command::new("kill").args(["-KILL", pid.trim()]).status();
+                signal(pid.trim(), "KILL");
             }
         }
         let _ = std::fs::remove_dir_all(&self.dir);
