@@ -9,7 +9,7 @@ pub(crate) type SceneId = (Model, Flow, f64);
 /// A scene at rate +1, seed 1, averaged from strain 2 (or from its end, if shorter).
 pub(crate) fn scene(model: Model, flow: Flow, phi: f64, n: usize, strain: f64) -> Scene {
     let mut s = Scene::new(model, flow, phi, 1, 1, n, strain);
-    s.average_from = strain.min(2.0);
+    s.average_from = Some(strain.min(2.0));
     s
 }
 

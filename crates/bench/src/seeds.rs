@@ -74,7 +74,7 @@ fn job_scene(scenes: &[SceneId], (a, b, seed): Job, n: usize, strain: f64) -> Sc
     let (model, flow, phi) = scenes[a];
     let (_, d_max, events, _) = SETTINGS[b];
     let mut sc = Scene::new(model, flow, phi, 1, seed, n, strain);
-    sc.average_from = 2.0;
+    sc.average_from = Some(2.0);
     sc.numerics.integrator = integrator_of(b, model);
     sc.numerics.d_max = d_max;
     sc.numerics.events = events;

@@ -26,7 +26,7 @@ pub(crate) fn section(quick: bool, out: &Path) -> anyhow::Result<String> {
     let mut s = format!("## Numerical stability (N = {n})\n\n| case | outcome |\n|---|---|\n");
     for phi in [0.76, 0.78, 0.8] {
         let sc = Scene {
-            average_from: 0.5,
+            average_from: Some(0.5),
             ..Scene::new(
                 Model::Gear,
                 Flow::Shear,
@@ -46,7 +46,7 @@ pub(crate) fn section(quick: bool, out: &Path) -> anyhow::Result<String> {
     for (model, base) in [(Model::Smooth, 1e4), (Model::Gear, 3e4)] {
         for factor in [0.1, 1.0, 10.0, 100.0] {
             let mut sc = Scene {
-                average_from: 1.0,
+                average_from: Some(1.0),
                 ..Scene::new(
                     model,
                     Flow::Shear,
@@ -70,7 +70,7 @@ pub(crate) fn section(quick: bool, out: &Path) -> anyhow::Result<String> {
     }
     for delta in [1e-3, 1e-4, 1e-5] {
         let mut sc = Scene {
-            average_from: 0.5,
+            average_from: Some(0.5),
             ..Scene::new(Model::Smooth, Flow::Shear, 0.75, 1, 1, n, 1.5)
         };
         sc.numerics.delta = delta;
@@ -108,7 +108,7 @@ fn long_rows(quick: bool, out: &Path) -> anyhow::Result<String> {
 
 fn long_run(flow: Flow, strain: f64, out: &Path) -> anyhow::Result<String> {
     let sc = Scene {
-        average_from: 5.0,
+        average_from: Some(5.0),
         ..Scene::new(Model::RatchetCw, flow, 0.6, 1, 3, 100, strain)
     };
     let whole = run(&sc, &RunOptions::default());

@@ -109,6 +109,13 @@ pub(crate) struct ResultsArgs {
     /// Seconds to wait for a database locked by another process.
     #[arg(long, default_value_t = 30.0)]
     busy_timeout: f64,
+    /// With --timeseries: the job (its id, as `--view runs` and `--view steady-state` list).
+    #[arg(long)]
+    job: Option<String>,
+    /// Print the job's stored time series as CSV (one row per sample: strain, stresses,
+    /// p, eta, lambda, theta, n1, Z, stuck fraction, overlap, stretch, dt).
+    #[arg(long, requires = "job")]
+    timeseries: bool,
 }
 
 /// Flags of `oddflow status`.
@@ -344,6 +351,29 @@ pub(crate) fn spawn_interrupt_handler(stop: Arc<AtomicBool>) {
 
 /// `oddflow results`: one of the aggregate views as a table, CSV or JSON.
 pub(crate) fn main_results(args: ResultsArgs) -> anyhow::Result<()> {
+    if let Some(job) = &args.job {
+        anyhow::ensure!(
+            args.timeseries,
+            "--job goes with --timeseries (the job's stored time series as CSV)"
+        );
+        return runtime()?.block_on(async {
+            let store = open(&args.db, args.busy_timeout, false).await?;
+            let found = store.series(job).await?;
+            store.close().await;
+            let Some((scene, _format, blob)) = found else {
+                bail!(
+                    "job {job:?} has no stored time series in {} (results stored before series were kept have none)",
+                    store.location()
+                );
+            };
+            let scene: oddflow_runner::Scene = serde_json::from_str(&scene)
+                .with_context(|| format!("reading the scene of job {job}"))?;
+            let series = oddflow_runner::TimeSeries::decode(&blob)
+                .map_err(|e| anyhow::anyhow!("job {job}: {e}"))?;
+            print!("{}", series.scene_csv(&scene));
+            Ok(())
+        });
+    }
     let view: View = args.view.parse().map_err(anyhow::Error::msg)?;
     let format: Format = args.format.parse().map_err(anyhow::Error::msg)?;
     let flow = args

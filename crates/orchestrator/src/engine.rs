@@ -3,18 +3,23 @@
 //! returns a deterministic result made from the scene's hash. The fake is selected only by
 //! the hidden environment variable `ODDFLOW_FAKE_ENGINE=1` (per-job time in milliseconds
 //! from `ODDFLOW_FAKE_ENGINE_MS`, default 200); its scenes with seed
-//! [`FAKE_FAILING_SEED`] fail on purpose.
+//! [`FAKE_FAILING_SEED`] fail on purpose, and those with seed [`FAKE_UNSTEADY_SEED`] end
+//! without a steady state.
 
 use std::path::Path;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
-use oddflow_runner::{Progress, RunError, RunOptions, RunResult, Scene};
+use oddflow_runner::series::SERIES_COLUMNS;
+use oddflow_runner::{Progress, RunError, RunOptions, RunResult, Scene, SteadyState, TimeSeries};
 
 use crate::hash::{canonical_json, fnv1a64};
 
 /// Seed whose scenes the fake engine fails with `RunError::Diverged`.
 pub const FAKE_FAILING_SEED: u64 = 666;
+
+/// Seed whose scenes the fake engine returns as not steady.
+pub const FAKE_UNSTEADY_SEED: u64 = 667;
 
 /// The engine used for every job of a campaign run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -144,11 +149,54 @@ pub fn fake_result(scene: &Scene) -> RunResult {
         kt: scene.stiffness().1,
         steps: 1000,
         strain: scene.strain,
-        average_from: scene.average_from,
+        average_from: scene.average_from.unwrap_or(0.0),
         samples: 100,
         wall_seconds: 0.0,
         engagement: None,
         fabric_d: 0.0,
         fabric_g: 0.0,
+        steady_state: Some(fake_steady(scene)),
+        series: Some(fake_series(scene, eta, u(2))),
+    }
+}
+
+fn fake_steady(scene: &Scene) -> SteadyState {
+    let steady = scene.seed != FAKE_UNSTEADY_SEED;
+    SteadyState {
+        from_strain: scene.average_from.unwrap_or(0.25 * scene.strain),
+        window: if scene.average_from.is_some() { "average_from" } else { "detected" }.into(),
+        statistical_inefficiency: 2.0,
+        effective_samples: 50.0,
+        steady,
+        reason: if steady { String::new() } else { "the fake engine's unsteady seed".into() },
+        ended_by: "strain".into(),
+        target_se: scene.target_se,
+        eta_relative_se: 0.01,
+        observables: Vec::new(),
+    }
+}
+
+/// One sample per slice: the columns of a real series, values from the scene's hash.
+fn fake_series(scene: &Scene, eta: f64, wobble: f64) -> TimeSeries {
+    let rows = FAKE_SLICES as usize + 1;
+    let columns = SERIES_COLUMNS
+        .iter()
+        .enumerate()
+        .map(|(c, name)| {
+            (0..rows)
+                .map(|i| {
+                    let x = i as f64 / FAKE_SLICES as f64;
+                    match *name {
+                        "strain" => scene.strain * x,
+                        "sxy" => eta * scene.rate_sign() * (1.0 + 0.01 * wobble * x),
+                        _ => c as f64 * 0.1 + wobble * x,
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    TimeSeries {
+        names: SERIES_COLUMNS.iter().map(|s| (*s).to_owned()).collect(),
+        columns,
     }
 }

@@ -36,7 +36,7 @@ mod symmetry;
 mod ui;
 
 pub use campaign::{Campaign, CampaignFile, GridFile, Stiffness, StiffnessFile, Symmetry};
-pub use engine::{Engine, FAKE_FAILING_SEED, fake_result};
+pub use engine::{Engine, FAKE_FAILING_SEED, FAKE_UNSTEADY_SEED, fake_result};
 pub use error::{CampaignError, OrchestratorError};
 pub use hash::{canonical_json, fnv1a64};
 pub use job::{JobSpec, Plan, Transform};

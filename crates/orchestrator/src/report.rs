@@ -198,6 +198,28 @@ pub fn summary(
     for (label, error) in &status.failures {
         let _ = writeln!(out, "failed: {label}: {error}");
     }
+    out.push_str(&unsteady_lines(status));
+    out
+}
+
+/// The finished runs that did not reach a steady state (kept, left out of every average),
+/// and how many finished runs were stored before steadiness was measured.
+fn unsteady_lines(s: &CampaignStatus) -> String {
+    let mut out = String::new();
+    for (label, reason) in &s.unsteady {
+        let _ = writeln!(
+            out,
+            "not steady in {} (left out of the averages): {label}: {reason}",
+            s.campaign
+        );
+    }
+    if s.steady_unknown > 0 {
+        let _ = writeln!(
+            out,
+            "steady state unknown in {}: {} results stored before it was measured",
+            s.campaign, s.steady_unknown
+        );
+    }
     out
 }
 
@@ -217,7 +239,10 @@ pub async fn campaign_summary<S: Store>(store: &S, campaign: &str) -> StoreResul
         .definition(campaign)
         .await?
         .and_then(|d| serde_json::from_str::<Campaign>(&d.definition).ok())
-        .map(|c| c.strain - c.average_from);
+        .and_then(|c| match (c.average_from, c.target_se) {
+            (Some(from), None) => Some(c.strain - from),
+            _ => None,
+        });
     Ok(summary(status, &aggregates, &mirror, window))
 }
 
@@ -438,6 +463,7 @@ pub fn status_with_lease(statuses: &[CampaignStatus], lease: std::time::Duration
         for (label, error) in &s.failures {
             let _ = writeln!(out, "failed in {}: {label}: {error}", s.campaign);
         }
+        out.push_str(&unsteady_lines(s));
         for job in &s.running_jobs {
             let _ = writeln!(
                 out,

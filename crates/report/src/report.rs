@@ -139,8 +139,23 @@ fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
         ),
         ("symmetry", info.symmetry.clone()),
         ("particles N", info.campaign.particles.to_string()),
-        ("strain per run", num(info.campaign.strain)),
-        ("averaging from strain", num(info.campaign.average_from)),
+        (
+            "strain per run",
+            match info.campaign.target_se {
+                Some(t) => format!(
+                    "automatic, to a relative error of η of {} (at most {})",
+                    num(t),
+                    num(info.campaign.strain)
+                ),
+                None => num(info.campaign.strain),
+            },
+        ),
+        (
+            "averaging from strain",
+            info.campaign
+                .average_from
+                .map_or_else(|| "detected from each run's series".to_owned(), num),
+        ),
         (
             "seeds",
             format!(

@@ -16,6 +16,7 @@ mod result;
 mod rule_tests;
 mod sampling;
 mod scene;
+pub mod series;
 mod simulate;
 #[cfg(test)]
 mod tests;
@@ -23,9 +24,10 @@ mod timing;
 
 pub use output::write_atomic;
 pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
-pub use result::{EngagementSummary, Progress, RunError, RunResult};
+pub use result::{EngagementSummary, ObservableSteady, Progress, RunError, RunResult, SteadyState};
+pub use series::{TimeSeries, Window};
 pub use scene::{
-    ERROR_TOLERANCE, Events, Flow, Integrator, MU_MAX, Model, NUMERICS_REVISION, Numerics,
+    ENGAGEMENT_FROM, ERROR_TOLERANCE, Events, Flow, Integrator, MU_MAX, Model, NUMERICS_REVISION, Numerics,
     PARTICLES_MIN, PHI_MAX, Relaxation, Rule, STRESS_TOLERANCE, Scene, StepControl,
     default_stiffness,
 };

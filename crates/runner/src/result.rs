@@ -4,8 +4,9 @@
 use serde::{Deserialize, Serialize};
 
 /// Steady-state summary of one run. Stress-like fields are in units of η0|ṡ|, so `eta` is
-/// the relative viscosity η/η0. Means are over strain `average_from` … `strain`; standard
-/// errors come from block averaging.
+/// the relative viscosity η/η0. Means are over strain `average_from` … `strain`, the
+/// production window ([`SteadyState`] says how it was chosen and whether it is steady);
+/// standard errors are √(s² g/n) with g each observable's statistical inefficiency there.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunResult {
     /// η/η0 = σ:D̂/(2ṡ).
@@ -69,6 +70,55 @@ pub struct RunResult {
     /// reflection like λ.
     #[serde(default)]
     pub fabric_g: f64,
+    /// Where the production window starts, how it was chosen, how many independent samples
+    /// it holds and whether it is steady. Absent in results stored before it existed
+    /// (steady: unknown).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steady_state: Option<SteadyState>,
+    /// The run's time series (not part of the JSON summary; a campaign stores it as a blob).
+    #[serde(skip)]
+    pub series: Option<crate::TimeSeries>,
+}
+
+/// The production window of a run and its checks (docs/physics.md §6).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SteadyState {
+    /// Strain of the window's first sample.
+    pub from_strain: f64,
+    /// How it was chosen: `detected` (from η, λ and Z) or `average_from` (explicit).
+    pub window: String,
+    /// Largest statistical inefficiency g of η, λ and Z on the window, in samples.
+    pub statistical_inefficiency: f64,
+    /// Samples in the window over that g.
+    pub effective_samples: f64,
+    /// Whether the window passed the stationarity checks.
+    pub steady: bool,
+    /// Why it did not (empty when steady).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub reason: String,
+    /// What ended the run: `strain` (a fixed strain), `target` (automatic length, steady
+    /// with the target error met) or `max_strain` (automatic length, limit reached first).
+    pub ended_by: String,
+    /// The target relative standard error of η of a run of automatic length.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_se: Option<f64>,
+    /// Relative standard error of η over the window.
+    pub eta_relative_se: f64,
+    /// Each deciding observable's start, inefficiency and halves test.
+    pub observables: Vec<ObservableSteady>,
+}
+
+/// One observable's part in the steady-state decision.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObservableSteady {
+    /// `eta`, `lambda` or `z`.
+    pub name: String,
+    /// The start this observable alone would have chosen.
+    pub from_strain: f64,
+    /// Its statistical inefficiency on the common window, in samples.
+    pub statistical_inefficiency: f64,
+    /// Difference of the window's halves' means, in standard errors.
+    pub halves_z: f64,
 }
 
 /// How long ratchet teeth stay engaged, over the averaging window.

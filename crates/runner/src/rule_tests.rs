@@ -196,7 +196,7 @@ fn engaged_contacts_follow_each_rules_stick_slide_sequence() {
 /// contact-steps, held contact-steps, sliding contact-steps).
 fn dense_invariants(edit: impl Fn(&mut Scene)) -> (usize, u64, usize) {
     let mut scene = Scene::new(Model::RatchetCcw, Flow::Shear, 0.7, 1, 5, 120, 1.0);
-    scene.average_from = 0.0;
+    scene.average_from = Some(0.0);
     edit(&mut scene);
     scene.validate().expect("valid scene");
     let (lock, free) = scene.friction_coefficients();
@@ -374,7 +374,7 @@ fn every_rule_recovers_the_solvent_in_the_dilute_limit() {
     for rule in Rule::ALL {
         for model in [Model::RatchetCw, Model::RatchetCcw] {
             let mut scene = Scene::new(model, Flow::Shear, 0.01, 1, 2, 60, 2.0);
-            scene.average_from = 0.5;
+            scene.average_from = Some(0.5);
             scene.rule = rule;
             let r = crate::run(&scene, &Default::default()).expect("run");
             assert!(r.lambda.abs() < 0.05, "{rule} {model}: lambda {}", r.lambda);

@@ -1,9 +1,11 @@
 //! Stress samples: taken every `sample_every` strain (never between), kept as a time
-//! series, and averaged over the steady-state window with block-averaged errors.
+//! series, and averaged over the steady-state window (detected, or from an explicit
+//! strain) with errors from each observable's statistical inefficiency (crate::series).
 
 use crate::result::RunResult;
+use crate::series::{SERIES_COLUMNS, TimeSeries, Window};
 use oddflow_geometry::Sym2;
-use oddflow_rheology::{BlockAverage, FlowBasis, Rheology};
+use oddflow_rheology::{FlowBasis, Rheology};
 use serde::{Deserialize, Serialize};
 
 /// One sample, stress in units of η0|ṡ|.
@@ -26,16 +28,13 @@ pub(crate) struct Sample {
 pub(crate) struct Sampler {
     pub(crate) every: f64,
     pub(crate) next: f64,
-    pub(crate) average_from: f64,
+    /// Explicit start of the averaging window; `None`: detected from the series.
+    pub(crate) average_from: Option<f64>,
     pub(crate) series: Vec<Sample>,
 }
 
-/// Column names of the time series file, in order.
-pub(crate) const SERIES_HEADER: &str =
-    "strain,sxx,sxy,syy,p,eta,lambda,theta,n1,z,stuck_fraction,max_overlap,max_stretch,dt";
-
 impl Sampler {
-    pub(crate) fn new(every: f64, average_from: f64) -> Self {
+    pub(crate) fn new(every: f64, average_from: Option<f64>) -> Self {
         Sampler {
             every,
             next: 0.0,
@@ -66,40 +65,43 @@ impl Sampler {
         }
     }
 
-    /// One CSV line per sample.
-    pub(crate) fn csv(&self, basis: &FlowBasis, rate: f64, shear: bool) -> String {
-        let mut out = String::from(SERIES_HEADER);
-        out.push('\n');
-        for s in &self.series {
-            let r = Rheology::of(s.stress, basis, rate);
-            let theta = Rheology::theta(r.eta, r.lambda);
-            let n1 = if shear {
-                format!("{:e}", s.stress.xx - s.stress.yy)
-            } else {
-                String::new()
-            };
-            out.push_str(&format!(
-                "{:.6},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{:e}\n",
-                s.strain,
-                s.stress.xx,
-                s.stress.xy,
-                s.stress.yy,
-                r.pressure,
-                r.eta,
-                r.lambda,
-                theta,
-                n1,
-                s.z,
-                s.stuck_fraction,
-                s.max_overlap,
-                s.max_stretch,
-                s.dt
-            ));
+    /// The samples column by column, as a campaign stores them.
+    pub(crate) fn time_series(&self) -> TimeSeries {
+        let pick: [fn(&Sample) -> f64; 12] = [
+            |s| s.strain,
+            |s| s.stress.xx,
+            |s| s.stress.xy,
+            |s| s.stress.yy,
+            |s| s.z,
+            |s| s.stuck_fraction,
+            |s| s.max_overlap,
+            |s| s.max_stretch,
+            |s| s.dt,
+            |s| s.fabric.xx,
+            |s| s.fabric.xy,
+            |s| s.fabric.yy,
+        ];
+        TimeSeries {
+            names: SERIES_COLUMNS.iter().map(|n| (*n).to_owned()).collect(),
+            columns: pick
+                .iter()
+                .map(|f| self.series.iter().map(f).collect())
+                .collect(),
         }
-        out
     }
 
-    /// Steady-state summary. Returns the result and whether the window had to start at 0.
+    /// The production window: the explicit `average_from` when the scene gives one (from
+    /// strain 0 when the run ends before it; the flag says so), else detected.
+    pub(crate) fn window(&self, total: f64) -> (Window, bool) {
+        match self.average_from {
+            Some(from) if total <= from => (Window::From(0.0), true),
+            Some(from) => (Window::From(from), false),
+            None => (Window::Detected, false),
+        }
+    }
+
+    /// Summary over the production window; returns the result and whether an explicit
+    /// window had to start at 0 because the run ended before it.
     pub(crate) fn summarise(
         &self,
         basis: &FlowBasis,
@@ -107,37 +109,9 @@ impl Sampler {
         shear: bool,
         total: f64,
     ) -> (RunResult, bool) {
-        let short = total <= self.average_from;
-        let from = if short { 0.0 } else { self.average_from };
-        let window: Vec<&Sample> = self
-            .series
-            .iter()
-            .filter(|s| s.strain >= from - 1e-12)
-            .collect();
-        let mut acc: [BlockAverage; 11] = Default::default();
-        let (mut max_overlap, mut max_stretch): (f64, f64) = (0.0, 0.0);
-        for s in &window {
-            let r = Rheology::of(s.stress, basis, rate);
-            let (fd, fg) = fabric_part(s.fabric, basis, rate);
-            for (a, v) in acc.iter_mut().zip([
-                r.eta,
-                r.lambda,
-                r.lambda / r.eta,
-                s.stress.xx,
-                s.stress.xy,
-                s.stress.yy,
-                r.pressure,
-                s.z,
-                s.stuck_fraction,
-                fd,
-                fg,
-            ]) {
-                a.push(v);
-            }
-            max_overlap = max_overlap.max(s.max_overlap);
-            max_stretch = max_stretch.max(s.max_stretch);
-        }
-        let [eta, lambda, loe, sxx, sxy, syy, p, z, stuck, fd, fg] = acc.map(|a| a.estimate());
+        let (window, short) = self.window(total);
+        let w = self.time_series().summarise(basis, rate, window);
+        let [eta, lambda, loe, sxx, sxy, syy, p, z, stuck, fd, fg] = w.estimates;
         let n1 = sxx.mean - syy.mean;
         let result = RunResult {
             eta: eta.mean,
@@ -155,34 +129,31 @@ impl Sampler {
             syy: syy.mean,
             z: z.mean,
             stuck_fraction: stuck.mean,
-            max_overlap,
-            max_stretch,
+            max_overlap: w.max_overlap,
+            max_stretch: w.max_stretch,
             kn: 0.0,
             kt: 0.0,
             steps: 0,
             strain: total,
-            average_from: from,
-            samples: window.len() as u64,
+            average_from: match window {
+                Window::From(from) => from,
+                Window::Detected => w.steady.from_strain,
+            },
+            samples: w.samples,
             wall_seconds: 0.0,
             engagement: None,
             fabric_d: fd.mean,
             fabric_g: fg.mean,
+            steady_state: Some(w.steady),
+            series: None,
         };
         (result, short)
     }
 }
 
-/// The fabric's projections (F:D̂, F:Ĝ)/sgn(ṡ): taken relative to the rate's sign, as η
-/// and λ are, so that they do not flip with the rate; F:Ĝ is odd under a reflection.
-fn fabric_part(f: Sym2, basis: &FlowBasis, rate: f64) -> (f64, f64) {
-    let r = Rheology::of(f, basis, rate.signum());
-    // Rheology divides by 2ṡ: η = F:D̂/(2 sgn ṡ), λ = F:Ĝ/(2 sgn ṡ)
-    (2.0 * r.eta, 2.0 * r.lambda)
-}
-
 #[cfg(test)]
 mod tests {
-    use super::fabric_part;
+    use crate::series::fabric_part;
     use oddflow_geometry::{Sym2, Vec2, Vec2Ext};
     use oddflow_rheology::FlowBasis;
 

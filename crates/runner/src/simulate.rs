@@ -34,6 +34,8 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
         .map_err(|r| diverged(0.0, r))?;
     engine.flags = flags;
     let total = scene.strain;
+    let basis = flow_basis::<B>();
+    let mut target_met = false;
     while engine.st.strain < total - 1e-12 {
         timing.open_if_due(engine.st.strain, engine.st.steps, || engine.profile());
         // a checkpoint is written only where the state alone determines what follows
@@ -53,6 +55,20 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
             .step(total - strain)
             .map_err(|r| diverged(strain, r))?;
         engine.st.sampler.set_last_dt(dt);
+        // a run of automatic length stops at the first check its own series passes: a
+        // function of the samples alone, so the same on any thread count and after a resume
+        if let Some(target) = scene.target_se {
+            if crate::series::crosses_check(strain, engine.st.strain)
+                && engine
+                    .st
+                    .sampler
+                    .time_series()
+                    .target_met(&basis, scene.rate_sign(), target)
+            {
+                target_met = true;
+                break;
+            }
+        }
         if engine.st.steps % 32 == 0 {
             let overlap = engine.max_overlap();
             if overlap > OVERLAP_BOUND {
@@ -71,7 +87,15 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
         }
     }
     write_due_snapshots(&mut engine, opts)?;
-    summarise(scene, opts, &engine, &timing)
+    summarise(scene, opts, &engine, &timing, target_met)
+}
+
+fn flow_basis<B: Cell>() -> FlowBasis {
+    if B::SHEAR {
+        FlowBasis::shear()
+    } else {
+        FlowBasis::extension()
+    }
 }
 
 /// The result of a finished run, its timed profile, and its time series and summary
@@ -81,13 +105,10 @@ fn summarise<B: Cell, F: FrictionLaw>(
     opts: &RunOptions<'_>,
     engine: &Engine<B, F>,
     timing: &Timing,
+    target_met: bool,
 ) -> Result<(RunResult, Profile), RunError> {
-    let total = scene.strain;
-    let basis = if B::SHEAR {
-        FlowBasis::shear()
-    } else {
-        FlowBasis::extension()
-    };
+    let total = engine.st.strain.min(scene.strain);
+    let basis = flow_basis::<B>();
     let (mut result, short) =
         engine
             .st
@@ -100,12 +121,24 @@ fn summarise<B: Cell, F: FrictionLaw>(
             "run shorter than the averaging start: averaging from strain 0"
         );
     }
+    if let Some(st) = result.steady_state.as_mut() {
+        st.target_se = scene.target_se;
+        st.ended_by = match (scene.target_se, target_met) {
+            (None, _) => "strain",
+            (Some(_), true) => "target",
+            (Some(_), false) => "max_strain",
+        }
+        .into();
+        if !st.steady {
+            tracing::warn!(from = st.from_strain, reason = %st.reason, "the run has not reached a steady state");
+        }
+    }
     if F::TANGENTIAL {
         result.engagement = Some(
             engine
                 .st
                 .engagement
-                .summary(scene.particles, total - scene.average_from.min(total)),
+                .summary(scene.particles, total - scene.engagement_from().min(total)),
         );
     }
     let (kn, kt) = scene.stiffness();
@@ -121,13 +154,15 @@ fn summarise<B: Cell, F: FrictionLaw>(
             reason: "no finite stress sample".into(),
         });
     }
+    let series = engine.st.sampler.time_series();
     if let Some(dir) = &opts.out_dir {
-        let csv = engine.st.sampler.csv(&basis, scene.rate_sign(), B::SHEAR);
+        let csv = series.csv(&basis, scene.rate_sign(), B::SHEAR);
         write_atomic(&dir.join("timeseries.csv"), csv.as_bytes())?;
         let json = serde_json::to_string_pretty(&result)
             .map_err(|e| RunError::Io(std::io::Error::other(e)))?;
         write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     }
+    result.series = Some(series);
     Ok((result, profile))
 }
 

@@ -424,7 +424,7 @@ fn the_lagged_decision_steps_with_an_engaged_contact_moving_against_its_teeth() 
 fn consistent_steps_leave_no_engaged_contact_reversed_and_no_free_one_engaging() {
     for lagged in [false, true] {
         let mut scene = Scene::new(Model::RatchetCcw, Flow::Shear, 0.7, 1, 5, 120, 1.0);
-        scene.average_from = 0.0;
+        scene.average_from = Some(0.0);
         if lagged {
             scene.numerics.events = crate::Events::Lagged;
         }
@@ -476,7 +476,7 @@ fn the_refined_hold_gives_the_box_problems_answer_on_dense_steps() {
     // switching surface under an independent fresh solve with the stretch it keeps, and
     // agree on the held stretches.
     let mut scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 5, 150, 1.0);
-    scene.average_from = 0.0;
+    scene.average_from = Some(0.0);
     let radii = packing::radii(scene.particles);
     let area = packing::cell_area(&radii, scene.phi);
     let st = initial_state::<LeesEdwards>(&scene, &radii, area.sqrt()).expect("state");

@@ -130,7 +130,7 @@ fn resumed_run_is_bit_identical_to_an_uninterrupted_one() {
         let run =
             |scene: &Scene, opts: &RunOptions<'_>| run_profiled(scene, opts, flags).map(|(r, _)| r);
         let mut scene = Scene::new(model, flow, 0.65, -1, 3, 100, 1.2);
-        scene.average_from = 0.2;
+        scene.average_from = Some(0.2);
         if let Some(i) = integrator {
             scene.numerics.integrator = i;
         }
@@ -181,7 +181,7 @@ fn dilute_limit_recovers_the_solvent() {
     let mut excess = Vec::new();
     for phi in [0.05, 0.01] {
         let mut scene = Scene::new(Model::Smooth, Flow::Shear, phi, 1, 2, 60, 2.0);
-        scene.average_from = 0.5;
+        scene.average_from = Some(0.5);
         let r = run(&scene, &RunOptions::default()).expect("run");
         assert!(r.lambda.abs() < 0.05, "phi {phi}: lambda {}", r.lambda);
         excess.push(r.eta - 1.0);
@@ -203,7 +203,7 @@ fn overlap_and_stretch_stay_below_five_percent_at_phi_075() {
         for model in Model::ALL {
             let stiff = model == Model::Gear && flow == Flow::Extension;
             let mut scene = Scene::new(model, flow, 0.75, 1, 4, 120, if stiff { 1.2 } else { 2.0 });
-            scene.average_from = if stiff { 0.6 } else { 1.0 };
+            scene.average_from = Some(if stiff { 0.6 } else { 1.0 });
             if stiff {
                 scene.numerics.kn = Some(1e6);
                 scene.numerics.kt = Some(5e5);
@@ -276,6 +276,38 @@ fn bad_input_is_rejected_with_the_field_named() {
                 ..good.clone()
             },
             "d_max",
+        ),
+        (
+            Scene {
+                target_se: Some(0.0),
+                strain: 20.0,
+                ..good.clone()
+            },
+            "target_se",
+        ),
+        (
+            Scene {
+                target_se: Some(1.0),
+                strain: 20.0,
+                ..good.clone()
+            },
+            "target_se",
+        ),
+        (
+            Scene {
+                target_se: Some(-0.01),
+                strain: 20.0,
+                ..good.clone()
+            },
+            "target_se",
+        ),
+        (
+            Scene {
+                target_se: Some(0.01),
+                strain: 4.0,
+                ..good.clone()
+            },
+            "max_strain",
         ),
     ];
     for (scene, field) in cases {
@@ -397,7 +429,7 @@ fn results_are_bit_identical_for_a_thread_count() {
     // threads, so the bits agree for a thread count run twice and across counts 1, 2 and
     // 3. N = 1500 has supernodes wide enough for the panel path.
     let mut scene = Scene::new(Model::RatchetCcw, Flow::Shear, 0.7, 1, 2, 1500, 0.05);
-    scene.average_from = 0.01;
+    scene.average_from = Some(0.01);
     let with = |threads: usize| {
         run(
             &scene,
@@ -415,4 +447,84 @@ fn results_are_bit_identical_for_a_thread_count() {
     assert_eq!(bits(&one), bits(&two), "one thread against two");
     let three = with(3);
     assert_eq!(bits(&one), bits(&three), "one thread against three");
+}
+
+#[test]
+fn automatic_length_is_the_same_on_one_and_two_threads_and_after_a_resume() {
+    // The stop is decided at whole strains from the series so far, so a run of automatic
+    // length stops at the same step whatever the thread count, and a run resumed from a
+    // checkpoint taken before its stop decides the same.
+    let mut scene = Scene::new(Model::Smooth, Flow::Shear, 0.6, 1, 4, 100, 9.0);
+    scene.average_from = None;
+    scene.target_se = Some(0.03);
+    let with = |threads: usize| {
+        run(
+            &scene,
+            &RunOptions {
+                threads,
+                ..Default::default()
+            },
+        )
+        .expect("run")
+    };
+    let one = with(1);
+    let two = with(2);
+    assert_eq!(bits(&one), bits(&two), "one thread against two");
+    let st = one.steady_state.clone().expect("steady state");
+    assert_eq!(st.target_se, Some(0.03));
+    let series = one.series.clone().expect("series");
+    let strain = series.column("strain").expect("strain").to_vec();
+    // replay the decision offline from the stored series: it meets the target at the
+    // strain the run ended and at no earlier check
+    let met_at = |s: f64| {
+        let n = strain.iter().take_while(|x| **x <= s + 1e-9).count();
+        let prefix = series.prefix(n);
+        let w = prefix.scene_summary(&scene, oddflow_runner::Window::Detected);
+        w.steady.steady && w.steady.eta_relative_se <= 0.03
+    };
+    match st.ended_by.as_str() {
+        "target" => {
+            assert!(one.strain < scene.strain, "{}", one.strain);
+            assert!(met_at(one.strain), "the target holds where the run stopped");
+            assert!(st.eta_relative_se <= 0.03 && st.steady, "{st:?}");
+        }
+        "max_strain" => assert!((one.strain - scene.strain).abs() < 1e-9),
+        other => panic!("ended by {other}"),
+    }
+    let mut check = 5.0;
+    while check < one.strain - 0.5 {
+        assert!(!met_at(check), "the target was met earlier, at strain {check}");
+        check += 1.0;
+    }
+    let dir = tmpdir("auto-resume");
+    let ck = Checkpointing {
+        path: dir.join("state.ckpt"),
+        every: 0.5,
+    };
+    let stop = AtomicBool::new(false);
+    let progress = |p: oddflow_runner::Progress| {
+        if p.strain > 4.3 {
+            stop.store(true, Ordering::Relaxed);
+        }
+    };
+    let first = run(
+        &scene,
+        &RunOptions {
+            checkpoint: Some(ck.clone()),
+            stop: Some(&stop),
+            progress: Some(&progress),
+            ..Default::default()
+        },
+    );
+    assert!(matches!(first, Err(RunError::Interrupted { .. })), "{first:?}");
+    let resumed = run(
+        &scene,
+        &RunOptions {
+            checkpoint: Some(ck),
+            ..Default::default()
+        },
+    )
+    .expect("resume");
+    assert_eq!(bits(&one), bits(&resumed), "resumed against uninterrupted");
+    assert_eq!(one.series, resumed.series, "the stored series");
 }

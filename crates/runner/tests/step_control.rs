@@ -32,7 +32,7 @@ fn controlled(
     strain: f64,
 ) -> Scene {
     let mut scene = Scene::new(model, flow, phi, 1, 4, particles, strain);
-    scene.average_from = 0.1 * strain;
+    scene.average_from = Some(0.1 * strain);
     scene.numerics.step_control = control;
     scene
 }

@@ -14,9 +14,15 @@ pub struct CampaignFile {
     pub grid: GridFile,
     /// Number of particles N of every run.
     pub particles: usize,
-    /// Total strain |ṡ|t of every run.
-    pub strain: f64,
-    /// Strain where averaging starts; the runner's default (3) when absent.
+    /// Total strain |ṡ|t of every run, or `"auto"`: each run goes on until it is steady
+    /// with the relative error `target_se` on η, or until `max_strain`.
+    pub strain: StrainFile,
+    /// With `strain = "auto"`: the relative standard error of η a run stops at, in (0, 1).
+    pub target_se: Option<f64>,
+    /// With `strain = "auto"`: the longest run.
+    pub max_strain: Option<f64>,
+    /// Strain where averaging starts; absent: each run's steady state is detected from its
+    /// own time series.
     pub average_from: Option<f64>,
     /// `"simulate"` (default) or `"derive"`.
     pub symmetry: Option<String>,
@@ -35,6 +41,16 @@ pub struct CampaignFile {
     /// grid runs once per entry. Absent: the default (rule centre, μ_lock = ∞, μ_free = 0).
     #[serde(default)]
     pub friction: Vec<FrictionFile>,
+}
+
+/// `strain`: a number, or the word `"auto"`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum StrainFile {
+    /// A fixed total strain.
+    Fixed(f64),
+    /// A word; only `"auto"` is accepted.
+    Word(String),
 }
 
 /// One `[[friction]]` entry: the scene keys of a ratchet friction variant.

@@ -6,7 +6,7 @@
 mod file;
 mod stiffness;
 
-pub use file::{CampaignFile, FrictionFile, GridFile, StiffnessFile};
+pub use file::{CampaignFile, FrictionFile, GridFile, StiffnessFile, StrainFile};
 pub use stiffness::Stiffness;
 
 use std::path::Path;
@@ -66,10 +66,13 @@ pub struct Campaign {
     pub seeds: Vec<u64>,
     /// Number of particles N.
     pub particles: usize,
-    /// Total strain of each run.
+    /// Total strain of each run (with `target_se`: the largest, `max_strain`).
     pub strain: f64,
-    /// Strain where averaging starts.
-    pub average_from: f64,
+    /// Automatic length: the relative standard error of η each run stops at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_se: Option<f64>,
+    /// Strain where averaging starts; `None`: detected per run.
+    pub average_from: Option<f64>,
     /// Numerical parameters shared by all runs (before the stiffness table).
     #[serde(deserialize_with = "stored_numerics")]
     pub numerics: Numerics,
@@ -165,6 +168,7 @@ impl Campaign {
         let numerics = raw.numerics.unwrap_or_default();
         let phi = check_phi(&raw.grid.phi)?;
         let models = check_models(&raw.grid.models)?;
+        let (strain, target_se) = check_length(&raw.strain, raw.target_se, raw.max_strain)?;
         let mut campaign = Campaign {
             name: check_name(&raw.name)?,
             flows: check_flows(&raw.grid.flows)?,
@@ -174,8 +178,9 @@ impl Campaign {
             models,
             phi,
             particles: raw.particles,
-            strain: raw.strain,
-            average_from: raw.average_from.unwrap_or(3.0),
+            strain,
+            target_se,
+            average_from: raw.average_from,
             numerics,
             integrator_given: raw.integrator_given,
             symmetry: check_symmetry(raw.symmetry.as_deref())?,
@@ -247,13 +252,13 @@ impl Campaign {
     }
 
     fn check_window(&self) -> Result<(), String> {
-        if self.average_from < self.strain {
-            return Ok(());
+        match self.average_from {
+            Some(from) if from >= self.strain => Err(format!(
+                "average_from = {from}: must be below strain = {} (the averaging window would be empty)",
+                self.strain
+            )),
+            _ => Ok(()),
         }
-        Err(format!(
-            "average_from = {}: must be below strain = {} (the averaging window would be empty)",
-            self.average_from, self.strain
-        ))
     }
 
     /// The scene of one grid point, stiffness resolved to explicit values so the job hash
@@ -278,6 +283,7 @@ impl Campaign {
             Variant::None => {}
         }
         scene.average_from = self.average_from;
+        scene.target_se = self.target_se;
         scene.numerics = self.numerics.clone();
         if !self.integrator_given {
             scene.numerics.integrator = Integrator::default_for(model);
@@ -438,7 +444,7 @@ fn check_phi(values: &[f64]) -> Result<Vec<f64>, String> {
     non_empty("grid.phi", values, "areal fractions in (0, 0.8]")?;
     for (i, &phi) in values.iter().enumerate() {
         let mut probe = Scene::new(Model::Smooth, Flow::Shear, phi, 1, 0, 100, 10.0);
-        probe.average_from = 0.0;
+        probe.average_from = Some(0.0);
         probe
             .validate()
             .map_err(|e| format!("grid.phi[{i}]: {e}"))?;
@@ -483,6 +489,40 @@ fn check_symmetry(value: Option<&str>) -> Result<Symmetry, String> {
         Some("derive") => Ok(Symmetry::Derive),
         Some(other) => Err(format!(
             "symmetry = {other:?}: allowed: \"simulate\", \"derive\""
+        )),
+    }
+}
+
+/// `strain`, `target_se` and `max_strain`: a fixed strain alone, or `"auto"` with both;
+/// the ranges themselves are the scene's (checked with every job).
+fn check_length(
+    strain: &StrainFile,
+    target_se: Option<f64>,
+    max_strain: Option<f64>,
+) -> Result<(f64, Option<f64>), String> {
+    match strain {
+        StrainFile::Fixed(v) => {
+            if target_se.is_some() || max_strain.is_some() {
+                return Err(format!(
+                    "target_se, max_strain: only with strain = \"auto\" (strain = {v})"
+                ));
+            }
+            Ok((*v, None))
+        }
+        StrainFile::Word(w) if w == "auto" => {
+            let target = target_se.ok_or(
+                "target_se: required with strain = \"auto\", the relative standard error of eta in (0, 1) at which a run stops",
+            )?;
+            let max = max_strain.ok_or(
+                "max_strain: required with strain = \"auto\", the longest run (at least 5)",
+            )?;
+            let mut probe = Scene::new(Model::Smooth, Flow::Shear, 0.5, 1, 0, 100, max);
+            probe.target_se = Some(target);
+            probe.validate()?;
+            Ok((max, Some(target)))
+        }
+        StrainFile::Word(w) => Err(format!(
+            "strain = {w:?}: allowed: a number in (0, 100000] or \"auto\""
         )),
     }
 }

@@ -204,4 +204,8 @@ impl Store for DbStore {
     async fn busy(&self, campaign: &str) -> StoreResult<(i64, i64)> {
         both!(self, s => s.busy(campaign).await)
     }
+
+    async fn series(&self, job_id: &str) -> StoreResult<Option<(String, i64, Vec<u8>)>> {
+        both!(self, s => s.series(job_id).await)
+    }
 }

@@ -1,5 +1,5 @@
 //! Copying campaigns between stores (`oddflow export`): every row of a campaign's
-//! campaigns, revisions, jobs, memberships, attempts and results, column by column with
+//! campaigns, revisions, jobs, memberships, attempts, results and time series, column by column with
 //! its type, so that numbers arrive bit for bit and the jobs keep their insertion order
 //! (claims go lowest seed first, then in that order).
 
@@ -13,6 +13,7 @@ enum Kind {
     Int,
     Real,
     Text,
+    Blob,
 }
 
 /// One value of a copied row.
@@ -21,6 +22,7 @@ enum Field {
     Int(Option<i64>),
     Real(Option<f64>),
     Text(Option<String>),
+    Blob(Option<Vec<u8>>),
 }
 
 struct TableSpec {
@@ -33,12 +35,12 @@ struct TableSpec {
     order_postgres: &'static str,
 }
 
-use Kind::{Int, Real, Text};
+use Kind::{Blob, Int, Real, Text};
 
 const JOBS_OF_CAMPAIGN: &str = "job_id IN (SELECT id FROM jobs WHERE campaign = $1)";
 
 /// The copied tables, parents first.
-const TABLES: [TableSpec; 6] = [
+const TABLES: [TableSpec; 7] = [
     TableSpec {
         name: "campaigns",
         columns: &[
@@ -156,7 +158,18 @@ const TABLES: [TableSpec; 6] = [
             ("result_json", Text),
             ("committed_at", Real),
             ("build", Text),
+            ("steady", Int),
+            ("steady_from", Real),
+            ("statistical_inefficiency", Real),
+            ("effective_samples", Real),
         ],
+        filter: JOBS_OF_CAMPAIGN,
+        order_sqlite: "job_id",
+        order_postgres: "job_id",
+    },
+    TableSpec {
+        name: "series",
+        columns: &[("job_id", Text), ("format", Int), ("data", Blob)],
         filter: JOBS_OF_CAMPAIGN,
         order_sqlite: "job_id",
         order_postgres: "job_id",
@@ -244,6 +257,7 @@ macro_rules! backend {
                                     Int => Field::Int(row.try_get(i)?),
                                     Real => Field::Real(row.try_get(i)?),
                                     Text => Field::Text(row.try_get(i)?),
+                                    Blob => Field::Blob(row.try_get(i)?),
                                 })
                             })
                             .collect::<Result<Vec<_>, sqlx::Error>>()?;
@@ -299,6 +313,7 @@ macro_rules! backend {
                             Field::Int(v) => q.bind(*v),
                             Field::Real(v) => q.bind(*v),
                             Field::Text(v) => q.bind(v.clone()),
+                            Field::Blob(v) => q.bind(v.clone()),
                         };
                     }
                     q.execute(&mut *tx).await?;

@@ -98,6 +98,11 @@ pub struct CampaignStatus {
     pub running_fraction: f64,
     /// Failed jobs: (label, error).
     pub failures: Vec<(String, String)>,
+    /// Finished jobs whose runs did not reach a steady state: (label, reason). They are
+    /// kept, and left out of every average.
+    pub unsteady: Vec<(String, String)>,
+    /// Finished jobs stored before steadiness was measured (steady: unknown).
+    pub steady_unknown: i64,
     /// Running jobs, with their owners' leases.
     pub running_jobs: Vec<RunningJob>,
     /// The builds that made the current jobs' attempts and results, first used first.
@@ -176,9 +181,10 @@ pub struct JobResult {
 /// Inserting a result row, in SQL both backends run; bind with [`bind_result!`].
 pub(crate) const INSERT_RESULT_SQL: &str = "INSERT INTO results (job_id, eta, eta_se, lambda, lambda_se, lambda_over_eta, lambda_over_eta_se, theta,
                           n1, psi1, p, sxx, sxy, syy, z, stuck_fraction, max_overlap, max_stretch, kn, kt,
-                          steps, strain, average_from, samples, wall_seconds, result_json, committed_at)
+                          steps, strain, average_from, samples, wall_seconds, result_json, committed_at,
+                          steady, steady_from, statistical_inefficiency, effective_samples)
      VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20,
-             $21, $22, $23, $24, $25, $26, $27)";
+             $21, $22, $23, $24, $25, $26, $27, $28, $29, $30, $31)";
 
 /// Binds (job id, `RunResult`, its JSON, commit time) to [`INSERT_RESULT_SQL`].
 macro_rules! bind_result {
@@ -211,6 +217,10 @@ macro_rules! bind_result {
             .bind(r.wall_seconds)
             .bind($json)
             .bind($t)
+            .bind(r.steady_state.as_ref().map(|s| i64::from(s.steady)))
+            .bind(r.steady_state.as_ref().map(|s| s.from_strain))
+            .bind(r.steady_state.as_ref().map(|s| s.statistical_inefficiency).filter(|v| v.is_finite()))
+            .bind(r.steady_state.as_ref().map(|s| s.effective_samples).filter(|v| v.is_finite()))
     }};
 }
 pub(crate) use bind_result;
@@ -309,6 +319,12 @@ pub trait Store: Send + Sync + 'static {
         &self,
         campaign: &str,
     ) -> impl Future<Output = StoreResult<Vec<JobResult>>> + Send;
+
+    /// A job's scene (JSON), series format and stored time series blob, if it has one.
+    fn series(
+        &self,
+        job_id: &str,
+    ) -> impl Future<Output = StoreResult<Option<(String, i64, Vec<u8>)>>> + Send;
 
     /// (pending, running) jobs of the campaign's current revision: the cheap question a
     /// lingering worker asks at every heartbeat ([`Store::status`] reads much more).

@@ -30,16 +30,19 @@ pub enum View {
     Mirror,
     /// `job_quantities`: the per-seed values behind the aggregates.
     Runs,
+    /// `steady_state`: each finished run's production window and whether it is steady.
+    Steady,
 }
 
 impl View {
     /// All views, in the order `--view` lists them.
-    pub const ALL: [View; 5] = [
+    pub const ALL: [View; 6] = [
         View::Aggregates,
         View::RateParity,
         View::ChiralityParity,
         View::Mirror,
         View::Runs,
+        View::Steady,
     ];
 
     /// Name on the command line.
@@ -50,6 +53,7 @@ impl View {
             View::ChiralityParity => "chirality-parity",
             View::Mirror => "mirror",
             View::Runs => "runs",
+            View::Steady => "steady-state",
         }
     }
 }

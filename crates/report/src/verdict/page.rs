@@ -34,7 +34,8 @@ fn describe(src: &Source) -> String {
         c.numerics.revision(),
         c.seeds.len(),
         fmt_phi(c.strain),
-        fmt_phi(c.average_from),
+        c.average_from
+            .map_or_else(|| "the detected start".to_owned(), fmt_phi),
         flows.join(" and "),
         join_phi(&c.phi)
     )

@@ -88,7 +88,7 @@ impl<B> State<B> {
         cell: B,
         positions: Vec<Vec2>,
         sample_every: f64,
-        average_from: f64,
+        average_from: Option<f64>,
     ) -> Self {
         State {
             cell,
@@ -285,6 +285,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Whether the strain reached lies inside the averaging window.
     #[inline]
     fn in_window(&self) -> bool {
-        self.st.strain >= self.scene.average_from
+        self.st.strain >= self.scene.engagement_from()
     }
 }

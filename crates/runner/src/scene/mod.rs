@@ -50,11 +50,17 @@ pub struct Scene {
     pub seed: u64,
     /// Number of particles N.
     pub particles: usize,
-    /// Total strain |ṡ| t of the run.
+    /// Total strain |ṡ| t of the run; with `target_se`, the largest (`max_strain`).
     pub strain: f64,
-    /// Strain where averaging starts (default 3).
-    #[serde(default = "default_average_from")]
-    pub average_from: f64,
+    /// Strain where averaging starts. Absent: the start of the steady state is detected
+    /// from the run's own time series (crate::series).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub average_from: Option<f64>,
+    /// Automatic length (`strain = "auto"` in files and on the command line): the run goes
+    /// on until its detected window is steady with a relative standard error of η at most
+    /// this, checked at strain 5 and every strain after, or until `strain`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_se: Option<f64>,
     /// Start from the mirror image of the seed's configuration (x → −x in shear,
     /// y → −y in extension, cell included).
     #[serde(default)]
@@ -77,9 +83,9 @@ pub struct Scene {
     pub numerics: Numerics,
 }
 
-fn default_average_from() -> f64 {
-    3.0
-}
+/// Start of the engagement statistics of a run whose averaging window is detected (they
+/// are counted during the run, before the window is known).
+pub const ENGAGEMENT_FROM: f64 = 3.0;
 
 /// Largest φ the initial-configuration generator is asked to pack.
 pub const PHI_MAX: f64 = 0.80;
@@ -106,7 +112,8 @@ impl Scene {
             seed,
             particles,
             strain,
-            average_from: 3.0,
+            average_from: None,
+            target_se: None,
             init_mirror: false,
             // the reference code's usual coefficient; the command line and campaigns ask
             // for it explicitly
@@ -158,8 +165,30 @@ impl Scene {
                 self.particles
             ));
         }
-        range("strain", self.strain, 0.0, 1e5, true)?;
-        range("average_from", self.average_from, 0.0, 1e5, false)?;
+        match self.target_se {
+            None => range("strain", self.strain, 0.0, 1e5, true)?,
+            Some(t) => {
+                if !(t.is_finite() && t > 0.0 && t < 1.0) {
+                    return Err(format!(
+                        "target_se = {t}: allowed range is (0, 1) (the relative standard error of eta a run of automatic length stops at)"
+                    ));
+                }
+                if !(self.strain.is_finite()
+                    && self.strain >= crate::series::AUTO_FIRST_CHECK
+                    && self.strain <= 1e5)
+                {
+                    return Err(format!(
+                        "max_strain = {}: allowed range is [{}, 100000] (a run of automatic length is first checked at strain {})",
+                        self.strain,
+                        crate::series::AUTO_FIRST_CHECK,
+                        crate::series::AUTO_FIRST_CHECK
+                    ));
+                }
+            }
+        }
+        if let Some(from) = self.average_from {
+            range("average_from", from, 0.0, 1e5, false)?;
+        }
         let n = &self.numerics;
         range("numerics.delta", n.delta, 0.0, 0.1, true)?;
         range("numerics.h_max", n.h_max, 0.0, 2.0, true)?;
@@ -282,6 +311,12 @@ impl Scene {
             Numerics::fill_legacy(n);
         }
         serde_json::from_value(v)
+    }
+
+    /// Strain from which ratchet engagement statistics are counted: the explicit
+    /// `average_from`, else [`ENGAGEMENT_FROM`].
+    pub fn engagement_from(&self) -> f64 {
+        self.average_from.unwrap_or(ENGAGEMENT_FROM)
     }
 
     /// The rate sign as a float, ṡ/|ṡ|.

@@ -281,6 +281,10 @@ impl Store for PgStore {
     async fn busy(&self, campaign: &str) -> StoreResult<(i64, i64)> {
         self.timed(jobs::busy(self, campaign)).await
     }
+
+    async fn series(&self, job_id: &str) -> StoreResult<Option<(String, i64, Vec<u8>)>> {
+        self.timed(jobs::series(self, job_id)).await
+    }
 }
 
 #[cfg(test)]

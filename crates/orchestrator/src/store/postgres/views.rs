@@ -42,6 +42,7 @@ pub(super) async fn status(
         };
         add_timing(store, &mut s).await?;
         s.failures = super::jobs::failures(store, &s.campaign).await?;
+        (s.unsteady, s.steady_unknown) = super::jobs::unsteady(store, &s.campaign).await?;
         s.running_jobs = running_jobs(store, &s.campaign).await?;
         s.builds = super::jobs::builds(store, &s.campaign).await?;
         out.push(s);

@@ -408,4 +408,8 @@ impl Store for SqliteStore {
     async fn busy(&self, campaign: &str) -> StoreResult<(i64, i64)> {
         jobs::busy(self, campaign).await
     }
+
+    async fn series(&self, job_id: &str) -> StoreResult<Option<(String, i64, Vec<u8>)>> {
+        jobs::series(self, job_id).await
+    }
 }

@@ -31,6 +31,7 @@ pub(super) async fn status(
         let mut s = status_counts(r).map_err(e())?;
         add_timing(store, &mut s).await?;
         s.failures = super::jobs::failures(store, &s.campaign).await?;
+        (s.unsteady, s.steady_unknown) = super::jobs::unsteady(store, &s.campaign).await?;
         s.running_jobs = running_jobs(store, &s.campaign).await?;
         s.builds = super::jobs::builds(store, &s.campaign).await?;
         out.push(s);
@@ -257,6 +258,16 @@ pub(crate) fn view_sql(view: View) -> ViewSql {
             columns: &[
                 ("campaign", Text), ("flow", Text), ("model", Text), ("variant", Text), ("phi", Coord), ("sign", Sign),
                 ("seed", Int), ("quantity", Text), ("derived", Int), ("value", Value), ("job_id", Text),
+            ],
+        },
+        View::Steady => ViewSql {
+            sql: "SELECT v.* FROM (SELECT s.*, CAST(NULL AS TEXT) AS quantity FROM steady_state s) v
+                  JOIN flows f ON f.name = v.flow JOIN models m ON m.name = v.model WHERE {filter}
+                  ORDER BY v.campaign, f.ord, m.ord, v.variant, v.phi, v.sign DESC, v.seed",
+            columns: &[
+                ("campaign", Text), ("flow", Text), ("model", Text), ("variant", Text), ("phi", Coord), ("sign", Sign),
+                ("seed", Int), ("steady", Text), ("steady_from", Value), ("statistical_inefficiency", Value),
+                ("effective_samples", Value), ("strain", Value), ("eta", Value), ("eta_se", Value), ("job_id", Text),
             ],
         },
     }
