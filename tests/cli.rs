@@ -233,6 +233,13 @@ fn json_summary_is_the_last_line_and_names_its_fields_and_numerics() {
         assert!(v.get(field).is_some(), "missing {field} in {v}");
     }
     assert!(v["eta"].as_f64().unwrap() > 1.0);
+    // the production window: an explicit start, said to be one, with its checks
+    let st = &v["steady_state"];
+    assert_eq!(st["window"], "average_from", "{v}");
+    assert_eq!(st["ended_by"], "strain", "{v}");
+    assert!(st["from_strain"].as_f64().unwrap() >= 0.1, "{v}");
+    assert!(st["steady"].is_boolean() && st["statistical_inefficiency"].as_f64().unwrap() >= 1.0);
+    assert!(st["effective_samples"].as_f64().unwrap() > 0.0, "{v}");
     // ratchet results carry their engagement statistics
     let e = &v["engagement"];
     assert!(
@@ -374,4 +381,53 @@ fn thread_counts_outside_the_cores_are_refused_and_every_count_gives_the_same_bi
         v
     };
     assert_eq!(summary(1), summary(cores));
+}
+
+/// `--strain auto` needs a target and a largest strain, each in range; the messages name
+/// the field and its range, negative numbers included.
+#[test]
+fn automatic_length_flags_are_refused_naming_the_field() {
+    let auto = |extra: &[&str]| {
+        let mut v: Vec<String> = with("--strain", "auto");
+        v.extend(extra.iter().map(|s| s.to_string()));
+        let args: Vec<&str> = v.iter().map(String::as_str).collect();
+        run_with(&args)
+    };
+    for (extra, expected) in [
+        (&[][..], "--strain auto needs --target-se"),
+        (&["--target-se", "0.01"][..], "--strain auto needs --max-strain"),
+        (
+            &["--target-se", "0", "--max-strain", "20"][..],
+            "target_se = 0: allowed range is (0, 1)",
+        ),
+        (
+            &["--target-se", "-0.01", "--max-strain", "20"][..],
+            "target_se = -0.01: allowed range is (0, 1)",
+        ),
+        (
+            &["--target-se", "1.5", "--max-strain", "20"][..],
+            "target_se = 1.5: allowed range is (0, 1)",
+        ),
+        (
+            &["--target-se", "0.01", "--max-strain", "3"][..],
+            "max_strain = 3: allowed range is [5, 100000]",
+        ),
+        (
+            &["--target-se", "0.01", "--max-strain", "-20"][..],
+            "max_strain = -20: allowed range is [5, 100000]",
+        ),
+    ] {
+        let (ok, stderr) = auto(extra);
+        assert!(!ok, "{extra:?} was accepted");
+        assert!(stderr.contains(expected), "{extra:?}: expected {expected:?} in\n{stderr}");
+    }
+    let args = with("--strain", "fifteen");
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (ok, stderr) = run_with(&args);
+    assert!(!ok && stderr.contains("neither a number nor `auto`"), "{stderr}");
+    let mut args = with("--strain", "2");
+    args.extend(["--target-se".to_string(), "0.01".to_string()]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (ok, stderr) = run_with(&args);
+    assert!(!ok && stderr.contains("go with --strain auto"), "{stderr}");
 }

@@ -140,7 +140,12 @@ async fn a_stop_request_checkpoints_and_the_next_run_resumes() {
     for (scene, json) in rows {
         let scene: oddflow_runner::Scene = serde_json::from_str(&scene).unwrap();
         let stored: oddflow_runner::RunResult = serde_json::from_str(&json).unwrap();
-        assert_eq!(stored, fake_result(&scene));
+        // the series is stored beside the result (table series), not in its JSON
+        let expected = oddflow_runner::RunResult {
+            series: None,
+            ..fake_result(&scene)
+        };
+        assert_eq!(stored, expected);
     }
 }
 

@@ -1,6 +1,7 @@
 //! The SQLite store: idempotent registration, revisions, atomic claims, owner-checked
 //! completion, stale leases, and the errors for a newer schema and a locked database.
 
+use std::path::Path;
 use std::time::Duration;
 
 use oddflow_orchestrator::{
@@ -289,4 +290,116 @@ async fn a_database_that_applied_the_views_before_their_comment_change_still_ope
             .await
             .is_err()
     );
+}
+
+#[tokio::test]
+async fn old_results_read_back_with_no_series_and_steady_unknown() {
+    // a database written before the steady state was measured: the committed paper500
+    // campaign, copied, its aggregates counted before the store migrates it
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../docs/results/paper500/paper500.sqlite");
+    let db = temp_db("store-steady-migration");
+    std::fs::copy(&shipped, &db).unwrap();
+    let count = |sql: &'static str| {
+        let db = db.clone();
+        async move {
+            let pool = sqlx::SqlitePool::connect(&format!("sqlite://{}", db.display()))
+                .await
+                .unwrap();
+            let n: i64 = sqlx::query_scalar(sql).fetch_one(&pool).await.unwrap();
+            pool.close().await;
+            n
+        }
+    };
+    let before_results = count("SELECT COUNT(*) FROM results").await;
+    let before_aggregates = count("SELECT COUNT(*) FROM aggregates").await;
+    let before_sum: f64 = {
+        let pool = sqlx::SqlitePool::connect(&format!("sqlite://{}", db.display()))
+            .await
+            .unwrap();
+        let v = sqlx::query_scalar("SELECT TOTAL(mean) FROM aggregates")
+            .fetch_one(&pool)
+            .await
+            .unwrap();
+        pool.close().await;
+        v
+    };
+    assert!(before_results > 0);
+    let store = open(&db).await;
+    assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM results").await, before_results);
+    assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM series").await, 0);
+    assert_eq!(
+        scalar_i64(&store, "SELECT COUNT(*) FROM results WHERE steady IS NULL").await,
+        before_results
+    );
+    assert_eq!(
+        scalar_i64(&store, "SELECT COUNT(*) FROM steady_state WHERE steady = 'unknown'").await,
+        scalar_i64(&store, "SELECT COUNT(*) FROM steady_state").await
+    );
+    // unknown steadiness is kept: the aggregates are those of before, bit for bit
+    assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM aggregates").await, before_aggregates);
+    let after_sum: f64 = sqlx::query_scalar("SELECT TOTAL(mean) FROM aggregates")
+        .fetch_one(store.pool())
+        .await
+        .unwrap();
+    assert_eq!(after_sum.to_bits(), before_sum.to_bits());
+    let status = store.status(Some("paper500")).await.unwrap();
+    assert_eq!(status[0].steady_unknown, status[0].done);
+    assert!(status[0].unsteady.is_empty());
+    let some_job: String = sqlx::query_scalar("SELECT job_id FROM results LIMIT 1")
+        .fetch_one(store.pool())
+        .await
+        .unwrap();
+    assert_eq!(store.series(&some_job).await.unwrap(), None);
+    let text = oddflow_orchestrator::report::status(&status);
+    assert!(text.contains("steady state unknown in paper500"), "{text}");
+}
+
+#[tokio::test]
+async fn runs_that_are_not_steady_are_kept_flagged_and_left_out_of_the_averages() {
+    let db = temp_db("store-unsteady");
+    let store = open(&db).await;
+    let seeds = format!("1, 2, {}", oddflow_orchestrator::FAKE_UNSTEADY_SEED);
+    let c = campaign("uns", r#""smooth""#, r#""shear""#, "1", &seeds, "");
+    store.register(&c, None).await.unwrap();
+    let jobs = finish_all(&store, "uns", fake_result).await;
+    assert_eq!(jobs.len(), 3);
+    let status = store.status(Some("uns")).await.unwrap();
+    assert_eq!(status[0].done, 3);
+    assert_eq!(status[0].unsteady.len(), 1, "{:?}", status[0].unsteady);
+    assert!(status[0].unsteady[0].0.contains("seed=667"), "{:?}", status[0].unsteady);
+    assert_eq!(status[0].steady_unknown, 0);
+    let text = oddflow_orchestrator::report::status(&status);
+    assert!(text.contains("not steady in uns (left out of the averages)"), "{text}");
+    // the aggregate is over the two steady seeds only, and equals their mean
+    let n = scalar_i64(
+        &store,
+        "SELECT n FROM aggregates WHERE campaign = 'uns' AND quantity = 'eta'",
+    )
+    .await;
+    assert_eq!(n, 2);
+    let steady_eta: Vec<f64> = jobs
+        .iter()
+        .filter(|j| j.scene.seed != oddflow_orchestrator::FAKE_UNSTEADY_SEED)
+        .map(|j| fake_result(&j.scene).eta)
+        .collect();
+    let mean: f64 = sqlx::query_scalar(
+        "SELECT mean FROM aggregates WHERE campaign = 'uns' AND quantity = 'eta'",
+    )
+    .fetch_one(store.pool())
+    .await
+    .unwrap();
+    assert!((mean - 0.5 * (steady_eta[0] + steady_eta[1])).abs() < 1e-12);
+    assert_eq!(
+        scalar_i64(&store, "SELECT COUNT(*) FROM steady_state WHERE steady = 'no'").await,
+        1
+    );
+    // every job's series is stored and reads back bit for bit
+    for job in &jobs {
+        let (scene, format, blob) = store.series(&job.id).await.unwrap().expect("series");
+        assert_eq!(format, 1);
+        assert!(scene.contains("\"seed\""));
+        let back = oddflow_runner::TimeSeries::decode(&blob).unwrap();
+        assert_eq!(Some(back), fake_result(&job.scene).series);
+    }
 }

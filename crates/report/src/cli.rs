@@ -43,6 +43,11 @@ pub struct ReportArgs {
     /// rule of the rules study.
     #[arg(long, conflicts_with = "rules")]
     pub verdict: bool,
+    /// Write the steady-state tables and figures instead (OUT/steady_state/): every run of
+    /// the database with a stored time series, its detected window against the fixed
+    /// window 3–15 and the automatic length replayed on its series.
+    #[arg(long, conflicts_with_all = ["rules", "verdict"])]
+    pub steady: bool,
     /// Database of the rules study the verdict page compares with (read-only).
     #[arg(long, default_value = "docs/results/rules/rules.sqlite")]
     pub rules_db: PathBuf,
@@ -97,6 +102,11 @@ pub fn main(args: ReportArgs) -> Result<(), ReportError> {
         if let Some(f) = files.first() {
             println!("  {}", f.display());
         }
+        return Ok(());
+    }
+    if args.steady {
+        let files = crate::steady::generate(&args.db, &args.out)?;
+        println!("wrote {} files to {}", files.len(), args.out.join("steady_state").display());
         return Ok(());
     }
     if args.verdict {

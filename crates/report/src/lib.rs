@@ -27,6 +27,7 @@ pub mod plot;
 mod report;
 pub mod rules;
 pub mod snapshot;
+pub mod steady;
 pub mod trends;
 pub mod verdict;
 

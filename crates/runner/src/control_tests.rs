@@ -16,7 +16,7 @@ fn engine_at(offsets: &[Vec2]) -> Engine<LeesEdwards, Frictionless> {
     let cell = LeesEdwards::build(side, 1.0, false);
     let centre = cell.basis().mul_vec(Vec2::new(0.01, 0.02));
     let x = offsets.iter().map(|&o| centre + o).collect();
-    let state = State::fresh(cell, x, 1.0, 0.0);
+    let state = State::fresh(cell, x, 1.0, Some(0.0));
     let radii = vec![1.0; offsets.len()];
     let mut e = Engine::new(&scene, radii, side * side, state).expect("engine");
     e.solve(None).expect("solve");

@@ -32,7 +32,7 @@ fn collide(scheme: Scheme, distance: f64, to: f64, steps: u32) -> (Vec2, f64, f6
     let n = Vec2::new(1.0, -1.0) * std::f64::consts::FRAC_1_SQRT_2;
     let centre = cell.basis().mul_vec(Vec2::new(0.01, 0.02));
     let x = vec![centre - n * (0.5 * distance), centre + n * (0.5 * distance)];
-    let state = State::fresh(cell, x, 1.0, 0.0);
+    let state = State::fresh(cell, x, 1.0, Some(0.0));
     let mut e: Engine<LeesEdwards, Ratchet<false>> =
         Engine::new(&scene, vec![1.0, 1.0], side * side, state).expect("engine");
     let dt = to / f64::from(steps);

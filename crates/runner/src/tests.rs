@@ -41,7 +41,7 @@ pub(crate) fn two_particle_with<B: Cell, F: FrictionLaw>(
     let cell = B::build(side, f64::from(rate), false);
     let centre = cell.basis().mul_vec(Vec2::new(0.01, 0.02));
     let x = vec![centre - n * 0.9995, centre + n * 0.9995];
-    let state = State::fresh(cell, x, 1.0, 0.0);
+    let state = State::fresh(cell, x, 1.0, Some(0.0));
     Engine::new(&scene, vec![1.0, 1.0], side * side, state).expect("engine")
 }
 

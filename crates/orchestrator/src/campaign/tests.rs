@@ -251,3 +251,40 @@ fn a_definition_stored_before_later_fields_takes_what_it_ran_with() {
     assert!(old.mu.is_empty());
     assert_eq!((old.symmetry, old.phi.clone()), (c.symmetry, c.phi.clone()));
 }
+
+#[test]
+fn automatic_length_needs_a_target_and_a_largest_strain_in_range() {
+    let auto = GOOD.replace("strain = 2.0\naverage_from = 1.0", "strain = \"auto\"");
+    let c = parse(&format!("target_se = 0.02\nmax_strain = 40.0\n{auto}")).unwrap();
+    assert_eq!((c.strain, c.target_se, c.average_from), (40.0, Some(0.02), None));
+    let scene = &c.jobs()[0].scene;
+    assert_eq!((scene.strain, scene.target_se, scene.average_from), (40.0, Some(0.02), None));
+    assert_mentions(&error_of(&auto), &["target_se", "required with strain = \"auto\""]);
+    assert_mentions(
+        &error_of(&format!("target_se = 0.02\n{auto}")),
+        &["max_strain", "required with strain = \"auto\""],
+    );
+    for (t, shown) in [("0.0", "0"), ("1.0", "1"), ("-0.5", "-0.5")] {
+        assert_mentions(
+            &error_of(&format!("target_se = {t}\nmax_strain = 40.0\n{auto}")),
+            &[&format!("target_se = {shown}"), "allowed range is (0, 1)"],
+        );
+    }
+    assert_mentions(
+        &error_of(&format!("target_se = 0.02\nmax_strain = 4.0\n{auto}")),
+        &["max_strain = 4", "allowed range is [5, 100000]"],
+    );
+    assert_mentions(
+        &error_of(&GOOD.replace("strain = 2.0", "strain = \"long\"")),
+        &["strain = \"long\"", "\"auto\""],
+    );
+    assert_mentions(
+        &error_of(&format!("target_se = 0.02\n{GOOD}")),
+        &["target_se, max_strain: only with strain = \"auto\""],
+    );
+    // without average_from the window is detected per run; the fixed-strain jobs of a
+    // file that gives one keep their scenes (and ids) as before
+    let detected = parse(&GOOD.replace("average_from = 1.0\n", "")).unwrap();
+    assert_eq!(detected.jobs()[0].scene.average_from, None);
+    assert_ne!(detected.jobs()[0].id, parse(GOOD).unwrap().jobs()[0].id);
+}

@@ -6,6 +6,7 @@
 //! and the copy is brought up to date. A `postgres://` URL is read in place.
 
 mod results;
+pub use results::StoredRun;
 mod views;
 
 use std::path::{Path, PathBuf};

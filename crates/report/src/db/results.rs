@@ -165,3 +165,58 @@ impl Database {
         .transpose()
     }
 }
+
+/// A finished job with its stored time series (jobs without one are left out).
+#[derive(Clone, Debug)]
+pub struct StoredRun {
+    /// Job id.
+    pub id: String,
+    /// Model.
+    pub model: Model,
+    /// Seed.
+    pub seed: i64,
+    /// The job's scene.
+    pub scene: Scene,
+    /// The stored result.
+    pub result: RunResult,
+    /// The stored series.
+    pub series: oddflow_runner::TimeSeries,
+}
+
+impl Database {
+    /// The simulated, finished jobs of a campaign that have a stored time series, in the
+    /// store's job order.
+    pub async fn stored_runs(&self, campaign: &str) -> Result<Vec<StoredRun>, ReportError> {
+        let mut out = Vec::new();
+        for j in self.job_results(campaign).await? {
+            let Some(json) = j.result_json.as_deref() else {
+                continue;
+            };
+            if j.state != "done" {
+                continue;
+            }
+            let Some((scene, _format, blob)) = self
+                .store
+                .series(&j.id)
+                .await
+                .map_err(|e| self.store_err(e))?
+            else {
+                continue;
+            };
+            let scene: Scene = serde_json::from_str(&scene)
+                .map_err(|e| self.corrupt(format!("scene of job {}: {e}", j.id)))?;
+            let series = oddflow_runner::TimeSeries::decode(&blob)
+                .map_err(|e| self.corrupt(format!("series of job {}: {e}", j.id)))?;
+            let (result, _) = self.stored_result(&j, json)?;
+            out.push(StoredRun {
+                id: j.id.clone(),
+                model: self.parse_name(&j.model, "model")?,
+                seed: j.seed,
+                scene,
+                result,
+                series,
+            });
+        }
+        Ok(out)
+    }
+}
