@@ -22,6 +22,10 @@ use crate::{Database, ReportError, model_style};
 pub const FIXED_WINDOW: (f64, f64) = (3.0, 15.0);
 /// Targets of the automatic length replayed.
 pub const TARGETS: [f64; 2] = [0.02, 0.01];
+/// Fewest effective samples of the window an automatic length stops on, replayed: the
+/// rule's own ([`oddflow_runner::series::AUTO_MIN_EFFECTIVE_SAMPLES`]) and two others, to
+/// show what the choice costs and buys.
+pub const MIN_EFFECTIVE_REPLAYED: [f64; 3] = [10.0, 25.0, 50.0];
 /// Width of the strain bins of the figures.
 pub const BIN: f64 = 1.0;
 
@@ -45,6 +49,8 @@ pub struct RunAnalysis {
     /// Per target of [`TARGETS`]: the strain the automatic rule stops at and η there ± its
     /// error (`None`: not met by the end of the series).
     pub auto: Vec<Option<(f64, f64, f64)>>,
+    /// The same per (fewest effective samples of [`MIN_EFFECTIVE_REPLAYED`], target).
+    pub sensitivity: Vec<(f64, f64, Option<(f64, f64, f64)>)>,
     /// Bin centres and the bin means of Z, η, λ/η and F:D̂.
     pub bins: Vec<[f64; 5]>,
 }
@@ -67,12 +73,31 @@ pub fn analyse(run: &StoredRun) -> RunAnalysis {
         prefix_to(s, FIXED_WINDOW.1).scene_summary(scene, Window::From(FIXED_WINDOW.0))
     });
     let mut auto = vec![None; TARGETS.len()];
+    let mut sensitivity: Vec<(f64, f64, Option<(f64, f64, f64)>)> = MIN_EFFECTIVE_REPLAYED
+        .iter()
+        .flat_map(|m| TARGETS.iter().map(move |t| (*m, *t, None)))
+        .collect();
     let mut check = AUTO_FIRST_CHECK;
-    while check <= end + 1e-9 && auto.iter().any(Option::is_none) {
+    while check <= end + 1e-9
+        && (auto.iter().any(Option::is_none) || sensitivity.iter().any(|x| x.2.is_none()))
+    {
         let w = prefix_to(s, check).scene_summary(scene, Window::Detected);
+        let at = Some((check, w.estimates[0].mean, w.estimates[0].se));
         for (k, t) in TARGETS.iter().enumerate() {
-            if auto[k].is_none() && w.steady.steady && w.steady.eta_relative_se <= *t {
-                auto[k] = Some((check, w.estimates[0].mean, w.estimates[0].se));
+            if auto[k].is_none() && w.stops(*t) {
+                auto[k] = at;
+            }
+        }
+        // the effective-sample check is the last of the rule's: a window failing only it
+        // passes every other
+        let others = w.steady.steady || w.steady.reason.contains("effective samples");
+        for (m, t, stop) in &mut sensitivity {
+            if stop.is_none()
+                && others
+                && w.steady.effective_samples >= *m
+                && w.steady.eta_relative_se <= *t
+            {
+                *stop = at;
             }
         }
         check += AUTO_CHECK_EVERY;
@@ -86,6 +111,7 @@ pub fn analyse(run: &StoredRun) -> RunAnalysis {
         detected,
         fixed,
         auto,
+        sensitivity,
         bins: bins(s, scene),
     }
 }
@@ -343,13 +369,13 @@ pub fn tables(runs: &[RunAnalysis], sample_every: f64) -> String {
         "\n## Automatic length, replayed\n\n\
          The rule of `strain = \"auto\"` (docs/physics.md §5.2) applied to each stored series' prefix at strain \
          {AUTO_FIRST_CHECK} and every {AUTO_CHECK_EVERY} after: the strain it stops at, against the fixed strain {}, \
-         and its η against the steady η of the whole run, in units of the whole run's error \
+         and its η against the steady η of the whole run, in units of the error the stop claims (σ_auto) \
          (–: the target was not met by the end of the series).\n",
         FIXED_WINDOW.1
     );
     s.push_str("| N | model | φ | seed |");
     for t in TARGETS {
-        let _ = write!(s, " stop ({t}) | cost / strain 15 ({t}) | (η_auto − η_steady)/σ ({t}) |");
+        let _ = write!(s, " stop ({t}) | cost / strain 15 ({t}) | (η_auto − η_steady)/σ_auto ({t}) |");
     }
     s.push('\n');
     s.push_str("|---|---|---|---|");
@@ -363,12 +389,12 @@ pub fn tables(runs: &[RunAnalysis], sample_every: f64) -> String {
             let e = r.detected.estimates[0];
             for a in &r.auto {
                 match a {
-                    Some((stop, eta, _)) => {
+                    Some((stop, eta, se)) => {
                         let _ = write!(
                             s,
                             " {stop:.0} | {:.2} | {:+.1} |",
                             stop / FIXED_WINDOW.1,
-                            (eta - e.mean) / e.se
+                            (eta - e.mean) / se
                         );
                     }
                     None => s.push_str(" – | – | – |"),
@@ -378,6 +404,57 @@ pub fn tables(runs: &[RunAnalysis], sample_every: f64) -> String {
         }
     }
     let _ = writeln!(s, "\n{}", auto_totals(runs));
+    s.push_str(&sensitivity_table(runs));
+    s
+}
+
+/// The replayed rule under other fewest-effective-sample bounds: how often it stops, what
+/// it spends, and how often its η lies within 2σ of the whole run's steady η.
+fn sensitivity_table(runs: &[RunAnalysis]) -> String {
+    let mut s = String::from(
+        "\n### The bound on effective samples\n\n\
+         The same replay with the window's fewest effective samples set to other values (the rule's own is \
+         marked). A stop whose η is more than 2σ_auto (its own claimed error) from the whole run's steady η claims a precision it does not have: it stopped inside the transient.\n\n\
+         | fewest effective samples | target | runs stopped | strain spent / strain 15 | stops within 2σ | worst (η_auto − η_steady)/σ_auto |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    let Some(first) = runs.first() else {
+        return s;
+    };
+    for (k, (m, t, _)) in first.sensitivity.iter().enumerate() {
+        let mut met = 0;
+        let mut within = 0;
+        let mut spent = 0.0;
+        let mut worst: f64 = 0.0;
+        for r in runs {
+            let e = r.detected.estimates[0];
+            match r.sensitivity[k].2 {
+                Some((stop, eta, se)) => {
+                    met += 1;
+                    spent += stop;
+                    let d = (eta - e.mean) / se;
+                    if d.abs() <= 2.0 {
+                        within += 1;
+                    }
+                    if d.abs() > worst.abs() {
+                        worst = d;
+                    }
+                }
+                None => spent += r.end,
+            }
+        }
+        let own = if (*m - oddflow_runner::series::AUTO_MIN_EFFECTIVE_SAMPLES).abs() < 1e-9 {
+            " (the rule's)"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            s,
+            "| {m}{own} | {t} | {met} of {} | {:.2} | {within} of {met} | {worst:+.1} |",
+            runs.len(),
+            spent / (FIXED_WINDOW.1 * runs.len() as f64)
+        );
+    }
     s
 }
 
@@ -394,14 +471,14 @@ fn auto_totals(runs: &[RunAnalysis]) -> String {
         let within = met
             .iter()
             .filter(|r| {
-                let (_, eta, _) = r.auto[k].unwrap_or_default();
+                let (_, eta, se) = r.auto[k].unwrap_or_default();
                 let e = r.detected.estimates[0];
-                ((eta - e.mean) / e.se).abs() <= 2.0
+                ((eta - e.mean) / se).abs() <= 2.0
             })
             .count();
         let _ = writeln!(
             s,
-            "- target {t}: met by {} of {} runs; strain spent {:.0} in all (those not met counted to their end), {:.2} × the {} of fixed strain {}; the stop's η within 2σ of the whole run's in {within} of {}.",
+            "- target {t}: met by {} of {} runs; strain spent {:.0} in all (those not met counted to their end), {:.2} × the {} of fixed strain {}; the stop's η within 2σ_auto of the whole run's in {within} of {}.",
             met.len(),
             runs.len(),
             spent,

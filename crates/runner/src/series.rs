@@ -43,6 +43,15 @@ pub const DECIDING: [&str; 3] = ["eta", "lambda", "z"];
 pub const AUTO_FIRST_CHECK: f64 = 5.0;
 /// Strain between two checks of a run of automatic length.
 pub const AUTO_CHECK_EVERY: f64 = 1.0;
+/// Fewest effective samples of the window a run of automatic length stops on: stricter
+/// than a steady verdict's ([`oddflow_rheology::steady::MIN_EFFECTIVE_SAMPLES`]), since a
+/// run checked again at every strain until it passes stops at its luckiest check, and the
+/// statistical inefficiency of a short window is underestimated. 25 effective samples is
+/// a window of 50 integrated autocorrelation times, the length from which that time is
+/// itself estimated reliably (Foreman-Mackey et al., PASP 125, 306 (2013), after Sokal,
+/// "Monte Carlo methods in statistical mechanics" (1997)); the replay of this rule on the
+/// stored series of docs/results/steady_state.md shows what 10, 25 and 50 cost and buy.
+pub const AUTO_MIN_EFFECTIVE_SAMPLES: f64 = 25.0;
 
 const MAGIC: &[u8; 4] = b"OFTS";
 
@@ -77,6 +86,17 @@ pub struct WindowSummary {
     pub samples: u64,
     /// The window's steady-state record (`ended_by` is left as "strain").
     pub steady: SteadyState,
+}
+
+impl WindowSummary {
+    /// Whether a run of automatic length stops on this (detected) window: it is steady,
+    /// holds at least [`AUTO_MIN_EFFECTIVE_SAMPLES`], and the relative standard error of η
+    /// there is at most `target`.
+    pub fn stops(&self, target: f64) -> bool {
+        self.steady.steady
+            && self.steady.effective_samples >= AUTO_MIN_EFFECTIVE_SAMPLES
+            && self.steady.eta_relative_se <= target
+    }
 }
 
 impl TimeSeries {
@@ -328,11 +348,9 @@ impl TimeSeries {
         self.summarise(&basis_of(scene.flow), scene.rate_sign(), window)
     }
 
-    /// Whether a run of automatic length may stop here: its detected window is steady and
-    /// the relative standard error of η there is at most `target`.
+    /// Whether a run of automatic length may stop here: see [`WindowSummary::stops`].
     pub fn target_met(&self, basis: &FlowBasis, rate: f64, target: f64) -> bool {
-        let s = self.summarise(basis, rate, Window::Detected);
-        s.steady.steady && s.steady.eta_relative_se <= target
+        self.summarise(basis, rate, Window::Detected).stops(target)
     }
 }
 

@@ -454,9 +454,10 @@ fn automatic_length_is_the_same_on_one_and_two_threads_and_after_a_resume() {
     // The stop is decided at whole strains from the series so far, so a run of automatic
     // length stops at the same step whatever the thread count, and a run resumed from a
     // checkpoint taken before its stop decides the same.
-    let mut scene = Scene::new(Model::Smooth, Flow::Shear, 0.6, 1, 4, 100, 9.0);
+    // (this scene stops on its target, at strain 11, before its largest strain)
+    let mut scene = Scene::new(Model::Smooth, Flow::Shear, 0.7, 1, 4, 100, 16.0);
     scene.average_from = None;
-    scene.target_se = Some(0.03);
+    scene.target_se = Some(0.04);
     let with = |threads: usize| {
         run(
             &scene,
@@ -471,7 +472,7 @@ fn automatic_length_is_the_same_on_one_and_two_threads_and_after_a_resume() {
     let two = with(2);
     assert_eq!(bits(&one), bits(&two), "one thread against two");
     let st = one.steady_state.clone().expect("steady state");
-    assert_eq!(st.target_se, Some(0.03));
+    assert_eq!(st.target_se, Some(0.04));
     let series = one.series.clone().expect("series");
     let strain = series.column("strain").expect("strain").to_vec();
     // replay the decision offline from the stored series: it meets the target at the
@@ -479,14 +480,16 @@ fn automatic_length_is_the_same_on_one_and_two_threads_and_after_a_resume() {
     let met_at = |s: f64| {
         let n = strain.iter().take_while(|x| **x <= s + 1e-9).count();
         let prefix = series.prefix(n);
-        let w = prefix.scene_summary(&scene, oddflow_runner::Window::Detected);
-        w.steady.steady && w.steady.eta_relative_se <= 0.03
+        prefix
+            .scene_summary(&scene, oddflow_runner::Window::Detected)
+            .stops(0.04)
     };
     match st.ended_by.as_str() {
         "target" => {
             assert!(one.strain < scene.strain, "{}", one.strain);
             assert!(met_at(one.strain), "the target holds where the run stopped");
-            assert!(st.eta_relative_se <= 0.03 && st.steady, "{st:?}");
+            assert!(st.eta_relative_se <= 0.04 && st.steady, "{st:?}");
+            assert!(st.effective_samples >= oddflow_runner::series::AUTO_MIN_EFFECTIVE_SAMPLES);
         }
         "max_strain" => assert!((one.strain - scene.strain).abs() < 1e-9),
         other => panic!("ended by {other}"),
