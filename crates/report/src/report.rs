@@ -183,9 +183,31 @@ fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
                 n.jobs, n.done, n.derived, n.failed, n.unfinished
             ),
         ),
+    ];
+    let mut rows = rows;
+    // results stored before the steady state was measured say nothing about it
+    if n.steady_unknown < n.done {
+        rows.push((
+            "steady state",
+            if n.unsteady.is_empty() {
+                format!("every run measured is steady ({} of {} unknown)", n.steady_unknown, n.done)
+            } else {
+                format!(
+                    "{} runs not steady, left out of every average: {}",
+                    n.unsteady.len(),
+                    n.unsteady
+                        .iter()
+                        .map(|(label, reason)| format!("{label} ({reason})"))
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                )
+            },
+        ));
+    }
+    rows.extend(vec![
         ("spring constants", springs),
         ("builds", builds(&n.builds)),
-    ];
+    ]);
     let mut t = Table::new(["parameter", "value"]);
     t.rows = rows
         .into_iter()

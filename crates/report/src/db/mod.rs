@@ -34,6 +34,11 @@ pub struct CampaignCounts {
     pub derived: i64,
     /// Still pending or running.
     pub unfinished: i64,
+    /// Finished runs that did not reach a steady state (label, reason): left out of the
+    /// aggregates.
+    pub unsteady: Vec<(String, String)>,
+    /// Finished runs stored before steadiness was measured.
+    pub steady_unknown: i64,
     /// The builds that made the results, first used first: (build, results); results
     /// stored before builds were recorded count as "unknown build".
     pub builds: Vec<(String, i64)>,
@@ -233,6 +238,8 @@ impl Database {
                 failed: s.failed,
                 derived: s.derived,
                 unfinished: s.pending + s.running,
+                unsteady: s.unsteady.clone(),
+                steady_unknown: s.steady_unknown,
                 builds: s
                     .builds
                     .iter()
