@@ -27,7 +27,7 @@ pub const TARGETS: [f64; 2] = [0.02, 0.01];
 /// show what the choice costs and buys.
 pub const MIN_EFFECTIVE_REPLAYED: [f64; 3] = [10.0, 25.0, 50.0];
 /// Width of the strain bins of the figures.
-pub const BIN: f64 = 1.0;
+pub const BIN: f64 = 2.0;
 
 /// One run's steady-state numbers.
 #[derive(Clone, Debug)]
