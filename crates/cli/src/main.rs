@@ -5,6 +5,7 @@ mod campaign_cmd;
 mod cluster_cmd;
 mod error_line;
 mod estimate_cmd;
+mod length;
 mod run_cmd;
 
 use clap::{Parser, Subcommand};

@@ -51,13 +51,13 @@ pub(crate) struct RunArgs {
     /// Total strain, or `auto`: run until steady with the error of η at most --target-se,
     /// or to --max-strain.
     #[arg(long, allow_hyphen_values = true)]
-    strain: Option<String>,
+    pub(crate) strain: Option<String>,
     /// With --strain auto: the relative standard error of η to reach (0 < target < 1).
     #[arg(long, allow_hyphen_values = true)]
-    target_se: Option<f64>,
+    pub(crate) target_se: Option<f64>,
     /// With --strain auto: the largest strain of the run (at least 5).
     #[arg(long, allow_hyphen_values = true)]
-    max_strain: Option<f64>,
+    pub(crate) max_strain: Option<f64>,
     /// Strain where averaging starts (default: detected from the run's series).
     #[arg(long, allow_hyphen_values = true)]
     average_from: Option<f64>,
@@ -216,7 +216,7 @@ fn scene_file(path: &Path) -> anyhow::Result<(Scene, bool)> {
         serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
     };
     let mut value = value;
-    auto_strain_in_file(&mut value).with_context(|| format!("in {}", path.display()))?;
+    crate::length::auto_strain_in_file(&mut value).with_context(|| format!("in {}", path.display()))?;
     let integrator_given = value
         .get("numerics")
         .and_then(|n| n.get("integrator"))
@@ -224,38 +224,6 @@ fn scene_file(path: &Path) -> anyhow::Result<(Scene, bool)> {
     let scene =
         serde_json::from_value(value).with_context(|| format!("parsing {}", path.display()))?;
     Ok((scene, integrator_given))
-}
-
-/// A scene file's `strain = "auto"` with `max_strain`: the scene's strain becomes the
-/// largest strain (its `target_se` says the length is automatic).
-fn auto_strain_in_file(value: &mut serde_json::Value) -> anyhow::Result<()> {
-    let Some(obj) = value.as_object_mut() else {
-        return Ok(());
-    };
-    let max = obj.remove("max_strain");
-    match obj.get("strain") {
-        Some(serde_json::Value::String(w)) if w == "auto" => {
-            anyhow::ensure!(
-                obj.get("target_se").is_some_and(|t| !t.is_null()),
-                "strain = \"auto\" needs target_se (the relative standard error of eta to reach, 0 < target_se < 1)"
-            );
-            let max = max.ok_or_else(|| {
-                anyhow::anyhow!(
-                    "strain = \"auto\" needs max_strain (the largest strain of the run, at least {})",
-                    oddflow_runner::series::AUTO_FIRST_CHECK
-                )
-            })?;
-            obj.insert("strain".into(), max);
-        }
-        Some(serde_json::Value::String(w)) => {
-            anyhow::bail!("strain: `{w}` is neither a number nor \"auto\"")
-        }
-        _ => anyhow::ensure!(
-            max.is_none(),
-            "max_strain goes with strain = \"auto\""
-        ),
-    }
-    Ok(())
 }
 
 /// The scene given by flags alone: the key fields are required.
@@ -283,54 +251,8 @@ fn scene_from_flags(args: &RunArgs) -> anyhow::Result<Scene> {
         args.flow.as_deref().ok_or_else(|| need("flow"))?,
     )?;
     let mut scene = scene;
-    length(args, &mut scene, true)?;
+    crate::length::length(args, &mut scene, true)?;
     Ok(scene)
-}
-
-/// `--strain` (a number or `auto`), `--target-se` and `--max-strain` on the scene. A fixed
-/// strain clears a target the scene file had; `auto` needs a target (from the flag or the
-/// file) and a largest strain.
-fn length(args: &RunArgs, scene: &mut Scene, required: bool) -> anyhow::Result<()> {
-    match args.strain.as_deref() {
-        Some("auto") => {
-            let target = args.target_se.or(scene.target_se).ok_or_else(|| {
-                anyhow::anyhow!("--strain auto needs --target-se (the relative standard error of eta to reach, 0 < target-se < 1)")
-            })?;
-            scene.target_se = Some(target);
-            scene.strain = match args.max_strain {
-                Some(m) => m,
-                None if scene.strain > 0.0 && !required => scene.strain,
-                None => anyhow::bail!(
-                    "--strain auto needs --max-strain (the largest strain of the run, at least {})",
-                    oddflow_runner::series::AUTO_FIRST_CHECK
-                ),
-            };
-        }
-        Some(text) => {
-            scene.strain = text.trim().parse::<f64>().map_err(|_| {
-                anyhow::anyhow!("--strain: `{text}` is neither a number nor `auto`")
-            })?;
-            anyhow::ensure!(
-                args.target_se.is_none() && args.max_strain.is_none(),
-                "--target-se and --max-strain go with --strain auto"
-            );
-            scene.target_se = None;
-        }
-        None if required => anyhow::bail!("--strain is required (or give --scene FILE)"),
-        None => {
-            if let Some(t) = args.target_se {
-                scene.target_se = Some(t);
-            }
-            if let Some(m) = args.max_strain {
-                anyhow::ensure!(
-                    scene.target_se.is_some(),
-                    "--max-strain goes with --strain auto (or a scene file's target_se)"
-                );
-                scene.strain = m;
-            }
-        }
-    }
-    Ok(())
 }
 
 /// Key fields given by flags beside a scene file replace the file's.
@@ -350,7 +272,7 @@ fn key_overrides(args: &RunArgs, scene: &mut Scene) -> anyhow::Result<()> {
     if let Some(v) = args.particles {
         scene.particles = particles(v)?;
     }
-    length(args, scene, false)
+    crate::length::length(args, scene, false)
 }
 
 /// The numerics flags over the scene's numerics; without an integrator from a flag or the

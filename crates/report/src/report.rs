@@ -185,25 +185,7 @@ fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
         ),
     ];
     let mut rows = rows;
-    // results stored before the steady state was measured say nothing about it
-    if n.steady_unknown < n.done {
-        rows.push((
-            "steady state",
-            if n.unsteady.is_empty() {
-                format!("every run measured is steady ({} of {} unknown)", n.steady_unknown, n.done)
-            } else {
-                format!(
-                    "{} runs not steady, left out of every average: {}",
-                    n.unsteady.len(),
-                    n.unsteady
-                        .iter()
-                        .map(|(label, reason)| format!("{label} ({reason})"))
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                )
-            },
-        ));
-    }
+    rows.extend(steady_row(n));
     rows.extend(vec![
         ("spring constants", springs),
         ("builds", builds(&n.builds)),
@@ -222,6 +204,30 @@ fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
         )),
         Block::Table(stiffness_table(stiffness)),
     ]
+}
+
+/// The parameters' steady-state row: which runs are not steady (left out of every
+/// average); none for a campaign stored before the steady state was measured.
+fn steady_row(n: &crate::CampaignCounts) -> Option<(&'static str, String)> {
+    (n.steady_unknown < n.done).then(|| {
+        let text = if n.unsteady.is_empty() {
+            format!(
+                "every run measured is steady ({} of {} unknown)",
+                n.steady_unknown, n.done
+            )
+        } else {
+            format!(
+                "{} runs not steady, left out of every average: {}",
+                n.unsteady.len(),
+                n.unsteady
+                    .iter()
+                    .map(|(label, reason)| format!("{label} ({reason})"))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        };
+        ("steady state", text)
+    })
 }
 
 /// One row per (flow, model, run of consecutive φ with the same springs).

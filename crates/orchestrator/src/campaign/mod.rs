@@ -4,6 +4,7 @@
 //! Per-scene fields are checked by `Scene::validate`, so the messages are the runner's.
 
 mod file;
+mod length;
 mod stiffness;
 
 pub use file::{CampaignFile, FrictionFile, GridFile, StiffnessFile, StrainFile};
@@ -168,7 +169,7 @@ impl Campaign {
         let numerics = raw.numerics.unwrap_or_default();
         let phi = check_phi(&raw.grid.phi)?;
         let models = check_models(&raw.grid.models)?;
-        let (strain, target_se) = check_length(&raw.strain, raw.target_se, raw.max_strain)?;
+        let (strain, target_se) = length::check_length(&raw.strain, raw.target_se, raw.max_strain)?;
         let mut campaign = Campaign {
             name: check_name(&raw.name)?,
             flows: check_flows(&raw.grid.flows)?,
@@ -489,40 +490,6 @@ fn check_symmetry(value: Option<&str>) -> Result<Symmetry, String> {
         Some("derive") => Ok(Symmetry::Derive),
         Some(other) => Err(format!(
             "symmetry = {other:?}: allowed: \"simulate\", \"derive\""
-        )),
-    }
-}
-
-/// `strain`, `target_se` and `max_strain`: a fixed strain alone, or `"auto"` with both;
-/// the ranges themselves are the scene's (checked with every job).
-fn check_length(
-    strain: &StrainFile,
-    target_se: Option<f64>,
-    max_strain: Option<f64>,
-) -> Result<(f64, Option<f64>), String> {
-    match strain {
-        StrainFile::Fixed(v) => {
-            if target_se.is_some() || max_strain.is_some() {
-                return Err(format!(
-                    "target_se, max_strain: only with strain = \"auto\" (strain = {v})"
-                ));
-            }
-            Ok((*v, None))
-        }
-        StrainFile::Word(w) if w == "auto" => {
-            let target = target_se.ok_or(
-                "target_se: required with strain = \"auto\", the relative standard error of eta in (0, 1) at which a run stops",
-            )?;
-            let max = max_strain.ok_or(
-                "max_strain: required with strain = \"auto\", the longest run (at least 5)",
-            )?;
-            let mut probe = Scene::new(Model::Smooth, Flow::Shear, 0.5, 1, 0, 100, max);
-            probe.target_se = Some(target);
-            probe.validate()?;
-            Ok((max, Some(target)))
-        }
-        StrainFile::Word(w) => Err(format!(
-            "strain = {w:?}: allowed: a number in (0, 100000] or \"auto\""
         )),
     }
 }

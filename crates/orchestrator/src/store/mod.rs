@@ -10,6 +10,7 @@
 mod any;
 mod dump;
 mod life_cycle;
+mod steady;
 mod postgres;
 mod sqlite;
 mod tables;

@@ -161,3 +161,4 @@ crate::store::life_cycle::life_cycle!(
     Postgres,
     Some("LOCK TABLE campaigns IN SHARE ROW EXCLUSIVE MODE")
 );
+crate::store::steady::steady_queries!(PgStore);

@@ -167,3 +167,4 @@ pub(super) async fn heartbeat(
 }
 
 crate::store::life_cycle::life_cycle!(SqliteStore, Sqlite, None::<&str>);
+crate::store::steady::steady_queries!(SqliteStore);
