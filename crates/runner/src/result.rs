@@ -80,7 +80,7 @@ pub struct RunResult {
     pub series: Option<crate::TimeSeries>,
 }
 
-/// The production window of a run and its checks (docs/physics.md §6).
+/// The production window of a run and its checks (docs/physics.md §5.2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SteadyState {
     /// Strain of the window's first sample.
