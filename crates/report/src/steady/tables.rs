@@ -80,8 +80,8 @@ fn per_point(runs: &[RunAnalysis]) -> String {
          (their number is shown).\n",
         FIXED_WINDOW.0, FIXED_WINDOW.1
     );
-    s.push_str("| N | model | φ | seeds (steady) | start: min–max | η steady | η 3–15 | (fixed − steady)/steady | Z steady | Z 3–15 | (fixed − steady)/steady |\n");
-    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("| N | model | φ | seeds (steady) | start: min–max | η steady | η 3–15 | (fixed − steady)/steady | Z steady | Z 3–15 | (fixed − steady)/steady | λ/η steady | λ/η 3–15 |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (k, rs) in &groups {
         let steady: Vec<&&RunAnalysis> = rs.iter().filter(|r| r.detected.steady.steady).collect();
         let pick = |v: &[&&RunAnalysis], f: &dyn Fn(&RunAnalysis) -> Option<f64>| {
@@ -93,6 +93,8 @@ fn per_point(runs: &[RunAnalysis]) -> String {
         let ef = pick(&all, &|r| r.fixed.as_ref().map(|f| f.estimates[0].mean));
         let zs = pick(&steady, &|r| Some(r.detected.estimates[7].mean));
         let zf = pick(&all, &|r| r.fixed.as_ref().map(|f| f.estimates[7].mean));
+        let ls = pick(&steady, &|r| Some(r.detected.estimates[2].mean));
+        let lf = pick(&all, &|r| r.fixed.as_ref().map(|f| f.estimates[2].mean));
         let starts: Vec<f64> = rs.iter().map(|r| r.detected.steady.from_strain).collect();
         let lo = starts.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = starts.iter().copied().fold(0.0, f64::max);
@@ -108,7 +110,7 @@ fn per_point(runs: &[RunAnalysis]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {:.2} | {} ({}) | {lo:.1}–{hi:.1} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {:.2} | {} ({}) | {lo:.1}–{hi:.1} | {} | {} | {} | {} | {} | {} | {} | {} |",
             k.0,
             k.1,
             k.2 as f64 / 1000.0,
@@ -119,7 +121,9 @@ fn per_point(runs: &[RunAnalysis]) -> String {
             rel(ef, es),
             show(zs),
             show(zf),
-            rel(zf, zs)
+            rel(zf, zs),
+            show(ls),
+            show(lf)
         );
     }
     s
