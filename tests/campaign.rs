@@ -576,7 +576,10 @@ fn results_and_status_filter_and_format() {
     assert_ok(&steady);
     let steady = text(&steady.stdout);
     let header = steady.lines().next().unwrap();
-    assert!(header.contains("steady,steady_from,statistical_inefficiency"), "{steady}");
+    assert!(
+        header.contains("steady,steady_from,statistical_inefficiency"),
+        "{steady}"
+    );
     let id_col = header.split(',').position(|c| c == "job_id").unwrap();
     let first = steady.lines().nth(1).expect("a finished job");
     assert!(first.contains(",yes,"), "{steady}");
@@ -588,10 +591,18 @@ fn results_and_status_filter_and_format() {
         series.starts_with("strain,sxx,sxy,syy,p,eta,lambda,theta,n1,z,stuck_fraction"),
         "{series}"
     );
-    assert_eq!(series.lines().count(), 1 + 21, "one row per sample of the fake engine");
+    assert_eq!(
+        series.lines().count(),
+        1 + 21,
+        "one row per sample of the fake engine"
+    );
     let missing = results(&["--job", "0000000000000000", "--timeseries"]);
     assert!(!missing.status.success());
-    assert!(text(&missing.stderr).contains("no stored time series"), "{}", text(&missing.stderr));
+    assert!(
+        text(&missing.stderr).contains("no stored time series"),
+        "{}",
+        text(&missing.stderr)
+    );
 
     let bad = results(&["--quantity", "viscosity"]);
     assert!(!bad.status.success());

@@ -395,7 +395,10 @@ fn automatic_length_flags_are_refused_naming_the_field() {
     };
     for (extra, expected) in [
         (&[][..], "--strain auto needs --target-se"),
-        (&["--target-se", "0.01"][..], "--strain auto needs --max-strain"),
+        (
+            &["--target-se", "0.01"][..],
+            "--strain auto needs --max-strain",
+        ),
         (
             &["--target-se", "0", "--max-strain", "20"][..],
             "target_se = 0: allowed range is (0, 1)",
@@ -419,12 +422,18 @@ fn automatic_length_flags_are_refused_naming_the_field() {
     ] {
         let (ok, stderr) = auto(extra);
         assert!(!ok, "{extra:?} was accepted");
-        assert!(stderr.contains(expected), "{extra:?}: expected {expected:?} in\n{stderr}");
+        assert!(
+            stderr.contains(expected),
+            "{extra:?}: expected {expected:?} in\n{stderr}"
+        );
     }
     let args = with("--strain", "fifteen");
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let (ok, stderr) = run_with(&args);
-    assert!(!ok && stderr.contains("neither a number nor `auto`"), "{stderr}");
+    assert!(
+        !ok && stderr.contains("neither a number nor `auto`"),
+        "{stderr}"
+    );
     let mut args = with("--strain", "2");
     args.extend(["--target-se".to_string(), "0.01".to_string()]);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();

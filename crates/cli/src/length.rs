@@ -75,11 +75,7 @@ pub(crate) fn auto_strain_in_file(value: &mut serde_json::Value) -> anyhow::Resu
         Some(serde_json::Value::String(w)) => {
             anyhow::bail!("strain: `{w}` is neither a number nor \"auto\"")
         }
-        _ => anyhow::ensure!(
-            max.is_none(),
-            "max_strain goes with strain = \"auto\""
-        ),
+        _ => anyhow::ensure!(max.is_none(), "max_strain goes with strain = \"auto\""),
     }
     Ok(())
 }
-

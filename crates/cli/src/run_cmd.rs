@@ -216,7 +216,8 @@ fn scene_file(path: &Path) -> anyhow::Result<(Scene, bool)> {
         serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
     };
     let mut value = value;
-    crate::length::auto_strain_in_file(&mut value).with_context(|| format!("in {}", path.display()))?;
+    crate::length::auto_strain_in_file(&mut value)
+        .with_context(|| format!("in {}", path.display()))?;
     let integrator_given = value
         .get("numerics")
         .and_then(|n| n.get("integrator"))

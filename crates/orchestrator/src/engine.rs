@@ -164,11 +164,20 @@ fn fake_steady(scene: &Scene) -> SteadyState {
     let steady = scene.seed != FAKE_UNSTEADY_SEED;
     SteadyState {
         from_strain: scene.average_from.unwrap_or(0.25 * scene.strain),
-        window: if scene.average_from.is_some() { "average_from" } else { "detected" }.into(),
+        window: if scene.average_from.is_some() {
+            "average_from"
+        } else {
+            "detected"
+        }
+        .into(),
         statistical_inefficiency: 2.0,
         effective_samples: 50.0,
         steady,
-        reason: if steady { String::new() } else { "the fake engine's unsteady seed".into() },
+        reason: if steady {
+            String::new()
+        } else {
+            "the fake engine's unsteady seed".into()
+        },
         ended_by: "strain".into(),
         target_se: scene.target_se,
         eta_relative_se: 0.01,

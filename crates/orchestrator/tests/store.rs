@@ -296,8 +296,8 @@ async fn a_database_that_applied_the_views_before_their_comment_change_still_ope
 async fn old_results_read_back_with_no_series_and_steady_unknown() {
     // a database written before the steady state was measured: the committed paper500
     // campaign, copied, its aggregates counted before the store migrates it
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../docs/results/paper500/paper500.sqlite");
+    let shipped =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results/paper500/paper500.sqlite");
     let db = temp_db("store-steady-migration");
     std::fs::copy(&shipped, &db).unwrap();
     let count = |sql: &'static str| {
@@ -326,18 +326,28 @@ async fn old_results_read_back_with_no_series_and_steady_unknown() {
     };
     assert!(before_results > 0);
     let store = open(&db).await;
-    assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM results").await, before_results);
+    assert_eq!(
+        scalar_i64(&store, "SELECT COUNT(*) FROM results").await,
+        before_results
+    );
     assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM series").await, 0);
     assert_eq!(
         scalar_i64(&store, "SELECT COUNT(*) FROM results WHERE steady IS NULL").await,
         before_results
     );
     assert_eq!(
-        scalar_i64(&store, "SELECT COUNT(*) FROM steady_state WHERE steady = 'unknown'").await,
+        scalar_i64(
+            &store,
+            "SELECT COUNT(*) FROM steady_state WHERE steady = 'unknown'"
+        )
+        .await,
         scalar_i64(&store, "SELECT COUNT(*) FROM steady_state").await
     );
     // unknown steadiness is kept: the aggregates are those of before, bit for bit
-    assert_eq!(scalar_i64(&store, "SELECT COUNT(*) FROM aggregates").await, before_aggregates);
+    assert_eq!(
+        scalar_i64(&store, "SELECT COUNT(*) FROM aggregates").await,
+        before_aggregates
+    );
     let after_sum: f64 = sqlx::query_scalar("SELECT TOTAL(mean) FROM aggregates")
         .fetch_one(store.pool())
         .await
@@ -367,10 +377,17 @@ async fn runs_that_are_not_steady_are_kept_flagged_and_left_out_of_the_averages(
     let status = store.status(Some("uns")).await.unwrap();
     assert_eq!(status[0].done, 3);
     assert_eq!(status[0].unsteady.len(), 1, "{:?}", status[0].unsteady);
-    assert!(status[0].unsteady[0].0.contains("seed=667"), "{:?}", status[0].unsteady);
+    assert!(
+        status[0].unsteady[0].0.contains("seed=667"),
+        "{:?}",
+        status[0].unsteady
+    );
     assert_eq!(status[0].steady_unknown, 0);
     let text = oddflow_orchestrator::report::status(&status);
-    assert!(text.contains("not steady in uns (left out of the averages)"), "{text}");
+    assert!(
+        text.contains("not steady in uns (left out of the averages)"),
+        "{text}"
+    );
     // the aggregate is over the two steady seeds only, and equals their mean
     let n = scalar_i64(
         &store,
@@ -391,7 +408,11 @@ async fn runs_that_are_not_steady_are_kept_flagged_and_left_out_of_the_averages(
     .unwrap();
     assert!((mean - 0.5 * (steady_eta[0] + steady_eta[1])).abs() < 1e-12);
     assert_eq!(
-        scalar_i64(&store, "SELECT COUNT(*) FROM steady_state WHERE steady = 'no'").await,
+        scalar_i64(
+            &store,
+            "SELECT COUNT(*) FROM steady_state WHERE steady = 'no'"
+        )
+        .await,
         1
     );
     // every job's series is stored and reads back bit for bit

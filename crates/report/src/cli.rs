@@ -106,7 +106,11 @@ pub fn main(args: ReportArgs) -> Result<(), ReportError> {
     }
     if args.steady {
         let files = crate::steady::generate(&args.db, &args.out)?;
-        println!("wrote {} files to {}", files.len(), args.out.join("steady_state").display());
+        println!(
+            "wrote {} files to {}",
+            files.len(),
+            args.out.join("steady_state").display()
+        );
         return Ok(());
     }
     if args.verdict {

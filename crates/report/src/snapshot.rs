@@ -277,7 +277,12 @@ pub fn scene_for(model: Model, base: Option<Scene>, plan: &SnapshotPlan) -> Scen
     scene.particles = plan.particles;
     scene.strain = plan.strain;
     // Averages are not used; keep the start inside the run so the runner has a window.
-    scene.average_from = Some(scene.average_from.unwrap_or(oddflow_runner::ENGAGEMENT_FROM).min(0.5 * plan.strain));
+    scene.average_from = Some(
+        scene
+            .average_from
+            .unwrap_or(oddflow_runner::ENGAGEMENT_FROM)
+            .min(0.5 * plan.strain),
+    );
     scene
 }
 

@@ -210,7 +210,9 @@ pub fn analyse(series: &[(&str, &[f64])], forced: Option<usize>) -> Stationarity
             100.0 * start as f64 / n as f64
         )
     } else if let Some((name, z)) = worst {
-        format!("{name}: the window's halves differ by {z:.1} standard errors (at most {HALVES_Z_MAX})")
+        format!(
+            "{name}: the window's halves differ by {z:.1} standard errors (at most {HALVES_Z_MAX})"
+        )
     } else if effective < MIN_EFFECTIVE_SAMPLES {
         format!("{effective:.1} effective samples (at least {MIN_EFFECTIVE_SAMPLES})")
     } else {
@@ -261,7 +263,10 @@ mod tests {
             let x = ar1(seed, 50_000, a);
             let exact = (1.0 + a) / (1.0 - a);
             let g = statistical_inefficiency(&x);
-            assert!((g / exact - 1.0).abs() < 0.2, "a = {a}: g = {g}, exact {exact}");
+            assert!(
+                (g / exact - 1.0).abs() < 0.2,
+                "a = {a}: g = {g}, exact {exact}"
+            );
         }
     }
 
@@ -278,12 +283,19 @@ mod tests {
             ses.push(e.se);
         }
         let m = means.iter().sum::<f64>() / runs as f64;
-        let sd = (means.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (runs as f64 - 1.0)).sqrt();
+        let sd =
+            (means.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (runs as f64 - 1.0)).sqrt();
         let se = ses.iter().sum::<f64>() / runs as f64;
         let exact = ((1.0 + a) / (1.0 - a) / n as f64).sqrt();
         // the scatter of 200 means is known to ±5 % (1σ); the estimate to within 15 %
-        assert!((sd / exact - 1.0).abs() < 0.15, "scatter {sd} against exact {exact}");
-        assert!((se / exact - 1.0).abs() < 0.15, "mean error {se} against exact {exact}");
+        assert!(
+            (sd / exact - 1.0).abs() < 0.15,
+            "scatter {sd} against exact {exact}"
+        );
+        assert!(
+            (se / exact - 1.0).abs() < 0.15,
+            "mean error {se} against exact {exact}"
+        );
     }
 
     #[test]
@@ -308,7 +320,12 @@ mod tests {
             );
             assert!(s.steady, "seed {seed}: {}", s.reason);
             let e = mean_and_error(&x[s.start..]);
-            assert!(e.mean.abs() < 3.0 * e.se, "seed {seed}: mean {} ± {}", e.mean, e.se);
+            assert!(
+                e.mean.abs() < 3.0 * e.se,
+                "seed {seed}: mean {} ± {}",
+                e.mean,
+                e.se
+            );
         }
     }
 
@@ -345,7 +362,11 @@ mod tests {
                 .map(|(t, v)| v + 4.0 * (-(t as f64) / (n as f64 / 1.5)).exp())
                 .collect();
             let s = analyse(&[("y", &y)], None);
-            assert!(!s.steady, "seed {seed}: relaxation called steady from {}", s.start);
+            assert!(
+                !s.steady,
+                "seed {seed}: relaxation called steady from {}",
+                s.start
+            );
         }
     }
 

@@ -120,7 +120,11 @@ impl TimeSeries {
     pub fn prefix(&self, n: usize) -> TimeSeries {
         TimeSeries {
             names: self.names.clone(),
-            columns: self.columns.iter().map(|c| c[..n.min(c.len())].to_vec()).collect(),
+            columns: self
+                .columns
+                .iter()
+                .map(|c| c[..n.min(c.len())].to_vec())
+                .collect(),
         }
     }
 
@@ -205,6 +209,15 @@ impl TimeSeries {
         Sym2::new(self.col("sxx")[i], self.col("sxy")[i], self.col("syy")[i])
     }
 
+    /// The contact fabric ⟨nn⟩ of sample `i`.
+    pub fn fabric(&self, i: usize) -> Sym2 {
+        Sym2::new(
+            self.col("fabric_xx")[i],
+            self.col("fabric_xy")[i],
+            self.col("fabric_yy")[i],
+        )
+    }
+
     /// η and λ of every sample.
     pub fn eta_lambda(&self, basis: &FlowBasis, rate: f64) -> (Vec<f64>, Vec<f64>) {
         (0..self.len())
@@ -286,19 +299,11 @@ impl TimeSeries {
         cols.push(z[w..].to_vec());
         cols.push(self.col("stuck_fraction")[w..].to_vec());
         let (fd, fg): (Vec<f64>, Vec<f64>) = (w..n)
-            .map(|i| {
-                let f = Sym2::new(
-                    self.col("fabric_xx")[i],
-                    self.col("fabric_xy")[i],
-                    self.col("fabric_yy")[i],
-                );
-                fabric_part(f, basis, rate)
-            })
+            .map(|i| fabric_part(self.fabric(i), basis, rate))
             .unzip();
         cols.push(fd);
         cols.push(fg);
-        let estimates: [Estimate; 11] =
-            std::array::from_fn(|k| mean_and_error(&cols[k]));
+        let estimates: [Estimate; 11] = std::array::from_fn(|k| mean_and_error(&cols[k]));
         let max_of = |name: &str| self.col(name)[w..].iter().fold(0.0f64, |a, b| a.max(*b));
         let rel = estimates[0].se / estimates[0].mean.abs();
         let steady = SteadyState {
@@ -371,7 +376,7 @@ pub fn crosses_check(before: f64, after: f64) -> bool {
 
 /// The fabric's projections (F:D̂, F:Ĝ)/sgn(ṡ): taken relative to the rate's sign, as η
 /// and λ are, so that they do not flip with the rate; F:Ĝ is odd under a reflection.
-pub(crate) fn fabric_part(f: Sym2, basis: &FlowBasis, rate: f64) -> (f64, f64) {
+pub fn fabric_part(f: Sym2, basis: &FlowBasis, rate: f64) -> (f64, f64) {
     let r = Rheology::of(f, basis, rate.signum());
     // Rheology divides by 2ṡ: η = F:D̂/(2 sgn ṡ), λ = F:Ĝ/(2 sgn ṡ)
     (2.0 * r.eta, 2.0 * r.lambda)

@@ -496,7 +496,10 @@ fn automatic_length_is_the_same_on_one_and_two_threads_and_after_a_resume() {
     }
     let mut check = 5.0;
     while check < one.strain - 0.5 {
-        assert!(!met_at(check), "the target was met earlier, at strain {check}");
+        assert!(
+            !met_at(check),
+            "the target was met earlier, at strain {check}"
+        );
         check += 1.0;
     }
     let dir = tmpdir("auto-resume");
@@ -519,7 +522,10 @@ fn automatic_length_is_the_same_on_one_and_two_threads_and_after_a_resume() {
             ..Default::default()
         },
     );
-    assert!(matches!(first, Err(RunError::Interrupted { .. })), "{first:?}");
+    assert!(
+        matches!(first, Err(RunError::Interrupted { .. })),
+        "{first:?}"
+    );
     let resumed = run(
         &scene,
         &RunOptions {

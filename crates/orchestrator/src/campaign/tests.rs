@@ -256,10 +256,19 @@ fn a_definition_stored_before_later_fields_takes_what_it_ran_with() {
 fn automatic_length_needs_a_target_and_a_largest_strain_in_range() {
     let auto = GOOD.replace("strain = 2.0\naverage_from = 1.0", "strain = \"auto\"");
     let c = parse(&format!("target_se = 0.02\nmax_strain = 40.0\n{auto}")).unwrap();
-    assert_eq!((c.strain, c.target_se, c.average_from), (40.0, Some(0.02), None));
+    assert_eq!(
+        (c.strain, c.target_se, c.average_from),
+        (40.0, Some(0.02), None)
+    );
     let scene = &c.jobs()[0].scene;
-    assert_eq!((scene.strain, scene.target_se, scene.average_from), (40.0, Some(0.02), None));
-    assert_mentions(&error_of(&auto), &["target_se", "required with strain = \"auto\""]);
+    assert_eq!(
+        (scene.strain, scene.target_se, scene.average_from),
+        (40.0, Some(0.02), None)
+    );
+    assert_mentions(
+        &error_of(&auto),
+        &["target_se", "required with strain = \"auto\""],
+    );
     assert_mentions(
         &error_of(&format!("target_se = 0.02\n{auto}")),
         &["max_strain", "required with strain = \"auto\""],

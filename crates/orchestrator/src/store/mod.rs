@@ -10,9 +10,9 @@
 mod any;
 mod dump;
 mod life_cycle;
-mod steady;
 mod postgres;
 mod sqlite;
+mod steady;
 mod tables;
 
 pub use any::DbStore;
@@ -220,8 +220,18 @@ macro_rules! bind_result {
             .bind($t)
             .bind(r.steady_state.as_ref().map(|s| i64::from(s.steady)))
             .bind(r.steady_state.as_ref().map(|s| s.from_strain))
-            .bind(r.steady_state.as_ref().map(|s| s.statistical_inefficiency).filter(|v| v.is_finite()))
-            .bind(r.steady_state.as_ref().map(|s| s.effective_samples).filter(|v| v.is_finite()))
+            .bind(
+                r.steady_state
+                    .as_ref()
+                    .map(|s| s.statistical_inefficiency)
+                    .filter(|v| v.is_finite()),
+            )
+            .bind(
+                r.steady_state
+                    .as_ref()
+                    .map(|s| s.effective_samples)
+                    .filter(|v| v.is_finite()),
+            )
     }};
 }
 pub(crate) use bind_result;

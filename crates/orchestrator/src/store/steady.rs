@@ -70,7 +70,11 @@ macro_rules! steady_queries {
             .await
             .map_err(e())?;
             row.map(|r| {
-                Ok::<_, sqlx::Error>((r.try_get("scene")?, r.try_get("format")?, r.try_get("data")?))
+                Ok::<_, sqlx::Error>((
+                    r.try_get("scene")?,
+                    r.try_get("format")?,
+                    r.try_get("data")?,
+                ))
             })
             .transpose()
             .map_err(e())

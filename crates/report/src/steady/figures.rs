@@ -95,4 +95,3 @@ pub fn figures(runs: &[RunAnalysis], particles: usize) -> Vec<Figure> {
         })
         .collect()
 }
-

@@ -75,9 +75,8 @@ pub fn analyse(run: &StoredRun) -> RunAnalysis {
     let strain = s.column("strain").unwrap_or(&[]).to_vec();
     let end = strain.last().copied().unwrap_or(0.0);
     let detected = s.scene_summary(scene, Window::Detected);
-    let fixed = (end >= FIXED_WINDOW.1 - 1e-6).then(|| {
-        prefix_to(s, FIXED_WINDOW.1).scene_summary(scene, Window::From(FIXED_WINDOW.0))
-    });
+    let fixed = (end >= FIXED_WINDOW.1 - 1e-6)
+        .then(|| prefix_to(s, FIXED_WINDOW.1).scene_summary(scene, Window::From(FIXED_WINDOW.0)));
     let mut auto = vec![None; TARGETS.len()];
     let mut sensitivity: Vec<(f64, f64, Option<(f64, f64, f64)>)> = MIN_EFFECTIVE_REPLAYED
         .iter()
@@ -127,13 +126,10 @@ fn bins(s: &TimeSeries, scene: &oddflow_runner::Scene) -> Vec<[f64; 5]> {
     let (eta, lambda) = s.eta_lambda(&basis, scene.rate_sign());
     let strain = s.column("strain").unwrap_or(&[]);
     let z = s.column("z").unwrap_or(&[]);
-    let f = |name| s.column(name).unwrap_or(&[]);
-    let (fxx, fxy, fyy) = (f("fabric_xx"), f("fabric_xy"), f("fabric_yy"));
     let mut acc: BTreeMap<i64, ([f64; 4], usize)> = BTreeMap::new();
     for i in 0..strain.len() {
         let k = (strain[i] / BIN).floor() as i64;
-        let fab = oddflow_geometry::Sym2::new(fxx[i], fxy[i], fyy[i]);
-        let fd = 2.0 * oddflow_rheology::Rheology::of(fab, &basis, scene.rate_sign().signum()).eta;
+        let (fd, _) = oddflow_runner::series::fabric_part(s.fabric(i), &basis, scene.rate_sign());
         let e = acc.entry(k).or_insert(([0.0; 4], 0));
         for (slot, v) in e.0.iter_mut().zip([z[i], eta[i], lambda[i] / eta[i], fd]) {
             *slot += v;
@@ -180,19 +176,20 @@ pub fn generate(db: &Path, out: &Path) -> Result<Vec<PathBuf>, ReportError> {
         .enable_all()
         .build()
         .map_err(ReportError::io(db))?;
-    let (runs, sample_every) = runtime.block_on(async {
-        let d = Database::open(db).await?;
-        let mut runs = Vec::new();
-        for c in d.campaigns().await? {
-            runs.extend(d.stored_runs(&c.name).await?);
-        }
-        d.close().await;
-        Ok::<_, ReportError>(runs)
-    })
-    .map(|runs| {
-        let every = runs.first().map_or(0.01, |r| r.scene.numerics.sample_every);
-        (runs, every)
-    })?;
+    let (runs, sample_every) = runtime
+        .block_on(async {
+            let d = Database::open(db).await?;
+            let mut runs = Vec::new();
+            for c in d.campaigns().await? {
+                runs.extend(d.stored_runs(&c.name).await?);
+            }
+            d.close().await;
+            Ok::<_, ReportError>(runs)
+        })
+        .map(|runs| {
+            let every = runs.first().map_or(0.01, |r| r.scene.numerics.sample_every);
+            (runs, every)
+        })?;
     drop(runtime);
     let analyses: Vec<RunAnalysis> = {
         use rayon::prelude::*;

@@ -32,10 +32,9 @@ pub fn tables(runs: &[RunAnalysis], sample_every: f64) -> String {
             let st = &r.detected.steady;
             let e = r.detected.estimates[0];
             let z = r.detected.estimates[7];
-            let (fe, fz) = r
-                .fixed
-                .as_ref()
-                .map_or((None, None), |f| (Some(f.estimates[0]), Some(f.estimates[7])));
+            let (fe, fz) = r.fixed.as_ref().map_or((None, None), |f| {
+                (Some(f.estimates[0]), Some(f.estimates[7]))
+            });
             let delta = |a: oddflow_rheology::Estimate, b: Option<oddflow_rheology::Estimate>| {
                 b.map(|b| (b.mean - a.mean) / (a.se * a.se + b.se * b.se).sqrt())
             };
@@ -144,7 +143,10 @@ fn automatic(runs: &[RunAnalysis]) -> String {
     );
     s.push_str("| N | model | φ | seed |");
     for t in TARGETS {
-        let _ = write!(s, " stop ({t}) | cost / strain 15 ({t}) | (η_auto − η_steady)/σ_auto ({t}) |");
+        let _ = write!(
+            s,
+            " stop ({t}) | cost / strain 15 ({t}) | (η_auto − η_steady)/σ_auto ({t}) |"
+        );
     }
     s.push('\n');
     s.push_str("|---|---|---|---|");
@@ -154,7 +156,11 @@ fn automatic(runs: &[RunAnalysis]) -> String {
     s.push('\n');
     for rs in groups.values() {
         for r in rs {
-            let _ = write!(s, "| {} | {} | {:.2} | {} |", r.particles, r.model, r.phi, r.seed);
+            let _ = write!(
+                s,
+                "| {} | {} | {:.2} | {} |",
+                r.particles, r.model, r.phi, r.seed
+            );
             let e = r.detected.estimates[0];
             for a in &r.auto {
                 match a {
@@ -233,10 +239,7 @@ fn auto_totals(runs: &[RunAnalysis]) -> String {
     let mut s = String::new();
     for (k, t) in TARGETS.iter().enumerate() {
         let met: Vec<&RunAnalysis> = runs.iter().filter(|r| r.auto[k].is_some()).collect();
-        let spent: f64 = runs
-            .iter()
-            .map(|r| r.auto[k].map_or(r.end, |a| a.0))
-            .sum();
+        let spent: f64 = runs.iter().map(|r| r.auto[k].map_or(r.end, |a| a.0)).sum();
         let within = met
             .iter()
             .filter(|r| {
@@ -259,4 +262,3 @@ fn auto_totals(runs: &[RunAnalysis]) -> String {
     }
     s
 }
-
