@@ -11,8 +11,8 @@
 #   diff docs/bench/bitcheck.txt after.txt
 #
 # docs/bench/bitcheck.txt is the list of the build before the last refactor. Pass
-# FEATURES=1 to include the scenes of the experiment switches (a build with
-# `--features experiments`).
+# FEATURES=1 to include the scene of the check that builds with `--features experiments`
+# compile (`cargo build --release --features experiments`).
 set -euo pipefail
 bin=${1:-target/release/oddflow}
 work=$(mktemp -d)
@@ -59,7 +59,7 @@ scenes=(
   "smooth-auto|--model smooth --flow shear --phi 0.5 --strain auto --target-se 0.05 --max-strain 8"
 )
 if [[ ${FEATURES:-0} == 1 ]]; then
-  for s in stretch-end-slip engage-backdate halve-switch-steps engage-interpolate refine-always; do
+  for s in refine-always; do
     scenes+=("switch-$s|--model ratchet-cw --flow shear --bench-switch $s")
   done
 fi

@@ -126,8 +126,9 @@ pub(crate) struct RunArgs {
     /// Open the profile's timed window at this strain (benchmarks; 0 times the whole run).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     time_from: f64,
-    /// Benchmark switches, comma separated (phase-cpu; experiments that change results:
-    /// stretch-end-slip, stretch-exact-local, engage-backdate, halve-switch-steps).
+    /// Benchmark switches, comma separated: phase-cpu (time phases in CPU seconds too), and
+    /// in builds with the `experiments` feature refine-always (a check of the hold that
+    /// changes results within its tolerance).
     #[arg(long, hide = true, default_value = "")]
     bench_switch: String,
     /// Threads of this run: the numeric factorisation runs over the elimination tree in

@@ -38,14 +38,6 @@ pub struct ContactState {
     /// stretch sits on the Coulomb cone, its sign the direction of sliding.
     #[serde(default)]
     pub sliding: bool,
-    /// Free ratchet contacts under the decision resolved within the step: the decision
-    /// variable at the start of the last step (0 when unknown), and the fraction of the
-    /// last step during which the surfaces were in contact (1 for a contact older than the
-    /// step). Together they place the instant the teeth should have engaged.
-    #[serde(default)]
-    pub last_decision: f64,
-    #[serde(default)]
-    pub formed: f64,
 }
 
 /// Spring force on i (the force on j is its negative) and the torques.

@@ -576,3 +576,64 @@ fn the_fabric_of_one_contact_is_its_normal_squared() {
         assert!((got - want).abs() < 1e-12, "{f:?}");
     }
 }
+
+#[test]
+fn a_run_that_refines_its_hold_on_every_step_resumes_bit_for_bit() {
+    // Revision 3's refinement keeps the responses of held contacts within blocks of
+    // steps; a checkpoint falls on a block start, so a resumed run repeats the
+    // uninterrupted one. At N = 100 the candidates fit in the direct columns, so the
+    // refinement is forced (the check `refine-always`).
+    use crate::{BenchFlags, Checkpointing, RunError, RunOptions, run_profiled};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let flags = BenchFlags {
+        refine_always: true,
+        ..Default::default()
+    };
+    for (model, flow) in [
+        (Model::RatchetCcw, Flow::Shear),
+        (Model::RatchetCw, Flow::Extension),
+    ] {
+        let mut scene = Scene::new(model, flow, 0.65, -1, 3, 100, 1.2);
+        scene.average_from = Some(0.2);
+        let run = |opts: &RunOptions<'_>| run_profiled(&scene, opts, flags).map(|(r, _)| r);
+        let reference = run(&RunOptions::default()).expect("run");
+        let dir = std::env::temp_dir().join(format!(
+            "oddflow-unit-{}-refine-{model}-{flow}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let ck = Checkpointing {
+            path: dir.join("state.ckpt"),
+            every: 0.25,
+        };
+        let stop = AtomicBool::new(false);
+        let progress = |p: crate::Progress| {
+            if p.strain > 0.7 {
+                stop.store(true, Ordering::Relaxed);
+            }
+        };
+        let interrupted = run(&RunOptions {
+            checkpoint: Some(ck.clone()),
+            stop: Some(&stop),
+            progress: Some(&progress),
+            ..Default::default()
+        });
+        assert!(
+            matches!(interrupted, Err(RunError::Interrupted { strain }) if strain > 0.7),
+            "{model} {flow}: expected an interruption"
+        );
+        let resumed = run(&RunOptions {
+            checkpoint: Some(ck),
+            ..Default::default()
+        })
+        .expect("resume");
+        let bits = |r: &crate::RunResult| {
+            let mut r = r.clone();
+            r.wall_seconds = 0.0;
+            serde_json::to_string(&r).expect("json")
+        };
+        assert_eq!(bits(&reference), bits(&resumed), "{model} {flow}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -2,8 +2,7 @@
 //! checkpoint, the dilute limit, overlap and stretch bounds at φ = 0.75, and input errors.
 
 use oddflow_runner::{
-    BenchFlags, Checkpointing, Events, Flow, Integrator, Model, RunError, RunOptions, RunResult,
-    Scene, run, run_profiled,
+    Checkpointing, Events, Flow, Integrator, Model, RunError, RunOptions, RunResult, Scene, run,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -78,68 +77,30 @@ fn same_seed_gives_bit_identical_output() {
 #[test]
 fn resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     // every integrator with the consistent decision, the lagged one, and the other flow
-    let mut cases: Vec<(Model, Flow, Option<Integrator>, Events, bool)> = Integrator::ALL
+    let mut cases: Vec<(Model, Flow, Option<Integrator>, Events)> = Integrator::ALL
         .into_iter()
-        .map(|i| {
-            (
-                Model::RatchetCcw,
-                Flow::Shear,
-                Some(i),
-                Events::Consistent,
-                false,
-            )
-        })
+        .map(|i| (Model::RatchetCcw, Flow::Shear, Some(i), Events::Consistent))
         .collect();
     cases.push((
         Model::RatchetCcw,
         Flow::Shear,
         Some(Integrator::Euler),
         Events::Lagged,
-        false,
     ));
-    cases.push((
-        Model::RatchetCw,
-        Flow::Extension,
-        None,
-        Events::Consistent,
-        false,
-    ));
-    // revision 3's hold: direct at this size, and refining on every step (which keeps
-    // responses within blocks of steps)
-    for refine_always in [false, true] {
-        cases.push((
-            Model::RatchetCcw,
-            Flow::Shear,
-            None,
-            Events::Refined,
-            refine_always,
-        ));
-        cases.push((
-            Model::RatchetCw,
-            Flow::Extension,
-            None,
-            Events::Refined,
-            refine_always,
-        ));
-    }
-    for (model, flow, integrator, events, refine_always) in cases {
-        let flags = BenchFlags {
-            refine_always,
-            ..Default::default()
-        };
-        let run =
-            |scene: &Scene, opts: &RunOptions<'_>| run_profiled(scene, opts, flags).map(|(r, _)| r);
+    cases.push((Model::RatchetCw, Flow::Extension, None, Events::Consistent));
+    // revision 3's hold, direct at this size (refining on every step, which keeps
+    // responses within blocks of steps, is the crate's own test: a check that default
+    // builds leave out)
+    cases.push((Model::RatchetCcw, Flow::Shear, None, Events::Refined));
+    cases.push((Model::RatchetCw, Flow::Extension, None, Events::Refined));
+    for (model, flow, integrator, events) in cases {
         let mut scene = Scene::new(model, flow, 0.65, -1, 3, 100, 1.2);
         scene.average_from = Some(0.2);
         if let Some(i) = integrator {
             scene.numerics.integrator = i;
         }
         scene.numerics.events = events;
-        let flow = format!(
-            "{flow} {} {events}{}",
-            scene.numerics.integrator,
-            if refine_always { " refine-always" } else { "" }
-        );
+        let flow = format!("{flow} {} {events}", scene.numerics.integrator);
         let reference = run(&scene, &RunOptions::default()).expect("run");
         let dir = tmpdir(&format!("resume{model}{}", flow.replace(' ', "-")));
         let ck = Checkpointing {

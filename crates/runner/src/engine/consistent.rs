@@ -111,23 +111,6 @@ pub(super) fn projected_gauss_seidel(dm: &[f64], d1: &[f64], beta: &mut [f64]) -
     sweeps
 }
 
-/// The fraction of the step before during which free contact `c`, whose decision
-/// variable is `d` now (engaging), should already have been engaged: from the linear
-/// interpolation of its decision variable between the two step starts, or since its
-/// formation when it formed in that step.
-#[inline]
-fn engaged_fraction(c: &ContactState, d: f64) -> f64 {
-    if c.formed < 1.0 {
-        return c.formed.max(0.0);
-    }
-    let (before, now) = (c.last_decision, d);
-    if before * now < 0.0 {
-        now / (now - before)
-    } else {
-        0.0
-    }
-}
-
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Decision variable of contact k under the velocities `v` and the geometry of `sol`:
     /// χ·w for rules that engage on the centres' motion, χ times the surface slip for those
@@ -252,7 +235,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         sol: &mut Solution,
         buf: &mut HoldBuffers,
     ) -> Result<HoldOutcome, String> {
-        let cap = if self.flags.refine_always {
+        let cap = if self.flags.refines_always() {
             0
         } else {
             CONSISTENCY_SOLVES
@@ -436,7 +419,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     fn settle_free(&mut self, sol: &Solution, hold: bool, clock: Clock) -> usize {
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
-        let resolve = self.resolves_engagement();
         let mut switched = 0;
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
@@ -451,16 +433,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let stuck = F::sticks(x, c.stuck);
             if stuck != c.stuck {
                 switched += 1;
-                let mut keep = self.switch_stretch(&c);
-                if stuck && self.flags.engage_backdate {
-                    keep += self.backdated_stretch(sol, k, gamma, spin, 0.5);
-                }
-                if stuck && resolve {
-                    let f = engaged_fraction(&c, d);
-                    if f > 0.0 {
-                        keep += self.backdated_stretch(sol, k, gamma, spin, f);
-                    }
-                }
+                let keep = self.switch_stretch(&c);
                 let c = &mut self.st.contacts[k];
                 if stuck {
                     engage(c, keep, clock);
@@ -468,39 +441,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     release(c, keep, clock, &mut self.st.engagement);
                 }
             }
-            if resolve {
-                // a free contact remembers its decision variable for the next step; an
-                // engaged one forgets it
-                let c = &mut self.st.contacts[k];
-                c.last_decision = if c.stuck { 0.0 } else { d };
-                c.formed = 1.0;
-            }
         }
         switched
-    }
-
-    /// Experiments ([`BenchFlags::engage_backdate`], [`BenchFlags::engage_interpolate`]):
-    /// the stretch contact k's slip gathers over the last `fraction` of the step before, as
-    /// if its teeth had engaged then.
-    ///
-    /// [`BenchFlags::engage_backdate`]: super::BenchFlags::engage_backdate
-    /// [`BenchFlags::engage_interpolate`]: super::BenchFlags::engage_interpolate
-    fn backdated_stretch(
-        &self,
-        sol: &Solution,
-        k: usize,
-        gamma: Mat2,
-        spin: f64,
-        fraction: f64,
-    ) -> f64 {
-        let span = fraction * self.last_dt;
-        let slip = self.surface_slip(sol, k, gamma, spin);
-        let slip = if self.implicit_stretch() {
-            self.relax_locally(slip, sol, k, span)
-        } else {
-            slip
-        };
-        slip * span
     }
 }
 

@@ -105,70 +105,17 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Contact k's slip as the implicit-stretch advance takes it over dt: times the local
     /// relaxation factor of the scene's [`Relaxation`] in its own pair's resistance,
-    /// x = dt k_t a m: 1/(1 + x), or the exact (1 − e⁻ˣ)/x (also with the experiment
-    /// [`BenchFlags::stretch_exact_local`]).
-    ///
-    /// [`BenchFlags::stretch_exact_local`]: super::BenchFlags::stretch_exact_local
+    /// x = dt k_t a m: 1/(1 + x), or the exact (1 − e⁻ˣ)/x.
     #[inline]
     pub(super) fn relax_locally(&self, slip: f64, sol: &Solution, k: usize, dt: f64) -> f64 {
         let kt = self.contact.kt * sol.geo[k].mean_radius();
         let x = dt * kt * sol.mobility[k];
-        let exponential = self.scene.numerics.relaxation == Relaxation::Exponential;
-        if !(exponential || self.flags.stretch_exact_local) {
+        if self.scene.numerics.relaxation == Relaxation::Linear {
             slip / (1.0 + x)
         } else if x > 1e-6 {
             slip * (-(-x).exp_m1() / x)
         } else {
             slip * (1.0 - 0.5 * x)
         }
-    }
-
-    /// Experiment ([`BenchFlags::stretch_end_slip`]): keeps the stretches before the
-    /// step's advance (NaN where no spring is on).
-    ///
-    /// [`BenchFlags::stretch_end_slip`]: super::BenchFlags::stretch_end_slip
-    pub(super) fn save_start_stretches(&mut self) {
-        self.start_stretch.clear();
-        for c in &self.st.contacts {
-            let on = c.active && self.spring_on(c);
-            self.start_stretch
-                .push(if on { c.stretch } else { f64::NAN });
-        }
-    }
-
-    /// Experiment ([`BenchFlags::stretch_end_slip`]): after the particles moved, solves at
-    /// the end of the step (cell advanced without recombination, stretches as predicted)
-    /// and advances every spring from its start-of-step stretch with that slip instead.
-    ///
-    /// [`BenchFlags::stretch_end_slip`]: super::BenchFlags::stretch_end_slip
-    pub(super) fn stretch_at_end_slip(
-        &mut self,
-        dt: f64,
-        gamma: Mat2,
-        spin: f64,
-    ) -> Result<(), String> {
-        let mut end = std::mem::take(&mut self.end_sol);
-        let start_cell = self.st.cell.clone();
-        self.st.cell.advance_within(dt);
-        let solved = self.solve_into(&mut end, None);
-        self.st.cell = start_cell;
-        if solved.is_ok() {
-            for k in 0..self.st.pairs.len() {
-                let c = self.st.contacts[k];
-                let s0 = self.start_stretch[k];
-                if c.active && self.spring_on(&c) && s0.is_finite() {
-                    let slip = self.surface_slip(&end, k, gamma, spin);
-                    self.st.contacts[k].stretch = s0 + slip * dt;
-                }
-            }
-        }
-        self.end_sol = end;
-        solved
-    }
-
-    /// Surface slip of pair k under the velocities and geometry of `sol`.
-    #[inline]
-    pub(super) fn surface_slip(&self, sol: &Solution, k: usize, gamma: Mat2, spin: f64) -> f64 {
-        self.pair_motion(sol, &sol.vel, k, gamma, spin).0
     }
 }

@@ -128,11 +128,6 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     /// buffers; [`integrate`]).
     midpoint: Vec<Vec2>,
     saved_stretch: Vec<f64>,
-    /// Experiments only ([`BenchFlags`]): the length of the last step, the stretches at the
-    /// start of the step's advance (NaN where no spring is on) and the end-of-step solve.
-    last_dt: f64,
-    start_stretch: Vec<f64>,
-    end_sol: Solution,
     /// Work space of the consistent decision ([`consistent`]).
     hold: HoldBuffers,
     solver: Solver,
@@ -186,9 +181,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             sol: Solution::new(DOF * n),
             midpoint: Vec::new(),
             saved_stretch: Vec::new(),
-            last_dt: 0.0,
-            start_stretch: Vec::new(),
-            end_sol: Solution::new(DOF * n),
             hold: HoldBuffers::default(),
             solver: Solver::with_threads(n, threads),
             grid: NeighbourGrid::new(),
@@ -253,14 +245,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         !F::SWITCHING
             || self.scene.numerics.events != crate::scene::Events::Refined
             || self.st.steps % HOLD_BLOCK == 0
-    }
-
-    /// Whether a free contact the consistent decision engages is engaged as of the instant
-    /// within the step before at which it should have (the experiment
-    /// [`BenchFlags::engage_interpolate`]).
-    #[inline]
-    fn resolves_engagement(&self) -> bool {
-        self.flags.engage_interpolate
     }
 
     /// Whether an active contact carries a tangential spring: gear-like and Coulomb

@@ -246,53 +246,46 @@ pub struct BenchFlags {
     /// Time the factorisation, the solves and the consistency pass in CPU seconds of the
     /// thread too (one scheduler read before and after each).
     pub phase_cpu: bool,
-    /// Experiment, changes results: the stretch advance of every engaged contact is taken
-    /// at the slip of a second solve at the end of the step (positions moved, stretches
-    /// predicted), ξ₁ = ξ₀ + dt·slip(x₁, ξ_pred), instead of the start-of-step slip.
-    pub stretch_end_slip: bool,
-    /// Experiment, changes results: the implicit-stretch advance uses the exact local
-    /// relaxation (1 − e⁻ˣ)/x instead of 1/(1 + x), x = dt k_t a m.
-    pub stretch_exact_local: bool,
-    /// Experiment, changes results: a free contact the consistent decision engages is
-    /// engaged as of the middle of the step before (the mean time its decision variable
-    /// crossed zero), with the stretch its slip gathers over that half step.
-    pub engage_backdate: bool,
-    /// Experiment, changes results: a step in which the consistent decision engages or
-    /// releases a contact is half as long.
-    pub halve_switch_steps: bool,
-    /// Experiment, changes results: a free contact the consistent decision engages is
-    /// engaged as of the instant its decision variable crossed zero in the step before,
-    /// by linear interpolation between its values at the two step starts (or as of its
-    /// formation, when it formed in that step), with the stretch its slip gathers since.
-    pub engage_interpolate: bool,
     /// Check, changes results only within the decision tolerance: the hold of revision 3
-    /// refines on every step, also where the candidates fit in the direct columns.
+    /// refines on every step, also where the candidates fit in the direct columns (the
+    /// crate's tests, and builds with the `experiments` feature).
+    #[cfg(any(test, feature = "experiments"))]
     pub refine_always: bool,
 }
 
 impl BenchFlags {
-    /// Sets the switches named in the comma-separated `list` (phase-cpu, stretch-end-slip,
-    /// stretch-exact-local, engage-backdate, halve-switch-steps, engage-interpolate,
-    /// refine-always).
+    /// The switches [`BenchFlags::with_switches`] knows in this build.
+    pub const SWITCHES: &'static [&'static str] = &[
+        "phase-cpu",
+        #[cfg(any(test, feature = "experiments"))]
+        "refine-always",
+    ];
+
+    /// Whether the hold of revision 3 refines on every step (always `false` in builds
+    /// without the check).
+    #[inline]
+    pub(crate) fn refines_always(&self) -> bool {
+        #[cfg(any(test, feature = "experiments"))]
+        return self.refine_always;
+        #[cfg(not(any(test, feature = "experiments")))]
+        false
+    }
+
+    /// Sets the switches named in the comma-separated `list` (one of [`Self::SWITCHES`]
+    /// each).
     pub fn with_switches(mut self, list: &str) -> Result<Self, String> {
         for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-            let flag = match name {
-                "phase-cpu" => &mut self.phase_cpu,
-                "stretch-end-slip" => &mut self.stretch_end_slip,
-                "stretch-exact-local" => &mut self.stretch_exact_local,
-                "engage-backdate" => &mut self.engage_backdate,
-                "halve-switch-steps" => &mut self.halve_switch_steps,
-                "engage-interpolate" => &mut self.engage_interpolate,
-                "refine-always" => &mut self.refine_always,
+            match name {
+                "phase-cpu" => self.phase_cpu = true,
+                #[cfg(any(test, feature = "experiments"))]
+                "refine-always" => self.refine_always = true,
                 _ => {
                     return Err(format!(
-                        "bench-switch: unknown value {name:?}; allowed: phase-cpu, \
-                         stretch-end-slip, stretch-exact-local, engage-backdate, \
-                         halve-switch-steps, engage-interpolate, refine-always"
+                        "bench-switch: unknown value {name:?}; allowed: {}",
+                        Self::SWITCHES.join(", ")
                     ));
                 }
-            };
-            *flag = true;
+            }
         }
         Ok(self)
     }
@@ -328,12 +321,20 @@ mod tests {
     #[test]
     fn switches_parse_and_unknown_ones_are_named() {
         let f = BenchFlags::default()
-            .with_switches("phase-cpu, engage-backdate")
+            .with_switches("phase-cpu, refine-always")
             .expect("known switches");
-        assert!(f.phase_cpu && f.engage_backdate);
-        assert!(!f.stretch_end_slip && !f.stretch_exact_local && !f.halve_switch_steps);
-        let e = BenchFlags::default().with_switches("fast").unwrap_err();
-        assert!(e.contains("bench-switch") && e.contains("\"fast\""), "{e}");
+        assert!(f.phase_cpu && f.refine_always);
+        let f = BenchFlags::default().with_switches(" phase-cpu ").unwrap();
+        assert!(f.phase_cpu && !f.refine_always);
+        // the experiments that were settled are gone: their names are refused like any
+        let e = BenchFlags::default()
+            .with_switches("engage-backdate")
+            .unwrap_err();
+        assert!(
+            e.contains("bench-switch") && e.contains("\"engage-backdate\""),
+            "{e}"
+        );
+        assert!(e.contains("allowed: phase-cpu, refine-always"), "{e}");
     }
 
     #[test]

@@ -29,7 +29,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             (d_max / self.st.last_speed.max(1.0)).min(max_dt)
         };
         self.solve_into(sol, implicit.then_some(dt_implicit))?;
-        let mut switched = false;
         if F::SWITCHING && self.scene.numerics.events.consistent() {
             let t0 = Instant::now();
             let c0 = self.phase_cpu();
@@ -38,7 +37,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             self.profile.solve += seconds;
             self.profile.consistency_seconds += seconds;
             self.profile.consistency_cpu += self.phase_cpu() - c0;
-            switched = self.hold.switches > 0;
         }
         if self.st.sampler.due(self.st.strain) {
             let t0 = Instant::now();
@@ -49,7 +47,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let t_update = Instant::now();
         let gamma = self.st.cell.velocity_gradient();
         let spin = self.st.cell.background_spin();
-        let (speed, mut dt) = match control {
+        let (speed, dt) = match control {
             StepControl::Error | StepControl::Stress => {
                 let dt = self.error_control(sol, (gamma, spin), dt_implicit, !implicit);
                 (d_max / dt, dt)
@@ -68,28 +66,17 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 (speed, dt)
             }
         };
-        if switched && self.flags.halve_switch_steps {
-            dt *= 0.5;
-        }
         self.st.last_speed = speed;
         let midpoint = integrator == Integrator::Midpoint;
         if midpoint {
             self.corrector(sol, dt)?;
         }
-        let end_slip = F::TANGENTIAL && self.flags.stretch_end_slip;
-        if end_slip {
-            self.save_start_stretches();
-        }
         self.advance_stretches(sol, dt, gamma, spin, true);
         self.move_particles(sol, dt, gamma, midpoint);
-        if end_slip {
-            self.stretch_at_end_slip(dt, gamma, spin)?;
-        }
         self.profile.contact_update += t_update.elapsed().as_secs_f64();
         let recombined = self.st.cell.advance(dt);
         self.st.strain += dt;
         self.st.steps += 1;
-        self.last_dt = dt;
         self.st.affine_since += dt;
         if recombined || self.needs_rebuild(gamma) {
             self.rebuild()?;

@@ -46,19 +46,6 @@ pub(super) fn release(c: &mut ContactState, stretch: f64, at: Clock, stats: &mut
     c.stretch = stretch;
 }
 
-/// The fraction of a step of length `dt` during which a pair that closed at `closing`
-/// speed has been in contact, from its gap `gap` ≤ 0 at the end of the step (1 when the
-/// closing speed cannot explain the overlap within the step).
-#[inline]
-fn formed_fraction(gap: f64, closing: f64, dt: f64) -> f64 {
-    let overlap = (-gap).max(0.0);
-    if closing * dt > overlap {
-        overlap / (closing * dt)
-    } else {
-        1.0
-    }
-}
-
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// The clock of a transition at the current step.
     #[inline]
@@ -102,16 +89,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 c = ContactState::default();
             } else if F::SWITCHING && consistent {
                 if !c.active {
-                    let formed = if self.resolves_engagement() {
-                        let (i, j) = (pr.i as usize, pr.j as usize);
-                        let closing = -super::assembly::gap_rate(&g, vel, i, j, gamma);
-                        formed_fraction(g.gap, closing, self.last_dt)
-                    } else {
-                        0.0
-                    };
                     c = ContactState {
                         active: true,
-                        formed,
                         ..ContactState::default()
                     };
                 }
