@@ -9,9 +9,16 @@ pub trait FrictionLaw: Copy + Send + Sync + Default + 'static {
     const TANGENTIAL: bool;
     /// Whether the sticking state depends on the motion (ratchets).
     const SWITCHING: bool;
-    /// Whether the contact sticks (μ = ∞), given w = (U_j − U_i)·(e_z × n), the tangential
-    /// relative velocity of the centres, and its previous state.
-    fn sticks(w: f64, previous: bool) -> bool;
+    /// Whether the contact sticks (μ = ∞), given its decision variable `d` (the law's
+    /// [`FrictionLaw::decision`] of the motion its rule reads) and its previous state.
+    fn sticks_on(d: f64, previous: bool) -> bool;
+    /// Whether the contact sticks, given w = (U_j − U_i)·(e_z × n), the tangential
+    /// relative velocity of the centres, and its previous state: [`FrictionLaw::sticks_on`]
+    /// of its decision variable.
+    #[inline]
+    fn sticks(w: f64, previous: bool) -> bool {
+        Self::sticks_on(Self::decision(w), previous)
+    }
     /// The decision variable χ·w of a switching law: the contact wants to stick while it
     /// is positive and to slide while it is negative (w itself for non-switching laws,
     /// which never consult it).
@@ -38,7 +45,7 @@ impl FrictionLaw for Frictionless {
     const TANGENTIAL: bool = false;
     const SWITCHING: bool = false;
     #[inline]
-    fn sticks(_: f64, _: bool) -> bool {
+    fn sticks_on(_: f64, _: bool) -> bool {
         false
     }
 }
@@ -47,7 +54,7 @@ impl FrictionLaw for InfinitelyFrictional {
     const TANGENTIAL: bool = true;
     const SWITCHING: bool = false;
     #[inline]
-    fn sticks(_: f64, _: bool) -> bool {
+    fn sticks_on(_: f64, _: bool) -> bool {
         true
     }
 }
@@ -56,13 +63,12 @@ impl<const CLOCKWISE: bool> FrictionLaw for Ratchet<CLOCKWISE> {
     const TANGENTIAL: bool = true;
     const SWITCHING: bool = true;
     #[inline]
-    fn sticks(w: f64, previous: bool) -> bool {
+    fn sticks_on(d: f64, previous: bool) -> bool {
         // Teeth catch when the neighbour moves against them: χ·w > 0 (docs/physics.md §3.2).
-        let chi_w = if CLOCKWISE { w } else { -w };
-        if chi_w.abs() < STICK_THRESHOLD {
+        if d.abs() < STICK_THRESHOLD {
             previous
         } else {
-            chi_w > 0.0
+            d > 0.0
         }
     }
     #[inline]
@@ -92,5 +98,21 @@ mod tests {
         // below the threshold the state is kept
         assert!(Ratchet::<true>::sticks(-1e-14, true));
         assert!(!Ratchet::<true>::sticks(1e-14, false));
+    }
+
+    #[test]
+    fn a_decision_variable_reads_the_same_for_either_chirality() {
+        // the chirality is in the decision variable: both ratchets stick on a positive one
+        for d in [-1.0, -1e-3, 1e-3, 2.0] {
+            assert_eq!(Ratchet::<true>::sticks_on(d, false), d > 0.0);
+            assert_eq!(Ratchet::<false>::sticks_on(d, false), d > 0.0);
+            assert_eq!(
+                Ratchet::<false>::sticks(-d, false),
+                Ratchet::<false>::sticks_on(d, false)
+            );
+        }
+        assert!(Ratchet::<false>::sticks_on(1e-14, true));
+        assert!(InfinitelyFrictional::sticks_on(-1.0, false));
+        assert!(!Frictionless::sticks_on(1.0, true));
     }
 }

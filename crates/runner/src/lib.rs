@@ -104,7 +104,7 @@ struct FrictionlessTracked;
 impl FrictionLaw for FrictionlessTracked {
     const TANGENTIAL: bool = true;
     const SWITCHING: bool = true;
-    fn sticks(_: f64, _: bool) -> bool {
+    fn sticks_on(_: f64, _: bool) -> bool {
         false
     }
 }

@@ -1,7 +1,6 @@
 //! Time integration of the positions and of the tangential stretches, and the midpoint
 //! predictor–corrector.
 
-use super::transitions::release;
 use super::{Engine, Solution};
 use crate::scene::Relaxation;
 use oddflow_boundary::Boundary;
@@ -71,7 +70,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         let clock = self.clock();
         let count = full && clock.in_window;
-        let unload = full && F::SWITCHING && self.rule.releases_on_unload();
+        let unload = full && self.releases_on_unload();
         let local = self.implicit_stretch();
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
@@ -89,12 +88,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let mut c = c;
                 c.stretch += slip * dt;
                 c.last_slip = slip;
-                if unload && c.stuck && F::decision(c.stretch) < 0.0 && F::decision(slip) <= 0.0 {
-                    // the teeth have unloaded and the surfaces move with them: they let
-                    // go; free teeth keep what their own friction holds (capped at the
-                    // new gap by update_contacts)
-                    let keep = self.switch_stretch(&c);
-                    release(&mut c, keep, clock, &mut self.st.engagement);
+                if unload {
+                    self.release_if_unloaded(&mut c, slip, clock);
                 }
                 self.st.contacts[k] = c;
             } else if c.last_slip != 0.0 {

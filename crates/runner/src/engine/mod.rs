@@ -17,36 +17,33 @@
 //! - [`neighbours`]: the pair list, the matrix pattern and when to rebuild them;
 //! - [`assembly`]: the pair terms, the spring linearisation, assembly and the solve, whose
 //!   result is a [`Solution`] the step passes on;
-//! - [`consistent`]: the consistent engagement decision and the hold on the switching
-//!   surface (numerics revision 2), with its projected Gauss–Seidel;
-//! - [`refine`]: the hold of revision 3, solved by refinement with responses kept
-//!   within a block of steps;
-//! - [`transitions`]: contact formation and breaking, and the one `engage` / `release`
-//!   every path uses;
+//! - [`decision`]: when ratchet teeth engage and let go, every event mode (lagged,
+//!   consistent, refined), the hold on the switching surface with its box problem, and
+//!   the unload release;
+//! - [`transitions`]: contact formation and breaking;
 //! - [`integrate`]: moving particles, advancing stretches, the midpoint corrector;
 //! - [`observe`]: stress samples, contact lists and other read-only views;
 //! - [`stats`]: engagement statistics and the phase profile.
 
 mod assembly;
-mod consistent;
 mod control;
+mod decision;
 mod integrate;
 mod neighbours;
 mod observe;
-mod refine;
 mod stats;
 mod step;
 mod transitions;
 
 pub(crate) use assembly::Solution;
-pub(crate) use refine::HOLD_BLOCK;
+pub(crate) use decision::HOLD_BLOCK;
 pub(crate) use stats::thread_cpu_seconds;
 pub use stats::{BenchFlags, Engagement, Profile};
 
 use crate::sampling::Sampler;
 use crate::scene::{Integrator, Rule, Scene};
-use consistent::HoldBuffers;
 use control::ControlMemory;
+use decision::HoldBuffers;
 use oddflow_boundary::{Boundary, NeighbourGrid, PairImage};
 use oddflow_contact::{ContactParams, ContactState, FrictionLaw, dashpot_coefficients};
 use oddflow_geometry::{Mat2, Mat2Ext, PairGeometry, Vec2};
@@ -128,7 +125,7 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     /// buffers; [`integrate`]).
     midpoint: Vec<Vec2>,
     saved_stretch: Vec<f64>,
-    /// Work space of the consistent decision ([`consistent`]).
+    /// Work space of the consistent decision ([`decision`]).
     hold: HoldBuffers,
     solver: Solver,
     grid: NeighbourGrid,

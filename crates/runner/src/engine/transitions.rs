@@ -1,7 +1,6 @@
-//! Contact transitions: formation and breaking at the new positions, and the one
-//! [`engage`] / [`release`] that every path uses when teeth engage or let go (the lagged
-//! decision here, the consistent decision and its hold, the unload of the rules that hold
-//! until their spring unloads), with the bookkeeping of engagement episodes.
+//! Contact transitions: formation and breaking at the new positions, where the lagged
+//! decision of revision 1 is taken ([`decision`](super::decision)), and the clock and the
+//! stretch kept that every switch uses.
 //!
 //! What a released contact keeps of its stretch depends on the path, and each caller says
 //! it: a contact the hold lets go keeps the part inside its free teeth's Coulomb cone now
@@ -9,42 +8,10 @@
 //! stretch with free friction and none without ([`Engine::switch_stretch`]), capped at the
 //! new gap by [`Engine::update_contacts`].
 
-use super::{Engagement, Engine};
+use super::Engine;
+use super::decision::{Clock, release};
 use oddflow_boundary::Boundary;
 use oddflow_contact::{ContactState, FrictionLaw, coulomb_cap};
-
-/// When a transition happens: the step and strain reached, whether they lie in the
-/// averaging window, and whether the law tracks engagement episodes (switching laws).
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Clock {
-    pub(super) step: u64,
-    pub(super) strain: f64,
-    pub(super) in_window: bool,
-    pub(super) episodes: bool,
-}
-
-/// The teeth of contact `c` engage with stretch `stretch`: a new engagement episode
-/// starts at the clock's step.
-#[inline]
-pub(super) fn engage(c: &mut ContactState, stretch: f64, at: Clock) {
-    if at.episodes {
-        c.engaged_step = at.step;
-        c.engaged_strain = at.strain;
-    }
-    c.stuck = true;
-    c.stretch = stretch;
-}
-
-/// The teeth of contact `c` let go, keeping `stretch`: its engagement episode ends and is
-/// counted in `stats` when inside the averaging window.
-#[inline]
-pub(super) fn release(c: &mut ContactState, stretch: f64, at: Clock, stats: &mut Engagement) {
-    if at.episodes && at.in_window {
-        stats.end(c, at.step, at.strain);
-    }
-    c.stuck = false;
-    c.stretch = stretch;
-}
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// The clock of a transition at the current step.
@@ -95,27 +62,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     };
                 }
             } else if F::TANGENTIAL {
-                let (_, w) = super::assembly::relative_motion(
-                    &g,
-                    vel,
-                    pr.i as usize,
-                    pr.j as usize,
-                    gamma,
-                    spin,
-                );
-                let was = c.active && c.stuck;
-                let stuck = F::sticks(w, was);
-                if !c.active {
-                    // formed: free and unloaded until its teeth engage
-                    c.active = true;
-                    c.stuck = false;
-                    c.stretch = 0.0;
-                }
-                if stuck && !was {
-                    engage(&mut c, 0.0, clock);
-                } else if was && !stuck {
-                    release(&mut c, 0.0, clock, &mut self.st.engagement);
-                }
+                self.decide_lagged(&mut c, &g, pr, vel, (gamma, spin), clock);
             } else {
                 c.active = true;
             }

@@ -19,112 +19,24 @@
 //! D̃ = D and the next round exact.
 //!
 //! Determinism: the kept responses are forgotten at the start of every block of
-//! [`HOLD_BLOCK`] steps, and a run writes its checkpoints only at block starts, so the
+//! [`HOLD_BLOCK`](super::hold::HOLD_BLOCK) steps, and a run writes its checkpoints only at block starts, so the
 //! responses a step uses are a function of the saved state and a resumed run repeats the
 //! uninterrupted one bit for bit.
 //!
 //! [`Events::Refined`]: crate::scene::Events::Refined
 
-use super::consistent::{HOLD_TOLERANCE, HoldBuffers, HoldOutcome, projected_gauss_seidel};
-use super::{Engine, Solution};
+use super::super::{Engine, Solution};
+use super::hold::{HoldBuffers, HoldOutcome};
+use super::lcp::{HOLD_TOLERANCE, broyden, complementarity_gap, projected_gauss_seidel};
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 use oddflow_geometry::Mat2;
-use std::collections::BTreeMap;
 
-/// Steps per block: kept responses live at most this long, and checkpoints fall on block
-/// starts.
-pub(crate) const HOLD_BLOCK: u64 = 32;
 /// Rounds of the refinement before the kept responses are computed afresh.
 const ROUNDS_BEFORE_REFRESH: usize = 10;
 /// Rounds in all before the step gives up with an error (the exact responses converge in
 /// one; this bounds a numerically broken step).
 const ROUNDS_MAX: usize = 40;
-
-/// Responses of held contacts kept within one block, per unit excess stretch, by pair
-/// (i, j).
-#[derive(Debug, Default)]
-pub(super) struct Carried {
-    block: u64,
-    index: BTreeMap<(u32, u32), usize>,
-    columns: Vec<f64>,
-}
-
-impl Carried {
-    /// Forgets every kept response when `step` starts a new block.
-    fn enter_block(&mut self, step: u64) {
-        let block = step / HOLD_BLOCK;
-        if block != self.block || step % HOLD_BLOCK == 0 {
-            self.block = block;
-            self.index.clear();
-            self.columns.clear();
-        }
-    }
-
-    fn column(&self, id: (u32, u32), ndof: usize) -> Option<&[f64]> {
-        self.index
-            .get(&id)
-            .map(|&at| &self.columns[at * ndof..(at + 1) * ndof])
-    }
-
-    /// Keeps (or replaces) the response of pair `id`, given for the excess stretch
-    /// `excess`.
-    fn keep(&mut self, id: (u32, u32), response: &[f64], excess: f64) {
-        let ndof = response.len();
-        let at = *self.index.entry(id).or_insert_with(|| {
-            self.columns.resize(self.columns.len() + ndof, 0.0);
-            self.columns.len() / ndof - 1
-        });
-        for (x, &y) in self.columns[at * ndof..(at + 1) * ndof]
-            .iter_mut()
-            .zip(response)
-        {
-            *x = y / excess;
-        }
-    }
-}
-
-/// How far β and d are from complementary: |d| where 0 < β < 1, how negative d is at
-/// β = 0 and how positive at β = 1, except for a contact whose diagonal of the m×m
-/// response matrix `dm` is not positive (removing its spring does not raise its own
-/// decision variable), which [`projected_gauss_seidel`] lets go, β = 1.
-fn complementarity_gap(beta: &[f64], d: &[f64], dm: &[f64]) -> f64 {
-    let m = beta.len();
-    let mut worst: f64 = 0.0;
-    for (r, (&b, &x)) in beta.iter().zip(d).enumerate() {
-        let gap = if b >= 1.0 && dm[r * m + r] <= 0.0 {
-            0.0
-        } else if b <= 0.0 {
-            (-x).max(0.0)
-        } else if b >= 1.0 {
-            x.max(0.0)
-        } else {
-            x.abs()
-        };
-        worst = worst.max(gap);
-    }
-    worst
-}
-
-/// Broyden's update of the m×m response matrix `dm` (row-major) from one round: β went
-/// from `beta0` to `beta1` and the exact decision variables from `d0` to `d1`, so that
-/// the updated matrix maps the step in β onto the change of d exactly (C. G. Broyden, "A
-/// class of methods for solving nonlinear simultaneous equations", Math. Comp. 19, 1965).
-fn broyden(dm: &mut [f64], beta0: &[f64], beta1: &[f64], d0: &[f64], d1: &[f64]) {
-    let m = beta0.len();
-    let s: Vec<f64> = beta1.iter().zip(beta0).map(|(a, b)| a - b).collect();
-    let ss: f64 = s.iter().map(|x| x * x).sum();
-    if ss == 0.0 {
-        return;
-    }
-    for r in 0..m {
-        let predicted: f64 = (0..m).map(|l| dm[r * m + l] * s[l]).sum();
-        let u = (d1[r] - d0[r] - predicted) / ss;
-        for l in 0..m {
-            dm[r * m + l] += u * s[l];
-        }
-    }
-}
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// The pair (i, j) of listed pair k.
@@ -142,7 +54,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// The hold of revision 3 (the module's method): `sol.vel` holds V₁ on entry and V on
     /// return, `buf.held` the candidates with their α.
-    pub(super) fn hold_refined(
+    pub(in crate::engine) fn hold_refined(
         &mut self,
         sol: &mut Solution,
         buf: &mut HoldBuffers,
@@ -285,27 +197,5 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             &buf.d1,
         );
         Ok(complementarity_gap(&buf.beta, &buf.d1, &buf.dm))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::complementarity_gap;
-
-    #[test]
-    fn the_complementarity_gap_reads_each_bound_and_the_interior() {
-        // β = 0 wants d ≥ 0, β = 1 wants d ≤ 0, 0 < β < 1 wants d = 0
-        let eye3 = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
-        let (beta, d) = ([0.0, 1.0, 0.5], [0.3, -0.2, 0.0]);
-        assert_eq!(complementarity_gap(&beta, &d, &eye3), 0.0);
-        assert_eq!(complementarity_gap(&[0.0], &[-0.25], &[1.0]), 0.25);
-        assert_eq!(complementarity_gap(&[1.0], &[0.5], &[1.0]), 0.5);
-        let eye2 = [1.0, 0.0, 0.0, 1.0];
-        assert_eq!(
-            complementarity_gap(&[0.5, 0.0], &[-0.125, 1.0], &eye2),
-            0.125
-        );
-        // a contact with a non-positive diagonal is let go whatever its d
-        assert_eq!(complementarity_gap(&[1.0], &[0.5], &[-1.0]), 0.0);
     }
 }
