@@ -440,3 +440,91 @@ fn automatic_length_flags_are_refused_naming_the_field() {
     let (ok, stderr) = run_with(&args);
     assert!(!ok && stderr.contains("go with --strain auto"), "{stderr}");
 }
+
+#[test]
+fn a_numerics_revision_flag_runs_that_revisions_settings_bit_for_bit() {
+    // --numerics-revision 2 is revision 2's decision, relaxation and step control, and
+    // the same run as those three flags given one by one
+    let ratchet = |extra: &[&str]| {
+        let mut args = vec![
+            "--model",
+            "ratchet-cw",
+            "--flow",
+            "shear",
+            "--phi",
+            "0.6",
+            "--rate",
+            "1",
+            "--particles",
+            "60",
+            "--strain",
+            "0.05",
+            "--average-from",
+            "0",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let mut v = run_json(&args);
+        v.as_object_mut().unwrap().remove("wall_seconds");
+        v
+    };
+    let preset = ratchet(&["--numerics-revision", "2"]);
+    let by_hand = ratchet(&[
+        "--events",
+        "consistent",
+        "--relaxation",
+        "linear",
+        "--step-control",
+        "fastest",
+    ]);
+    assert_eq!(preset, by_hand);
+    assert_ne!(preset, ratchet(&[]), "revision 2 is not today's default");
+    // the current revision by number is the default
+    assert_eq!(ratchet(&["--numerics-revision", "5"]), ratchet(&[]));
+    // a flag overrides the preset
+    let over = ratchet(&["--numerics-revision", "2", "--events", "refined"]);
+    let by_hand = ratchet(&[
+        "--events",
+        "refined",
+        "--relaxation",
+        "linear",
+        "--step-control",
+        "fastest",
+    ]);
+    assert_eq!(over, by_hand);
+}
+
+#[test]
+fn unpublished_revisions_and_settings_that_act_on_nothing_are_refused_by_name() {
+    for bad in ["-1", "0", "6", "99999999999"] {
+        let args = with("--numerics-revision", bad);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (ok, stderr) = run_with(&args);
+        assert!(!ok, "{bad}");
+        assert!(
+            stderr.contains("numerics-revision")
+                && stderr.contains(bad)
+                && stderr.contains("1 to 5"),
+            "{bad}: {stderr}"
+        );
+    }
+    // smooth particles never switch, and Euler advances no stretches
+    for (flag, value, says) in [
+        ("--events", "lagged", "numerics.events"),
+        ("--relaxation", "linear", "numerics.relaxation"),
+    ] {
+        let args = with(flag, value);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (ok, stderr) = run_with(&args);
+        assert!(!ok && stderr.contains(says), "{flag}: {stderr}");
+    }
+    // a tolerance needs a control by the error
+    let mut args = with("--step-control", "fastest");
+    args.extend(["--tolerance".to_string(), "1e-3".to_string()]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (ok, stderr) = run_with(&args);
+    assert!(
+        !ok && stderr.contains("numerics.tolerance") && stderr.contains("fastest"),
+        "{stderr}"
+    );
+}

@@ -5,7 +5,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oddflow_runner::{
-    Events, Flow, Integrator, Model, Numerics, PARTICLES_MIN, Relaxation, Rule, RunOptions,
+    Events, Flow, Given, Integrator, Model, Numerics, PARTICLES_MIN, Relaxation, Rule, RunOptions,
     RunResult, Scene, StepControl,
 };
 use std::io::IsTerminal;
@@ -86,6 +86,12 @@ pub(crate) struct RunArgs {
     /// first step under error and stress).
     #[arg(long, allow_hyphen_values = true)]
     d_max: Option<f64>,
+    /// Start from the settings of a published numerics revision (1 to 5; default: the
+    /// current one, 5): its ratchet decision, stretch relaxation and step control. The
+    /// flags below override it, and a scene whose settings are no revision's is reported
+    /// as `custom`.
+    #[arg(long, allow_hyphen_values = true)]
+    numerics_revision: Option<i128>,
     /// Integrator: euler, midpoint, implicit-springs, implicit-contacts, implicit-stretch
     /// (default: euler for smooth particles, implicit-stretch for every frictional model).
     #[arg(long)]
@@ -178,13 +184,13 @@ fn particles(v: i128) -> anyhow::Result<usize> {
 }
 
 fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
-    let (mut scene, integrator_given) = match &args.scene {
+    let (mut scene, in_file) = match &args.scene {
         Some(path) => {
             let (mut scene, given) = scene_file(path)?;
             key_overrides(args, &mut scene)?;
             (scene, given)
         }
-        None => (scene_from_flags(args)?, false),
+        None => (scene_from_flags(args)?, FileKeys::default()),
     };
     if let Some(v) = args.average_from {
         scene.average_from = Some(v);
@@ -203,12 +209,29 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
     if let Some(r) = &args.rule {
         scene.rule = r.parse::<Rule>().map_err(anyhow::Error::msg)?;
     }
-    numerics_overrides(args, &mut scene, integrator_given)?;
+    numerics_overrides(args, &mut scene, in_file.integrator)?;
+    let given = Given {
+        events: in_file.given.events || args.events.is_some(),
+        relaxation: in_file.given.relaxation || args.relaxation.is_some(),
+        tolerance: in_file.given.tolerance || args.tolerance.is_some(),
+    };
+    scene
+        .numerics
+        .check_given(given, &[(scene.model, scene.numerics.integrator)])
+        .map_err(anyhow::Error::msg)?;
     Ok(scene)
 }
 
-/// A scene file (TOML or JSON), and whether it names the integrator.
-fn scene_file(path: &Path) -> anyhow::Result<(Scene, bool)> {
+/// What a scene file's numerics name explicitly: the integrator, and the settings that
+/// act on some models only.
+#[derive(Default)]
+struct FileKeys {
+    integrator: bool,
+    given: Given,
+}
+
+/// A scene file (TOML or JSON), and what its numerics name.
+fn scene_file(path: &Path) -> anyhow::Result<(Scene, FileKeys)> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading scene file {}", path.display()))?;
     let value = if path.extension().is_some_and(|e| e == "toml") {
@@ -219,13 +242,16 @@ fn scene_file(path: &Path) -> anyhow::Result<(Scene, bool)> {
     let mut value = value;
     crate::length::auto_strain_in_file(&mut value)
         .with_context(|| format!("in {}", path.display()))?;
-    let integrator_given = value
-        .get("numerics")
-        .and_then(|n| n.get("integrator"))
-        .is_some();
+    let keys = FileKeys {
+        integrator: value
+            .get("numerics")
+            .and_then(|n| n.get("integrator"))
+            .is_some(),
+        given: Given::keys(value.get("numerics")),
+    };
     let scene =
         serde_json::from_value(value).with_context(|| format!("parsing {}", path.display()))?;
-    Ok((scene, integrator_given))
+    Ok((scene, keys))
 }
 
 /// The scene given by flags alone: the key fields are required.
@@ -285,6 +311,21 @@ fn numerics_overrides(
     integrator_given: bool,
 ) -> anyhow::Result<()> {
     let n = &mut scene.numerics;
+    if let Some(r) = args.numerics_revision {
+        let preset = u32::try_from(r)
+            .ok()
+            .and_then(|r| Numerics::at_revision(r).ok())
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "numerics-revision: {r} is not a published revision; allowed: 1 to {}",
+                    oddflow_runner::NUMERICS_REVISION
+                )
+            })?;
+        n.events = preset.events;
+        n.relaxation = preset.relaxation;
+        n.step_control = preset.step_control;
+        n.tolerance = None;
+    }
     n.kn = args.kn.or(n.kn);
     n.kt = args.kt.or(n.kt);
     if let Some(v) = args.d_max {

@@ -124,11 +124,11 @@ fn parameters(info: &CampaignInfo, stiffness: &[StiffnessRow]) -> Vec<Block> {
     } else {
         "the runner's default table (docs/physics.md §3.2)".into()
     };
-    let revision = nu.revision();
-    let old = if revision == oddflow_runner::NUMERICS_REVISION {
-        ""
-    } else {
-        " (old: queued before the current numerics revision)"
+    let revision = nu.revision_label();
+    let old = match nu.revision() {
+        Some(oddflow_runner::NUMERICS_REVISION) => "",
+        Some(_) => " (old: queued before the current numerics revision)",
+        None => " (custom: settings of no published revision)",
     };
     let rows: Vec<(&str, String)> = vec![
         ("campaign", n.name.clone()),

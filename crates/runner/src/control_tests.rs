@@ -183,7 +183,7 @@ fn the_stress_error_is_the_relative_force_error_of_a_closing_pair() {
 }
 
 #[test]
-fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
+fn the_step_control_and_its_tolerance_are_recorded_only_when_not_legacy() {
     let mut scene = Scene::new(Model::Gear, Flow::Shear, 0.7, 1, 1, 100, 1.0);
     // revision 2's numerics
     scene.numerics.events = crate::Events::Consistent;
@@ -192,11 +192,8 @@ fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
     let legacy = serde_json::to_string(&scene).expect("json");
     // the old control keeps the canonical JSON (and job hashes) it had before the field
     assert!(!legacy.contains("step_control"), "{legacy}");
-    assert_eq!(scene.numerics.revision(), 2);
     scene.numerics.events = crate::Events::Lagged;
-    assert_eq!(scene.numerics.revision(), 1, "lagged runs stay revision 1");
     scene.numerics.step_control = StepControl::PairRms;
-    assert_eq!(scene.numerics.revision(), 3);
     let text = serde_json::to_string(&scene).expect("json");
     assert!(text.contains(r#""step_control":"pair-rms""#), "{text}");
     assert_eq!(Scene::from_stored_json(&text).expect("stored"), scene);
@@ -209,7 +206,6 @@ fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
     );
     // the error control is revision 4, and its tolerance is recorded only when given
     scene.numerics.step_control = StepControl::Error;
-    assert_eq!(scene.numerics.revision(), 4);
     let text = serde_json::to_string(&scene).expect("json");
     assert!(!text.contains("tolerance"), "{text}");
     scene.numerics.tolerance = Some(3e-5);
@@ -225,7 +221,6 @@ fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
     // the control by the stress's error is revision 5; its tolerance is a relative error,
     // allowed up to 0.1
     scene.numerics.step_control = StepControl::Stress;
-    assert_eq!(scene.numerics.revision(), 5);
     scene.numerics.tolerance = Some(0.05);
     scene.validate().expect("a relative tolerance of 5 %");
     let text = serde_json::to_string(&scene).expect("json");
@@ -237,4 +232,146 @@ fn the_step_control_is_recorded_only_when_new_and_sets_revision_three() {
         err.contains("numerics.tolerance") && err.contains("(0, 0.1]"),
         "{err}"
     );
+}
+
+#[test]
+fn each_published_revision_is_its_preset_and_anything_else_is_custom() {
+    use crate::{Events, Integrator, NUMERICS_REVISION, Numerics, PRESETS, Relaxation};
+    // the table reads back through at_revision, and each preset is its own revision
+    for p in PRESETS {
+        let n = Numerics::at_revision(p.revision).expect("published");
+        assert_eq!(
+            (n.events, n.relaxation, n.step_control),
+            (p.events, p.relaxation, p.step_control)
+        );
+        for integrator in Integrator::ALL {
+            let n = Numerics {
+                integrator,
+                ..n.clone()
+            };
+            assert_eq!(n.revision(), Some(p.revision), "{p:?} {integrator}");
+            assert_eq!(n.revision_label(), p.revision.to_string());
+        }
+    }
+    assert_eq!(PRESETS.last().unwrap().revision, NUMERICS_REVISION);
+    assert!(Numerics::default().is_current());
+    let e = Numerics::at_revision(6).expect_err("unpublished");
+    assert!(
+        e.contains("numerics.revision = 6") && e.contains("1 to 5"),
+        "{e}"
+    );
+    assert!(Numerics::at_revision(0).is_err());
+    // one setting of a later revision over an earlier one is no revision
+    let lagged_pair_rms = Numerics {
+        step_control: StepControl::PairRms,
+        ..Numerics::at_revision(1).unwrap()
+    };
+    assert_eq!(lagged_pair_rms.revision(), None);
+    assert_eq!(lagged_pair_rms.revision_label(), "custom");
+    let lagged_stress = Numerics {
+        events: Events::Lagged,
+        ..Numerics::default()
+    };
+    assert_eq!(lagged_stress.revision(), None);
+    assert!(!lagged_stress.is_current());
+    // the relaxation counts only where it acts (implicit-stretch)
+    let linear = Numerics {
+        relaxation: Relaxation::Linear,
+        ..Numerics::default()
+    };
+    assert_eq!(
+        linear.revision(),
+        Some(NUMERICS_REVISION),
+        "euler: no stretches"
+    );
+    let linear_stretch = Numerics {
+        integrator: Integrator::ImplicitStretch,
+        ..linear
+    };
+    assert_eq!(linear_stretch.revision(), None);
+    // a tolerance is the revision's only at the control's default
+    let mut tol = Numerics::default();
+    tol.tolerance = Some(crate::STRESS_TOLERANCE);
+    assert_eq!(tol.revision(), Some(NUMERICS_REVISION));
+    tol.tolerance = Some(3e-3);
+    assert_eq!(tol.revision(), None);
+}
+
+#[test]
+fn a_file_starts_from_the_revision_it_names_and_its_fields_override_it() {
+    use crate::{Events, Numerics, Relaxation};
+    let n: Numerics = serde_json::from_str(r#"{"revision": 2}"#).expect("revision 2");
+    assert_eq!(n, Numerics::at_revision(2).unwrap());
+    assert_eq!(n.revision(), Some(2));
+    let n: Numerics =
+        serde_json::from_str(r#"{"revision": 2, "d_max": 1e-3, "events": "refined"}"#).unwrap();
+    assert_eq!(
+        (n.events, n.relaxation),
+        (Events::Refined, Relaxation::Linear)
+    );
+    assert_eq!(n.d_max, 1e-3);
+    assert_eq!(
+        n.revision(),
+        None,
+        "an override that changes the scheme is custom"
+    );
+    // no revision: today's defaults
+    let n: Numerics = serde_json::from_str(r#"{"d_max": 1e-3}"#).unwrap();
+    assert_eq!(n.revision(), Some(crate::NUMERICS_REVISION));
+    let e = serde_json::from_str::<Numerics>(r#"{"revision": 9}"#).unwrap_err();
+    assert!(e.to_string().contains("numerics.revision = 9"), "{e}");
+    let e = serde_json::from_str::<Numerics>(r#"{"revison": 2}"#).unwrap_err();
+    assert!(e.to_string().contains("revison"), "{e}");
+    // the revision is an input only: the canonical JSON (and job hashes) never carry it
+    let n: Numerics = serde_json::from_str(r#"{"revision": 5}"#).unwrap();
+    let text = serde_json::to_string(&n).unwrap();
+    assert!(!text.contains("revision"), "{text}");
+    assert_eq!(text, serde_json::to_string(&Numerics::default()).unwrap());
+}
+
+#[test]
+fn settings_that_act_on_no_model_of_an_input_are_refused_by_name() {
+    use crate::{Given, Integrator, Model, Numerics};
+    let n = Numerics::default();
+    let smooth = [(Model::Smooth, Integrator::Euler)];
+    let ratchet = [(Model::RatchetCw, Integrator::ImplicitStretch)];
+    let events = Given {
+        events: true,
+        ..Given::default()
+    };
+    let e = n.check_given(events, &smooth).unwrap_err();
+    assert!(
+        e.contains("numerics.events") && e.contains("model = smooth"),
+        "{e}"
+    );
+    n.check_given(events, &ratchet)
+        .expect("events act on ratchets");
+    let relaxation = Given {
+        relaxation: true,
+        ..Given::default()
+    };
+    let e = n.check_given(relaxation, &smooth).unwrap_err();
+    assert!(
+        e.contains("numerics.relaxation") && e.contains("integrator = euler"),
+        "{e}"
+    );
+    n.check_given(relaxation, &ratchet)
+        .expect("implicit-stretch");
+    let tolerance = Given {
+        tolerance: true,
+        ..Given::default()
+    };
+    n.check_given(tolerance, &smooth).expect("stress control");
+    let fastest = Numerics {
+        step_control: StepControl::Fastest,
+        ..Numerics::default()
+    };
+    let e = fastest.check_given(tolerance, &ratchet).unwrap_err();
+    assert!(
+        e.contains("numerics.tolerance") && e.contains("step_control = fastest"),
+        "{e}"
+    );
+    fastest
+        .check_given(Given::default(), &smooth)
+        .expect("nothing given");
 }

@@ -26,9 +26,9 @@ pub use output::write_atomic;
 pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{EngagementSummary, ObservableSteady, Progress, RunError, RunResult, SteadyState};
 pub use scene::{
-    ENGAGEMENT_FROM, ERROR_TOLERANCE, Events, Flow, Integrator, MU_MAX, Model, NUMERICS_REVISION,
-    Numerics, PARTICLES_MIN, PHI_MAX, Relaxation, Rule, STRESS_TOLERANCE, Scene, StepControl,
-    default_stiffness,
+    CUSTOM, ENGAGEMENT_FROM, ERROR_TOLERANCE, Events, Flow, Given, Integrator, MU_MAX, Model,
+    NUMERICS_REVISION, Numerics, PARTICLES_MIN, PHI_MAX, PRESETS, Preset, Relaxation, Rule,
+    STRESS_TOLERANCE, Scene, StepControl, default_stiffness,
 };
 pub use series::{TimeSeries, Window};
 

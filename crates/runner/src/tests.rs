@@ -540,7 +540,7 @@ fn scenes_stored_without_the_events_field_read_back_as_numerics_revision_one() {
     let scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 1, 100, 2.0);
     assert_eq!(scene.numerics.events, crate::Events::Refined);
     assert_eq!(scene.numerics.relaxation, crate::Relaxation::Exponential);
-    assert_eq!(scene.numerics.revision(), crate::NUMERICS_REVISION);
+    assert_eq!(scene.numerics.revision(), Some(crate::NUMERICS_REVISION));
     let text = serde_json::to_string(&scene).unwrap();
     assert_eq!(Scene::from_stored_json(&text).unwrap(), scene);
     // the default relaxation is written out; that of revision 2 is left out of the
@@ -554,16 +554,16 @@ fn scenes_stored_without_the_events_field_read_back_as_numerics_revision_one() {
     let mut v = serde_json::to_value(&two).unwrap();
     assert!(v["numerics"].get("relaxation").is_none());
     assert_eq!(Scene::from_stored_json(&v.to_string()).unwrap(), two);
-    assert_eq!(two.numerics.revision(), 2);
+    assert_eq!(two.numerics.revision(), Some(2));
     v["numerics"].as_object_mut().unwrap().remove("events");
     let old = Scene::from_stored_json(&v.to_string()).unwrap();
     assert_eq!(old.numerics.events, crate::Events::Lagged);
-    assert_eq!(old.numerics.revision(), 1);
+    assert_eq!(old.numerics.revision(), Some(1));
     // written by hand without the fields: today's defaults
     let by_hand: Scene = serde_json::from_value(v).unwrap();
     assert_eq!(by_hand.numerics.events, crate::Events::Refined);
     assert_eq!(by_hand.numerics.relaxation, crate::Relaxation::Exponential);
-    assert_eq!(by_hand.numerics.revision(), crate::NUMERICS_REVISION);
+    assert_eq!(by_hand.numerics.revision(), Some(crate::NUMERICS_REVISION));
 }
 
 #[test]

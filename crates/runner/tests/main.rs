@@ -305,6 +305,35 @@ fn blow_up_is_a_reported_failure_not_a_panic() {
     }
 }
 
+#[test]
+fn every_integrator_event_mode_and_step_control_runs_a_ratchet_scene() {
+    // the whole option space of the scheme (5 × 3 × 4, each relaxation where it acts),
+    // on a small dense ratchet scene: each ends in a finite result
+    for integrator in Integrator::ALL {
+        for events in Events::ALL {
+            for step_control in oddflow_runner::StepControl::ALL {
+                let relaxations: &[oddflow_runner::Relaxation] =
+                    if integrator == Integrator::ImplicitStretch {
+                        &oddflow_runner::Relaxation::ALL
+                    } else {
+                        &[oddflow_runner::Relaxation::Exponential]
+                    };
+                for &relaxation in relaxations {
+                    let mut scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 2, 60, 0.02);
+                    scene.average_from = Some(0.0);
+                    scene.numerics.integrator = integrator;
+                    scene.numerics.events = events;
+                    scene.numerics.step_control = step_control;
+                    scene.numerics.relaxation = relaxation;
+                    let what = format!("{integrator} {events} {step_control} {relaxation}");
+                    let r = run(&scene, &RunOptions::default()).expect(&what);
+                    assert!(r.eta.is_finite() && r.eta > 1.0 && r.steps > 0, "{what}");
+                }
+            }
+        }
+    }
+}
+
 mod randomised {
     //! Randomised scenes across the valid ranges end in a result or a reported failure,
     //! never a panic; values outside the ranges are rejected naming the field.
@@ -316,14 +345,17 @@ mod randomised {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 10, failure_persistence: None, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 16, failure_persistence: None, ..ProptestConfig::default() })]
 
         #[test]
         fn valid_scenes_never_panic(
             model in any_model(), shear in any::<bool>(), phi in 0.05..0.8f64, rate in prop::sample::select(vec![1, -1]),
             seed in 0..1000u64, particles in 80..160usize, d_max in 1e-3..1e-2f64, delta in 1e-5..1e-2f64,
             kn in prop::sample::select(vec![1e3, 1e4, 1e5]), tau_n in prop::sample::select(vec![0.0, 1e-3]),
-            integrator in prop::sample::select(vec![oddflow_runner::Integrator::Euler, oddflow_runner::Integrator::Midpoint, oddflow_runner::Integrator::ImplicitSprings]),
+            integrator in prop::sample::select(Integrator::ALL.to_vec()),
+            events in prop::sample::select(Events::ALL.to_vec()),
+            step_control in prop::sample::select(oddflow_runner::StepControl::ALL.to_vec()),
+            relaxation in prop::sample::select(oddflow_runner::Relaxation::ALL.to_vec()),
         ) {
             let flow = if shear { Flow::Shear } else { Flow::Extension };
             let mut scene = Scene::new(model, flow, phi, rate, seed, particles, 0.03);
@@ -333,6 +365,9 @@ mod randomised {
             scene.numerics.kt = Some(kn / 2.0);
             scene.numerics.tau_n = tau_n;
             scene.numerics.integrator = integrator;
+            scene.numerics.events = events;
+            scene.numerics.step_control = step_control;
+            scene.numerics.relaxation = relaxation;
             match run(&scene, &RunOptions::default()) {
                 Ok(r) => prop_assert!(r.eta.is_finite() && r.steps > 0),
                 Err(RunError::Diverged { reason, .. }) => prop_assert!(!reason.is_empty()),

@@ -161,7 +161,30 @@ impl Campaign {
             .get("numerics")
             .and_then(|n| n.get("integrator"))
             .is_some();
-        Campaign::from_file(raw).map_err(err)
+        let has = |key: &str| table.get("numerics").and_then(|n| n.get(key)).is_some();
+        let given = oddflow_runner::Given {
+            events: has("events"),
+            relaxation: has("relaxation"),
+            tolerance: has("tolerance"),
+        };
+        let campaign = Campaign::from_file(raw).map_err(err)?;
+        let models: Vec<(Model, Integrator)> = campaign
+            .models
+            .iter()
+            .map(|&m| {
+                let own = Integrator::default_for(m);
+                (
+                    m,
+                    if campaign.integrator_given {
+                        campaign.numerics.integrator
+                    } else {
+                        own
+                    },
+                )
+            })
+            .collect();
+        campaign.numerics.check_given(given, &models).map_err(err)?;
+        Ok(campaign)
     }
 
     /// The checked conversion; the error names the field, the value and what is allowed.

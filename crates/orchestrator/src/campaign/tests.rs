@@ -297,3 +297,53 @@ fn automatic_length_needs_a_target_and_a_largest_strain_in_range() {
     assert_eq!(detected.jobs()[0].scene.average_from, None);
     assert_ne!(detected.jobs()[0].id, parse(GOOD).unwrap().jobs()[0].id);
 }
+
+#[test]
+fn a_campaign_starts_from_the_numerics_revision_it_names_and_keeps_its_hashes() {
+    let at = |revision: &str| {
+        let text = format!("{GOOD}[numerics]\n{revision}");
+        parse(&text).unwrap()
+    };
+    let two = at("revision = 2\n");
+    let by_hand =
+        at("events = \"consistent\"\nrelaxation = \"linear\"\nstep_control = \"fastest\"\n");
+    assert_eq!(two.numerics, by_hand.numerics);
+    assert_eq!(two.numerics.revision(), Some(2));
+    // naming today's revision changes no job id
+    let five = at("revision = 5\n");
+    let plain = parse(GOOD).unwrap();
+    let ids = |c: &Campaign| c.jobs().iter().map(|j| j.id.clone()).collect::<Vec<_>>();
+    assert_eq!(ids(&five), ids(&plain));
+    assert_mentions(
+        &error_of(&format!("{GOOD}[numerics]\nrevision = 7\n")),
+        &["numerics.revision = 7", "1 to 5"],
+    );
+}
+
+#[test]
+fn a_campaign_setting_that_acts_on_none_of_its_models_is_refused() {
+    let smooth = GOOD.replace(
+        r#"models = ["smooth", "gear", "ratchet-cw", "ratchet-ccw"]"#,
+        r#"models = ["smooth", "gear"]"#,
+    );
+    assert_mentions(
+        &error_of(&format!("{smooth}[numerics]\nevents = \"lagged\"\n")),
+        &["numerics.events", "only for the ratchets"],
+    );
+    let euler = GOOD.replace(
+        r#"models = ["smooth", "gear", "ratchet-cw", "ratchet-ccw"]"#,
+        r#"models = ["smooth"]"#,
+    );
+    assert_mentions(
+        &error_of(&format!("{euler}[numerics]\nrelaxation = \"linear\"\n")),
+        &["numerics.relaxation", "integrator = euler"],
+    );
+    assert_mentions(
+        &error_of(&format!(
+            "{GOOD}[numerics]\nstep_control = \"fastest\"\ntolerance = 1e-3\n"
+        )),
+        &["numerics.tolerance", "step_control = fastest"],
+    );
+    // where one model switches, events act
+    parse(&format!("{GOOD}[numerics]\nevents = \"lagged\"\n")).expect("ratchets switch");
+}

@@ -108,7 +108,7 @@ pub fn estimate(
         .jobs()
         .first()
         .map_or(oddflow_runner::NUMERICS_REVISION, |j| {
-            j.scene.numerics.revision()
+            j.scene.numerics.latest_part_revision()
         });
     let bench = bench_samples();
     let mut basis = Vec::new();

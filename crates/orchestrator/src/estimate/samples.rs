@@ -63,7 +63,7 @@ pub async fn stored_samples(store: &DbStore) -> StoreResult<StoredRuns> {
                 flow: s.flow,
                 phi: s.phi,
                 particles: s.particles,
-                revision: s.numerics.revision(),
+                revision: s.numerics.latest_part_revision(),
                 cpu_per_strain: wall / strain,
             })
         })

@@ -359,30 +359,36 @@ pub(crate) fn job_label(
 pub const NUMERICS_SEPARATOR: char = '\u{1e}';
 
 /// The numerics revision of one stored `numerics` object (fields added since revision 1
-/// read as what they were before they existed), `None` when it does not parse.
-fn stored_revision(json: &str) -> Option<u32> {
+/// read as what they were before they existed; `Some(None)` for custom settings), `None`
+/// when it does not parse.
+fn stored_revision(json: &str) -> Option<Option<u32>> {
     crate::campaign::stored_numerics(&mut serde_json::Deserializer::from_str(json))
         .ok()
         .map(|n| n.revision())
 }
 
 /// The numerics label of a campaign from the distinct stored `numerics` objects of its
-/// jobs (JSON, separated by [`NUMERICS_SEPARATOR`]): the revision numbers (each the
-/// latest of its decision, relaxation and step control), "(old)" when none is current.
+/// jobs (JSON, separated by [`NUMERICS_SEPARATOR`]): the published revisions they are
+/// (`custom` for settings that are none, last), "(old)" when every one is a published
+/// revision older than the current.
 pub fn numerics_label(numerics: &str) -> String {
-    let mut revs: Vec<u32> = numerics
+    // custom (None) sorts after every revision
+    let mut revs: Vec<Option<u32>> = numerics
         .split(NUMERICS_SEPARATOR)
         .filter(|n| !n.trim().is_empty())
         .filter_map(stored_revision)
         .collect();
-    revs.sort_unstable();
+    revs.sort_unstable_by_key(|r| r.unwrap_or(u32::MAX));
     revs.dedup();
     if revs.is_empty() {
         return "-".into();
     }
-    let list: Vec<String> = revs.iter().map(|r| r.to_string()).collect();
-    // "(old)" when every revision is older than the current default's
-    let current = revs.iter().any(|&r| r >= oddflow_runner::NUMERICS_REVISION);
+    let list: Vec<String> = revs
+        .iter()
+        .map(|r| r.map_or_else(|| oddflow_runner::CUSTOM.to_owned(), |r| r.to_string()))
+        .collect();
+    // "(old)" when every job runs at a published revision older than the current one
+    let current = revs.contains(&Some(oddflow_runner::NUMERICS_REVISION)) || revs.contains(&None);
     format!("{}{}", list.join("+"), if current { "" } else { " (old)" })
 }
 
@@ -420,28 +426,43 @@ mod numerics_tests {
         let two = if current > 2 { "2 (old)" } else { "2" };
         assert_eq!(label(&[rev2.clone()]), two);
         assert_eq!(label(&[rev1, rev2.clone()]), format!("1+2{}", &two[1..]));
-        let old = |r: u32| if r < current { " (old)" } else { "" };
-        // any one part of revision 3 makes it revision 3
-        for part in [
-            json!({"events": "refined", "relaxation": null, "step_control": null}),
-            json!({"events": "consistent", "relaxation": "exponential", "step_control": null}),
+        assert_eq!(current, 5, "the cases below are written for revision 5");
+        // revision 3: the refined decision over revision 2's step control; the stretch
+        // relaxation acts only with implicit-stretch (these numerics say euler)
+        let rev3 = json!({"events": "refined", "relaxation": null, "step_control": null});
+        assert_eq!(label(&[rev3]), "3 (old)");
+        let linear3 = json!({"events": "refined", "relaxation": "linear",
+            "step_control": null, "integrator": "implicit-stretch"});
+        assert_eq!(label(&[linear3]), "custom");
+        let exp2 = json!({"events": "consistent", "relaxation": "exponential",
+            "step_control": null});
+        assert_eq!(label(&[exp2]), "2 (old)");
+        let exp2_stretch = json!({"events": "consistent", "relaxation": "exponential",
+            "step_control": null, "integrator": "implicit-stretch"});
+        assert_eq!(label(&[exp2_stretch]), "custom");
+        // a setting from a later revision does not make a scene that revision: it is
+        // custom (lagged events under the pair-rate or the stress control)
+        for custom in [
+            json!({"events": "lagged", "relaxation": null, "step_control": "pair-rms"}),
             json!({"events": "consistent", "relaxation": null, "step_control": "pair-rms"}),
+            json!({"events": "lagged", "relaxation": null, "step_control": "stress"}),
         ] {
-            assert_eq!(label(&[part.clone()]), format!("3{}", old(3)));
-            assert_eq!(label(&[rev2.clone(), part]), format!("2+3{}", old(3)));
+            assert_eq!(label(&[custom.clone()]), "custom");
+            assert_eq!(label(&[rev2.clone(), custom]), "2+custom");
         }
-        // the error step control is revision 4, with or without a tolerance of its own
+        // the error step control is revision 4 at its default tolerance, custom at another
         let error = json!({"step_control": "error"});
+        let default_tol = json!({"step_control": "error", "tolerance": 1.5e-5});
         let tolerance = json!({"step_control": "error", "tolerance": 3e-5});
-        assert_eq!(label(&[error.clone()]), format!("4{}", old(4)));
-        assert_eq!(
-            label(&[rev2.clone(), error, tolerance]),
-            format!("2+4{}", old(4))
-        );
-        // the stress step control is revision 5
+        assert_eq!(label(&[error.clone(), default_tol]), "4 (old)");
+        assert_eq!(label(&[rev2.clone(), error, tolerance]), "2+4+custom");
+        // the stress step control is revision 5, today's
         let stress = json!({"step_control": "stress"});
-        assert_eq!(label(&[stress.clone()]), format!("5{}", old(5)));
-        assert_eq!(label(&[rev2.clone(), stress]), format!("2+5{}", old(5)));
+        assert_eq!(label(&[stress.clone()]), "5");
+        assert_eq!(label(&[rev2.clone(), stress]), "2+5");
+        let custom5 = json!({"step_control": "stress", "tolerance": 3e-3});
+        assert_eq!(label(&[custom5.clone()]), "custom");
+        assert_eq!(label(&[json!({}), custom5]), "5+custom");
         assert_eq!(label(&[json!({})]), current.to_string());
         assert_eq!(numerics_label(""), "-");
     }

@@ -31,7 +31,7 @@ fn describe(src: &Source) -> String {
         src.info.counts.name,
         src.db,
         c.particles,
-        c.numerics.revision(),
+        c.numerics.revision_label(),
         c.seeds.len(),
         fmt_phi(c.strain),
         c.average_from

@@ -7,8 +7,8 @@ mod numerics;
 
 pub use kinds::{Flow, Model, Rule};
 pub use numerics::{
-    ERROR_TOLERANCE, Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics, Relaxation,
-    STRESS_TOLERANCE, StepControl,
+    CUSTOM, ERROR_TOLERANCE, Events, Given, Integrator, MU_MAX, NUMERICS_REVISION, Numerics,
+    PRESETS, Preset, Relaxation, STRESS_TOLERANCE, StepControl,
 };
 
 use serde::{Deserialize, Serialize};
@@ -257,7 +257,7 @@ impl Scene {
             self.rule == Rule::Centre && free == 0.0 || self.numerics.events.consistent();
         if !default_rule_or_consistent {
             return Err(format!(
-                "numerics.events = {}: rule = {}, mu_free = {free} need events = \"consistent\" or \"resolved\"",
+                "numerics.events = {}: rule = {}, mu_free = {free} need events = \"consistent\" or \"refined\"",
                 self.numerics.events, self.rule
             ));
         }

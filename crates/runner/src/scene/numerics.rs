@@ -381,7 +381,7 @@ pub const STRESS_TOLERANCE: f64 = 2e-3;
 /// Numerical parameters; `Default` gives the documented defaults (lengths in units of the
 /// small radius a, times in 1/|ṡ|, stiffnesses in F0/a with F0 = 6πη0a²|ṡ|).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(try_from = "NumericsInput")]
 pub struct Numerics {
     /// Lubrication regularisation δ in c = 1/(ĥ + δ). Default 1e-3.
     pub delta: f64,
@@ -431,15 +431,63 @@ pub struct Numerics {
 }
 
 impl Numerics {
-    /// The numerics revision these settings belong to: the latest of the ratchet
-    /// decision's (1 lagged, 2 consistent, 3 refined), the stretch relaxation's (linear
-    /// for every revision, 3 exponential) and the step control's (fastest for every
-    /// revision, 3 pair-rms, 4 error, 5 stress).
-    pub fn revision(&self) -> u32 {
+    /// The settings of published numerics revision `n` ([`PRESETS`]) over the documented
+    /// defaults of every other field.
+    pub fn at_revision(n: u32) -> Result<Numerics, String> {
+        let p = Preset::of(n)?;
+        Ok(Numerics {
+            events: p.events,
+            relaxation: p.relaxation,
+            step_control: p.step_control,
+            tolerance: None,
+            ..Numerics::default()
+        })
+    }
+
+    /// The published revision these settings are, `None` when they are custom: the latest
+    /// revision of [`PRESETS`] whose decision, step control and (where they act) stretch
+    /// relaxation and tolerance they carry. The relaxation acts only with
+    /// [`Integrator::ImplicitStretch`], the tolerance only under a control by the error
+    /// (a tolerance equal to the control's default is that default). The resolution
+    /// (d_max, the integrator, the sampling) and the model's parameters (δ, k_n, k_t,
+    /// τ_n) are not part of a revision.
+    pub fn revision(&self) -> Option<u32> {
+        let tolerance_is_default = self
+            .tolerance
+            .is_none_or(|t| t == self.step_control.tolerance_default_and_max().0);
+        let relaxation_acts = self.integrator == Integrator::ImplicitStretch;
+        PRESETS
+            .iter()
+            .rev()
+            .find(|p| {
+                p.events == self.events
+                    && p.step_control == self.step_control
+                    && (!relaxation_acts || p.relaxation == self.relaxation)
+                    && (!self.step_control.by_error() || tolerance_is_default)
+            })
+            .map(|p| p.revision)
+    }
+
+    /// The latest revision any one of these settings comes from (1 lagged, 2 consistent, 3
+    /// refined; 3 exponential relaxation; 3 pair-rms, 4 error, 5 stress): what the cost of
+    /// a step follows, by which cost estimates group runs. Not a label: custom settings
+    /// have one too ([`Numerics::revision`]).
+    pub fn latest_part_revision(&self) -> u32 {
         self.events
             .revision()
             .max(self.relaxation.revision())
             .max(self.step_control.revision())
+    }
+
+    /// The revision as reports print it: its number, or `custom`.
+    pub fn revision_label(&self) -> String {
+        self.revision()
+            .map_or_else(|| CUSTOM.to_owned(), |r| r.to_string())
+    }
+
+    /// Whether these settings are those of the current revision, [`NUMERICS_REVISION`].
+    pub fn is_current(&self) -> bool {
+        self.revision() == Some(NUMERICS_REVISION)
     }
 
     /// Fills in, in the JSON object of stored numerics, the value every field added since
@@ -462,6 +510,179 @@ impl Numerics {
     pub fn error_tolerance(&self) -> f64 {
         self.tolerance
             .unwrap_or(self.step_control.tolerance_default_and_max().0)
+    }
+}
+
+/// How reports name settings that are no published revision ([`Numerics::revision`]).
+pub const CUSTOM: &str = "custom";
+
+/// The settings one published numerics revision fixes: the ratchet decision, the
+/// stretch relaxation of implicit-stretch and the step control (with its default
+/// tolerance).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Preset {
+    pub revision: u32,
+    pub events: Events,
+    pub relaxation: Relaxation,
+    pub step_control: StepControl,
+}
+
+/// The published numerics revisions, oldest first (docs/physics.md §6). Revision 3 and
+/// 4 allowed the step control by the pair rates (`pair-rms`) as an option; it is no
+/// revision's own, so a scene with it is custom.
+pub const PRESETS: [Preset; 5] = [
+    Preset {
+        revision: 1,
+        events: Events::Lagged,
+        relaxation: Relaxation::Linear,
+        step_control: StepControl::Fastest,
+    },
+    Preset {
+        revision: 2,
+        events: Events::Consistent,
+        relaxation: Relaxation::Linear,
+        step_control: StepControl::Fastest,
+    },
+    Preset {
+        revision: 3,
+        events: Events::Refined,
+        relaxation: Relaxation::Exponential,
+        step_control: StepControl::Fastest,
+    },
+    Preset {
+        revision: 4,
+        events: Events::Refined,
+        relaxation: Relaxation::Exponential,
+        step_control: StepControl::Error,
+    },
+    Preset {
+        revision: NUMERICS_REVISION,
+        events: Events::Refined,
+        relaxation: Relaxation::Exponential,
+        step_control: StepControl::Stress,
+    },
+];
+
+impl Preset {
+    /// Published revision `n`, or an error naming the range.
+    pub fn of(n: u32) -> Result<Preset, String> {
+        PRESETS
+            .iter()
+            .find(|p| p.revision == n)
+            .copied()
+            .ok_or_else(|| format!("numerics.revision = {n}: allowed: 1 to {NUMERICS_REVISION}"))
+    }
+}
+
+/// The numerics as a scene file, a campaign file or a store writes them: every field
+/// optional, and `revision` to start from a published revision's settings instead of
+/// today's defaults ([`Numerics::at_revision`]); the fields given override it.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NumericsInput {
+    revision: Option<u32>,
+    delta: Option<f64>,
+    h_max: Option<f64>,
+    kn: Option<f64>,
+    kt: Option<f64>,
+    tau_n: Option<f64>,
+    d_max: Option<f64>,
+    integrator: Option<Integrator>,
+    sample_every: Option<f64>,
+    skin: Option<f64>,
+    events: Option<Events>,
+    relaxation: Option<Relaxation>,
+    step_control: Option<StepControl>,
+    tolerance: Option<f64>,
+}
+
+impl TryFrom<NumericsInput> for Numerics {
+    type Error = String;
+    fn try_from(i: NumericsInput) -> Result<Self, String> {
+        let base = match i.revision {
+            Some(n) => Numerics::at_revision(n)?,
+            None => Numerics::default(),
+        };
+        Ok(Numerics {
+            delta: i.delta.unwrap_or(base.delta),
+            h_max: i.h_max.unwrap_or(base.h_max),
+            kn: i.kn.or(base.kn),
+            kt: i.kt.or(base.kt),
+            tau_n: i.tau_n.unwrap_or(base.tau_n),
+            d_max: i.d_max.unwrap_or(base.d_max),
+            integrator: i.integrator.unwrap_or(base.integrator),
+            sample_every: i.sample_every.unwrap_or(base.sample_every),
+            skin: i.skin.unwrap_or(base.skin),
+            events: i.events.unwrap_or(base.events),
+            relaxation: i.relaxation.unwrap_or(base.relaxation),
+            step_control: i.step_control.unwrap_or(base.step_control),
+            tolerance: i.tolerance.or(base.tolerance),
+        })
+    }
+}
+
+/// Which scheme settings an input named explicitly (a flag, or a key of a file's
+/// numerics), for [`Numerics::check_given`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Given {
+    pub events: bool,
+    pub relaxation: bool,
+    pub tolerance: bool,
+}
+
+impl Given {
+    /// The keys named in a file's numerics table (JSON object).
+    pub fn keys(numerics: Option<&serde_json::Value>) -> Given {
+        let has = |k: &str| numerics.and_then(|n| n.get(k)).is_some();
+        Given {
+            events: has("events"),
+            relaxation: has("relaxation"),
+            tolerance: has("tolerance"),
+        }
+    }
+}
+
+impl Numerics {
+    /// Refuses, by name, a setting given explicitly that acts on none of `models` under
+    /// these numerics (`integrators` the integrator each model runs with): `events` where
+    /// no model switches (only the ratchets do), `relaxation` where no model advances its
+    /// stretches by implicit-stretch, `tolerance` under a step control that is not by the
+    /// error. Such a setting would change nothing but the job hash.
+    pub fn check_given(
+        &self,
+        given: Given,
+        models: &[(super::kinds::Model, Integrator)],
+    ) -> Result<(), String> {
+        let names = |f: &dyn Fn(&(super::kinds::Model, Integrator)) -> String| {
+            let mut v: Vec<String> = models.iter().map(f).collect();
+            v.dedup();
+            v.join(", ")
+        };
+        if given.events && !models.iter().any(|(m, _)| m.ratchet()) {
+            return Err(format!(
+                "numerics.events = {}: only for the ratchets, whose contacts switch (model = {})",
+                self.events,
+                names(&|(m, _)| m.to_string())
+            ));
+        }
+        if given.relaxation
+            && !models
+                .iter()
+                .any(|(_, i)| *i == Integrator::ImplicitStretch)
+        {
+            return Err(format!(
+                "numerics.relaxation = {}: only with integrator = implicit-stretch (integrator = {})",
+                self.relaxation,
+                names(&|(_, i)| i.to_string())
+            ));
+        }
+        if given.tolerance && !self.step_control.by_error() {
+            return Err(format!(
+                "numerics.tolerance: only with step_control = error or stress (step_control = {})",
+                self.step_control
+            ));
+        }
+        Ok(())
     }
 }
 
