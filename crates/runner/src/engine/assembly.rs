@@ -3,6 +3,7 @@
 //! factorisation and solve for the velocities relative to the flow. The result is a
 //! [`Solution`], valid for the positions it was solved at.
 
+use super::Background;
 use super::Engine;
 use oddflow_boundary::Boundary;
 use oddflow_contact::{ContactState, FrictionLaw, SpringForce, spring_force};
@@ -58,21 +59,20 @@ pub(super) fn relative_motion(
     v: &[f64],
     i: usize,
     j: usize,
-    gamma: Mat2,
-    spin: f64,
+    bg: Background,
 ) -> (f64, f64) {
     let t = g.tangent();
-    let du = velocity_of(v, j) - velocity_of(v, i) + gamma.mul_vec(g.separation);
+    let du = velocity_of(v, j) - velocity_of(v, i) + bg.gamma.mul_vec(g.separation);
     let w = du.dot(&t);
-    let rot = g.radius_i * (v[DOF * i + 2] + spin) + g.radius_j * (v[DOF * j + 2] + spin);
+    let rot = g.radius_i * (v[DOF * i + 2] + bg.spin) + g.radius_j * (v[DOF * j + 2] + bg.spin);
     (w - rot, w)
 }
 
 /// Rate of change of the gap of the pair (i, j) under the velocities `v` (relative to the
 /// flow) and the affine flow, at the geometry `g`.
 #[inline]
-pub(super) fn gap_rate(g: &PairGeometry, v: &[f64], i: usize, j: usize, gamma: Mat2) -> f64 {
-    let du = velocity_of(v, j) - velocity_of(v, i) + gamma.mul_vec(g.separation);
+pub(super) fn gap_rate(g: &PairGeometry, v: &[f64], i: usize, j: usize, bg: Background) -> f64 {
+    let du = velocity_of(v, j) - velocity_of(v, i) + bg.gamma.mul_vec(g.separation);
     du.dot(&g.normal)
 }
 
@@ -127,11 +127,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         sol: &Solution,
         v: &[f64],
         k: usize,
-        gamma: Mat2,
-        spin: f64,
+        bg: Background,
     ) -> (f64, f64) {
         let pr = self.st.pairs[k];
-        relative_motion(&sol.geo[k], v, pr.i as usize, pr.j as usize, gamma, spin)
+        relative_motion(&sol.geo[k], v, pr.i as usize, pr.j as usize, bg)
     }
 
     /// Gap coefficients of a pair, or `None` when it does not interact.
@@ -177,7 +176,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         let t0 = Instant::now();
         let h = self.st.cell.basis();
-        let gamma = self.st.cell.velocity_gradient();
+        let bg = self.background();
         let e = self.st.cell.strain_rate();
         self.solver.clear();
         for (p, &a) in self.radii.iter().enumerate() {
@@ -195,7 +194,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         // them in order measured 0.75× (N = 3000) and 0.96× (N = 10000) of this on two
         // threads, the buffer's traffic costing more than the terms
         for k in 0..self.st.pairs.len() {
-            let (g, t) = self.pair_terms(k, h, gamma, e, dt_implicit);
+            let (g, t) = self.pair_terms(k, h, bg, e, dt_implicit);
             sol.geo.push(g);
             if let Some(t) = t {
                 self.add_terms(sol, k, &t);
@@ -225,7 +224,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         &self,
         k: usize,
         h: Mat2,
-        gamma: Mat2,
+        bg: Background,
         e: Sym2,
         dt_implicit: Option<f64>,
     ) -> (PairGeometry, Option<PairTerms>) {
@@ -256,7 +255,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                         m[r][q] += kt * sv[r] * sv[q];
                     }
                 }
-                let s0 = gamma.mul_vec(g.separation).dot(&t)
+                let s0 = bg.gamma.mul_vec(g.separation).dot(&t)
                     - (g.radius_i + g.radius_j) * self.st.cell.background_spin();
                 f_i += t * (kt * s0);
                 t_i += g.radius_i * kt * s0;
@@ -274,7 +273,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     }
                 }
                 // the affine part of the relative motion loads the spring too
-                f_i += n * (kappa * n.dot(&(gamma.mul_vec(g.separation))));
+                f_i += n * (kappa * n.dot(&(bg.gamma.mul_vec(g.separation))));
             }
         }
         let mobility =

@@ -47,13 +47,14 @@
 //! [`StepControl::Error`]: crate::scene::StepControl::Error
 //! [`StepControl::Stress`]: crate::scene::StepControl::Stress
 
+use super::Background;
 use super::assembly::{gap_rate, relative_motion};
 use super::neighbours::gradient_norm;
 use super::{Engine, OVERLAP_BOUND, Solution};
-use crate::scene::StepControl;
+use crate::scene::{Integrator, StepControl};
 use oddflow_boundary::Boundary;
 use oddflow_contact::{ContactState, FrictionLaw};
-use oddflow_geometry::{Mat2, PairGeometry};
+use oddflow_geometry::PairGeometry;
 use oddflow_lubrication::pair_resistance;
 use serde::{Deserialize, Serialize};
 
@@ -137,16 +138,16 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// The rates of the interacting pairs and the caps under the velocities of `sol`, in
     /// one pass over the pairs.
-    pub(crate) fn pair_rates(&self, sol: &Solution, gamma: Mat2, spin: f64) -> PairRates {
+    pub(crate) fn pair_rates(&self, sol: &Solution, bg: Background) -> PairRates {
         let mut sum = 0.0;
         let mut pairs = 0usize;
         let mut cap = f64::INFINITY;
         let v = &sol.vel;
         for (k, c, g, (i, j)) in self.interacting(sol) {
-            let vn = gap_rate(g, v, i, j, gamma);
+            let vn = gap_rate(g, v, i, j, bg);
             let mut rate2 = vn * vn;
             if F::TANGENTIAL && c.active && self.spring_on(c) {
-                let (slip, _) = self.pair_motion(sol, v, k, gamma, spin);
+                let (slip, _) = self.pair_motion(sol, v, k, bg);
                 rate2 += slip * slip;
             }
             sum += rate2;
@@ -168,9 +169,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Longest step the closing pairs allow under the velocities of `sol` (∞ when none
     /// binds): no closing pair covers more than [`OVERLAP_ROOM`] of its room to the overlap
     /// bound. With [`Engine::skin_cap`], the caps of [`Engine::pair_rates`] without its rates.
-    fn closing_caps(&self, sol: &Solution, gamma: Mat2) -> f64 {
+    fn closing_caps(&self, sol: &Solution, bg: Background) -> f64 {
         self.interacting(sol)
-            .map(|(_, _, g, (i, j))| closing_cap(g, gap_rate(g, &sol.vel, i, j, gamma)))
+            .map(|(_, _, g, (i, j))| closing_cap(g, gap_rate(g, &sol.vel, i, j, bg)))
             .fold(f64::INFINITY, f64::min)
     }
 
@@ -192,19 +193,111 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// the shorter of d_max / max(1, rms) and the caps.
     ///
     /// [`StepControl::PairRms`]: crate::scene::StepControl::PairRms
-    pub(super) fn pair_rms_speed(&self, sol: &Solution, gamma: Mat2, spin: f64) -> f64 {
-        let r = self.pair_rates(sol, gamma, spin);
+    pub(super) fn pair_rms_speed(&self, sol: &Solution, bg: Background) -> f64 {
+        let r = self.pair_rates(sol, bg);
         let d_max = self.scene.numerics.d_max;
         r.rms.max(1.0).max(d_max / r.cap)
     }
 }
 
+/// What the step control fixes before the solve: the step planned (what implicit springs
+/// are linearised over, and what a control by the error takes), the run's bound on the
+/// step, and whether the springs are implicit in the solve.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StepPlan {
+    /// The step planned before the solve, at most `max_dt`.
+    pub(crate) dt: f64,
+    /// The run's bound on this step (the next sample or the end of the run).
+    pub(crate) max_dt: f64,
+    /// Whether the solve linearises springs implicitly over `dt`
+    /// ([`Integrator::ImplicitSprings`], [`Integrator::ImplicitContacts`]).
+    pub(crate) implicit_springs: bool,
+}
+
+impl StepPlan {
+    /// The step the solve linearises its implicit springs over, if it does.
+    #[inline]
+    pub(crate) fn implicit(&self) -> Option<f64> {
+        self.implicit_springs.then_some(self.dt)
+    }
+}
+
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// The step control before the solve: implicit springs are linearised over a step set
+    /// by the previous step's speeds, or planned by the error control.
+    pub(super) fn plan(&self, max_dt: f64) -> StepPlan {
+        let n = &self.scene.numerics;
+        let dt = if n.step_control.by_error() {
+            self.planned_step().min(max_dt)
+        } else {
+            (n.d_max / self.st.last_speed.max(1.0)).min(max_dt)
+        };
+        StepPlan {
+            dt,
+            max_dt,
+            implicit_springs: matches!(
+                n.integrator,
+                Integrator::ImplicitSprings | Integrator::ImplicitContacts
+            ),
+        }
+    }
+
+    /// The step control after the solve (velocities in `sol`): this step's length under
+    /// the scene's control, which remembers the speed that set it.
+    /// Its time counts with the update of the contacts ([`Profile::contact_update`]).
+    ///
+    /// [`Profile::contact_update`]: super::Profile::contact_update
+    pub(super) fn choose(&mut self, sol: &Solution, plan: &StepPlan, bg: Background) -> f64 {
+        let t0 = std::time::Instant::now();
+        let d_max = self.scene.numerics.d_max;
+        let control = self.scene.numerics.step_control;
+        let (speed, dt) = match control {
+            StepControl::Error | StepControl::Stress => {
+                let dt = self.error_control(sol, bg, plan.dt, !plan.implicit_springs);
+                (d_max / dt, dt)
+            }
+            StepControl::Fastest | StepControl::PairRms => {
+                let speed = if control == StepControl::Fastest {
+                    self.fastest(sol, bg)
+                } else {
+                    self.pair_rms_speed(sol, bg)
+                };
+                let dt = if plan.implicit_springs {
+                    plan.dt
+                } else {
+                    (d_max / speed).min(plan.max_dt)
+                };
+                (speed, dt)
+            }
+        };
+        self.st.last_speed = speed;
+        self.profile.contact_update += t0.elapsed().as_secs_f64();
+        dt
+    }
+
+    /// The speed that sets the step: the largest non-affine particle speed and contact
+    /// surface slip, and at least 1 (in a|ṡ|).
+    pub(super) fn fastest(&self, sol: &Solution, bg: Background) -> f64 {
+        let mut speed: f64 = 1.0;
+        for p in 0..self.radii.len() {
+            speed = speed.max(sol.u(p).norm());
+        }
+        if F::TANGENTIAL {
+            for k in 0..self.st.pairs.len() {
+                if self.st.contacts[k].active {
+                    let (slip, _) = self.pair_motion(sol, &sol.vel, k, bg);
+                    speed = speed.max(slip.abs());
+                }
+            }
+        }
+        speed
+    }
+
     /// Under [`StepControl::Error`]: the step planned for the solve about to be made (d_max
     /// before the first step).
     ///
     /// [`StepControl::Error`]: crate::scene::StepControl::Error
-    pub(super) fn planned_step(&self) -> f64 {
+    fn planned_step(&self) -> f64 {
         let next = self.st.control.next;
         if next > 0.0 {
             next
@@ -216,20 +309,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Root mean square over the interacting pairs of the change of their rates (normal
     /// rate, and surface slip where a spring is on) from the velocities `before` to those
     /// of `sol`, both read at the geometry of `sol` (0 without interacting pairs).
-    pub(crate) fn rate_change(
-        &self,
-        sol: &Solution,
-        before: &[f64],
-        gamma: Mat2,
-        spin: f64,
-    ) -> f64 {
+    pub(crate) fn rate_change(&self, sol: &Solution, before: &[f64], bg: Background) -> f64 {
         let (mut sum, mut pairs) = (0.0, 0usize);
         for (_, c, g, (i, j)) in self.interacting(sol) {
-            let dn = gap_rate(g, &sol.vel, i, j, gamma) - gap_rate(g, before, i, j, gamma);
+            let dn = gap_rate(g, &sol.vel, i, j, bg) - gap_rate(g, before, i, j, bg);
             let mut change = dn * dn;
             if F::TANGENTIAL && c.active && self.spring_on(c) {
-                let (now, _) = relative_motion(g, &sol.vel, i, j, gamma, spin);
-                let (then, _) = relative_motion(g, before, i, j, gamma, spin);
+                let (now, _) = relative_motion(g, &sol.vel, i, j, bg);
+                let (then, _) = relative_motion(g, before, i, j, bg);
                 change += (now - then) * (now - then);
             }
             sum += change;
@@ -258,14 +345,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         sol: &Solution,
         before: &[f64],
         dt: f64,
-        (gamma, spin): (Mat2, f64),
+        bg: Background,
     ) -> f64 {
         let (mut error, mut scale) = (0.0, 0.0);
         let (kn, kt) = (self.contact.kn, self.contact.kt);
         for (_, c, g, (i, j)) in self.interacting(sol) {
-            let vn = gap_rate(g, &sol.vel, i, j, gamma);
-            let dn = 0.5 * dt * (vn - gap_rate(g, before, i, j, gamma)).abs();
-            let (slip, _) = relative_motion(g, &sol.vel, i, j, gamma, spin);
+            let vn = gap_rate(g, &sol.vel, i, j, bg);
+            let dn = 0.5 * dt * (vn - gap_rate(g, before, i, j, bg)).abs();
+            let (slip, _) = relative_motion(g, &sol.vel, i, j, bg);
             let abar = g.mean_radius();
             let length = g.radius_i + g.radius_j;
             let (force, force_error) = if c.active {
@@ -275,7 +362,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 if F::TANGENTIAL && self.spring_on(c) {
                     tangential = kt * abar * c.stretch.abs();
                     if !c.sliding {
-                        let (then, _) = relative_motion(g, before, i, j, gamma, spin);
+                        let (then, _) = relative_motion(g, before, i, j, bg);
                         force_error += kt * abar * 0.5 * dt * (slip - then).abs();
                     }
                 }
@@ -301,17 +388,17 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// needs. `planned` is this step's planned length (already bounded by the run's
     /// `max_dt`) and `explicit` whether this step may still be shortened to the caps of its
     /// own solve. Returns this step's length.
-    pub(super) fn error_control(
+    fn error_control(
         &mut self,
         sol: &Solution,
-        (gamma, spin): (Mat2, f64),
+        bg: Background,
         planned: f64,
         explicit: bool,
     ) -> f64 {
         let caps = [
-            self.closing_caps(sol, gamma),
+            self.closing_caps(sol, bg),
             self.skin_cap(sol),
-            self.affine_cap(gamma),
+            self.affine_cap(bg),
         ];
         let cap = caps[0].min(caps[1]).min(caps[2]);
         let dt = if explicit { planned.min(cap) } else { planned };
@@ -320,9 +407,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let error = if memory.vel.len() != sol.vel.len() {
             0.0
         } else if self.scene.numerics.step_control == StepControl::Stress {
-            self.stress_error(sol, &memory.vel, memory.dt, (gamma, spin))
+            self.stress_error(sol, &memory.vel, memory.dt, bg)
         } else {
-            0.5 * memory.dt * self.rate_change(sol, &memory.vel, gamma, spin)
+            0.5 * memory.dt * self.rate_change(sol, &memory.vel, bg)
         };
         let ratio = |e: f64| if e > 0.0 { tol / e } else { f64::INFINITY };
         let earlier = if memory.error > 0.0 {
@@ -350,8 +437,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// Longest step over which the affine flow stretches the largest pair range by no more
     /// than [`SKIN_SHARE`] of the neighbour skin (∞ without flow).
-    fn affine_cap(&self, gamma: Mat2) -> f64 {
-        let g = gradient_norm(gamma);
+    fn affine_cap(&self, bg: Background) -> f64 {
+        let g = gradient_norm(bg);
         if g > 0.0 {
             SKIN_SHARE * self.scene.numerics.skin / (self.max_range * g)
         } else {
@@ -368,12 +455,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     pub(crate) fn step_speeds(&self, vel: &[f64]) -> (f64, f64) {
         let mut sol = self.sol.clone();
         sol.vel.copy_from_slice(vel);
-        let gamma = self.st.cell.velocity_gradient();
-        let spin = self.st.cell.background_spin();
-        (
-            self.fastest(&sol, gamma, spin),
-            self.pair_rms_speed(&sol, gamma, spin),
-        )
+        let bg = self.background();
+        (self.fastest(&sol, bg), self.pair_rms_speed(&sol, bg))
     }
 
     /// The error control's estimate and the step it plans after a step of length `dt`
@@ -387,9 +470,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             error: 0.0,
             next: dt,
         };
-        let gamma = self.st.cell.velocity_gradient();
-        let spin = self.st.cell.background_spin();
-        self.error_control(&sol, (gamma, spin), dt, true);
+        let bg = self.background();
+        self.error_control(&sol, (bg), dt, true);
         (self.st.control.error, self.st.control.next)
     }
 }

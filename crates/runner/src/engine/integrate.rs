@@ -1,22 +1,49 @@
 //! Time integration of the positions and of the tangential stretches, and the midpoint
 //! predictor–corrector.
 
+use super::Background;
 use super::{Engine, Solution};
-use crate::scene::Relaxation;
+use crate::scene::{Integrator, Relaxation};
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
-use oddflow_geometry::{Mat2, Mat2Ext};
+use oddflow_geometry::Mat2Ext;
+use std::time::Instant;
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
+    /// Advances the stretches and the particles over the step of length `dt` with the
+    /// velocities of `sol` (with the midpoint's corrector first).
+    pub(super) fn integrate(
+        &mut self,
+        sol: &mut Solution,
+        dt: f64,
+        bg: Background,
+    ) -> Result<(), String> {
+        let t0 = Instant::now();
+        let midpoint = self.scene.numerics.integrator == Integrator::Midpoint;
+        if midpoint {
+            self.corrector(sol, dt, bg)?;
+        }
+        self.advance_stretches(sol, dt, bg, true);
+        self.move_particles(sol, dt, bg, midpoint);
+        self.profile.contact_update += t0.elapsed().as_secs_f64();
+        Ok(())
+    }
+
     /// Moves the particles over dt with the velocities of `sol` (relative to the flow)
     /// plus the affine flow, taken where the velocities were solved for (the midpoint's
     /// positions with the predictor–corrector).
-    pub(super) fn move_particles(&mut self, sol: &Solution, dt: f64, gamma: Mat2, midpoint: bool) {
+    pub(super) fn move_particles(
+        &mut self,
+        sol: &Solution,
+        dt: f64,
+        bg: Background,
+        midpoint: bool,
+    ) {
         for p in 0..self.radii.len() {
             let u = sol.u(p);
             let x = self.st.positions[p];
             let at = if midpoint { self.midpoint[p] } else { x };
-            self.st.positions[p] = x + (u + gamma.mul_vec(at)) * dt;
+            self.st.positions[p] = x + (u + bg.gamma.mul_vec(at)) * dt;
             self.st.drift[p] += u.norm() * dt;
         }
     }
@@ -26,18 +53,22 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// there into `sol`, which then holds the corrector's velocities and geometry;
     /// positions and stretches are restored so that the caller takes the full step with
     /// them.
-    pub(super) fn corrector(&mut self, sol: &mut Solution, dt: f64) -> Result<(), String> {
-        let gamma = self.st.cell.velocity_gradient();
-        let spin = self.st.cell.background_spin();
+    pub(super) fn corrector(
+        &mut self,
+        sol: &mut Solution,
+        dt: f64,
+        bg: Background,
+    ) -> Result<(), String> {
         let half = 0.5 * dt;
         self.saved_stretch.clear();
         self.saved_stretch
             .extend(self.st.contacts.iter().map(|c| c.stretch));
-        self.advance_stretches(sol, half, gamma, spin, false);
+        self.advance_stretches(sol, half, bg, false);
         self.midpoint.clear();
         for p in 0..self.radii.len() {
             let x = self.st.positions[p];
-            self.midpoint.push(x + (sol.u(p) + gamma.mul_vec(x)) * half);
+            self.midpoint
+                .push(x + (sol.u(p) + bg.gamma.mul_vec(x)) * half);
         }
         std::mem::swap(&mut self.midpoint, &mut self.st.positions);
         let start_cell = self.st.cell.clone();
@@ -61,8 +92,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         &mut self,
         sol: &Solution,
         dt: f64,
-        gamma: Mat2,
-        spin: f64,
+        bg: Background,
         full: bool,
     ) {
         if !F::TANGENTIAL {
@@ -75,7 +105,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
             if c.active && self.spring_on(&c) {
-                let (mut slip, _) = self.pair_motion(sol, &sol.vel, k, gamma, spin);
+                let (mut slip, _) = self.pair_motion(sol, &sol.vel, k, bg);
                 if local {
                     slip = self.relax_locally(slip, sol, k, dt);
                 }

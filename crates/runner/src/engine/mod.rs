@@ -51,6 +51,25 @@ use oddflow_sparse::{DOF, Solver};
 use serde::{Deserialize, Serialize};
 use std::marker::PhantomData;
 
+/// The imposed flow as one step reads it: the velocity gradient Γ (u∞ = Γ x) and the
+/// background spin Ω∞ of the cell, read once when the step starts.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Background {
+    pub(crate) gamma: Mat2,
+    pub(crate) spin: f64,
+}
+
+impl Background {
+    /// The flow the cell imposes now.
+    #[inline]
+    pub(crate) fn of<B: Boundary>(cell: &B) -> Self {
+        Background {
+            gamma: cell.velocity_gradient(),
+            spin: cell.background_spin(),
+        }
+    }
+}
+
 /// Overlap −h (in a) beyond which a run is declared diverged.
 pub(crate) const OVERLAP_BOUND: f64 = 0.5;
 
@@ -209,6 +228,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let r = f(self, &mut sol);
         self.sol = sol;
         r
+    }
+
+    /// The flow the cell imposes now ([`Background`]).
+    #[inline]
+    pub(crate) fn background(&self) -> Background {
+        Background::of(&self.st.cell)
     }
 
     /// Geometry of pair `p` at the current positions.

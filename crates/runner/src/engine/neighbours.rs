@@ -2,10 +2,11 @@
 //! carried over by pair identity), the symbolic analysis of a new pattern, and when a
 //! rebuild is due.
 
+use super::Background;
 use super::Engine;
 use oddflow_boundary::{Boundary, wrap};
 use oddflow_contact::{ContactState, FrictionLaw};
-use oddflow_geometry::{Mat2, Mat2Ext};
+use oddflow_geometry::Mat2Ext;
 use std::time::Instant;
 
 /// Largest centre distance at which two particles of radii a and b interact, given the
@@ -18,8 +19,11 @@ fn pair_range(h_max: f64) -> impl Fn(f64, f64) -> f64 {
 /// Frobenius norm of the velocity gradient: the fastest rate at which the affine flow
 /// stretches a distance.
 #[inline]
-pub(super) fn gradient_norm(gamma: Mat2) -> f64 {
-    (gamma.m11 * gamma.m11 + gamma.m12 * gamma.m12 + gamma.m21 * gamma.m21 + gamma.m22 * gamma.m22)
+pub(super) fn gradient_norm(bg: Background) -> f64 {
+    (bg.gamma.m11 * bg.gamma.m11
+        + bg.gamma.m12 * bg.gamma.m12
+        + bg.gamma.m21 * bg.gamma.m21
+        + bg.gamma.m22 * bg.gamma.m22)
         .sqrt()
 }
 
@@ -85,11 +89,24 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         Ok(())
     }
 
+    /// Advances the cell and the clock over the step of length `dt`, and rebuilds the pair
+    /// list when the cell was recombined or a particle may have moved half the skin.
+    pub(super) fn advance_cell(&mut self, dt: f64, bg: Background) -> Result<(), String> {
+        let recombined = self.st.cell.advance(dt);
+        self.st.strain += dt;
+        self.st.steps += 1;
+        self.st.affine_since += dt;
+        if recombined || self.needs_rebuild(bg) {
+            self.rebuild()?;
+        }
+        Ok(())
+    }
+
     /// Whether a particle may have moved half the skin since the last rebuild: twice the
     /// largest non-affine drift plus the affine stretch of the largest pair range.
-    pub(super) fn needs_rebuild(&self, gamma: Mat2) -> bool {
+    pub(super) fn needs_rebuild(&self, bg: Background) -> bool {
         let max_drift = self.st.drift.iter().cloned().fold(0.0, f64::max);
-        let g = gradient_norm(gamma);
+        let g = gradient_norm(bg);
         let affine = self.max_range * ((g * self.st.affine_since).exp() - 1.0);
         2.0 * max_drift + affine > self.scene.numerics.skin
     }

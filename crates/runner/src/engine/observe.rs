@@ -12,10 +12,19 @@ use oddflow_rheology::StressSource;
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Stress and structure of the configuration `sol` was solved at, with its velocities;
     /// `dt_implicit` as in the solve (the implicit springs' forces at the end of the step).
+    /// Records a stress sample of the step's solve when one is due.
+    pub(super) fn sample_if_due(&mut self, sol: &Solution, dt_implicit: Option<f64>) {
+        if self.st.sampler.due(self.st.strain) {
+            let t0 = std::time::Instant::now();
+            let s = self.sample(sol, dt_implicit);
+            self.st.sampler.record(s);
+            self.profile.stress += t0.elapsed().as_secs_f64();
+        }
+    }
+
     pub(crate) fn sample(&self, sol: &Solution, dt_implicit: Option<f64>) -> Sample {
         let e = self.st.cell.strain_rate();
-        let gamma = self.st.cell.velocity_gradient();
-        let spin = self.st.cell.background_spin();
+        let bg = self.background();
         let mut stress = oddflow_rheology::StressBySource::default();
         let (mut contacts, mut stuck) = (0usize, 0usize);
         let mut fabric = Sym2::ZERO;
@@ -41,8 +50,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 stuck += usize::from(c.stuck);
                 max_overlap = max_overlap.max(-g.gap);
                 max_stretch = max_stretch.max(c.stretch.abs());
-                let dv = sol.u(j) - sol.u(i) + gamma.mul_vec(g.separation);
-                let (slip, _) = super::assembly::relative_motion(g, &sol.vel, i, j, gamma, spin);
+                let dv = sol.u(j) - sol.u(i) + bg.gamma.mul_vec(g.separation);
+                let (slip, _) = super::assembly::relative_motion(g, &sol.vel, i, j, bg);
                 let force = self.spring(g, c, dt_implicit).force_after(g, dv, slip);
                 stress.add(StressSource::Contact, s + g.separation.sym_outer(force));
             } else {
@@ -140,15 +149,17 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// The consistency pass on the engine's own solution.
     pub(crate) fn consistent(&mut self) -> Result<(), String> {
-        self.with_solution(|e, sol| e.make_consistent(sol))
+        self.with_solution(|e, sol| {
+            let bg = e.background();
+            e.make_consistent(sol, bg)
+        })
     }
 
     /// (surface slip, centres' tangential relative velocity w) of contact k under the
     /// engine's own solution.
     pub(crate) fn motion(&self, k: usize) -> (f64, f64) {
-        let gamma = self.st.cell.velocity_gradient();
-        let spin = self.st.cell.background_spin();
-        self.pair_motion(&self.sol, &self.sol.vel, k, gamma, spin)
+        let bg = self.background();
+        self.pair_motion(&self.sol, &self.sol.vel, k, bg)
     }
 
     /// Gap h of contact k at the current positions.

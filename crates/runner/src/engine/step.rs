@@ -1,11 +1,23 @@
-//! The step driver: the order of the phases of one time step and its length.
+//! The step driver: one time step as the sequence of its phases, each a method of the
+//! room that owns what it writes, taking what it reads and handing on what the next reads:
+//!
+//! 1. [`plan`](super::control): the step control before the solve ([`StepPlan`]);
+//! 2. [`solve_into`](super::assembly): assemble and solve for the velocities;
+//! 3. [`decide`](super::decision): the consistent ratchet decision on those velocities;
+//! 4. [`sample_if_due`](super::observe): a stress sample, when one is due;
+//! 5. [`choose`](super::control): the step's length from its own solve;
+//! 6. [`integrate`](super::integrate): stretches and positions over the step;
+//! 7. [`advance_cell`](super::neighbours): the cell, the clock and the neighbour list;
+//! 8. [`update_contacts`](super::transitions): contacts formed and broken at the new
+//!    positions (and the lagged decision).
+//!
+//! The imposed flow is read once, when the step starts ([`Background`]).
+//!
+//! [`StepPlan`]: super::control::StepPlan
 
 use super::{Engine, Solution};
-use crate::scene::{Integrator, StepControl};
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
-use oddflow_geometry::Mat2;
-use std::time::Instant;
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// One time step of at most `max_dt`; returns its length.
@@ -15,75 +27,15 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// One time step, solving into and passing on `sol`.
     fn step_with(&mut self, sol: &mut Solution, max_dt: f64) -> Result<f64, String> {
-        let (d_max, integrator) = (self.scene.numerics.d_max, self.scene.numerics.integrator);
-        let implicit = matches!(
-            integrator,
-            Integrator::ImplicitSprings | Integrator::ImplicitContacts
-        );
-        let control = self.scene.numerics.step_control;
-        // implicit springs are linearised over a step set by the previous step's speeds
-        // (or planned by the error control)
-        let dt_implicit = if control.by_error() {
-            self.planned_step().min(max_dt)
-        } else {
-            (d_max / self.st.last_speed.max(1.0)).min(max_dt)
-        };
-        self.solve_into(sol, implicit.then_some(dt_implicit))?;
-        if F::SWITCHING && self.scene.numerics.events.consistent() {
-            let t0 = Instant::now();
-            let c0 = self.phase_cpu();
-            self.make_consistent(sol)?;
-            let seconds = t0.elapsed().as_secs_f64();
-            self.profile.solve += seconds;
-            self.profile.consistency_seconds += seconds;
-            self.profile.consistency_cpu += self.phase_cpu() - c0;
-        }
-        if self.st.sampler.due(self.st.strain) {
-            let t0 = Instant::now();
-            let s = self.sample(sol, implicit.then_some(dt_implicit));
-            self.st.sampler.record(s);
-            self.profile.stress += t0.elapsed().as_secs_f64();
-        }
-        let t_update = Instant::now();
-        let gamma = self.st.cell.velocity_gradient();
-        let spin = self.st.cell.background_spin();
-        let (speed, dt) = match control {
-            StepControl::Error | StepControl::Stress => {
-                let dt = self.error_control(sol, (gamma, spin), dt_implicit, !implicit);
-                (d_max / dt, dt)
-            }
-            StepControl::Fastest | StepControl::PairRms => {
-                let speed = if control == StepControl::Fastest {
-                    self.fastest(sol, gamma, spin)
-                } else {
-                    self.pair_rms_speed(sol, gamma, spin)
-                };
-                let dt = if implicit {
-                    dt_implicit
-                } else {
-                    (d_max / speed).min(max_dt)
-                };
-                (speed, dt)
-            }
-        };
-        self.st.last_speed = speed;
-        let midpoint = integrator == Integrator::Midpoint;
-        if midpoint {
-            self.corrector(sol, dt)?;
-        }
-        self.advance_stretches(sol, dt, gamma, spin, true);
-        self.move_particles(sol, dt, gamma, midpoint);
-        self.profile.contact_update += t_update.elapsed().as_secs_f64();
-        let recombined = self.st.cell.advance(dt);
-        self.st.strain += dt;
-        self.st.steps += 1;
-        self.st.affine_since += dt;
-        if recombined || self.needs_rebuild(gamma) {
-            self.rebuild()?;
-        }
-        let t0 = Instant::now();
+        let bg = self.background();
+        let plan = self.plan(max_dt);
+        self.solve_into(sol, plan.implicit())?;
+        self.decide(sol, bg)?;
+        self.sample_if_due(sol, plan.implicit());
+        let dt = self.choose(sol, &plan, bg);
+        self.integrate(sol, dt, bg)?;
+        self.advance_cell(dt, bg)?;
         self.update_contacts(&sol.vel);
-        self.profile.contact_update += t0.elapsed().as_secs_f64();
         Ok(dt)
     }
 
@@ -95,23 +47,5 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         } else {
             0.0
         }
-    }
-
-    /// The speed that sets the step: the largest non-affine particle speed and contact
-    /// surface slip, and at least 1 (in a|ṡ|).
-    pub(super) fn fastest(&self, sol: &Solution, gamma: Mat2, spin: f64) -> f64 {
-        let mut speed: f64 = 1.0;
-        for p in 0..self.radii.len() {
-            speed = speed.max(sol.u(p).norm());
-        }
-        if F::TANGENTIAL {
-            for k in 0..self.st.pairs.len() {
-                if self.st.contacts[k].active {
-                    let (slip, _) = self.pair_motion(sol, &sol.vel, k, gamma, spin);
-                    speed = speed.max(slip.abs());
-                }
-            }
-        }
-        speed
     }
 }

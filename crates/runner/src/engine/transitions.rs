@@ -38,8 +38,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// free and the next step's solve decides.
     pub(super) fn update_contacts(&mut self, vel: &[f64]) {
         let h = self.st.cell.basis();
-        let gamma = self.st.cell.velocity_gradient();
-        let spin = self.st.cell.background_spin();
+        let t0 = std::time::Instant::now();
+        // the cell has advanced: the flow it imposes now
+        let bg = self.background();
         let consistent = self.scene.numerics.events.consistent();
         let clock = self.clock();
         if F::TANGENTIAL && clock.in_window {
@@ -62,7 +63,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     };
                 }
             } else if F::TANGENTIAL {
-                self.decide_lagged(&mut c, &g, pr, vel, (gamma, spin), clock);
+                self.decide_lagged(&mut c, &g, pr, vel, bg, clock);
             } else {
                 c.active = true;
             }
@@ -72,5 +73,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             }
             self.st.contacts[k] = c;
         }
+        self.profile.contact_update += t0.elapsed().as_secs_f64();
     }
 }

@@ -12,12 +12,12 @@
 //!
 //! [`Events::Consistent`]: crate::scene::Events::Consistent
 
+use super::super::Background;
 use super::super::{Engine, Solution};
 use super::hold::{HoldBuffers, HoldOutcome};
 use super::lcp::projected_gauss_seidel;
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
-use oddflow_geometry::Mat2;
 
 /// Largest number of extra solves per step spent making the engaged set consistent.
 pub(in crate::engine) const CONSISTENCY_SOLVES: usize = 64;
@@ -31,14 +31,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         sol: &mut Solution,
         buf: &mut HoldBuffers,
         cap: usize,
+        bg: Background,
     ) -> Result<HoldOutcome, String> {
-        let gamma = self.st.cell.velocity_gradient();
-        let spin = self.st.cell.background_spin();
         let ndof = sol.vel.len();
         let mut solves = 0usize;
         loop {
             let before = buf.held.len();
-            self.add_candidates(sol, buf, gamma, spin);
+            self.add_candidates(sol, buf, bg);
             if buf.held.len() == before {
                 return Ok(HoldOutcome {
                     solves,
@@ -63,7 +62,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             }
             self.extra_solve(&mut buf.responses[start..], Some(fresh))?;
             solves += fresh;
-            self.box_problem(sol, buf, gamma, spin);
+            self.box_problem(sol, buf, bg);
             self.st.engagement.pgs_sweeps +=
                 projected_gauss_seidel(&buf.dm, &buf.d1, &mut buf.beta);
             // V = V₁ + Σ β_l v_l
@@ -83,11 +82,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
 
     /// d₁ under the full springs (V₁) and the response matrix D of the held set, with β
     /// extended by zeros for the new candidates.
-    fn box_problem(&self, sol: &Solution, buf: &mut HoldBuffers, gamma: Mat2, spin: f64) {
+    fn box_problem(&self, sol: &Solution, buf: &mut HoldBuffers, bg: Background) {
         let ndof = sol.vel.len();
         buf.d1.clear();
         for h in &buf.held {
-            buf.d1.push(self.decision(sol, &buf.base, h.k, gamma, spin));
+            buf.d1.push(self.decision(sol, &buf.base, h.k, bg));
         }
         let m = buf.held.len();
         buf.dm.clear();

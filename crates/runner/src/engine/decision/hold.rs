@@ -2,11 +2,11 @@
 //! revision 3 keeps within a block of steps, the candidates (engaged contacts the present
 //! velocities reverse), and the extra solves on the step's factorisation.
 
+use super::super::Background;
 use super::super::{Engine, Solution};
 use super::lcp::HOLD_TOLERANCE;
 use oddflow_boundary::Boundary;
 use oddflow_contact::{ContactState, FrictionLaw, spring_force};
-use oddflow_geometry::Mat2;
 use oddflow_sparse::DOF;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -158,8 +158,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         &self,
         sol: &Solution,
         buf: &mut HoldBuffers,
-        gamma: Mat2,
-        spin: f64,
+        bg: Background,
     ) {
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
@@ -168,7 +167,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 && c.stretch != self.free_stretch(k, sol.geo[k].gap)
                 && !buf.is_held[k]
             {
-                let d = self.decision(sol, &sol.vel, k, gamma, spin);
+                let d = self.decision(sol, &sol.vel, k, bg);
                 if d < -HOLD_TOLERANCE {
                     buf.held.push(Held { k, alpha: 1.0 });
                     buf.is_held[k] = true;

@@ -5,12 +5,13 @@
 //!
 //! [`Events::Lagged`]: crate::scene::Events::Lagged
 
+use super::super::Background;
 use super::super::Engine;
 use super::super::assembly::relative_motion;
 use super::switch::{Clock, engage, release};
 use oddflow_boundary::{Boundary, PairImage};
 use oddflow_contact::{ContactState, FrictionLaw};
-use oddflow_geometry::{Mat2, PairGeometry};
+use oddflow_geometry::PairGeometry;
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Decides contact `c` of pair `pr` (geometry `g`, in contact) on the centres' motion
@@ -23,10 +24,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         g: &PairGeometry,
         pr: PairImage,
         vel: &[f64],
-        (gamma, spin): (Mat2, f64),
+        bg: Background,
         clock: Clock,
     ) {
-        let (_, w) = relative_motion(g, vel, pr.i as usize, pr.j as usize, gamma, spin);
+        let (_, w) = relative_motion(g, vel, pr.i as usize, pr.j as usize, bg);
         let was = c.active && c.stuck;
         let stuck = F::sticks_on(F::decision(w), was);
         if !c.active {

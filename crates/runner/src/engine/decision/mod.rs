@@ -45,29 +45,23 @@ pub(crate) use hold::HOLD_BLOCK;
 pub(in crate::engine) use hold::HoldBuffers;
 pub(in crate::engine) use switch::{Clock, engage, release};
 
-use super::{Engine, Solution};
+use super::{Background, Engine, Solution};
 use crate::scene::Events;
 use consistent::CONSISTENCY_SOLVES;
 use hold::{Held, HoldOutcome};
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
-use oddflow_geometry::{Mat2, Vec2};
+use oddflow_geometry::Vec2;
 use oddflow_sparse::DOF;
+use std::time::Instant;
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Decision variable of contact k under the velocities `v` and the geometry of `sol`:
     /// χ·w for rules that engage on the centres' motion, χ times the surface slip for those
     /// that engage on the slip.
     #[inline]
-    pub(crate) fn decision(
-        &self,
-        sol: &Solution,
-        v: &[f64],
-        k: usize,
-        gamma: Mat2,
-        spin: f64,
-    ) -> f64 {
-        let (slip, w) = self.pair_motion(sol, v, k, gamma, spin);
+    pub(crate) fn decision(&self, sol: &Solution, v: &[f64], k: usize, bg: Background) -> f64 {
+        let (slip, w) = self.pair_motion(sol, v, k, bg);
         F::decision(if self.rule.engages_on_slip() { slip } else { w })
     }
 
@@ -86,9 +80,34 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         F::decision(x)
     }
 
+    /// The consistent decision of a step on the velocities of its solve (switching laws
+    /// under [`Events::Consistent`] and [`Events::Refined`]; nothing otherwise), timed as
+    /// part of the solve and as the consistency pass.
+    pub(in crate::engine) fn decide(
+        &mut self,
+        sol: &mut Solution,
+        bg: Background,
+    ) -> Result<(), String> {
+        if !(F::SWITCHING && self.scene.numerics.events.consistent()) {
+            return Ok(());
+        }
+        let t0 = Instant::now();
+        let c0 = self.phase_cpu();
+        self.make_consistent(sol, bg)?;
+        let seconds = t0.elapsed().as_secs_f64();
+        self.profile.solve += seconds;
+        self.profile.consistency_seconds += seconds;
+        self.profile.consistency_cpu += self.phase_cpu() - c0;
+        Ok(())
+    }
+
     /// Makes the engaged set consistent with the velocities it produces (the module's
     /// method); `sol` holds V₁ on entry and V on return.
-    pub(crate) fn make_consistent(&mut self, sol: &mut Solution) -> Result<(), String> {
+    pub(crate) fn make_consistent(
+        &mut self,
+        sol: &mut Solution,
+        bg: Background,
+    ) -> Result<(), String> {
         let mut buf = std::mem::take(&mut self.hold);
         buf.held.clear();
         buf.is_held.clear();
@@ -100,9 +119,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         // teeth that hold until their spring unloads are never held on a switching surface
         let hold = !self.rule.releases_on_unload();
         let outcome = if hold && self.scene.numerics.events == Events::Refined {
-            self.hold_direct_or_refined(sol, &mut buf)?
+            self.hold_direct_or_refined(sol, &mut buf, bg)?
         } else if hold {
-            self.hold_reversed(sol, &mut buf, CONSISTENCY_SOLVES)?
+            self.hold_reversed(sol, &mut buf, CONSISTENCY_SOLVES, bg)?
         } else {
             HoldOutcome {
                 solves: 0,
@@ -119,7 +138,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let released = self.apply_holds(sol, &buf.held, clock);
         self.count_repeats(&mut buf);
         self.hold = buf;
-        let settled = self.settle_free(sol, hold, clock);
+        let settled = self.settle_free(sol, hold, clock, bg);
         self.hold.switches = released + settled;
         self.profile.switches += self.hold.switches as u64;
         self.profile.switch_steps += u64::from(self.hold.switches > 0);
@@ -134,13 +153,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         &mut self,
         sol: &mut Solution,
         buf: &mut HoldBuffers,
+        bg: Background,
     ) -> Result<HoldOutcome, String> {
         let cap = if self.flags.refines_always() {
             0
         } else {
             CONSISTENCY_SOLVES
         };
-        let direct = self.hold_reversed(sol, buf, cap)?;
+        let direct = self.hold_reversed(sol, buf, cap, bg)?;
         if direct.converged {
             return Ok(direct);
         }
@@ -149,7 +169,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         buf.responses.clear();
         buf.beta.clear();
         sol.vel.copy_from_slice(&buf.base);
-        let refined = self.hold_refined(sol, buf)?;
+        let refined = self.hold_refined(sol, buf, bg)?;
         Ok(HoldOutcome {
             solves: direct.solves + refined.solves,
             converged: true,
@@ -214,9 +234,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Engagement of free contacts under the final velocities, and (rules that let go on
     /// reversal, `hold`) release of engaged ones that carry no load of their own.
     /// Returns how many switched.
-    fn settle_free(&mut self, sol: &Solution, hold: bool, clock: Clock) -> usize {
-        let gamma = self.st.cell.velocity_gradient();
-        let spin = self.st.cell.background_spin();
+    fn settle_free(&mut self, sol: &Solution, hold: bool, clock: Clock, bg: Background) -> usize {
         let mut switched = 0;
         for k in 0..self.st.pairs.len() {
             let c = self.st.contacts[k];
@@ -225,7 +243,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             {
                 continue;
             }
-            let d = self.decision(sol, &sol.vel, k, gamma, spin);
+            let d = self.decision(sol, &sol.vel, k, bg);
             let stuck = F::sticks_on(d, c.stuck);
             if stuck != c.stuck {
                 switched += 1;

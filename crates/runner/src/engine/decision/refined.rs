@@ -25,12 +25,12 @@
 //!
 //! [`Events::Refined`]: crate::scene::Events::Refined
 
+use super::super::Background;
 use super::super::{Engine, Solution};
 use super::hold::{HoldBuffers, HoldOutcome};
 use super::lcp::{HOLD_TOLERANCE, broyden, complementarity_gap, projected_gauss_seidel};
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
-use oddflow_geometry::Mat2;
 
 /// Rounds of the refinement before the kept responses are computed afresh.
 const ROUNDS_BEFORE_REFRESH: usize = 10;
@@ -58,15 +58,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         &mut self,
         sol: &mut Solution,
         buf: &mut HoldBuffers,
+        bg: Background,
     ) -> Result<HoldOutcome, String> {
-        let gamma = self.st.cell.velocity_gradient();
-        let spin = self.st.cell.background_spin();
         buf.carried.enter_block(self.st.steps);
         let (mut solves, mut rounds, mut converged) = (0usize, 0usize, false);
         loop {
             // engaged contacts the present velocities reverse join the set with β = 0
             let before = buf.held.len();
-            self.add_candidates(sol, buf, gamma, spin);
+            self.add_candidates(sol, buf, bg);
             let grew = buf.held.len() > before;
             if grew {
                 solves += self.keep_missing(sol, buf, before, false)?;
@@ -85,7 +84,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             if refresh {
                 solves += self.keep_missing(sol, buf, 0, true)?;
             }
-            let gap = self.round(sol, buf, grew || refresh || rounds == 1, (gamma, spin))?;
+            let gap = self.round(sol, buf, grew || refresh || rounds == 1, bg)?;
             solves += 1;
             converged = gap <= HOLD_TOLERANCE;
         }
@@ -145,7 +144,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         sol: &mut Solution,
         buf: &mut HoldBuffers,
         rebuild: bool,
-        (gamma, spin): (Mat2, f64),
+        bg: Background,
     ) -> Result<f64, String> {
         let ndof = sol.vel.len();
         let m = buf.held.len();
@@ -167,7 +166,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         buf.beta_start.clear();
         buf.beta_start.extend_from_slice(&buf.beta);
         for (r, h) in buf.held.iter().enumerate() {
-            let d = self.decision(sol, &sol.vel, h.k, gamma, spin);
+            let d = self.decision(sol, &sol.vel, h.k, bg);
             let shift: f64 = (0..m).map(|l| buf.dm[r * m + l] * buf.beta[l]).sum();
             buf.d_start.push(d);
             buf.d1.push(d - shift);
@@ -187,7 +186,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         buf.d1.clear();
         for h in &buf.held {
-            buf.d1.push(self.decision(sol, &sol.vel, h.k, gamma, spin));
+            buf.d1.push(self.decision(sol, &sol.vel, h.k, bg));
         }
         broyden(
             &mut buf.dm,
