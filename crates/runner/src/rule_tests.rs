@@ -6,7 +6,7 @@ use crate::cell::{Cell, initial_state};
 use crate::engine::Engine;
 use crate::tests::{cases, mirror_distance_with, two_particle_with};
 use crate::{Flow, Model, Rule, Scene, packing};
-use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards};
+use oddflow_boundary::{KraynikReinelt, LeesEdwards};
 use oddflow_contact::{Coulomb, FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
 use oddflow_geometry::Vec2;
 
@@ -211,13 +211,12 @@ fn dense_invariants(edit: impl Fn(&mut Scene)) -> (usize, u64, usize) {
     for step in 0..300 {
         e.solve(None).expect("solve");
         e.consistent().expect("consistent");
-        let gamma = e.st.cell.velocity_gradient();
-        let spin = e.st.cell.background_spin();
+        let bg = e.background();
         for (k, c) in e.st.contacts.iter().enumerate() {
             if !c.active {
                 continue;
             }
-            let d = e.decision(&e.sol, &e.sol.vel, k, gamma, spin);
+            let d = e.decision(&e.sol, &e.sol.vel, k, bg);
             // χ = −1 for ratchet II
             let load = -c.stretch;
             if c.stuck {

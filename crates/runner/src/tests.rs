@@ -4,7 +4,7 @@
 use crate::cell::{Cell, initial_state};
 use crate::engine::{Engine, State};
 use crate::{Flow, Model, Scene, packing};
-use oddflow_boundary::{Boundary, KraynikReinelt, LeesEdwards, minimal_image};
+use oddflow_boundary::{KraynikReinelt, LeesEdwards, minimal_image};
 use oddflow_contact::{FrictionLaw, Frictionless, InfinitelyFrictional, Ratchet};
 use oddflow_geometry::Mat2Ext;
 use oddflow_geometry::Vec2;
@@ -302,9 +302,8 @@ fn decision_with(e: &mut Engine<LeesEdwards, Ratchet<false>>, stuck: bool, stret
     e.st.contacts[k].stuck = stuck;
     e.st.contacts[k].stretch = stretch;
     e.solve(None).expect("solve");
-    let gamma = e.st.cell.velocity_gradient();
-    let spin = e.st.cell.background_spin();
-    e.decision(&e.sol, &e.sol.vel, k, gamma, spin)
+    let bg = e.background();
+    e.decision(&e.sol, &e.sol.vel, k, bg)
 }
 
 #[test]
@@ -343,10 +342,9 @@ fn a_contact_its_own_spring_would_reverse_is_held_on_the_switching_surface() {
         c.stretch,
         alpha * reversing
     );
-    let gamma = e.st.cell.velocity_gradient();
-    let spin = e.st.cell.background_spin();
+    let bg = e.background();
     assert!(
-        e.decision(&e.sol, &e.sol.vel, k, gamma, spin).abs() <= 1e-9,
+        e.decision(&e.sol, &e.sol.vel, k, bg).abs() <= 1e-9,
         "held on χ·w = 0"
     );
     // and the held stretch is exactly the state a fresh solve finds on the surface
@@ -439,13 +437,12 @@ fn consistent_steps_leave_no_engaged_contact_reversed_and_no_free_one_engaging()
             if !lagged {
                 e.consistent().expect("consistent");
             }
-            let gamma = e.st.cell.velocity_gradient();
-            let spin = e.st.cell.background_spin();
+            let bg = e.background();
             for (k, c) in e.st.contacts.iter().enumerate() {
                 if !c.active {
                     continue;
                 }
-                let d = e.decision(&e.sol, &e.sol.vel, k, gamma, spin);
+                let d = e.decision(&e.sol, &e.sol.vel, k, bg);
                 if c.stuck && c.stretch != 0.0 && d < -1e-9 {
                     reversed += 1;
                 }
@@ -495,8 +492,7 @@ fn the_refined_hold_gives_the_box_problems_answer_on_dense_steps() {
         e.solve(None).expect("solve");
         e.consistent().expect("refined hold");
         let refined = e.st.contacts.clone();
-        let gamma = e.st.cell.velocity_gradient();
-        let spin = e.st.cell.background_spin();
+        let bg = e.background();
         for (k, (a, b)) in exact.iter().zip(&refined).enumerate() {
             assert_eq!((a.active, a.stuck), (b.active, b.stuck), "contact {k}");
             let scale = a.stretch.abs().max(1e-12);
@@ -507,7 +503,7 @@ fn the_refined_hold_gives_the_box_problems_answer_on_dense_steps() {
         e.solve(None).expect("fresh solve");
         for (k, c) in e.st.contacts.iter().enumerate() {
             if c.active && c.stuck && c.stretch != 0.0 {
-                let d = e.decision(&e.sol, &e.sol.vel, k, gamma, spin);
+                let d = e.decision(&e.sol, &e.sol.vel, k, bg);
                 worst_d = worst_d.max((-d).max(0.0));
             }
         }

@@ -471,7 +471,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             next: dt,
         };
         let bg = self.background();
-        self.error_control(&sol, (bg), dt, true);
+        self.error_control(&sol, bg, dt, true);
         (self.st.control.error, self.st.control.next)
     }
 }
