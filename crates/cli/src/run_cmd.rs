@@ -478,7 +478,12 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
     }
     .with_switches(&args.bench_switch)
     .map_err(anyhow::Error::msg)?;
-    let result = oddflow_runner::run_profiled(&scene, &opts, flags);
+    // the phase timers run only when the profile is asked for
+    let result = if args.profile {
+        oddflow_runner::run_profiled(&scene, &opts, flags)
+    } else {
+        oddflow_runner::run(&scene, &opts).map(|r| (r, oddflow_runner::Profile::default()))
+    };
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

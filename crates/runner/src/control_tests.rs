@@ -303,8 +303,9 @@ fn a_file_starts_from_the_revision_it_names_and_its_fields_override_it() {
     let n: Numerics = serde_json::from_str(r#"{"revision": 2}"#).expect("revision 2");
     assert_eq!(n, Numerics::at_revision(2).unwrap());
     assert_eq!(n.revision(), Some(2));
-    let n: Numerics =
-        serde_json::from_str(r#"{"revision": 2, "d_max": 1e-3, "events": "refined"}"#).unwrap();
+    let text = r#"{"revision": 2, "d_max": 1e-3, "events": "refined",
+        "integrator": "implicit-stretch"}"#;
+    let n: Numerics = serde_json::from_str(text).unwrap();
     assert_eq!(
         (n.events, n.relaxation),
         (Events::Refined, Relaxation::Linear)
@@ -315,6 +316,9 @@ fn a_file_starts_from_the_revision_it_names_and_its_fields_override_it() {
         None,
         "an override that changes the scheme is custom"
     );
+    // where the linear relaxation does not act (euler), the same override is revision 3
+    let n: Numerics = serde_json::from_str(r#"{"revision": 2, "events": "refined"}"#).unwrap();
+    assert_eq!(n.revision(), Some(3));
     // no revision: today's defaults
     let n: Numerics = serde_json::from_str(r#"{"d_max": 1e-3}"#).unwrap();
     assert_eq!(n.revision(), Some(crate::NUMERICS_REVISION));

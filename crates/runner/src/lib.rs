@@ -72,7 +72,7 @@ pub struct RunOptions<'a> {
 
 /// Runs one scene to its total strain.
 pub fn run(scene: &Scene, opts: &RunOptions<'_>) -> Result<RunResult, RunError> {
-    run_profiled(scene, opts, BenchFlags::default()).map(|(r, _)| r)
+    run_with(scene, opts, BenchFlags::default(), false).map(|(r, _)| r)
 }
 
 /// Runs one scene and also returns the time spent in each phase; `flags` can undo the
@@ -82,10 +82,20 @@ pub fn run_profiled(
     opts: &RunOptions<'_>,
     flags: BenchFlags,
 ) -> Result<(RunResult, Profile), RunError> {
+    run_with(scene, opts, flags, true)
+}
+
+/// A run with the phase timers on (`timed`) or off; the counts are kept either way.
+fn run_with(
+    scene: &Scene,
+    opts: &RunOptions<'_>,
+    flags: BenchFlags,
+    timed: bool,
+) -> Result<(RunResult, Profile), RunError> {
     scene.validate().map_err(RunError::InvalidScene)?;
     let go = || match scene.flow {
-        Flow::Shear => with_friction::<LeesEdwards>(scene, opts, flags),
-        Flow::Extension => with_friction::<KraynikReinelt>(scene, opts, flags),
+        Flow::Shear => with_friction::<LeesEdwards>(scene, opts, flags, timed),
+        Flow::Extension => with_friction::<KraynikReinelt>(scene, opts, flags, timed),
     };
     if opts.threads <= 1 {
         return go();
@@ -113,15 +123,16 @@ fn with_friction<B: Cell>(
     scene: &Scene,
     opts: &RunOptions<'_>,
     flags: BenchFlags,
+    timed: bool,
 ) -> Result<(RunResult, Profile), RunError> {
     match scene.model {
         Model::Smooth if flags.tangential_for_smooth => {
-            simulate::<B, FrictionlessTracked>(scene, opts, flags)
+            simulate::<B, FrictionlessTracked>(scene, opts, flags, timed)
         }
-        Model::Smooth => simulate::<B, Frictionless>(scene, opts, flags),
-        Model::Gear => simulate::<B, InfinitelyFrictional>(scene, opts, flags),
-        Model::RatchetCw => simulate::<B, Ratchet<true>>(scene, opts, flags),
-        Model::RatchetCcw => simulate::<B, Ratchet<false>>(scene, opts, flags),
-        Model::Coulomb => simulate::<B, Coulomb>(scene, opts, flags),
+        Model::Smooth => simulate::<B, Frictionless>(scene, opts, flags, timed),
+        Model::Gear => simulate::<B, InfinitelyFrictional>(scene, opts, flags, timed),
+        Model::RatchetCw => simulate::<B, Ratchet<true>>(scene, opts, flags, timed),
+        Model::RatchetCcw => simulate::<B, Ratchet<false>>(scene, opts, flags, timed),
+        Model::Coulomb => simulate::<B, Coulomb>(scene, opts, flags, timed),
     }
 }

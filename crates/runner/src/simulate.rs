@@ -18,6 +18,7 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
     scene: &Scene,
     opts: &RunOptions<'_>,
     flags: BenchFlags,
+    timed: bool,
 ) -> Result<(RunResult, Profile), RunError> {
     let start = Instant::now();
     let radii = packing::radii(scene.particles);
@@ -33,6 +34,7 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
     let mut engine = Engine::<B, F>::with_threads(scene, radii, area, state, opts.threads)
         .map_err(|r| diverged(0.0, r))?;
     engine.flags = flags;
+    engine.counters.time(timed, flags.phase_cpu);
     let total = scene.strain;
     let basis = flow_basis::<B>();
     let mut target_met = false;

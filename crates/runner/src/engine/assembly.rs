@@ -10,7 +10,6 @@ use oddflow_contact::{ContactState, FrictionLaw, SpringForce, spring_force};
 use oddflow_geometry::{Mat2, Mat2Ext, PairGeometry, Sym2, Vec2};
 use oddflow_lubrication::{coefficients, pair_resistance};
 use oddflow_sparse::DOF;
-use std::time::Instant;
 
 /// What one solve produced, for the positions it was solved at: the velocities relative
 /// to the flow (U', Ω' per particle; the right side while the system is assembled), the
@@ -174,7 +173,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if self.flags.analyse_every_step {
             self.analyse()?;
         }
-        let t0 = Instant::now();
+        self.counters.solve.assembly.resume();
         let h = self.st.cell.basis();
         let bg = self.background();
         let e = self.st.cell.strain_rate();
@@ -200,17 +199,15 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 self.add_terms(sol, k, &t);
             }
         }
-        let t1 = Instant::now();
-        self.profile.assembly += (t1 - t0).as_secs_f64();
-        let c1 = self.phase_cpu();
-        self.solver.factorise()?;
-        let t2 = Instant::now();
-        let c2 = self.phase_cpu();
+        self.counters.solve.assembly.pause();
+        let c = &mut self.counters.solve;
+        c.factorisation.resume();
+        let factorised = self.solver.factorise();
+        c.factorisation.pause();
+        factorised?;
+        c.solve.resume();
         self.solver.solve_in_place(&mut sol.vel);
-        self.profile.factorisation += (t2 - t1).as_secs_f64();
-        self.profile.solve += t2.elapsed().as_secs_f64();
-        self.profile.factorisation_cpu += c2 - c1;
-        self.profile.solve_cpu += self.phase_cpu() - c2;
+        c.solve.pause();
         if sol.vel.iter().any(|v| !v.is_finite()) {
             return Err("non-finite velocity from the solve".into());
         }

@@ -248,7 +248,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     ///
     /// [`Profile::contact_update`]: super::Profile::contact_update
     pub(super) fn choose(&mut self, sol: &Solution, plan: &StepPlan, bg: Background) -> f64 {
-        let t0 = std::time::Instant::now();
+        self.counters.control.choose.resume();
         let d_max = self.scene.numerics.d_max;
         let control = self.scene.numerics.step_control;
         let (speed, dt) = match control {
@@ -271,7 +271,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             }
         };
         self.st.last_speed = speed;
-        self.profile.contact_update += t0.elapsed().as_secs_f64();
+        self.counters.control.choose.pause();
         dt
     }
 
@@ -424,14 +424,14 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if wanted > cap {
             // which cap set the next step (the first of equal ones)
             let which = caps.iter().position(|&c| c == cap).unwrap_or(0);
-            self.profile.cap_steps[which] += 1;
+            self.counters.control.cap_steps[which] += 1;
         }
         memory.vel.clear();
         memory.vel.extend_from_slice(&sol.vel);
         memory.dt = dt;
         memory.error = error;
         self.st.control = memory;
-        self.profile.error_estimate += error;
+        self.counters.control.error_estimate += error;
         dt
     }
 

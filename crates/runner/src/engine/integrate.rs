@@ -7,7 +7,6 @@ use crate::scene::{Integrator, Relaxation};
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 use oddflow_geometry::Mat2Ext;
-use std::time::Instant;
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Advances the stretches and the particles over the step of length `dt` with the
@@ -18,15 +17,19 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         dt: f64,
         bg: Background,
     ) -> Result<(), String> {
-        let t0 = Instant::now();
+        self.counters.integrate.resume();
         let midpoint = self.scene.numerics.integrator == Integrator::Midpoint;
-        if midpoint {
-            self.corrector(sol, dt, bg)?;
+        let corrected = if midpoint {
+            self.corrector(sol, dt, bg)
+        } else {
+            Ok(())
+        };
+        if corrected.is_ok() {
+            self.advance_stretches(sol, dt, bg, true);
+            self.move_particles(sol, dt, bg, midpoint);
         }
-        self.advance_stretches(sol, dt, bg, true);
-        self.move_particles(sol, dt, bg, midpoint);
-        self.profile.contact_update += t0.elapsed().as_secs_f64();
-        Ok(())
+        self.counters.integrate.pause();
+        corrected
     }
 
     /// Moves the particles over dt with the velocities of `sol` (relative to the flow)

@@ -23,10 +23,12 @@
 //! - [`transitions`]: contact formation and breaking;
 //! - [`integrate`]: moving particles, advancing stretches, the midpoint corrector;
 //! - [`observe`]: stress samples, contact lists and other read-only views;
-//! - [`stats`]: engagement statistics and the phase profile.
+//! - [`stats`]: engagement statistics and the phase profile;
+//! - [`counters`]: the counts and timers of each stage, off unless profiled.
 
 mod assembly;
 mod control;
+mod counters;
 mod decision;
 mod integrate;
 mod neighbours;
@@ -156,7 +158,8 @@ pub(crate) struct Engine<B: Boundary, F: FrictionLaw> {
     rule: Rule,
     dashpot: (f64, f64),
     max_range: f64,
-    pub(crate) profile: Profile,
+    /// Counts and timers of every stage ([`counters`]).
+    pub(crate) counters: counters::Counters,
     pub(crate) flags: BenchFlags,
     _friction: PhantomData<F>,
 }
@@ -206,7 +209,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             rule: scene.rule,
             dashpot: dashpot_coefficients(kn, num.tau_n, num.delta),
             max_range: 2.0 * amax * (1.0 + 0.5 * num.h_max) + num.skin,
-            profile: Profile::default(),
+            counters: counters::Counters::default(),
             flags: BenchFlags::default(),
             radii,
             st,

@@ -7,7 +7,6 @@ use super::Engine;
 use oddflow_boundary::{Boundary, wrap};
 use oddflow_contact::{ContactState, FrictionLaw};
 use oddflow_geometry::Mat2Ext;
-use std::time::Instant;
 
 /// Largest centre distance at which two particles of radii a and b interact, given the
 /// lubrication cut-off `h_max` on the reduced gap.
@@ -40,7 +39,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         std::mem::swap(&mut self.old_contacts, &mut self.st.contacts);
         let skin = self.scene.numerics.skin;
         let range = pair_range(self.scene.numerics.h_max);
-        let t0 = Instant::now();
+        self.counters.neighbours.search.resume();
         self.grid.pairs(
             h,
             &self.st.positions,
@@ -49,7 +48,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             |a, b| range(a, b) + skin,
             &mut self.st.pairs,
         );
-        self.profile.neighbour += t0.elapsed().as_secs_f64();
+        self.counters.neighbours.search.pause();
         let (old_pairs, old_states) = (&self.old_pairs, &self.old_contacts);
         self.st.contacts.clear();
         let mut k = 0;
@@ -76,17 +75,18 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if !same || !self.solver.has_pattern() {
             self.analyse()?;
         }
-        self.profile.rebuilds += 1;
+        self.counters.neighbours.rebuilds += 1;
         Ok(())
     }
 
     /// The matrix pattern of the current pair list and its symbolic analysis.
     pub(super) fn analyse(&mut self) -> Result<(), String> {
-        let t0 = Instant::now();
-        self.solver
-            .set_pattern(self.st.pairs.iter().map(|p| (p.i as usize, p.j as usize)))?;
-        self.profile.symbolic += t0.elapsed().as_secs_f64();
-        Ok(())
+        self.counters.neighbours.symbolic.resume();
+        let analysed = self
+            .solver
+            .set_pattern(self.st.pairs.iter().map(|p| (p.i as usize, p.j as usize)));
+        self.counters.neighbours.symbolic.pause();
+        analysed
     }
 
     /// Advances the cell and the clock over the step of length `dt`, and rebuilds the pair

@@ -15,10 +15,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Records a stress sample of the step's solve when one is due.
     pub(super) fn sample_if_due(&mut self, sol: &Solution, dt_implicit: Option<f64>) {
         if self.st.sampler.due(self.st.strain) {
-            let t0 = std::time::Instant::now();
+            self.counters.stress.resume();
             let s = self.sample(sol, dt_implicit);
             self.st.sampler.record(s);
-            self.profile.stress += t0.elapsed().as_secs_f64();
+            self.counters.stress.pause();
         }
     }
 
@@ -105,7 +105,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             factorisations: self.solver.factorisations,
             factor_entries: self.solver.factor_len() as u64,
             factor_flops: self.solver.factor_flops(),
-            ..self.profile
+            ..self.counters.profile()
         }
     }
 

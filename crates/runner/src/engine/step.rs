@@ -38,14 +38,4 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.update_contacts(&sol.vel);
         Ok(dt)
     }
-
-    /// CPU seconds of the thread when the profile times phases in CPU time, else 0.
-    #[inline]
-    pub(super) fn phase_cpu(&self) -> f64 {
-        if self.flags.phase_cpu {
-            super::stats::phase_cpu_seconds()
-        } else {
-            0.0
-        }
-    }
 }

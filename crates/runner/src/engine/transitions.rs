@@ -38,7 +38,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// free and the next step's solve decides.
     pub(super) fn update_contacts(&mut self, vel: &[f64]) {
         let h = self.st.cell.basis();
-        let t0 = std::time::Instant::now();
+        self.counters.transitions.resume();
         // the cell has advanced: the flow it imposes now
         let bg = self.background();
         let consistent = self.scene.numerics.events.consistent();
@@ -73,6 +73,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             }
             self.st.contacts[k] = c;
         }
-        self.profile.contact_update += t0.elapsed().as_secs_f64();
+        self.counters.transitions.pause();
     }
 }

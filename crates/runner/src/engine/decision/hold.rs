@@ -9,7 +9,6 @@ use oddflow_boundary::Boundary;
 use oddflow_contact::{ContactState, FrictionLaw, spring_force};
 use oddflow_sparse::DOF;
 use std::collections::BTreeMap;
-use std::time::Instant;
 
 /// Steps per block: kept responses live at most this long, and checkpoints fall on block
 /// starts ([`refined`](super::refined)).
@@ -111,14 +110,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         rhs: &mut [f64],
         columns: Option<usize>,
     ) -> Result<(), String> {
-        let t0 = Instant::now();
-        let c0 = self.phase_cpu();
+        self.counters.decision.columns_solve.resume();
         match columns {
             Some(n) => self.solver.solve_many_in_place(rhs, n),
             None => self.solver.solve_in_place(rhs),
         }
-        self.profile.column_seconds += t0.elapsed().as_secs_f64();
-        self.profile.column_cpu += self.phase_cpu() - c0;
+        self.counters.decision.columns_solve.pause();
         if rhs.iter().any(|x| !x.is_finite()) {
             return Err("non-finite velocity from a consistency solve".into());
         }

@@ -53,7 +53,6 @@ use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 use oddflow_geometry::Vec2;
 use oddflow_sparse::DOF;
-use std::time::Instant;
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Decision variable of contact k under the velocities `v` and the geometry of `sol`:
@@ -91,14 +90,10 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if !(F::SWITCHING && self.scene.numerics.events.consistent()) {
             return Ok(());
         }
-        let t0 = Instant::now();
-        let c0 = self.phase_cpu();
-        self.make_consistent(sol, bg)?;
-        let seconds = t0.elapsed().as_secs_f64();
-        self.profile.solve += seconds;
-        self.profile.consistency_seconds += seconds;
-        self.profile.consistency_cpu += self.phase_cpu() - c0;
-        Ok(())
+        self.counters.decision.pass.resume();
+        let decided = self.make_consistent(sol, bg);
+        self.counters.decision.pass.pause();
+        decided
     }
 
     /// Makes the engaged set consistent with the velocities it produces (the module's
@@ -140,8 +135,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.hold = buf;
         let settled = self.settle_free(sol, hold, clock, bg);
         self.hold.switches = released + settled;
-        self.profile.switches += self.hold.switches as u64;
-        self.profile.switch_steps += u64::from(self.hold.switches > 0);
+        self.counters.decision.switches += self.hold.switches as u64;
+        self.counters.decision.switch_steps += u64::from(self.hold.switches > 0);
         Ok(())
     }
 
@@ -197,7 +192,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let held = buf.held.iter().filter(|h| h.alpha > 0.0 && h.alpha < 1.0);
         buf.ids.extend(held.map(|h| id(h.k)));
         let (held, held_repeat) = repeats(&mut buf.ids, &mut buf.prev_held);
-        let p = &mut self.profile;
+        let p = &mut self.counters.decision;
         p.columns += columns;
         p.columns_repeat += columns_repeat;
         p.column_steps += u64::from(columns > 0);

@@ -88,7 +88,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             solves += 1;
             converged = gap <= HOLD_TOLERANCE;
         }
-        self.profile.refine_rounds += rounds as u64;
+        self.counters.decision.refine_rounds += rounds as u64;
         for (h, b) in buf.held.iter_mut().zip(&buf.beta) {
             h.alpha = 1.0 - b;
         }
@@ -123,7 +123,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             self.add_tangential(sol, &mut buf.responses[c * ndof..(c + 1) * ndof], k, -1.0);
         }
         self.extra_solve(&mut buf.responses, Some(missing.len()))?;
-        self.profile.fresh_columns += missing.len() as u64;
+        self.counters.decision.fresh_columns += missing.len() as u64;
         for (c, &k) in missing.iter().enumerate() {
             let excess = self.excess_stretch(sol, k);
             buf.carried.keep(
