@@ -105,7 +105,8 @@ fn runs_of_another_numerics_revision_are_used_and_the_revision_named() {
         "60",
         r#""smooth", "gear""#,
         // revision 1 in full: its decision, its stretch relaxation and its step control
-        "[numerics]\nevents = \"lagged\"\nrelaxation = \"linear\"\nstep_control = \"fastest\"\n",
+        // (named one by one, the decision would be refused: no model here switches)
+        "[numerics]\nrevision = 1\n",
     );
     let db = dir.join("old.sqlite");
     let out = oddflow()

@@ -4,12 +4,15 @@
 
 mod kinds;
 mod numerics;
+mod revision;
+mod scheme;
 
 pub use kinds::{Flow, Model, Rule};
 pub use numerics::{
-    CUSTOM, ERROR_TOLERANCE, Events, Given, Integrator, MU_MAX, NUMERICS_REVISION, Numerics,
-    PRESETS, Preset, Relaxation, STRESS_TOLERANCE, StepControl,
+    ERROR_TOLERANCE, Events, Integrator, MU_MAX, NUMERICS_REVISION, Numerics, Relaxation,
+    STRESS_TOLERANCE, StepControl,
 };
+pub use revision::{CUSTOM, Given, PRESETS, Preset};
 
 use serde::{Deserialize, Serialize};
 
