@@ -3,12 +3,27 @@
 
 use oddflow_runner::Scene;
 
-use crate::run_cmd::RunArgs;
+use clap::Args;
+
+/// The length flags (flattened into `oddflow run`'s).
+#[derive(Args, Debug)]
+pub(crate) struct LengthArgs {
+    /// Total strain, or `auto`: run until steady with the error of η at most --target-se,
+    /// or to --max-strain.
+    #[arg(long, allow_hyphen_values = true)]
+    pub(crate) strain: Option<String>,
+    /// With --strain auto: the relative standard error of η to reach (0 < target < 1).
+    #[arg(long, allow_hyphen_values = true)]
+    pub(crate) target_se: Option<f64>,
+    /// With --strain auto: the largest strain of the run (at least 5).
+    #[arg(long, allow_hyphen_values = true)]
+    pub(crate) max_strain: Option<f64>,
+}
 
 /// `--strain` (a number or `auto`), `--target-se` and `--max-strain` on the scene. A fixed
 /// strain clears a target the scene file had; `auto` needs a target (from the flag or the
 /// file) and a largest strain.
-pub(crate) fn length(args: &RunArgs, scene: &mut Scene, required: bool) -> anyhow::Result<()> {
+pub(crate) fn length(args: &LengthArgs, scene: &mut Scene, required: bool) -> anyhow::Result<()> {
     match args.strain.as_deref() {
         Some("auto") => {
             let target = args.target_se.or(scene.target_se).ok_or_else(|| {

@@ -6,6 +6,7 @@ mod cluster_cmd;
 mod error_line;
 mod estimate_cmd;
 mod length;
+mod numerics_flags;
 mod run_cmd;
 
 use clap::{Parser, Subcommand};

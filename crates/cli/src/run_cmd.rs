@@ -1,12 +1,13 @@
 //! `oddflow run`: one scene from flags or a scene file, with a progress bar on a terminal,
 //! a printed summary and, with `--json`, one JSON object as the last line of stdout.
 
+use crate::length::LengthArgs;
+use crate::numerics_flags::NumericsArgs;
 use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oddflow_runner::{
-    Events, Flow, Given, Integrator, Model, Numerics, PARTICLES_MIN, Relaxation, Rule, RunOptions,
-    RunResult, Scene, StepControl,
+    Flow, Given, Model, Numerics, PARTICLES_MIN, Rule, RunOptions, RunResult, Scene,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -48,16 +49,8 @@ pub(crate) struct RunArgs {
     /// Number of particles N.
     #[arg(long)]
     particles: Option<i128>,
-    /// Total strain, or `auto`: run until steady with the error of η at most --target-se,
-    /// or to --max-strain.
-    #[arg(long, allow_hyphen_values = true)]
-    pub(crate) strain: Option<String>,
-    /// With --strain auto: the relative standard error of η to reach (0 < target < 1).
-    #[arg(long, allow_hyphen_values = true)]
-    pub(crate) target_se: Option<f64>,
-    /// With --strain auto: the largest strain of the run (at least 5).
-    #[arg(long, allow_hyphen_values = true)]
-    pub(crate) max_strain: Option<f64>,
+    #[command(flatten)]
+    pub(crate) length: LengthArgs,
     /// Strain where averaging starts (default: detected from the run's series).
     #[arg(long, allow_hyphen_values = true)]
     average_from: Option<f64>,
@@ -76,56 +69,8 @@ pub(crate) struct RunArgs {
     /// Print the summary as one JSON object on the last line of stdout.
     #[arg(long)]
     json: bool,
-    /// Normal stiffness k_n (default: the table of the reference runs).
-    #[arg(long, allow_hyphen_values = true)]
-    kn: Option<f64>,
-    /// Tangential stiffness k_t.
-    #[arg(long, allow_hyphen_values = true)]
-    kt: Option<f64>,
-    /// Step control d_max (largest displacement per step under fastest and pair-rms; the
-    /// first step under error and stress).
-    #[arg(long, allow_hyphen_values = true)]
-    d_max: Option<f64>,
-    /// Start from the settings of a published numerics revision (1 to 5; default: the
-    /// current one, 5): its ratchet decision, stretch relaxation and step control. The
-    /// flags below override it, and a scene whose settings are no revision's is reported
-    /// as `custom`.
-    #[arg(long, allow_hyphen_values = true)]
-    numerics_revision: Option<i128>,
-    /// Integrator: euler, midpoint, implicit-springs, implicit-contacts, implicit-stretch
-    /// (default: euler for smooth particles, implicit-stretch for every frictional model).
-    #[arg(long)]
-    integrator: Option<String>,
-    /// When ratchet contacts decide to stick or slide: refined (within the step, no cap
-    /// on the contacts held; numerics revision 3, the default), consistent (within the
-    /// step, at most 64 held a step; revision 2) or lagged (previous step's velocities,
-    /// revision 1).
-    #[arg(long)]
-    events: Option<String>,
-    /// Local relaxation factor of the implicit-stretch advance: exponential (numerics
-    /// revision 3, the default) or linear (revisions 1 and 2).
-    #[arg(long)]
-    relaxation: Option<String>,
-    /// What sets the step: stress (the step's error estimate in the stress's norm, held at
-    /// --tolerance; numerics revision 5, the default), fastest (the fastest particle,
-    /// revisions 1 to 4), pair-rms (the pair rates, revision 3) or error (the step's error
-    /// estimate over the pairs, revision 4).
-    #[arg(long)]
-    step_control: Option<String>,
-    /// Tolerance of the error step control on the local error of a step: for error, the
-    /// root mean square over the interacting pairs, in a (default 1.5e-5, at most 0.01);
-    /// for stress, the stress's error relative to its scale (default 2e-3, at most 0.1).
-    #[arg(long, allow_hyphen_values = true)]
-    tolerance: Option<f64>,
-    /// Lubrication regularisation δ.
-    #[arg(long, allow_hyphen_values = true)]
-    delta: Option<f64>,
-    /// Normal dashpot relaxation time τ_n (0: squeeze coefficient 1/δ at contact).
-    #[arg(long, allow_hyphen_values = true)]
-    tau_n: Option<f64>,
-    /// Strain between stress samples.
-    #[arg(long, allow_hyphen_values = true)]
-    sample_every: Option<f64>,
+    #[command(flatten)]
+    numerics: NumericsArgs,
     /// Add the per-phase time profile and the peak memory to the JSON summary.
     #[arg(long)]
     profile: bool,
@@ -209,16 +154,8 @@ fn scene_from(args: &RunArgs) -> anyhow::Result<Scene> {
     if let Some(r) = &args.rule {
         scene.rule = r.parse::<Rule>().map_err(anyhow::Error::msg)?;
     }
-    numerics_overrides(args, &mut scene, in_file.integrator)?;
-    let given = Given {
-        events: in_file.given.events || args.events.is_some(),
-        relaxation: in_file.given.relaxation || args.relaxation.is_some(),
-        tolerance: in_file.given.tolerance || args.tolerance.is_some(),
-    };
-    scene
-        .numerics
-        .check_given(given, &[(scene.model, scene.numerics.integrator)])
-        .map_err(anyhow::Error::msg)?;
+    args.numerics.apply(&mut scene, in_file.integrator)?;
+    args.numerics.check(&scene, in_file.given)?;
     Ok(scene)
 }
 
@@ -279,7 +216,7 @@ fn scene_from_flags(args: &RunArgs) -> anyhow::Result<Scene> {
         args.flow.as_deref().ok_or_else(|| need("flow"))?,
     )?;
     let mut scene = scene;
-    crate::length::length(args, &mut scene, true)?;
+    crate::length::length(&args.length, &mut scene, true)?;
     Ok(scene)
 }
 
@@ -300,64 +237,7 @@ fn key_overrides(args: &RunArgs, scene: &mut Scene) -> anyhow::Result<()> {
     if let Some(v) = args.particles {
         scene.particles = particles(v)?;
     }
-    crate::length::length(args, scene, false)
-}
-
-/// The numerics flags over the scene's numerics; without an integrator from a flag or the
-/// scene file, the model's default.
-fn numerics_overrides(
-    args: &RunArgs,
-    scene: &mut Scene,
-    integrator_given: bool,
-) -> anyhow::Result<()> {
-    let n = &mut scene.numerics;
-    if let Some(r) = args.numerics_revision {
-        let preset = u32::try_from(r)
-            .ok()
-            .and_then(|r| Numerics::at_revision(r).ok())
-            .ok_or_else(|| {
-                anyhow::anyhow!(
-                    "numerics-revision: {r} is not a published revision; allowed: 1 to {}",
-                    oddflow_runner::NUMERICS_REVISION
-                )
-            })?;
-        n.events = preset.events;
-        n.relaxation = preset.relaxation;
-        n.step_control = preset.step_control;
-        n.tolerance = None;
-    }
-    n.kn = args.kn.or(n.kn);
-    n.kt = args.kt.or(n.kt);
-    if let Some(v) = args.d_max {
-        n.d_max = v;
-    }
-    if let Some(v) = args.delta {
-        n.delta = v;
-    }
-    if let Some(v) = args.tolerance {
-        n.tolerance = Some(v);
-    }
-    if let Some(v) = args.tau_n {
-        n.tau_n = v;
-    }
-    if let Some(v) = args.sample_every {
-        n.sample_every = v;
-    }
-    if let Some(i) = &args.integrator {
-        n.integrator = i.parse::<Integrator>().map_err(anyhow::Error::msg)?;
-    } else if !integrator_given {
-        n.integrator = Integrator::default_for(scene.model);
-    }
-    if let Some(e) = &args.events {
-        n.events = e.parse::<Events>().map_err(anyhow::Error::msg)?;
-    }
-    if let Some(r) = &args.relaxation {
-        n.relaxation = r.parse::<Relaxation>().map_err(anyhow::Error::msg)?;
-    }
-    if let Some(c) = &args.step_control {
-        n.step_control = c.parse::<StepControl>().map_err(anyhow::Error::msg)?;
-    }
-    Ok(())
+    crate::length::length(&args.length, scene, false)
 }
 
 fn toml_to_json(text: &str) -> anyhow::Result<serde_json::Value> {

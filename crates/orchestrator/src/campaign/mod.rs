@@ -5,6 +5,9 @@
 
 mod file;
 mod length;
+mod numerics;
+
+pub(crate) use numerics::stored_numerics;
 mod stiffness;
 
 pub use file::{CampaignFile, FrictionFile, GridFile, StiffnessFile, StrainFile};
@@ -13,7 +16,7 @@ pub use stiffness::Stiffness;
 use std::path::Path;
 
 use oddflow_runner::{Flow, Integrator, Model, Numerics, Rule, Scene};
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Serialize};
 
 use crate::error::CampaignError;
 use crate::job::JobSpec;
@@ -75,11 +78,11 @@ pub struct Campaign {
     /// Strain where averaging starts; `None`: detected per run.
     pub average_from: Option<f64>,
     /// Numerical parameters shared by all runs (before the stiffness table).
-    #[serde(deserialize_with = "stored_numerics")]
+    #[serde(deserialize_with = "numerics::stored_numerics")]
     pub numerics: Numerics,
     /// Whether `numerics.integrator` was set by the file; otherwise each model runs with
     /// `Integrator::default_for(model)`.
-    #[serde(default = "given_before_the_field")]
+    #[serde(default = "numerics::given_before_the_field")]
     pub integrator_given: bool,
     /// Per-φ stiffness entries.
     pub stiffness: Vec<Stiffness>,
@@ -161,29 +164,8 @@ impl Campaign {
             .get("numerics")
             .and_then(|n| n.get("integrator"))
             .is_some();
-        let has = |key: &str| table.get("numerics").and_then(|n| n.get(key)).is_some();
-        let given = oddflow_runner::Given {
-            events: has("events"),
-            relaxation: has("relaxation"),
-            tolerance: has("tolerance"),
-        };
         let campaign = Campaign::from_file(raw).map_err(err)?;
-        let models: Vec<(Model, Integrator)> = campaign
-            .models
-            .iter()
-            .map(|&m| {
-                let own = Integrator::default_for(m);
-                (
-                    m,
-                    if campaign.integrator_given {
-                        campaign.numerics.integrator
-                    } else {
-                        own
-                    },
-                )
-            })
-            .collect();
-        campaign.numerics.check_given(given, &models).map_err(err)?;
+        numerics::check_given(&table, &campaign).map_err(err)?;
         Ok(campaign)
     }
 
@@ -323,23 +305,6 @@ impl Campaign {
         scene.validate()?;
         Ok(scene)
     }
-}
-
-/// The numerics of a stored definition: a field added since it was stored takes the
-/// value it ran with ([`Numerics::fill_legacy`]; no `events` is the lagged decision), while
-/// a campaign file that leaves one out takes today's default, through [`CampaignFile`].
-pub(crate) fn stored_numerics<'de, D: Deserializer<'de>>(d: D) -> Result<Numerics, D::Error> {
-    let mut v = serde_json::Value::deserialize(d)?;
-    if let Some(n) = v.as_object_mut() {
-        Numerics::fill_legacy(n);
-    }
-    serde_json::from_value(v).map_err(serde::de::Error::custom)
-}
-
-/// `integrator_given` of a definition stored before the field existed: every model then
-/// ran with the integrator of `numerics`.
-fn given_before_the_field() -> bool {
-    true
 }
 
 /// The friction beyond the model of one job.
