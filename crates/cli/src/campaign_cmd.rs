@@ -12,7 +12,7 @@ use std::time::Duration;
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use indicatif::MultiProgress;
-use oddflow_orchestrator::report::{self, Format};
+use oddflow_orchestrator::text::{self, Format};
 use oddflow_orchestrator::{
     BarsReporter, Campaign, DbStore, Engine, Filter, LogReporter, PgOptions, Reporter,
     RunnerOptions, Store, StoreOptions, View, is_postgres_url, run_campaign,
@@ -274,7 +274,7 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
     );
     print!(
         "{}",
-        report::campaign_summary(store.as_ref(), &campaign.name).await?
+        text::campaign_summary(store.as_ref(), &campaign.name).await?
     );
     let failed = store
         .status(Some(&campaign.name))
@@ -392,7 +392,7 @@ pub(crate) fn main_results(args: ResultsArgs) -> anyhow::Result<()> {
         let store = open(&args.db, args.busy_timeout, false).await?;
         let table = store.table(view, &filter).await?;
         store.close().await;
-        print!("{}", report::render(&table, format));
+        print!("{}", text::render(&table, format));
         Ok(())
     })
 }
@@ -409,7 +409,7 @@ pub(crate) fn main_status(args: StatusArgs) -> anyhow::Result<()> {
             bail!("campaign {c:?} is not in {}", store.location());
         }
         let lease = seconds("lease-timeout", args.lease_timeout)?;
-        print!("{}", report::status_with_lease(&statuses, lease));
+        print!("{}", text::status_with_lease(&statuses, lease));
         Ok(())
     })
 }

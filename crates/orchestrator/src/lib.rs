@@ -16,7 +16,7 @@
 //! let stop = Arc::new(AtomicBool::new(false));
 //! let opts = RunnerOptions::for_database(db);
 //! run_campaign(store.clone(), &campaign, None, opts, stop, Arc::new(LogReporter)).await?;
-//! print!("{}", oddflow_orchestrator::report::campaign_summary(store.as_ref(), &campaign.name).await?);
+//! print!("{}", oddflow_orchestrator::text::campaign_summary(store.as_ref(), &campaign.name).await?);
 //! # Ok(()) }
 //! ```
 
@@ -29,10 +29,10 @@ pub mod estimate;
 mod hash;
 mod job;
 mod owner;
-pub mod report;
 mod scheduler;
 mod store;
 mod symmetry;
+pub mod text;
 mod ui;
 
 pub use campaign::{Campaign, CampaignFile, GridFile, Stiffness, StiffnessFile, Symmetry};

@@ -151,7 +151,7 @@ async fn a_stop_request_checkpoints_and_the_next_run_resumes() {
 
 #[tokio::test]
 async fn attempts_and_results_record_their_build_and_status_lists_the_builds() {
-    use oddflow_orchestrator::report::{new_build_warning, status};
+    use oddflow_orchestrator::text::{new_build_warning, status};
     let db = temp_db("scheduler-builds");
     let store = Arc::new(open(&db).await);
     let first = campaign("b", r#""smooth""#, r#""shear""#, "1, -1", "1", "");

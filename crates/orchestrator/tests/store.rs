@@ -361,7 +361,7 @@ async fn old_results_read_back_with_no_series_and_steady_unknown() {
         .await
         .unwrap();
     assert_eq!(store.series(&some_job).await.unwrap(), None);
-    let text = oddflow_orchestrator::report::status(&status);
+    let text = oddflow_orchestrator::text::status(&status);
     assert!(text.contains("steady state unknown in paper500"), "{text}");
 }
 
@@ -383,7 +383,7 @@ async fn runs_that_are_not_steady_are_kept_flagged_and_left_out_of_the_averages(
         status[0].unsteady
     );
     assert_eq!(status[0].steady_unknown, 0);
-    let text = oddflow_orchestrator::report::status(&status);
+    let text = oddflow_orchestrator::text::status(&status);
     assert!(
         text.contains("not steady in uns (left out of the averages)"),
         "{text}"

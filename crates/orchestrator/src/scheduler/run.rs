@@ -154,7 +154,7 @@ async fn announce<S: Store>(
 ) -> StoreResult<()> {
     let status = store.status(Some(campaign)).await?;
     if let Some(s) = status.first() {
-        if let Some(w) = crate::report::new_build_warning(s, build) {
+        if let Some(w) = crate::text::new_build_warning(s, build) {
             tracing::warn!("{w}");
         }
         let finished = s.done + s.failed;
