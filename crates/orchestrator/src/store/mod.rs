@@ -11,6 +11,7 @@ mod any;
 mod dump;
 mod life_cycle;
 mod postgres;
+mod sql;
 mod sqlite;
 mod steady;
 mod tables;
@@ -178,63 +179,6 @@ pub struct JobResult {
     /// recorded, or without a result).
     pub build: String,
 }
-
-/// Inserting a result row, in SQL both backends run; bind with [`bind_result!`].
-pub(crate) const INSERT_RESULT_SQL: &str = "INSERT INTO results (job_id, eta, eta_se, lambda, lambda_se, lambda_over_eta, lambda_over_eta_se, theta,
-                          n1, psi1, p, sxx, sxy, syy, z, stuck_fraction, max_overlap, max_stretch, kn, kt,
-                          steps, strain, average_from, samples, wall_seconds, result_json, committed_at,
-                          steady, steady_from, statistical_inefficiency, effective_samples)
-     VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20,
-             $21, $22, $23, $24, $25, $26, $27, $28, $29, $30, $31)";
-
-/// Binds (job id, `RunResult`, its JSON, commit time) to [`INSERT_RESULT_SQL`].
-macro_rules! bind_result {
-    ($q:expr, $id:expr, $r:expr, $json:expr, $t:expr) => {{
-        let r = $r;
-        $q.bind($id)
-            .bind(r.eta)
-            .bind(r.eta_se)
-            .bind(r.lambda)
-            .bind(r.lambda_se)
-            .bind(r.lambda_over_eta)
-            .bind(r.lambda_over_eta_se)
-            .bind(r.theta)
-            .bind(r.n1)
-            .bind(r.psi1)
-            .bind(r.p)
-            .bind(r.sxx)
-            .bind(r.sxy)
-            .bind(r.syy)
-            .bind(r.z)
-            .bind(r.stuck_fraction)
-            .bind(r.max_overlap)
-            .bind(r.max_stretch)
-            .bind(r.kn)
-            .bind(r.kt)
-            .bind(r.steps as i64)
-            .bind(r.strain)
-            .bind(r.average_from)
-            .bind(r.samples as i64)
-            .bind(r.wall_seconds)
-            .bind($json)
-            .bind($t)
-            .bind(r.steady_state.as_ref().map(|s| i64::from(s.steady)))
-            .bind(r.steady_state.as_ref().map(|s| s.from_strain))
-            .bind(
-                r.steady_state
-                    .as_ref()
-                    .map(|s| s.statistical_inefficiency)
-                    .filter(|v| v.is_finite()),
-            )
-            .bind(
-                r.steady_state
-                    .as_ref()
-                    .map(|s| s.effective_samples)
-                    .filter(|v| v.is_finite()),
-            )
-    }};
-}
-pub(crate) use bind_result;
 
 /// The storage interface of the orchestrator.
 pub trait Store: Send + Sync + 'static {

@@ -4,16 +4,12 @@
 //! workers never wait on each other's candidate. Heartbeats are stamped with the server's
 //! clock; [`leases`] returns them shifted into the caller's clock.
 
-use std::path::Path;
-
-use oddflow_runner::{RunResult, Scene};
-use sqlx::{Postgres, Row};
+use oddflow_runner::Scene;
+use sqlx::Row;
 
 use super::PgStore;
-use crate::campaign::Campaign;
-use crate::job::{JobSpec, Plan};
 use crate::owner::{Lease, Owner, now};
-use crate::store::{ClaimedJob, Failure, Registration, StoreResult};
+use crate::store::{ClaimedJob, StoreResult};
 
 /// The server's clock in Unix seconds.
 const SERVER_NOW: &str = "EXTRACT(EPOCH FROM clock_timestamp())::DOUBLE PRECISION";
@@ -156,9 +152,8 @@ pub(super) async fn heartbeat(
     Ok(())
 }
 
-crate::store::life_cycle::life_cycle!(
-    PgStore,
-    Postgres,
-    Some("LOCK TABLE campaigns IN SHARE ROW EXCLUSIVE MODE")
-);
-crate::store::steady::steady_queries!(PgStore);
+pub(super) use crate::store::life_cycle::{
+    builds, busy, complete, definition, fail, failures, job_results, note_build, note_resumed,
+    register, release, requeue, reset_failed,
+};
+pub(super) use crate::store::steady::{series, unsteady};

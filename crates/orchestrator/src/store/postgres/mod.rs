@@ -304,3 +304,18 @@ mod tests {
         assert!(!is_postgres_url("results/oddflow.sqlite"));
     }
 }
+
+impl super::sql::Backend for PgStore {
+    type Db = sqlx::Postgres;
+    // two hosts registering the same campaign at once would race on the campaign row
+    const REGISTRATION_LOCK: Option<&'static str> =
+        Some("LOCK TABLE campaigns IN SHARE ROW EXCLUSIVE MODE");
+
+    fn pool(&self) -> &PgPool {
+        &self.pool
+    }
+
+    fn err(&self, context: &'static str) -> impl FnOnce(sqlx::Error) -> OrchestratorError + '_ {
+        PgStore::err(self, context)
+    }
+}

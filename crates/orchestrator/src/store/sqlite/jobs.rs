@@ -1,18 +1,15 @@
-//! Job life cycle in SQLite: registration of a campaign, claims, heartbeats, results,
-//! releases, failures and re-queues. Each function is one transaction; every change to a
-//! running job is conditional on the owner (host, pid, start time) and attempt that
-//! claimed it, and checks `rows_affected`.
+//! Job life cycle in SQLite: claims, heartbeats and leases; registration, results,
+//! releases, failures and re-queues are the shared functions of `store::life_cycle`,
+//! re-exported here. Each function is one transaction; every change to a running job is
+//! conditional on the owner (host, pid, start time) and attempt that claimed it, and
+//! checks `rows_affected`.
 
-use std::path::Path;
-
-use oddflow_runner::{RunResult, Scene};
-use sqlx::{Row, Sqlite};
+use oddflow_runner::Scene;
+use sqlx::Row;
 
 use super::SqliteStore;
-use crate::campaign::Campaign;
-use crate::job::{JobSpec, Plan};
 use crate::owner::{Lease, Owner, now};
-use crate::store::{ClaimedJob, Failure, Registration, StoreResult};
+use crate::store::{ClaimedJob, StoreResult};
 
 pub(super) async fn leases(store: &SqliteStore) -> StoreResult<Vec<Lease>> {
     let e = || store.err("reading running jobs");
@@ -166,5 +163,8 @@ pub(super) async fn heartbeat(
     Ok(())
 }
 
-crate::store::life_cycle::life_cycle!(SqliteStore, Sqlite, None::<&str>);
-crate::store::steady::steady_queries!(SqliteStore);
+pub(super) use crate::store::life_cycle::{
+    builds, busy, complete, definition, fail, failures, job_results, note_build, note_resumed,
+    register, release, requeue, reset_failed,
+};
+pub(super) use crate::store::steady::{series, unsteady};

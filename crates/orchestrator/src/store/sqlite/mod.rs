@@ -413,3 +413,16 @@ impl Store for SqliteStore {
         jobs::series(self, job_id).await
     }
 }
+
+impl super::sql::Backend for SqliteStore {
+    type Db = sqlx::Sqlite;
+    const REGISTRATION_LOCK: Option<&'static str> = None;
+
+    fn pool(&self) -> &SqlitePool {
+        &self.pool
+    }
+
+    fn err(&self, context: &'static str) -> impl FnOnce(sqlx::Error) -> OrchestratorError + '_ {
+        SqliteStore::err(self, context)
+    }
+}

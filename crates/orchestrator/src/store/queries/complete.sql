@@ -1,0 +1,3 @@
+-- $1: finished at, $2: progress (strain); $3..$7: the job and the owner and attempt that claimed it
+UPDATE jobs SET state = 'done', completions = completions + 1, finished_at = $1, progress = $2, error = NULL
+WHERE id = $3 AND state = 'running' AND owner_host = $4 AND owner_pid = $5 AND owner_start = $6 AND attempts = $7
