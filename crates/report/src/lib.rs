@@ -29,6 +29,7 @@ pub mod rules;
 pub mod snapshot;
 pub mod steady;
 pub mod trends;
+pub mod variants;
 pub mod verdict;
 
 pub use db::{CampaignCounts, CampaignInfo, Database, StiffnessRow};

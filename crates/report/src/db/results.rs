@@ -10,7 +10,7 @@ use oddflow_runner::{Flow, Model, RunResult, Scene};
 
 use super::{Database, StiffnessRow};
 use crate::error::ReportError;
-use crate::rules::ContactStats;
+use crate::variants::ContactStats;
 
 impl Database {
     async fn job_results(&self, campaign: &str) -> Result<Vec<JobResult>, ReportError> {

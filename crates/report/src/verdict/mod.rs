@@ -23,8 +23,8 @@ use std::path::{Path, PathBuf};
 use oddflow_runner::{Flow, Model};
 
 use crate::data::Aggregates;
-use crate::rules::{self, ContactStats, Convention, RulesData};
 use crate::trends::margin::Outcome;
+use crate::variants::{self, ContactStats, Convention, RulesData};
 use crate::{CampaignInfo, Database, ReportError, Status, TrendInput, TrendResult, evaluate};
 
 pub use page::page;
@@ -154,7 +154,7 @@ pub async fn load(
     database.close().await;
     let (database, rules_source) = source(rules_db, Some(rules_campaign)).await?;
     database.close().await;
-    let rules = rules::load(rules_db, rules_campaign).await?;
+    let rules = variants::load(rules_db, rules_campaign).await?;
     Ok(VerdictData {
         main,
         main_aggregates,

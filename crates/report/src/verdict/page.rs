@@ -6,9 +6,9 @@ use std::fmt::Write as _;
 use super::why::{self, Context};
 use super::{Judged, Source, Verdict, VerdictData, classify};
 use crate::format::phi as fmt_phi;
-use crate::rules::variant_name;
 use crate::trends::checks::PHI_EPS;
 use crate::trends::margin::{Comparison, Outcome};
+use crate::variants::variant_name;
 
 /// The paper's grid: φ = 0.30 … 0.75 in steps of 0.05.
 fn paper_grid() -> Vec<f64> {

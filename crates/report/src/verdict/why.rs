@@ -11,9 +11,9 @@ use super::page::{failing_groups, places, sigmas};
 use super::{Judged, VerdictData};
 use crate::data::Quantity;
 use crate::format::{num, phi as fmt_phi};
-use crate::rules::{ContactStats, sign_changes};
 use crate::trends::checks::{APPROX_FRACTION, Val};
 use crate::trends::margin::{Comparison, Outcome, Test};
+use crate::variants::{ContactStats, sign_changes};
 
 /// What the explanations read.
 pub(super) struct Context<'a> {
@@ -398,7 +398,7 @@ fn rule_sign_changes(cx: &Context<'_>) -> String {
             sign_changes(a).into_iter().map(move |(p0, p1, strict)| {
                 format!(
                     "{} between φ = {} and {}{}",
-                    crate::rules::variant_name(v),
+                    crate::variants::variant_name(v),
                     fmt_phi(p0),
                     fmt_phi(p1),
                     if strict {
