@@ -14,10 +14,12 @@ use clap::{Args, ValueEnum};
 use indicatif::MultiProgress;
 use oddflow_orchestrator::text::{self, Format};
 use oddflow_orchestrator::{
-    BarsReporter, Campaign, DbStore, Engine, Filter, LogReporter, PgOptions, Reporter,
-    RunnerOptions, Store, StoreOptions, View, is_postgres_url, run_campaign,
+    BarsReporter, Campaign, DbStore, Engine, Filter, LogReporter, Reporter, RunnerOptions, Store,
+    View, is_postgres_url, run_campaign,
 };
 use oddflow_runner::Flow;
+
+use crate::setup::{open, positive_seconds, runtime, seconds};
 
 /// Default database path (its directory also holds `checkpoints/<file stem>/`).
 const DEFAULT_DB: &str = "results/oddflow.sqlite";
@@ -134,34 +136,6 @@ pub(crate) struct StatusArgs {
     /// as abandoned.
     #[arg(long, default_value_t = 300.0)]
     lease_timeout: f64,
-}
-
-pub(crate) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
-    tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the async runtime")
-}
-
-pub(crate) fn seconds(flag: &str, value: f64) -> anyhow::Result<Duration> {
-    Duration::try_from_secs_f64(value)
-        .map_err(|_| anyhow::anyhow!("--{flag} = {value}: allowed: seconds >= 0"))
-}
-
-/// Opens the store `db` names: a SQLite file (`create`: make it if missing) or a
-/// PostgreSQL URL.
-pub(crate) async fn open(db: &str, busy_timeout: f64, create: bool) -> anyhow::Result<DbStore> {
-    let opts = StoreOptions {
-        busy_timeout: seconds("busy-timeout", busy_timeout)?,
-        create,
-        read_only: false,
-    };
-    let pg = PgOptions {
-        op_timeout: seconds("busy-timeout", busy_timeout)?.max(Duration::from_secs(1)),
-        ..PgOptions::default()
-    };
-    Ok(DbStore::open(db, &opts, &pg).await?)
 }
 
 /// Registers (or updates) a campaign's jobs and says so.
@@ -311,14 +285,6 @@ pub(crate) fn check_cores(
         jobs * threads
     );
     Ok(())
-}
-
-/// A duration flag that must be positive.
-pub(crate) fn positive_seconds(flag: &str, value: f64) -> anyhow::Result<Duration> {
-    match Duration::try_from_secs_f64(value) {
-        Ok(d) if value > 0.0 => Ok(d),
-        _ => bail!("--{flag} = {value}: allowed: seconds > 0"),
-    }
 }
 
 /// First Ctrl-C or SIGTERM (Slurm's time limit, `scancel`): stop cleanly (checkpoint,

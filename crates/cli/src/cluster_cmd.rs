@@ -12,10 +12,8 @@ use anyhow::{Context, bail};
 use clap::Args;
 use oddflow_orchestrator::{Campaign, RunnerOptions, is_postgres_url, redact, run_worker};
 
-use crate::campaign_cmd::{
-    ProgressMode, check_cores, engine, open, positive_seconds, reporter, runtime, seconds,
-    spawn_interrupt_handler,
-};
+use crate::campaign_cmd::{ProgressMode, check_cores, engine, reporter, spawn_interrupt_handler};
+use crate::setup::{open, positive_seconds, runtime, seconds};
 
 /// Flags of `oddflow worker`.
 #[derive(Args, Debug)]

@@ -8,7 +8,7 @@ use oddflow_orchestrator::{
     Campaign, DbStore, OrchestratorError, SqliteStore, StoreOptions, is_postgres_url,
 };
 
-use crate::campaign_cmd::{open, runtime, seconds};
+use crate::setup::{open, runtime, seconds};
 
 /// The runs of `db` for the cost model: a SQLite file is read without writing to it (one
 /// of an older schema is brought up to date first, as every command does); a file that

@@ -7,6 +7,7 @@ mod error_line;
 mod estimate_cmd;
 mod length;
 mod run_cmd;
+mod setup;
 
 use clap::{Parser, Subcommand};
 

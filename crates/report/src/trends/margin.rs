@@ -4,7 +4,7 @@
 //!
 //! Every comparison gets a signed margin `sigmas`: the distance of the data from the
 //! comparison's boundary in units of the error that decides it, positive on the side the
-//! statement asks for. With the comparisons of [`super::checks`]:
+//! statement asks for. With the comparisons of [`super::val`]:
 //! - `a > b`: (a − b)/σ(a − b); `x < bound`: (bound − x)/σ; `x > bound`: (x − bound)/σ;
 //! - `x ≈ 0 compared with s`: (f|s| − |x|)/(σ_x + f σ_s), so that the check
 //!   |x| + σ_x < f(|s| − σ_s) reads `sigmas > 1`, and |x| − σ_x > f(|s| + σ_s) (x shown to
@@ -18,7 +18,7 @@
 //! statement within errors ([`Kind::Tolerance`]) pass at `sigmas ≥ −t`; a failure shows the
 //! opposite beyond the tolerance and so is always a contradiction.
 
-use super::checks::{AGREE_SE, APPROX_FRACTION, Val};
+use super::val::{AGREE_SE, APPROX_FRACTION, Val};
 
 /// How a comparison is decided.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,7 +30,7 @@ pub enum Kind {
     Tolerance(f64),
 }
 
-/// Which comparison of [`super::checks`] was made.
+/// Which comparison of [`super::val`] was made.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Test {
     /// `x < bound`.
@@ -179,7 +179,7 @@ pub fn ctx_phi(ctx: &str) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::checks;
+    use super::super::val as checks;
     use super::*;
 
     fn cmp(ok: bool, sigmas: f64, test: Test) -> Comparison {

@@ -12,6 +12,7 @@ pub mod checks;
 mod extension;
 pub mod margin;
 mod shear;
+pub mod val;
 
 use oddflow_runner::Flow;
 

@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use super::page::failing_groups;
+use super::groups::failing_groups;
 use super::why::Context;
 use super::{Judged, Verdict, classify};
 use crate::trends::checks::APPROX_FRACTION;

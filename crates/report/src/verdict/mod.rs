@@ -12,6 +12,7 @@
 //! meets, the page says why from the data ([`why`]).
 
 mod conventions;
+mod groups;
 mod page;
 #[cfg(test)]
 mod tests;

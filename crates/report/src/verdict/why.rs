@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use oddflow_runner::{Flow, Model};
 
-use super::page::{failing_groups, places, sigmas};
+use super::groups::{failing_groups, places, sigmas};
 use super::{Judged, VerdictData};
 use crate::data::Quantity;
 use crate::format::{num, phi as fmt_phi};
