@@ -3,6 +3,7 @@
 //! (one N: the slope b; one φ: c) fixed instead of fitted, and an uncertainty factor
 //! exp(s) from the residual standard deviation s.
 
+use nalgebra::{DMatrix, DVector};
 use oddflow_runner::{Flow, Model};
 
 /// One measured run: its CPU seconds per strain at (model, flow, φ, N, numerics revision).
@@ -165,35 +166,20 @@ pub fn fit(samples: &[&CostSample], slope: f64) -> Option<CostFit> {
     })
 }
 
-/// Ordinary least squares by the normal equations (at most three unknowns).
+/// Ordinary least squares by the normal equations (at most three unknowns), solved by LU
+/// decomposition with partial pivoting; `None` when they are singular (a pivot below 1e-12).
 fn least_squares(rows: &[(Vec<f64>, f64)]) -> Option<Vec<f64>> {
     let p = rows.first()?.0.len();
-    let mut m = vec![vec![0.0; p + 1]; p];
-    for (x, y) in rows {
-        for i in 0..p {
-            for j in 0..p {
-                m[i][j] += x[i] * x[j];
-            }
-            m[i][p] += x[i] * y;
-        }
+    let x =
+        DMatrix::from_row_iterator(rows.len(), p, rows.iter().flat_map(|r| r.0.iter().copied()));
+    let y = DVector::from_iterator(rows.len(), rows.iter().map(|r| r.1));
+    let xt = x.transpose();
+    let lu = (&xt * &x).lu();
+    if lu.u().diagonal().iter().any(|d| d.abs() < 1e-12) {
+        return None;
     }
-    // Gauss-Jordan elimination with partial pivoting
-    for col in 0..p {
-        let pivot = (col..p).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))?;
-        if m[pivot][col].abs() < 1e-12 {
-            return None;
-        }
-        m.swap(col, pivot);
-        for r in 0..p {
-            if r != col {
-                let f = m[r][col] / m[col][col];
-                for j in col..=p {
-                    m[r][j] -= f * m[col][j];
-                }
-            }
-        }
-    }
-    Some((0..p).map(|i| m[i][p] / m[i][i]).collect())
+    lu.solve(&(xt * y))
+        .map(|beta| beta.iter().copied().collect())
 }
 
 #[cfg(test)]
