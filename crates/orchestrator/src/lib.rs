@@ -28,6 +28,7 @@ mod error;
 pub mod estimate;
 mod hash;
 mod job;
+pub mod number;
 mod owner;
 mod scheduler;
 mod store;

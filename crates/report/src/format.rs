@@ -1,28 +1,12 @@
-//! Number formatting shared by the report's text: four significant digits for people,
-//! ten for machines (the CSV), so that a report is readable and the CSV is exact.
+//! Number formatting of the report's text: four significant digits for people and ten
+//! for machines (the CSV), both from `oddflow_orchestrator::number`, which `oddflow
+//! results` prints with too; axis ticks and grid coordinates.
 
-/// A number for people: four significant digits, scientific outside [1e-3, 1e5).
-pub fn num(v: f64) -> String {
-    if v == 0.0 {
-        return "0".into();
-    }
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    let mag = v.abs();
-    if (1e-3..1e5).contains(&mag) {
-        let digits = (3 - mag.log10().floor() as i32).max(0) as usize;
-        format!("{v:.digits$}")
-    } else {
-        format!("{v:.3e}")
-    }
-}
+pub use oddflow_orchestrator::number::num;
 
 /// A number for machines: ten significant digits in scientific form; empty when absent.
 pub fn machine(v: Option<f64>) -> String {
-    v.filter(|x| x.is_finite())
-        .map(|x| format!("{x:.9e}"))
-        .unwrap_or_default()
+    oddflow_orchestrator::number::machine(v).unwrap_or_default()
 }
 
 /// `mean ± se` for tables (`mean` alone for a single seed).

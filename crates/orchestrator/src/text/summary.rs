@@ -3,8 +3,9 @@
 use std::fmt::Write as _;
 
 use super::mirror::{min_seeds, mirror_line};
-use super::table::{aligned, cell_human, human};
+use super::table::{aligned, cell_human};
 use crate::campaign::Campaign;
+use crate::number::num;
 use crate::store::{CampaignStatus, Cell, Filter, Store, StoreResult, Table, View};
 
 /// Quantities of the end-of-run summary table.
@@ -145,9 +146,9 @@ fn summary_table(agg: &Table) -> String {
 fn pm(mean: Option<&Cell>, se: Option<&Cell>) -> String {
     match (mean, se) {
         (Some(Cell::Value(Some(m))), Some(Cell::Value(Some(s)))) => {
-            format!("{}±{}", human(*m), human(*s))
+            format!("{}±{}", num(*m), num(*s))
         }
-        (Some(Cell::Value(Some(m))), _) => human(*m),
+        (Some(Cell::Value(Some(m))), _) => num(*m),
         _ => "-".into(),
     }
 }

@@ -2,6 +2,7 @@
 //! deterministic (rows sorted by the store, numbers as `{:.9e}`, no timings), so two
 //! databases holding the same results print the same bytes.
 
+use crate::number::{machine, num};
 use crate::store::{Cell, Table};
 
 /// Output format of `oddflow results`.
@@ -36,22 +37,6 @@ pub fn render(table: &Table, format: Format) -> String {
     }
 }
 
-/// A measured number for machines: 10 significant digits, or nothing when undefined.
-fn machine(v: Option<f64>) -> Option<String> {
-    v.filter(|x| x.is_finite()).map(|x| format!("{x:.9e}"))
-}
-
-/// A measured number for people: 4 decimals in a readable range, else scientific.
-pub fn human(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else if (1e-3..1e4).contains(&v.abs()) {
-        format!("{v:.4}")
-    } else {
-        format!("{v:.3e}")
-    }
-}
-
 fn cell_csv(c: &Cell) -> String {
     match c {
         Cell::Text(s) if s.contains([',', '"', '\n']) => format!("\"{}\"", s.replace('"', "\"\"")),
@@ -77,7 +62,7 @@ pub(super) fn cell_human(c: &Cell) -> String {
         Cell::Int(i) => i.to_string(),
         Cell::Sign(i) => format!("{i:+}"),
         Cell::Coord(x) => x.to_string(),
-        Cell::Value(v) => v.map(human).unwrap_or_else(|| "-".into()),
+        Cell::Value(v) => v.map(num).unwrap_or_else(|| "-".into()),
     }
 }
 
