@@ -5,86 +5,144 @@
 use crate::data::{Aggregates, ChiralityParityRow, MirrorRow, RateParityRow};
 use crate::format::machine;
 
+/// A CSV table: the header, then one line per row, `\n`-terminated; a field is quoted
+/// only where it must be (a comma, a quote or a line break in it).
+fn table(header: &[&str], rows: impl Iterator<Item = Vec<String>>) -> String {
+    let mut w = ::csv::WriterBuilder::new()
+        .terminator(::csv::Terminator::Any(b'\n'))
+        .quote_style(::csv::QuoteStyle::Necessary)
+        .from_writer(Vec::new());
+    // writing to memory cannot fail
+    let _ = w.write_record(header);
+    for r in rows {
+        let _ = w.write_record(&r);
+    }
+    let bytes = w.into_inner().unwrap_or_default();
+    String::from_utf8(bytes).unwrap_or_default()
+}
+
 /// `aggregates.csv`: one row per (flow, model, φ, sign, quantity).
 pub fn aggregates(campaign: &str, agg: &Aggregates) -> String {
-    let mut out = String::from("campaign,flow,model,phi,sign,quantity,n,n_derived,mean,se\n");
-    for r in agg.rows() {
-        out.push_str(&format!(
-            "{campaign},{},{},{},{},{},{},{},{},{}\n",
-            r.flow,
-            r.model,
-            r.phi,
-            r.sign,
-            r.quantity.name(),
-            r.n,
-            r.n_derived,
+    let header = [
+        "campaign",
+        "flow",
+        "model",
+        "phi",
+        "sign",
+        "quantity",
+        "n",
+        "n_derived",
+        "mean",
+        "se",
+    ];
+    let rows = agg.rows().map(|r| {
+        vec![
+            campaign.to_owned(),
+            r.flow.to_string(),
+            r.model.to_string(),
+            r.phi.to_string(),
+            r.sign.to_string(),
+            r.quantity.name().to_owned(),
+            r.n.to_string(),
+            r.n_derived.to_string(),
             machine(Some(r.mean)),
-            machine(r.se)
-        ));
-    }
-    out
+            machine(r.se),
+        ]
+    });
+    table(&header, rows)
 }
 
 /// `rate_parity.csv`.
 pub fn rate_parity(campaign: &str, rows: &[RateParityRow]) -> String {
-    let mut out = String::from("campaign,flow,model,phi,quantity,n_derived,even,odd,se\n");
-    for r in rows {
-        out.push_str(&format!(
-            "{campaign},{},{},{},{},{},{},{},{}\n",
-            r.flow,
-            r.model,
-            r.phi,
-            r.quantity.name(),
-            r.n_derived,
+    let header = [
+        "campaign",
+        "flow",
+        "model",
+        "phi",
+        "quantity",
+        "n_derived",
+        "even",
+        "odd",
+        "se",
+    ];
+    let rows = rows.iter().map(|r| {
+        vec![
+            campaign.to_owned(),
+            r.flow.to_string(),
+            r.model.to_string(),
+            r.phi.to_string(),
+            r.quantity.name().to_owned(),
+            r.n_derived.to_string(),
             machine(Some(r.even)),
             machine(Some(r.odd)),
-            machine(r.se)
-        ));
-    }
-    out
+            machine(r.se),
+        ]
+    });
+    table(&header, rows)
 }
 
 /// `chirality_parity.csv`.
 pub fn chirality_parity(campaign: &str, rows: &[ChiralityParityRow]) -> String {
-    let mut out = String::from("campaign,flow,phi,sign,quantity,n_derived,even,odd,se\n");
-    for r in rows {
-        out.push_str(&format!(
-            "{campaign},{},{},{},{},{},{},{},{}\n",
-            r.flow,
-            r.phi,
-            r.sign,
-            r.quantity.name(),
-            r.n_derived,
+    let header = [
+        "campaign",
+        "flow",
+        "phi",
+        "sign",
+        "quantity",
+        "n_derived",
+        "even",
+        "odd",
+        "se",
+    ];
+    let rows = rows.iter().map(|r| {
+        vec![
+            campaign.to_owned(),
+            r.flow.to_string(),
+            r.phi.to_string(),
+            r.sign.to_string(),
+            r.quantity.name().to_owned(),
+            r.n_derived.to_string(),
             machine(Some(r.even)),
             machine(Some(r.odd)),
-            machine(r.se)
-        ));
-    }
-    out
+            machine(r.se),
+        ]
+    });
+    table(&header, rows)
 }
 
 /// `mirror_consistency.csv`.
 pub fn mirror(campaign: &str, rows: &[MirrorRow]) -> String {
-    let mut out = String::from(
-        "campaign,flow,relation,model_a,sign_a,model_b,sign_b,phi,quantity,discrepancy,se,z\n",
-    );
-    for r in rows {
-        out.push_str(&format!(
-            "{campaign},{},{},{},{},{},{},{},{},{},{},{}\n",
-            r.flow,
-            r.relation,
-            r.model_a,
-            r.sign_a,
-            r.model_b,
-            r.sign_b,
-            r.phi,
-            r.quantity.name(),
+    let header = [
+        "campaign",
+        "flow",
+        "relation",
+        "model_a",
+        "sign_a",
+        "model_b",
+        "sign_b",
+        "phi",
+        "quantity",
+        "discrepancy",
+        "se",
+        "z",
+    ];
+    let rows = rows.iter().map(|r| {
+        vec![
+            campaign.to_owned(),
+            r.flow.to_string(),
+            r.relation.to_string(),
+            r.model_a.to_string(),
+            r.sign_a.to_string(),
+            r.model_b.to_string(),
+            r.sign_b.to_string(),
+            r.phi.to_string(),
+            r.quantity.name().to_owned(),
             machine(Some(r.discrepancy)),
             machine(r.se),
-            machine(r.z())
-        ));
-    }
-    out
+            machine(r.z()),
+        ]
+    });
+    table(&header, rows)
 }
 
 #[cfg(test)]

@@ -16,13 +16,14 @@ const BENCH_CSV: &str = include_str!("../../../../docs/bench/cpu_per_strain.csv"
 
 /// The bench's figures as samples.
 pub fn bench_samples() -> Vec<CostSample> {
-    BENCH_CSV
-        .lines()
-        .skip(1)
-        .filter_map(|line| {
-            let f: Vec<&str> = line.split(',').collect();
+    csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_reader(BENCH_CSV.as_bytes())
+        .records()
+        .filter_map(|record| {
+            let f = record.ok()?;
             Some(CostSample {
-                model: f.first()?.parse::<Model>().ok()?,
+                model: f.get(0)?.parse::<Model>().ok()?,
                 flow: f.get(1)?.parse::<Flow>().ok()?,
                 phi: f.get(2)?.parse().ok()?,
                 particles: f.get(3)?.parse().ok()?,

@@ -39,7 +39,6 @@ pub fn render(table: &Table, format: Format) -> String {
 
 fn cell_csv(c: &Cell) -> String {
     match c {
-        Cell::Text(s) if s.contains([',', '"', '\n']) => format!("\"{}\"", s.replace('"', "\"\"")),
         Cell::Text(s) => s.clone(),
         Cell::Int(i) | Cell::Sign(i) => i.to_string(),
         Cell::Coord(x) => x.to_string(),
@@ -66,14 +65,19 @@ pub(super) fn cell_human(c: &Cell) -> String {
     }
 }
 
+/// CSV through the `csv` writer: `\n`-terminated lines, a field quoted only where it
+/// must be (a comma, a quote or a line break in it).
 fn render_csv(t: &Table) -> String {
-    let mut out = t.columns.join(",");
-    out.push('\n');
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .quote_style(csv::QuoteStyle::Necessary)
+        .from_writer(Vec::new());
+    // writing to memory cannot fail
+    let _ = w.write_record(&t.columns);
     for row in &t.rows {
-        out.push_str(&row.iter().map(cell_csv).collect::<Vec<_>>().join(","));
-        out.push('\n');
+        let _ = w.write_record(row.iter().map(cell_csv));
     }
-    out
+    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
 }
 
 fn render_json(t: &Table) -> String {
