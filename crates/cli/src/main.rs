@@ -8,6 +8,7 @@ mod estimate_cmd;
 mod length;
 mod numerics_flags;
 mod run_cmd;
+mod setup;
 
 use clap::{Parser, Subcommand};
 

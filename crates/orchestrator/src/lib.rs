@@ -16,7 +16,7 @@
 //! let stop = Arc::new(AtomicBool::new(false));
 //! let opts = RunnerOptions::for_database(db);
 //! run_campaign(store.clone(), &campaign, None, opts, stop, Arc::new(LogReporter)).await?;
-//! print!("{}", oddflow_orchestrator::report::campaign_summary(store.as_ref(), &campaign.name).await?);
+//! print!("{}", oddflow_orchestrator::text::campaign_summary(store.as_ref(), &campaign.name).await?);
 //! # Ok(()) }
 //! ```
 
@@ -28,11 +28,12 @@ mod error;
 pub mod estimate;
 mod hash;
 mod job;
+pub mod number;
 mod owner;
-pub mod report;
 mod scheduler;
 mod store;
 mod symmetry;
+pub mod text;
 mod ui;
 
 pub use campaign::{Campaign, CampaignFile, GridFile, Stiffness, StiffnessFile, Symmetry};
