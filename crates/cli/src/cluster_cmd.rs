@@ -222,28 +222,7 @@ pub(crate) struct SlurmArgs {
 
 /// `oddflow slurm`: registers the campaign, writes the sbatch script, optionally submits.
 pub(crate) fn main_slurm(args: SlurmArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        is_postgres_url(&args.db),
-        "--db {}: allowed: a postgres:// URL that every node reaches (a SQLite file cannot be shared by nodes)",
-        redact(&args.db)
-    );
-    args.time.as_deref().map(check_time).transpose()?;
-    let lease = positive_seconds("lease-timeout", args.lease_timeout)?;
-    let heartbeat = positive_seconds("heartbeat", args.heartbeat)?;
-    anyhow::ensure!(
-        heartbeat < lease,
-        "--heartbeat = {} s, --lease-timeout = {} s: allowed: heartbeat < lease timeout",
-        args.heartbeat,
-        args.lease_timeout
-    );
-    for e in &args.env {
-        anyhow::ensure!(
-            e.split_once('=')
-                .is_some_and(|(k, _)| !k.is_empty()
-                    && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')),
-            "--env {e:?}: allowed: NAME=VALUE with NAME of letters, digits and _"
-        );
-    }
+    let (lease, heartbeat) = check_slurm_flags(&args)?;
     let campaign = Campaign::load(&args.file)?;
     let cwd = std::env::current_dir().context("reading the working directory")?;
     let absolute = |p: &PathBuf| {
@@ -300,25 +279,62 @@ pub(crate) fn main_slurm(args: SlurmArgs) -> anyhow::Result<()> {
     std::fs::write(&out, &script).with_context(|| format!("writing {}", out.display()))?;
     println!("wrote {}", out.display());
     if args.submit {
-        let output = std::process::Command::new("sbatch")
-            .arg("--parsable")
-            .arg(&out)
-            .output()
-            .context("running sbatch (is Slurm installed and on PATH?)")?;
-        anyhow::ensure!(
-            output.status.success(),
-            "sbatch failed: {}",
-            String::from_utf8_lossy(&output.stderr).trim()
-        );
-        println!(
-            "submitted job array {} ({} tasks); watch it with `oddflow status --db {}` and `squeue`",
-            String::from_utf8_lossy(&output.stdout).trim(),
-            args.tasks,
-            redact(&args.db)
-        );
+        submit(&out, &args)?;
     } else {
         println!("submit it with: sbatch {}", out.display());
     }
+    Ok(())
+}
+
+/// The checks of `oddflow slurm`'s flags before anything is registered: a PostgreSQL URL,
+/// a time limit Slurm reads, a heartbeat inside the lease, well-formed `--env`. Returns
+/// the lease timeout and the heartbeat.
+fn check_slurm_flags(
+    args: &SlurmArgs,
+) -> anyhow::Result<(std::time::Duration, std::time::Duration)> {
+    anyhow::ensure!(
+        is_postgres_url(&args.db),
+        "--db {}: allowed: a postgres:// URL that every node reaches (a SQLite file cannot be shared by nodes)",
+        redact(&args.db)
+    );
+    args.time.as_deref().map(check_time).transpose()?;
+    let lease = positive_seconds("lease-timeout", args.lease_timeout)?;
+    let heartbeat = positive_seconds("heartbeat", args.heartbeat)?;
+    anyhow::ensure!(
+        heartbeat < lease,
+        "--heartbeat = {} s, --lease-timeout = {} s: allowed: heartbeat < lease timeout",
+        args.heartbeat,
+        args.lease_timeout
+    );
+    for e in &args.env {
+        anyhow::ensure!(
+            e.split_once('=')
+                .is_some_and(|(k, _)| !k.is_empty()
+                    && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')),
+            "--env {e:?}: allowed: NAME=VALUE with NAME of letters, digits and _"
+        );
+    }
+    Ok((lease, heartbeat))
+}
+
+/// Submits the written script `out` with sbatch and says how to watch it.
+fn submit(out: &std::path::Path, args: &SlurmArgs) -> anyhow::Result<()> {
+    let output = std::process::Command::new("sbatch")
+        .arg("--parsable")
+        .arg(&out)
+        .output()
+        .context("running sbatch (is Slurm installed and on PATH?)")?;
+    anyhow::ensure!(
+        output.status.success(),
+        "sbatch failed: {}",
+        String::from_utf8_lossy(&output.stderr).trim()
+    );
+    println!(
+        "submitted job array {} ({} tasks); watch it with `oddflow status --db {}` and `squeue`",
+        String::from_utf8_lossy(&output.stdout).trim(),
+        args.tasks,
+        redact(&args.db)
+    );
     Ok(())
 }
 

@@ -23,6 +23,7 @@ mod doc;
 mod error;
 mod figures;
 mod format;
+mod parameters;
 pub mod plot;
 mod report;
 pub mod rules;

@@ -219,6 +219,20 @@ pub(super) fn reasons(cx: &Context<'_>, n: u8) -> Vec<String> {
 /// Where the ratchets lie between smooth (0) and gear-like (1) particles in `q` at the φ
 /// of the failing "≈" comparisons whose reference gap is resolved, and what their
 /// engagement statistics are there.
+/// Where the ratchets lie from smooth (0) to gear-like (1) particles: each ratchet's Z at
+/// `pi` and `pii`, or their even part at `even`.
+fn between(q: Quantity, pi: f64, pii: f64, even: f64) -> String {
+    if q == Quantity::Z {
+        format!(
+            "the ratchets' Z lie at {pi:.2} (I) and {pii:.2} (II) of the way from smooth (0) to gear-like (1) particles"
+        )
+    } else {
+        format!(
+            "the ratchets' even part ½(Ψ1_I + Ψ1_II) lies at {even:.2} of the way from smooth (0) to gear-like (1) particles"
+        )
+    }
+}
+
 fn ratchets_across_the_gap(
     cx: &Context<'_>,
     groups: &[(String, Vec<&Comparison>)],
@@ -247,16 +261,7 @@ fn ratchets_across_the_gap(
     );
     let gear = cx.stats(Model::Gear, phi);
     let (pi, pii) = (pos(i.mean), pos(ii.mean));
-    let what = if q == Quantity::Z {
-        format!(
-            "the ratchets' Z lie at {pi:.2} (I) and {pii:.2} (II) of the way from smooth (0) to gear-like (1) particles"
-        )
-    } else {
-        format!(
-            "the ratchets' even part ½(Ψ1_I + Ψ1_II) lies at {:.2} of the way from smooth (0) to gear-like (1) particles",
-            pos(0.5 * (i.mean + ii.mean))
-        )
-    };
+    let what = between(q, pi, pii, pos(0.5 * (i.mean + ii.mean)));
     let mut out = format!(
         "Contact statistics at φ = {}: {what}, where the paper has {}. Their teeth are engaged in {} (I) and {} (II) of their contacts (smooth {}, gear-like {}); an engagement lasts {} (I) and {} (II) strain and ends {} (I) and {} (II) times per particle and unit strain{}.",
         fmt_phi(phi),
@@ -304,6 +309,15 @@ fn ratchets_across_the_gap(
 
 /// The odd part of λ/η in shear against the odd part of the fabric's rotation, and the
 /// rules whose odd part changes sign.
+/// The engaged fractions of ratchet I and II in shear at φ = `p`.
+fn engaged_fractions(cx: &Context<'_>, p: f64) -> Option<(f64, f64)> {
+    let e = |m| {
+        cx.val(Flow::Shear, m, p, Quantity::StuckFraction)
+            .map(|v| v.mean)
+    };
+    Some((e(Model::RatchetCw)?, e(Model::RatchetCcw)?))
+}
+
 fn odd_sign(cx: &Context<'_>) -> Option<String> {
     let mut odd = Vec::new();
     let mut opposite = 0;
@@ -333,13 +347,7 @@ fn odd_sign(cx: &Context<'_>) -> Option<String> {
                 }
             }
         }
-        let e = |m| {
-            cx.val(Flow::Shear, m, p, Quantity::StuckFraction)
-                .map(|v| v.mean)
-        };
-        if let (Some(a), Some(b)) = (e(Model::RatchetCw), e(Model::RatchetCcw)) {
-            engaged.push((a, b));
-        }
+        engaged.extend(engaged_fractions(cx, p));
     }
     let positive = odd.iter().filter(|(_, o)| o.mean > 0.0).count();
     if odd.is_empty() || (positive != 0 && positive != odd.len()) {
