@@ -273,7 +273,11 @@ fn print_summary(scene: &Scene, r: &RunResult) {
     );
     println!(
         "  averaged over strain {} .. {} ({} samples), {} steps, {:.1} s",
-        r.average_from, r.strain, r.samples, r.steps, r.wall_seconds
+        oddflow_orchestrator::number::num(r.average_from),
+        oddflow_orchestrator::number::num(r.strain),
+        r.samples,
+        r.steps,
+        r.wall_seconds
     );
     if let Some(st) = &r.steady_state {
         let verdict = if st.steady {
@@ -293,18 +297,25 @@ fn print_summary(scene: &Scene, r: &RunResult) {
                 .unwrap_or_default()
         );
     }
-    println!("  eta/eta0       = {:.4} ± {:.4}", r.eta, r.eta_se);
+    // four significant digits, as `oddflow results` and the report print them
+    use oddflow_orchestrator::number::num;
+    println!("  eta/eta0       = {} ± {}", num(r.eta), num(r.eta_se));
     println!(
-        "  lambda/eta0    = {:.4} ± {:.4}   (lambda/eta = {:.4} ± {:.4})",
-        r.lambda, r.lambda_se, r.lambda_over_eta, r.lambda_over_eta_se
+        "  lambda/eta0    = {} ± {}   (lambda/eta = {} ± {})",
+        num(r.lambda),
+        num(r.lambda_se),
+        num(r.lambda_over_eta),
+        num(r.lambda_over_eta_se)
     );
-    println!("  theta          = {:.4} rad", r.theta);
+    println!("  theta          = {} rad", num(r.theta));
     if let (Some(n1), Some(psi1)) = (r.n1, r.psi1) {
         println!(
-            "  N1/(eta0|s|)   = {n1:.4}   Psi1/eta0 = {psi1:.4}   (Psi1 = N1/|s| = 2 sgn(s) lambda)"
+            "  N1/(eta0|s|)   = {}   Psi1/eta0 = {}   (Psi1 = N1/|s| = 2 sgn(s) lambda)",
+            num(n1),
+            num(psi1)
         );
     }
-    println!("  p/(eta0|s|)    = {:.4}", r.p);
+    println!("  p/(eta0|s|)    = {}", num(r.p));
     println!(
         "  Z = {:.3}, stuck fraction = {:.3}, max overlap = {:.2e}, max stretch = {:.2e}, kn = {}, kt = {}",
         r.z, r.stuck_fraction, r.max_overlap, r.max_stretch, r.kn, r.kt
