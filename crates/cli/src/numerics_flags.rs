@@ -63,9 +63,8 @@ impl NumericsArgs {
     /// The flags over the scene's numerics (a revision first, then each setting); without an integrator from a flag or the
     /// scene file, the model's default.
     pub(crate) fn apply(&self, scene: &mut Scene, integrator_given: bool) -> anyhow::Result<()> {
-        let args = self;
         let n = &mut scene.numerics;
-        if let Some(r) = args.numerics_revision {
+        if let Some(r) = self.numerics_revision {
             let preset = u32::try_from(r)
                 .ok()
                 .and_then(|r| Numerics::at_revision(r).ok())
@@ -80,35 +79,35 @@ impl NumericsArgs {
             n.step_control = preset.step_control;
             n.tolerance = None;
         }
-        n.kn = args.kn.or(n.kn);
-        n.kt = args.kt.or(n.kt);
-        if let Some(v) = args.d_max {
+        n.kn = self.kn.or(n.kn);
+        n.kt = self.kt.or(n.kt);
+        if let Some(v) = self.d_max {
             n.d_max = v;
         }
-        if let Some(v) = args.delta {
+        if let Some(v) = self.delta {
             n.delta = v;
         }
-        if let Some(v) = args.tolerance {
+        if let Some(v) = self.tolerance {
             n.tolerance = Some(v);
         }
-        if let Some(v) = args.tau_n {
+        if let Some(v) = self.tau_n {
             n.tau_n = v;
         }
-        if let Some(v) = args.sample_every {
+        if let Some(v) = self.sample_every {
             n.sample_every = v;
         }
-        if let Some(i) = &args.integrator {
+        if let Some(i) = &self.integrator {
             n.integrator = i.parse::<Integrator>().map_err(anyhow::Error::msg)?;
         } else if !integrator_given {
             n.integrator = Integrator::default_for(scene.model);
         }
-        if let Some(e) = &args.events {
+        if let Some(e) = &self.events {
             n.events = e.parse::<Events>().map_err(anyhow::Error::msg)?;
         }
-        if let Some(r) = &args.relaxation {
+        if let Some(r) = &self.relaxation {
             n.relaxation = r.parse::<Relaxation>().map_err(anyhow::Error::msg)?;
         }
-        if let Some(c) = &args.step_control {
+        if let Some(c) = &self.step_control {
             n.step_control = c.parse::<StepControl>().map_err(anyhow::Error::msg)?;
         }
         Ok(())

@@ -184,7 +184,7 @@ fn scene_file(path: &Path) -> anyhow::Result<(Scene, FileKeys)> {
             .get("numerics")
             .and_then(|n| n.get("integrator"))
             .is_some(),
-        given: Given::keys(value.get("numerics")),
+        given: Given::named(|k| value.get("numerics").and_then(|n| n.get(k)).is_some()),
     };
     let scene =
         serde_json::from_value(value).with_context(|| format!("parsing {}", path.display()))?;
@@ -369,12 +369,8 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
     }
     .with_switches(&args.bench_switch)
     .map_err(anyhow::Error::msg)?;
-    // the phase timers run only when the profile is asked for
-    let result = if args.profile {
-        oddflow_runner::run_profiled(&scene, &opts, flags)
-    } else {
-        oddflow_runner::run(&scene, &opts).map(|r| (r, oddflow_runner::Profile::default()))
-    };
+    // the switches always apply; the phase timers run only when the profile is asked for
+    let result = oddflow_runner::run_with(&scene, &opts, flags, args.profile);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

@@ -85,8 +85,9 @@ pub fn run_profiled(
     run_with(scene, opts, flags, true)
 }
 
-/// A run with the phase timers on (`timed`) or off; the counts are kept either way.
-fn run_with(
+/// A run with `flags` and the phase timers on (`timed`) or off; the counts are kept
+/// either way.
+pub fn run_with(
     scene: &Scene,
     opts: &RunOptions<'_>,
     flags: BenchFlags,

@@ -19,12 +19,7 @@ fn integrators(models: &[Model], numerics: &Numerics, given: bool) -> Vec<(Model
 /// Refuses, naming it, a setting of the file's `[numerics]` (in `table`) that acts on
 /// none of the models of `campaign`.
 pub(super) fn check_given(table: &toml::Table, campaign: &super::Campaign) -> Result<(), String> {
-    let has = |key: &str| table.get("numerics").and_then(|n| n.get(key)).is_some();
-    let given = Given {
-        events: has("events"),
-        relaxation: has("relaxation"),
-        tolerance: has("tolerance"),
-    };
+    let given = Given::named(|k| table.get("numerics").and_then(|n| n.get(k)).is_some());
     let models = integrators(
         &campaign.models,
         &campaign.numerics,

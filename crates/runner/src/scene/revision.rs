@@ -139,9 +139,8 @@ pub struct Given {
 }
 
 impl Given {
-    /// The keys named in a file's numerics table (JSON object).
-    pub fn keys(numerics: Option<&serde_json::Value>) -> Given {
-        let has = |k: &str| numerics.and_then(|n| n.get(k)).is_some();
+    /// The settings a file's numerics table names, given whether it has a key.
+    pub fn named(has: impl Fn(&str) -> bool) -> Given {
         Given {
             events: has("events"),
             relaxation: has("relaxation"),

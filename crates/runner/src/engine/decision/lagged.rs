@@ -29,7 +29,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     ) {
         let (_, w) = relative_motion(g, vel, pr.i as usize, pr.j as usize, bg);
         let was = c.active && c.stuck;
-        let stuck = F::sticks_on(F::decision(w), was);
+        let stuck = F::sticks(w, was);
         if !c.active {
             // formed: free and unloaded until its teeth engage
             c.active = true;
