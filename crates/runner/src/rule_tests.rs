@@ -252,7 +252,7 @@ fn dense_invariants(edit: impl Fn(&mut Scene)) -> (usize, u64, usize) {
             sliding += usize::from(c.sliding);
         }
     }
-    (engaged, e.st.engagement.held_contacts, sliding)
+    (engaged, e.st.engagement.hold.held_contacts, sliding)
 }
 
 #[test]

@@ -460,7 +460,10 @@ fn consistent_steps_leave_no_engaged_contact_reversed_and_no_free_one_engaging()
             );
         } else {
             assert_eq!((reversed, engaging), (0, 0));
-            assert!(e.st.engagement.held_contacts > 0, "some contacts were held");
+            assert!(
+                e.st.engagement.hold.held_contacts > 0,
+                "some contacts were held"
+            );
         }
     }
 }

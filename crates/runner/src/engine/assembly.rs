@@ -162,6 +162,16 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
     }
 
+    /// The matrix pattern of the current pair list and its symbolic analysis.
+    pub(super) fn analyse(&mut self) -> Result<(), String> {
+        self.counters.neighbours.symbolic.resume();
+        let analysed = self
+            .solver
+            .set_pattern(self.st.pairs.iter().map(|p| (p.i as usize, p.j as usize)));
+        self.counters.neighbours.symbolic.pause();
+        analysed
+    }
+
     /// Assembles and solves for the velocities at the current positions, into `sol`.
     /// `dt_implicit` is the step over which contact springs are linearised (None:
     /// explicit springs).

@@ -403,7 +403,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let cap = caps[0].min(caps[1]).min(caps[2]);
         let dt = if explicit { planned.min(cap) } else { planned };
         let tol = self.scene.numerics.error_tolerance();
-        let mut memory = std::mem::take(&mut self.st.control);
+        let memory = &self.st.control;
         let error = if memory.vel.len() != sol.vel.len() {
             0.0
         } else if self.scene.numerics.step_control == StepControl::Stress {
@@ -420,17 +420,17 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let factor = PI_SAFETY * ratio(error).powf(PI_BETA) * ratio(earlier).powf(PI_BETA);
         let factor = if factor.is_nan() { 1.0 } else { factor };
         let wanted = dt * factor.clamp(PI_SHRINK, PI_GROWTH);
-        memory.next = wanted.min(cap);
         if wanted > cap {
             // which cap set the next step (the first of equal ones)
             let which = caps.iter().position(|&c| c == cap).unwrap_or(0);
             self.counters.control.cap_steps[which] += 1;
         }
+        let memory = &mut self.st.control;
+        memory.next = wanted.min(cap);
         memory.vel.clear();
         memory.vel.extend_from_slice(&sol.vel);
         memory.dt = dt;
         memory.error = error;
-        self.st.control = memory;
         self.counters.control.error_estimate += error;
         dt
     }

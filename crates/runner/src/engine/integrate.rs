@@ -4,9 +4,9 @@
 use super::Background;
 use super::{Engine, Solution};
 use crate::scene::{Integrator, Relaxation};
-use oddflow_boundary::Boundary;
+use oddflow_boundary::{Boundary, wrap};
 use oddflow_contact::FrictionLaw;
-use oddflow_geometry::Mat2Ext;
+use oddflow_geometry::{Mat2, Mat2Ext};
 
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// Advances the stretches and the particles over the step of length `dt` with the
@@ -47,7 +47,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let x = self.st.positions[p];
             let at = if midpoint { self.midpoint[p] } else { x };
             self.st.positions[p] = x + (u + bg.gamma.mul_vec(at)) * dt;
-            self.st.drift[p] += u.norm() * dt;
         }
     }
 
@@ -74,15 +73,21 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 .push(x + (sol.u(p) + bg.gamma.mul_vec(x)) * half);
         }
         std::mem::swap(&mut self.midpoint, &mut self.st.positions);
-        let start_cell = self.st.cell.clone();
-        self.st.cell.advance_within(half);
-        let solved = self.solve_into(sol, None);
-        self.st.cell = start_cell;
+        let solved = self.with_cell_advanced(half, |e| e.solve_into(sol, None));
         std::mem::swap(&mut self.midpoint, &mut self.st.positions);
         for (c, &s) in self.st.contacts.iter_mut().zip(&self.saved_stretch) {
             c.stretch = s;
         }
         solved
+    }
+
+    /// Wraps the particles into the primary cell of basis `h` (when the pair list is
+    /// rebuilt).
+    pub(super) fn wrap_positions(&mut self, h: Mat2) {
+        let hinv = h.inv();
+        for p in self.st.positions.iter_mut() {
+            *p = wrap(h, hinv, *p);
+        }
     }
 
     /// Integrates the tangential stretch of stuck contacts over dt with the slip of the
@@ -113,9 +118,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                     slip = self.relax_locally(slip, sol, k, dt);
                 }
                 if count && c.last_slip != 0.0 {
-                    self.st.engagement.stuck_steps += 1;
+                    self.st.engagement.springs.stuck_steps += 1;
                     if slip * c.last_slip < 0.0 {
-                        self.st.engagement.slip_reversals += 1;
+                        self.st.engagement.springs.slip_reversals += 1;
                     }
                 }
                 let mut c = c;

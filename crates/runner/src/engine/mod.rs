@@ -11,20 +11,31 @@
 //! moved half the skin or the cell basis was recombined.
 //!
 //! The rooms, each owning the fields it writes:
-//! - [`step`]: the step driver (step size, the order of the phases);
+//! - [`step`]: the step driver (the order of the phases) and the solution it passes on;
 //! - [`control`]: the step controls by the pair rates (numerics revision 3), by the
-//!   step's error (revision 4) and by the stress's error (revision 5, the default);
-//! - [`neighbours`]: the pair list, the matrix pattern and when to rebuild them;
-//! - [`assembly`]: the pair terms, the spring linearisation, assembly and the solve, whose
-//!   result is a [`Solution`] the step passes on;
+//!   step's error (revision 4) and by the stress's error (revision 5, the default), and
+//!   what they carry from step to step (`last_speed`, `control`);
+//! - [`neighbours`]: the pair list, when to rebuild it, the cell and the clock (`pairs`,
+//!   `cell`, `strain`, `steps`, `drift`, `affine_since`);
+//! - [`assembly`]: the pair terms, the spring linearisation, the matrix pattern, assembly
+//!   and the solve (`solver`), whose result is a [`Solution`] the step passes on;
 //! - [`decision`]: when ratchet teeth engage and let go, every event mode (lagged,
 //!   consistent, refined), the hold on the switching surface with its box problem, and
-//!   the unload release;
-//! - [`transitions`]: contact formation and breaking;
-//! - [`integrate`]: moving particles, advancing stretches, the midpoint corrector;
-//! - [`observe`]: stress samples, contact lists and other read-only views;
+//!   the unload release (`hold`; the teeth of each contact; the engagement episodes and
+//!   the hold's counts);
+//! - [`transitions`]: contact formation and breaking, and the contact list carried over a
+//!   rebuild (`contacts` as a list, `old_contacts`, the window's steps);
+//! - [`integrate`]: moving particles (`positions`, also wrapped into the cell when the
+//!   list is rebuilt), advancing stretches, the midpoint corrector (`midpoint`,
+//!   `saved_stretch`; the stretch of each contact and the slip counts);
+//! - [`observe`]: stress samples (`sampler`), contact lists and other read-only views;
 //! - [`stats`]: engagement statistics and the phase profile;
-//! - [`counters`]: the counts and timers of each stage, off unless profiled.
+//! - [`counters`]: the counts and timers, one part per stage, off unless profiled.
+//!
+//! A contact's state has three writers, each its own part of it: the decision its teeth
+//! (`stuck`, the episode), the integration its spring (`stretch`, `last_slip`), the
+//! transitions whether it exists and the Coulomb cap at its new gap; a switch sets the
+//! stretch the contact keeps (see [`transitions`]).
 
 mod assembly;
 mod control;
@@ -90,7 +101,7 @@ pub(crate) struct State<B> {
     pub(crate) sampler: Sampler,
     pub(crate) next_checkpoint: f64,
     pub(crate) next_snapshot: usize,
-    /// Engagement episodes of ratchet contacts that ended inside the averaging window.
+    /// Statistics of frictional contacts over the averaging window ([`Engagement`]).
     #[serde(default)]
     pub(crate) engagement: Engagement,
     /// What the error step control carries from one step to the next ([`control`]).

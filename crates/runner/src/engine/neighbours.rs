@@ -3,10 +3,9 @@
 //! rebuild is due.
 
 use super::Background;
-use super::Engine;
-use oddflow_boundary::{Boundary, wrap};
-use oddflow_contact::{ContactState, FrictionLaw};
-use oddflow_geometry::Mat2Ext;
+use super::{Engine, Solution};
+use oddflow_boundary::Boundary;
+use oddflow_contact::FrictionLaw;
 
 /// Largest centre distance at which two particles of radii a and b interact, given the
 /// lubrication cut-off `h_max` on the reduced gap.
@@ -31,12 +30,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// pattern, carrying contact states over by pair identity.
     pub(super) fn rebuild(&mut self) -> Result<(), String> {
         let h = self.st.cell.basis();
-        let hinv = h.inv();
-        for p in self.st.positions.iter_mut() {
-            *p = wrap(h, hinv, *p);
-        }
+        self.wrap_positions(h);
         std::mem::swap(&mut self.old_pairs, &mut self.st.pairs);
-        std::mem::swap(&mut self.old_contacts, &mut self.st.contacts);
         let skin = self.scene.numerics.skin;
         let range = pair_range(self.scene.numerics.h_max);
         self.counters.neighbours.search.resume();
@@ -49,24 +44,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             &mut self.st.pairs,
         );
         self.counters.neighbours.search.pause();
-        let (old_pairs, old_states) = (&self.old_pairs, &self.old_contacts);
-        self.st.contacts.clear();
-        let mut k = 0;
-        for p in &self.st.pairs {
-            while k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) < (p.i, p.j) {
-                k += 1;
-            }
-            let carried = k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) == (p.i, p.j);
-            self.st.contacts.push(if carried {
-                old_states[k]
-            } else {
-                ContactState::default()
-            });
-        }
+        self.carry_contacts();
         self.st.drift.iter_mut().for_each(|d| *d = 0.0);
         self.st.affine_since = 0.0;
         // the pattern depends on which pairs are listed, not on their image shifts: an
         // unchanged list keeps its symbolic analysis
+        let old_pairs = &self.old_pairs;
         let same = old_pairs.len() == self.st.pairs.len()
             && old_pairs
                 .iter()
@@ -79,19 +62,18 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         Ok(())
     }
 
-    /// The matrix pattern of the current pair list and its symbolic analysis.
-    pub(super) fn analyse(&mut self) -> Result<(), String> {
-        self.counters.neighbours.symbolic.resume();
-        let analysed = self
-            .solver
-            .set_pattern(self.st.pairs.iter().map(|p| (p.i as usize, p.j as usize)));
-        self.counters.neighbours.symbolic.pause();
-        analysed
-    }
-
-    /// Advances the cell and the clock over the step of length `dt`, and rebuilds the pair
-    /// list when the cell was recombined or a particle may have moved half the skin.
-    pub(super) fn advance_cell(&mut self, dt: f64, bg: Background) -> Result<(), String> {
+    /// Advances the cell and the clock over the step of length `dt` taken with the
+    /// velocities of `sol`, and rebuilds the pair list when the cell was recombined or a
+    /// particle may have moved half the skin.
+    pub(super) fn advance_cell(
+        &mut self,
+        sol: &Solution,
+        dt: f64,
+        bg: Background,
+    ) -> Result<(), String> {
+        for (p, d) in self.st.drift.iter_mut().enumerate() {
+            *d += sol.u(p).norm() * dt;
+        }
         let recombined = self.st.cell.advance(dt);
         self.st.strain += dt;
         self.st.steps += 1;
@@ -100,6 +82,16 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             self.rebuild()?;
         }
         Ok(())
+    }
+
+    /// Runs `f` with the cell advanced by `dt` within its current basis (no recombination),
+    /// as the midpoint's corrector solves there, and puts the cell back as it was.
+    pub(super) fn with_cell_advanced<R>(&mut self, dt: f64, f: impl FnOnce(&mut Self) -> R) -> R {
+        let start = self.st.cell.clone();
+        self.st.cell.advance_within(dt);
+        let r = f(self);
+        self.st.cell = start;
+        r
     }
 
     /// Whether a particle may have moved half the skin since the last rebuild: twice the

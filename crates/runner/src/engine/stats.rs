@@ -9,33 +9,60 @@ use serde::{Deserialize, Serialize};
 /// Number of log₂ buckets of the engagement-lifetime histogram (1, 2–3, 4–7, … steps).
 pub const LIFETIME_BUCKETS: usize = 16;
 
-/// Statistics of engagement episodes (a ratchet contact from the step its teeth engage to
-/// the step they let go, or the contact ends), counted when the episode ends at a strain
-/// inside the averaging window.
+/// Statistics of frictional contacts over the averaging window, one part per room that
+/// counts it (saved in checkpoints; the parts are flattened, so the saved form is one
+/// object).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Engagement {
+    /// Engagement episodes, ended by the decision's switches.
+    #[serde(flatten)]
+    pub episodes: Episodes,
+    /// The consistency pass's counts, kept by the decision.
+    #[serde(flatten)]
+    pub hold: HoldCounts,
+    /// Stuck springs' slips, counted as the stretches advance.
+    #[serde(flatten)]
+    pub springs: SpringCounts,
+    /// Steps taken inside the window, counted by the contact transitions.
+    pub window_steps: u64,
+}
+
+/// Engagement episodes (a ratchet contact from the step its teeth engage to the step they
+/// let go, or the contact ends), counted when the episode ends at a strain inside the
+/// averaging window.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Episodes {
     /// Episodes ended.
-    pub episodes: u64,
+    #[serde(rename = "episodes")]
+    pub count: u64,
     /// Sum of their lifetimes in steps.
     pub steps: u64,
     /// Sum of their lifetimes in strain.
     pub strain: f64,
     /// Episodes by lifetime in steps: bucket b holds lifetimes in [2^b, 2^(b+1)).
     pub histogram: [u64; LIFETIME_BUCKETS],
+}
+
+/// Counts of the consistency pass.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HoldCounts {
     /// Sum over steps of the number of contacts held on the switching surface.
     pub held_contacts: u64,
     /// Extra triangular solves taken to make the engaged set consistent.
     pub extra_solves: u64,
     /// Steps whose consistency iteration stopped at its cap before converging.
     pub unconverged_steps: u64,
-    /// Steps taken inside the window.
-    pub window_steps: u64,
-    /// Steps of stuck contacts that were stuck the step before too.
-    #[serde(default)]
-    pub stuck_steps: u64,
     /// Projected Gauss–Seidel sweeps of the consistency pass (whole run).
     #[serde(default)]
     pub pgs_sweeps: u64,
+}
+
+/// Counts of stuck contacts' slips.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SpringCounts {
+    /// Steps of stuck contacts that were stuck the step before too.
+    #[serde(default)]
+    pub stuck_steps: u64,
     /// Of those, steps whose surface slip had the opposite sign the step before.
     #[serde(default)]
     pub slip_reversals: u64,
@@ -45,30 +72,33 @@ impl Engagement {
     /// The summary over a window of `strain` with `particles` particles.
     pub(crate) fn summary(&self, particles: usize, strain: f64) -> crate::EngagementSummary {
         let per = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
-        let episodes = self.episodes as f64;
+        let (ep, hold, springs) = (&self.episodes, &self.hold, &self.springs);
+        let episodes = ep.count as f64;
         let steps = self.window_steps as f64;
         crate::EngagementSummary {
-            episodes: self.episodes,
-            lifetime_steps: per(self.steps as f64, episodes),
-            lifetime_strain: per(self.strain, episodes),
+            episodes: ep.count,
+            lifetime_steps: per(ep.steps as f64, episodes),
+            lifetime_strain: per(ep.strain, episodes),
             releases_per_particle_strain: per(episodes, particles as f64 * strain),
-            short_fraction: per((self.histogram[0] + self.histogram[1]) as f64, episodes),
-            held_per_step: per(self.held_contacts as f64, steps),
-            extra_solves_per_step: per(self.extra_solves as f64, steps),
-            unconverged_fraction: per(self.unconverged_steps as f64, steps),
-            slip_reversal_fraction: per(self.slip_reversals as f64, self.stuck_steps as f64),
-            pgs_sweeps_per_step: per(self.pgs_sweeps as f64, steps),
-            histogram: self.histogram.to_vec(),
+            short_fraction: per((ep.histogram[0] + ep.histogram[1]) as f64, episodes),
+            held_per_step: per(hold.held_contacts as f64, steps),
+            extra_solves_per_step: per(hold.extra_solves as f64, steps),
+            unconverged_fraction: per(hold.unconverged_steps as f64, steps),
+            slip_reversal_fraction: per(springs.slip_reversals as f64, springs.stuck_steps as f64),
+            pgs_sweeps_per_step: per(hold.pgs_sweeps as f64, steps),
+            histogram: ep.histogram.to_vec(),
         }
     }
+}
 
+impl Episodes {
     /// Ends the engagement episode of contact state `c` at (`step`, `strain`).
     pub(super) fn end(&mut self, c: &ContactState, step: u64, strain: f64) {
         self.record(step - c.engaged_step, strain - c.engaged_strain);
     }
 
     fn record(&mut self, steps: u64, strain: f64) {
-        self.episodes += 1;
+        self.count += 1;
         self.steps += steps;
         self.strain += strain;
         let b = (63 - steps.max(1).leading_zeros() as usize).min(LIFETIME_BUCKETS - 1);

@@ -34,7 +34,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         self.sample_if_due(sol, plan.implicit());
         let dt = self.choose(sol, &plan, bg);
         self.integrate(sol, dt, bg)?;
-        self.advance_cell(dt, bg)?;
+        self.advance_cell(sol, dt, bg)?;
         self.update_contacts(&sol.vel);
         Ok(dt)
     }

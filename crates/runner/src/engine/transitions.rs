@@ -32,6 +32,27 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if self.mu_free == 0.0 { 0.0 } else { c.stretch }
     }
 
+    /// The contact states of the pair list just rebuilt: each listed pair keeps the state it
+    /// had in the old list (by pair identity; both lists are sorted by (i, j)), a new pair
+    /// starts apart.
+    pub(super) fn carry_contacts(&mut self) {
+        std::mem::swap(&mut self.old_contacts, &mut self.st.contacts);
+        let (old_pairs, old_states) = (&self.old_pairs, &self.old_contacts);
+        self.st.contacts.clear();
+        let mut k = 0;
+        for p in &self.st.pairs {
+            while k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) < (p.i, p.j) {
+                k += 1;
+            }
+            let carried = k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) == (p.i, p.j);
+            self.st.contacts.push(if carried {
+                old_states[k]
+            } else {
+                ContactState::default()
+            });
+        }
+    }
+
     /// Contact formation and breaking at the new positions. With [`Events::Lagged`](crate::scene::Events::Lagged) the
     /// ratchet rule is applied here with the velocities of the step just taken (`vel`,
     /// solved at the start of the step); with the consistent decisions a new contact starts
@@ -52,7 +73,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let mut c = self.st.contacts[k];
             if g.gap > 0.0 {
                 if c.active && c.stuck {
-                    release(&mut c, 0.0, clock, &mut self.st.engagement);
+                    release(&mut c, 0.0, clock, &mut self.st.engagement.episodes);
                 }
                 c = ContactState::default();
             } else if F::SWITCHING && consistent {

@@ -63,7 +63,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             self.extra_solve(&mut buf.responses[start..], Some(fresh))?;
             solves += fresh;
             self.box_problem(sol, buf, bg);
-            self.st.engagement.pgs_sweeps +=
+            self.st.engagement.hold.pgs_sweeps +=
                 projected_gauss_seidel(&buf.dm, &buf.d1, &mut buf.beta);
             // V = V₁ + Σ β_l v_l
             sol.vel.copy_from_slice(&buf.base);

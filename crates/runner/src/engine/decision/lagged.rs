@@ -39,7 +39,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         if stuck && !was {
             engage(c, 0.0, clock);
         } else if was && !stuck {
-            release(c, 0.0, clock, &mut self.st.engagement);
+            release(c, 0.0, clock, &mut self.st.engagement.episodes);
         }
     }
 }

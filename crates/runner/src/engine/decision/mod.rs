@@ -125,9 +125,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         };
         let clock = self.clock();
         if clock.in_window {
-            self.st.engagement.extra_solves += outcome.solves as u64;
+            self.st.engagement.hold.extra_solves += outcome.solves as u64;
             if !outcome.converged {
-                self.st.engagement.unconverged_steps += 1;
+                self.st.engagement.hold.unconverged_steps += 1;
             }
         }
         let released = self.apply_holds(sol, &buf.held, clock);
@@ -213,7 +213,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let free = self.free_stretch(h.k, sol.geo[h.k].gap);
             let c = &mut self.st.contacts[h.k];
             if h.alpha == 0.0 {
-                release(c, free, clock, &mut self.st.engagement);
+                release(c, free, clock, &mut self.st.engagement.episodes);
                 released += 1;
             } else {
                 c.stretch = free + h.alpha * (c.stretch - free);
@@ -221,7 +221,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             }
         }
         if clock.in_window {
-            self.st.engagement.held_contacts += held_now;
+            self.st.engagement.hold.held_contacts += held_now;
         }
         released
     }
@@ -247,7 +247,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 if stuck {
                     engage(c, keep, clock);
                 } else {
-                    release(c, keep, clock, &mut self.st.engagement);
+                    release(c, keep, clock, &mut self.st.engagement.episodes);
                 }
             }
         }

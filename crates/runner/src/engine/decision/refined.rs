@@ -171,7 +171,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             buf.d_start.push(d);
             buf.d1.push(d - shift);
         }
-        self.st.engagement.pgs_sweeps += projected_gauss_seidel(&buf.dm, &buf.d1, &mut buf.beta);
+        self.st.engagement.hold.pgs_sweeps +=
+            projected_gauss_seidel(&buf.dm, &buf.d1, &mut buf.beta);
         // exact velocities for this β: V = V₁ + R⁻¹(−Σ β_l T_l)
         buf.responses.clear();
         buf.responses.resize(ndof, 0.0);

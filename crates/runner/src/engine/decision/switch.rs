@@ -2,7 +2,7 @@
 //! go (the lagged decision, the consistent decision and its hold, the unload of the rules
 //! that hold until their spring unloads), with the bookkeeping of engagement episodes.
 
-use super::super::Engagement;
+use super::super::stats::Episodes;
 use oddflow_contact::ContactState;
 
 /// When a transition happens: the step and strain reached, whether they lie in the
@@ -34,7 +34,7 @@ pub(in crate::engine) fn release(
     c: &mut ContactState,
     stretch: f64,
     at: Clock,
-    stats: &mut Engagement,
+    stats: &mut Episodes,
 ) {
     if at.episodes && at.in_window {
         stats.end(c, at.step, at.strain);

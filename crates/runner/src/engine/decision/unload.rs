@@ -30,7 +30,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     ) {
         if c.stuck && F::decision(c.stretch) < 0.0 && F::decision(slip) <= 0.0 {
             let keep = self.switch_stretch(c);
-            release(c, keep, clock, &mut self.st.engagement);
+            release(c, keep, clock, &mut self.st.engagement.episodes);
         }
     }
 }
