@@ -20,6 +20,7 @@ mod skips;
 mod stability;
 pub mod stats;
 mod subprocess;
+mod table_csv;
 mod threads;
 mod timed;
 

@@ -2,6 +2,7 @@
 //! machine (shear, φ = 0.70, explicit Euler, d_max = 2e-3), at the reference code's step
 //! control (the fastest particle, d_max = 2e-3) and at the default numerics, back to back.
 
+use crate::table_csv::push_row;
 use crate::{BenchArgs, Section, scenes::scene, timed::timed};
 use oddflow_runner::{BenchFlags, Flow, Model, NUMERICS_REVISION, StepControl};
 use std::fmt::Write as _;
@@ -55,11 +56,18 @@ pub(crate) fn section(args: &BenchArgs) -> anyhow::Result<String> {
                 1e3 * sec / sps,
                 ref_cpu / sec
             )?;
-            writeln!(
-                csv,
-                "{model},{n},{label},{sps:.1},{sec:.4},{:.4},{ref_cpu},{:.2}",
-                1e3 * sec / sps,
-                ref_cpu / sec
+            push_row(
+                &mut csv,
+                [
+                    model.to_string(),
+                    n.to_string(),
+                    label.to_string(),
+                    format!("{sps:.1}"),
+                    format!("{sec:.4}"),
+                    format!("{:.4}", 1e3 * sec / sps),
+                    ref_cpu.to_string(),
+                    format!("{:.2}", ref_cpu / sec),
+                ],
             )?;
         }
     }

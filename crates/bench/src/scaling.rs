@@ -5,6 +5,7 @@
 use crate::figure::{log_log_panel, series, write};
 use crate::stats::log_log_fit;
 use crate::subprocess::ChildRun;
+use crate::table_csv::push_row;
 use crate::{BenchArgs, Section};
 use oddflow_report::model_style;
 use oddflow_runner::{Model, NUMERICS_REVISION, Profile};
@@ -83,10 +84,19 @@ fn model_rows(
             t.md,
             "| {model} | {n} | {sps:.0} | {sec:.3} | {ms:.3} | {spread:.2} | {mib:.0} | {mflop:.1} | {gflops:.2} |"
         )?;
-        writeln!(
-            t.csv,
-            "{model},{n},{sps:.1},{sec:.5},{:.5},{spread:.4},{mib:.1},{mflop:.3},{gflops:.3}",
-            1e3 * wall / steps
+        push_row(
+            &mut t.csv,
+            [
+                model.to_string(),
+                n.to_string(),
+                format!("{sps:.1}"),
+                format!("{sec:.5}"),
+                format!("{:.5}", 1e3 * wall / steps),
+                format!("{spread:.4}"),
+                format!("{mib:.1}"),
+                format!("{mflop:.3}"),
+                format!("{gflops:.3}"),
+            ],
         )?;
         points.push((n as f64, sec));
         per_step.push((n as f64, wall / steps));

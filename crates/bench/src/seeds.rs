@@ -10,6 +10,7 @@
 
 use crate::scenes::{SceneId, both_flows, scene_key, select_scenes};
 use crate::stats::mean_se;
+use crate::table_csv::push_row;
 use crate::{BenchArgs, Section};
 use oddflow_runner::{
     BenchFlags, Events, Flow, Integrator, Model, RunOptions, Scene, run_profiled,
@@ -129,17 +130,23 @@ fn csv(scenes: &[SceneId], jobs: &[Job], done: &[SeedRun]) -> anyhow::Result<Str
         let (_, d_max, events, _) = SETTINGS[b];
         let integrator = integrator_of(b, scenes[a].0).name();
         let key = scene_key(scenes[a]);
+        let mut row = vec![
+            key.to_string(),
+            integrator.to_string(),
+            events.to_string(),
+            d_max.to_string(),
+            seed.to_string(),
+        ];
         match r {
-            Ok((eta, loe, cpu)) => writeln!(
-                csv,
-                "{key},{integrator},{events},{d_max},{seed},{eta:.5},{loe:.6},{cpu:.4},"
-            )?,
-            Err(e) => writeln!(
-                csv,
-                "{key},{integrator},{events},{d_max},{seed},,,,{}",
-                e.replace([',', '\n'], " ")
-            )?,
+            Ok((eta, loe, cpu)) => row.extend([
+                format!("{eta:.5}"),
+                format!("{loe:.6}"),
+                format!("{cpu:.4}"),
+                String::new(),
+            ]),
+            Err(e) => row.extend([String::new(), String::new(), String::new(), e.clone()]),
         }
+        push_row(&mut csv, &row)?;
     }
     Ok(csv)
 }

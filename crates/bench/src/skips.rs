@@ -1,6 +1,7 @@
 //! Section `skips`: the saving of each piece of work a scene skips, as the ratio of the
 //! time per strain without the saving to that with it, both measured in this run.
 
+use crate::table_csv::push_row;
 use crate::{BenchArgs, Section, scenes::scene, timed::timed};
 use oddflow_runner::{BenchFlags, Flow, Model, Scene};
 use std::fmt::Write as _;
@@ -65,7 +66,16 @@ pub(crate) fn section(args: &BenchArgs) -> anyhow::Result<String> {
             a.model,
             sb / sa
         )?;
-        writeln!(csv, "{name},{},{sa:.5},{sb:.5},{:.3}", a.model, sb / sa)?;
+        push_row(
+            &mut csv,
+            [
+                name.to_string(),
+                a.model.to_string(),
+                format!("{sa:.5}"),
+                format!("{sb:.5}"),
+                format!("{:.3}", sb / sa),
+            ],
+        )?;
     }
     out.push_str("\nRotational unknowns do not decouple for any model here: the lubrication Y^B terms couple spin and translation even for smooth particles, so all three unknowns per particle are kept (the reference code keeps six).\n");
     std::fs::write(Section::Skips.file(&args.out, ".csv"), csv)?;

@@ -42,13 +42,21 @@ pub(crate) fn timed(scene: &Scene, flags: BenchFlags, dir: &Path) -> anyhow::Res
     })
 }
 
-/// (strain, η) from a timeseries.csv: its first and sixth columns, header skipped.
+/// (strain, η) from a timeseries.csv: its `strain` and `eta` columns (empty without them).
 fn eta_series(csv: &str) -> Vec<(f64, f64)> {
-    csv.lines()
-        .skip(1)
-        .filter_map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            Some((f.first()?.parse().ok()?, f.get(5)?.parse().ok()?))
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let Ok(header) = reader.headers().cloned() else {
+        return Vec::new();
+    };
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (Some(cs), Some(ce)) = (col("strain"), col("eta")) else {
+        return Vec::new();
+    };
+    reader
+        .records()
+        .filter_map(|r| {
+            let r = r.ok()?;
+            Some((r.get(cs)?.parse().ok()?, r.get(ce)?.parse().ok()?))
         })
         .collect()
 }

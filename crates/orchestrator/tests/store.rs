@@ -11,14 +11,22 @@ use oddflow_orchestrator::{
 use crate::common::{campaign, finish_all, open, scalar_i64, temp_db};
 
 #[tokio::test]
-async fn registration_is_idempotent_and_revisions_keep_old_results() {
-    let db = temp_db("store-revisions");
+async fn registration_is_idempotent() {
+    let db = temp_db("store-idempotent");
     let store = open(&db).await;
     let c = campaign("rev", r#""smooth", "gear""#, r#""shear""#, "1", "1, 2", "");
     let first = store.register(&c, None).await.unwrap();
     assert_eq!((first.jobs, first.inserted), (4, 4));
     let again = store.register(&c, None).await.unwrap();
     assert_eq!((again.inserted, &again.revision), (0, &first.revision));
+}
+
+#[tokio::test]
+async fn a_new_revision_reuses_finished_jobs_and_keeps_old_results_out_of_its_views() {
+    let db = temp_db("store-revisions");
+    let store = open(&db).await;
+    let c = campaign("rev", r#""smooth", "gear""#, r#""shear""#, "1", "1, 2", "");
+    let first = store.register(&c, None).await.unwrap();
     finish_all(&store, "rev", fake_result).await;
 
     // One more seed: a new revision that reuses the four finished jobs.

@@ -171,17 +171,18 @@ fn parse_particle(line: &str) -> Result<Particle, String> {
 
 fn read_contacts(path: &Path, count: usize) -> Result<Vec<Contact>, ReportError> {
     let text = std::fs::read_to_string(path).map_err(ReportError::io(path))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .unwrap_or("")
-        .split(',')
-        .map(str::trim)
-        .collect();
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .map_err(|e| bad(path, 1, format!("header: {e}")))?
+        .clone();
     let col = |name: &str| {
         header
             .iter()
-            .position(|h| *h == name)
+            .position(|h| h == name)
             .ok_or_else(|| bad(path, 1, format!("no column {name:?}")))
     };
     let (ci, cj, crx, cry, cf, cs) = (
@@ -193,34 +194,37 @@ fn read_contacts(path: &Path, count: usize) -> Result<Vec<Contact>, ReportError>
         col("stuck")?,
     );
     let mut out = Vec::new();
-    for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let t: Vec<&str> = line.split(',').map(str::trim).collect();
+    for record in reader.records() {
+        let t = record.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line() as usize);
+            bad(path, line, e.to_string())
+        })?;
+        let line = t.position().map_or(0, |p| p.line() as usize);
+        if t.iter().all(str::is_empty) {
+            continue;
+        }
         let field = |c: usize| {
             t.get(c)
-                .copied()
-                .ok_or_else(|| bad(path, k + 2, format!("missing column {}", header[c])))
+                .ok_or_else(|| bad(path, line, format!("missing column {}", &header[c])))
         };
         let num = |c: usize| -> Result<f64, ReportError> {
             let s = field(c)?;
             s.parse().map_err(|_| {
                 bad(
                     path,
-                    k + 2,
-                    format!("{} = {s:?} is not a number", header[c]),
+                    line,
+                    format!("{} = {s:?} is not a number", &header[c]),
                 )
             })
         };
         let index = |c: usize| -> Result<usize, ReportError> {
             let s = field(c)?;
             s.parse().ok().filter(|&i| i < count).ok_or_else(|| {
-                bad(
-                    path,
-                    k + 2,
-                    format!(
-                        "{} = {s:?} is not a particle index below {count}",
-                        header[c]
-                    ),
-                )
+                let what = format!(
+                    "{} = {s:?} is not a particle index below {count}",
+                    &header[c]
+                );
+                bad(path, line, what)
             })
         };
         out.push(Contact {

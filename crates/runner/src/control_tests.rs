@@ -183,7 +183,7 @@ fn the_stress_error_is_the_relative_force_error_of_a_closing_pair() {
 }
 
 #[test]
-fn the_step_control_and_its_tolerance_are_recorded_only_when_not_legacy() {
+fn the_fastest_control_is_not_recorded_and_others_read_back() {
     let mut scene = Scene::new(Model::Gear, Flow::Shear, 0.7, 1, 1, 100, 1.0);
     // revision 2's numerics
     scene.numerics.events = crate::Events::Consistent;
@@ -192,34 +192,51 @@ fn the_step_control_and_its_tolerance_are_recorded_only_when_not_legacy() {
     let legacy = serde_json::to_string(&scene).expect("json");
     // the old control keeps the canonical JSON (and job hashes) it had before the field
     assert!(!legacy.contains("step_control"), "{legacy}");
+    let old = Scene::from_stored_json(&legacy).expect("stored");
+    assert_eq!(old.numerics.step_control, StepControl::Fastest);
     scene.numerics.events = crate::Events::Lagged;
     scene.numerics.step_control = StepControl::PairRms;
     let text = serde_json::to_string(&scene).expect("json");
     assert!(text.contains(r#""step_control":"pair-rms""#), "{text}");
     assert_eq!(Scene::from_stored_json(&text).expect("stored"), scene);
-    let old = Scene::from_stored_json(&legacy).expect("stored");
-    assert_eq!(old.numerics.step_control, StepControl::Fastest);
+}
+
+#[test]
+fn an_unknown_step_control_names_the_field_and_the_choices() {
     let err = "step".parse::<StepControl>().expect_err("unknown");
     assert!(
         err.contains("step_control") && err.contains("pair-rms") && err.contains("error"),
         "{err}"
     );
-    // the error control is revision 4, and its tolerance is recorded only when given
+}
+
+#[test]
+fn a_tolerance_is_recorded_only_when_given() {
+    let mut scene = Scene::new(Model::Gear, Flow::Shear, 0.7, 1, 1, 100, 1.0);
+    for control in [StepControl::Error, StepControl::Stress] {
+        scene.numerics.step_control = control;
+        scene.numerics.tolerance = None;
+        let text = serde_json::to_string(&scene).expect("json");
+        assert!(!text.contains("tolerance"), "{text}");
+        scene.numerics.tolerance = Some(3e-5);
+        let text = serde_json::to_string(&scene).expect("json");
+        assert!(text.contains(r#""tolerance":0.00003"#), "{text}");
+        assert_eq!(Scene::from_stored_json(&text).expect("stored"), scene);
+    }
+}
+
+#[test]
+fn each_error_control_checks_its_tolerance_against_its_own_range() {
+    let mut scene = Scene::new(Model::Gear, Flow::Shear, 0.7, 1, 1, 100, 1.0);
+    // the step's error (revision 4): an absolute error up to 0.01
     scene.numerics.step_control = StepControl::Error;
-    let text = serde_json::to_string(&scene).expect("json");
-    assert!(!text.contains("tolerance"), "{text}");
-    scene.numerics.tolerance = Some(3e-5);
-    let text = serde_json::to_string(&scene).expect("json");
-    assert!(text.contains(r#""tolerance":0.00003"#), "{text}");
-    assert_eq!(Scene::from_stored_json(&text).expect("stored"), scene);
     scene.numerics.tolerance = Some(-1e-5);
     let err = scene.validate().expect_err("negative tolerance");
     assert!(
         err.contains("numerics.tolerance") && err.contains("(0, 0.01]"),
         "{err}"
     );
-    // the control by the stress's error is revision 5; its tolerance is a relative error,
-    // allowed up to 0.1
+    // the stress's error (revision 5): a relative error, allowed up to 0.1
     scene.numerics.step_control = StepControl::Stress;
     scene.numerics.tolerance = Some(0.05);
     scene.validate().expect("a relative tolerance of 5 %");

@@ -69,16 +69,30 @@ pub(crate) fn xyz(particles: &[SnapshotParticle], lattice: [[f64; 2]; 2], strain
 pub(crate) fn contacts_csv(
     list: &[(usize, usize, oddflow_geometry::Vec2, f64, f64, bool)],
 ) -> String {
-    let mut s = String::from("i,j,rx,ry,normal_force,tangential_force,stuck\n");
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let head = [
+        "i",
+        "j",
+        "rx",
+        "ry",
+        "normal_force",
+        "tangential_force",
+        "stuck",
+    ];
+    w.write_record(head)
+        .expect("a CSV record written to memory");
     for (i, j, r, fnorm, ft, stuck) in list {
-        s.push_str(&format!(
-            "{i},{j},{:.10},{:.10},{:e},{:e},{}\n",
-            r.x,
-            r.y,
-            fnorm,
-            ft,
-            u8::from(*stuck)
-        ));
+        w.write_record([
+            i.to_string(),
+            j.to_string(),
+            format!("{:.10}", r.x),
+            format!("{:.10}", r.y),
+            format!("{fnorm:e}"),
+            format!("{ft:e}"),
+            u8::from(*stuck).to_string(),
+        ])
+        .expect("a CSV record written to memory");
     }
-    s
+    let bytes = w.into_inner().expect("a CSV flushed to memory");
+    String::from_utf8(bytes).expect("CSV of numbers is UTF-8")
 }

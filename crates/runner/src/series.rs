@@ -231,9 +231,25 @@ impl TimeSeries {
     /// The CSV of `oddflow run --out` (timeseries.csv) and `oddflow results --timeseries`:
     /// the stored columns and η, λ, θ, p, N1 (shear) derived from them.
     pub fn csv(&self, basis: &FlowBasis, rate: f64, shear: bool) -> String {
-        let mut out = String::from(
-            "strain,sxx,sxy,syy,p,eta,lambda,theta,n1,z,stuck_fraction,max_overlap,max_stretch,dt\n",
-        );
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let head = [
+            "strain",
+            "sxx",
+            "sxy",
+            "syy",
+            "p",
+            "eta",
+            "lambda",
+            "theta",
+            "n1",
+            "z",
+            "stuck_fraction",
+            "max_overlap",
+            "max_stretch",
+            "dt",
+        ];
+        w.write_record(head)
+            .expect("a CSV record written to memory");
         for i in 0..self.len() {
             let s = self.stress(i);
             let r = Rheology::of(s, basis, rate);
@@ -243,25 +259,28 @@ impl TimeSeries {
             } else {
                 String::new()
             };
-            out.push_str(&format!(
-                "{:.6},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{:e}\n",
-                self.col("strain")[i],
-                s.xx,
-                s.xy,
-                s.yy,
-                r.pressure,
-                r.eta,
-                r.lambda,
-                theta,
+            let e = |x: f64| format!("{x:e}");
+            let col = |name: &str| e(self.col(name)[i]);
+            let row = [
+                format!("{:.6}", self.col("strain")[i]),
+                e(s.xx),
+                e(s.xy),
+                e(s.yy),
+                e(r.pressure),
+                e(r.eta),
+                e(r.lambda),
+                e(theta),
                 n1,
-                self.col("z")[i],
-                self.col("stuck_fraction")[i],
-                self.col("max_overlap")[i],
-                self.col("max_stretch")[i],
-                self.col("dt")[i]
-            ));
+                col("z"),
+                col("stuck_fraction"),
+                col("max_overlap"),
+                col("max_stretch"),
+                col("dt"),
+            ];
+            w.write_record(row).expect("a CSV record written to memory");
         }
-        out
+        let bytes = w.into_inner().expect("a CSV flushed to memory");
+        String::from_utf8(bytes).expect("CSV of numbers is UTF-8")
     }
 
     /// Means, errors (from each observable's statistical inefficiency) and the steady-state

@@ -535,30 +535,50 @@ fn the_refined_hold_gives_the_box_problems_answer_on_dense_steps() {
 }
 
 #[test]
-fn scenes_stored_without_the_events_field_read_back_as_numerics_revision_one() {
+fn the_default_scene_is_the_current_revision_and_reads_back() {
     let scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 1, 100, 2.0);
     assert_eq!(scene.numerics.events, crate::Events::Refined);
     assert_eq!(scene.numerics.relaxation, crate::Relaxation::Exponential);
     assert_eq!(scene.numerics.revision(), Some(crate::NUMERICS_REVISION));
     let text = serde_json::to_string(&scene).unwrap();
     assert_eq!(Scene::from_stored_json(&text).unwrap(), scene);
-    // the default relaxation is written out; that of revision 2 is left out of the
-    // canonical JSON (so revision 2's scenes keep their hashes) and reads back as itself
+    // the default relaxation is written out
     let v = serde_json::to_value(&scene).unwrap();
     assert_eq!(v["numerics"]["relaxation"], "exponential");
-    let mut two = scene.clone();
+}
+
+/// The numerics of revision 2 on a ratchet scene.
+fn revision_two() -> Scene {
+    let mut two = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 1, 100, 2.0);
     two.numerics.events = crate::Events::Consistent;
     two.numerics.relaxation = crate::Relaxation::Linear;
     two.numerics.step_control = crate::StepControl::Fastest;
-    let mut v = serde_json::to_value(&two).unwrap();
+    two
+}
+
+#[test]
+fn revision_two_leaves_its_relaxation_out_of_the_stored_json_and_reads_back() {
+    // so that revision 2's scenes keep their hashes
+    let two = revision_two();
+    let v = serde_json::to_value(&two).unwrap();
     assert!(v["numerics"].get("relaxation").is_none());
     assert_eq!(Scene::from_stored_json(&v.to_string()).unwrap(), two);
     assert_eq!(two.numerics.revision(), Some(2));
+}
+
+#[test]
+fn scenes_stored_without_the_events_field_read_back_as_numerics_revision_one() {
+    let mut v = serde_json::to_value(revision_two()).unwrap();
     v["numerics"].as_object_mut().unwrap().remove("events");
     let old = Scene::from_stored_json(&v.to_string()).unwrap();
     assert_eq!(old.numerics.events, crate::Events::Lagged);
     assert_eq!(old.numerics.revision(), Some(1));
-    // written by hand without the fields: today's defaults
+}
+
+#[test]
+fn a_scene_written_by_hand_without_the_numerics_fields_takes_todays_defaults() {
+    let mut v = serde_json::to_value(revision_two()).unwrap();
+    v["numerics"].as_object_mut().unwrap().remove("events");
     let by_hand: Scene = serde_json::from_value(v).unwrap();
     assert_eq!(by_hand.numerics.events, crate::Events::Refined);
     assert_eq!(by_hand.numerics.relaxation, crate::Relaxation::Exponential);

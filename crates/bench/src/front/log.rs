@@ -39,14 +39,14 @@ pub(crate) fn log_front_run(
     outcome: &Result<Timed, String>,
     reference: Option<&Timed>,
 ) -> anyhow::Result<()> {
-    use std::io::Write as _;
     let new = !path.exists();
-    let mut f = std::fs::OpenOptions::new()
+    let file = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(path)?;
+    let mut w = csv::Writer::from_writer(file);
     if new {
-        writeln!(f, "{FRONT_RUNS_HEADER}")?;
+        w.write_record(FRONT_RUNS_HEADER.split(','))?;
     }
     let RunId {
         key,
@@ -54,28 +54,33 @@ pub(crate) fn log_front_run(
         integrator,
         d_max,
     } = id;
+    let mut row = vec![
+        key.to_string(),
+        role.to_string(),
+        integrator.name().to_string(),
+        d_max.to_string(),
+    ];
     match outcome {
         Ok(t) => {
             let ea = reference.map_or(0.0, |r| transient_error(&t.series, &r.series));
-            writeln!(
-                f,
-                "{key},{role},{},{d_max},{:.5},{:.1},{ea:.4e},{:.5},{:.5},{:.6},{:.6},",
-                integrator.name(),
-                t.seconds_per_strain(),
-                t.steps_per_strain(),
-                t.result.eta,
-                t.result.eta_se,
-                t.result.lambda_over_eta,
-                t.result.lambda_over_eta_se
-            )?;
+            row.extend([
+                format!("{:.5}", t.seconds_per_strain()),
+                format!("{:.1}", t.steps_per_strain()),
+                format!("{ea:.4e}"),
+                format!("{:.5}", t.result.eta),
+                format!("{:.5}", t.result.eta_se),
+                format!("{:.6}", t.result.lambda_over_eta),
+                format!("{:.6}", t.result.lambda_over_eta_se),
+                String::new(),
+            ]);
         }
-        Err(e) => writeln!(
-            f,
-            "{key},{role},{},{d_max},,,,,,,,{}",
-            integrator.name(),
-            e.replace(['\n', ','], " ")
-        )?,
+        Err(e) => {
+            row.extend(std::iter::repeat_n(String::new(), 7));
+            row.push(e.replace('\n', " "));
+        }
     }
+    w.write_record(&row)?;
+    w.flush()?;
     Ok(())
 }
 
@@ -85,8 +90,12 @@ pub(crate) fn read_records(path: &Path) -> anyhow::Result<Vec<Record>> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("front-runs: cannot read {}", path.display()))?;
     let mut out = Vec::new();
-    for (line_no, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    for record in reader.records() {
+        let f = record.with_context(|| format!("front-runs: {}", path.display()))?;
+        let line_no = f.position().map_or(0, |p| p.line() as usize - 1);
         anyhow::ensure!(
             f.len() == 12,
             "front-runs: {} line {}: {} fields, expected 12 ({FRONT_RUNS_HEADER})",
@@ -102,7 +111,7 @@ pub(crate) fn read_records(path: &Path) -> anyhow::Result<Vec<Record>> {
         let values = if f[11].is_empty() {
             let mut v = [0.0; 7];
             for (k, x) in v.iter_mut().enumerate() {
-                *x = num(f[4 + k])?;
+                *x = num(&f[4 + k])?;
             }
             Ok(v)
         } else {
@@ -110,9 +119,9 @@ pub(crate) fn read_records(path: &Path) -> anyhow::Result<Vec<Record>> {
         };
         out.push(Record {
             scene: f[0].to_string(),
-            reference: f[1] == "reference",
+            reference: &f[1] == "reference",
             integrator: f[2].to_string(),
-            d_max: num(f[3])?,
+            d_max: num(&f[3])?,
             values,
         });
     }
@@ -150,7 +159,7 @@ mod tests {
         assert!(
             r[1].values
                 .as_ref()
-                .is_err_and(|e| e.contains("overlap  too large here"))
+                .is_err_and(|e| e.contains("overlap, too large here"))
         );
         std::fs::write(&path, format!("{FRONT_RUNS_HEADER}\na,b,c\n")).expect("write");
         let err = read_records(&path).unwrap_err().to_string();

@@ -7,6 +7,7 @@ use super::log::Record;
 use crate::Section;
 use crate::figure::{log_log_panel, series, write};
 use crate::stats::order_of_convergence;
+use crate::table_csv::push_row;
 use oddflow_report::plot::{Panel, integrator_style};
 use oddflow_runner::Integrator;
 use std::fmt::Write as _;
@@ -76,7 +77,14 @@ fn integrator_rows(
                     "| {key} | {integrator} | {} | failed: {e} | | | | | | |",
                     run.d_max
                 )?;
-                writeln!(out.csv, "{key},{integrator},{},,,,,,,,,,{e}", run.d_max)?;
+                let mut row = vec![
+                    key.to_string(),
+                    integrator.to_string(),
+                    run.d_max.to_string(),
+                ];
+                row.extend(std::iter::repeat_n(String::new(), 9));
+                row.push(e.to_string());
+                push_row(&mut out.csv, &row)?;
                 continue;
             }
         };
@@ -87,10 +95,23 @@ fn integrator_rows(
             "| {key} | {integrator} | {} | {cost:.3} | {steps:.0} | {ea:.2e} | {eta:.2} ± {eta_se:.2} | {de:.1} | {loe:.4} ± {loe_se:.4} | {dl:.1} |",
             run.d_max,
         )?;
-        writeln!(
-            out.csv,
-            "{key},{integrator},{},{cost:.5},{steps:.1},{ea:.4e},{eta:.5},{eta_se:.5},{de:.3},{loe:.6},{loe_se:.6},{dl:.3},",
-            run.d_max
+        push_row(
+            &mut out.csv,
+            [
+                key.to_string(),
+                integrator.to_string(),
+                run.d_max.to_string(),
+                format!("{cost:.5}"),
+                format!("{steps:.1}"),
+                format!("{ea:.4e}"),
+                format!("{eta:.5}"),
+                format!("{eta_se:.5}"),
+                format!("{de:.3}"),
+                format!("{loe:.6}"),
+                format!("{loe_se:.6}"),
+                format!("{dl:.3}"),
+                String::new(),
+            ],
         )?;
         errs.push((run.d_max, ea));
         points.push((cost, ea.max(1e-12)));

@@ -368,15 +368,22 @@ mod tests {
     }
 
     #[test]
-    fn phase_timing_leaves_results_unchanged_and_counts_add_up() {
+    fn phase_timing_leaves_results_unchanged() {
         let scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 1, 80, 0.1);
         let opts = RunOptions::default();
         let (plain, _) = run_profiled(&scene, &opts, BenchFlags::default()).expect("run");
         let timed = BenchFlags::default().with_switches("phase-cpu").unwrap();
-        let (r, p) = run_profiled(&scene, &opts, timed).expect("run");
+        let (r, _) = run_profiled(&scene, &opts, timed).expect("run");
         assert_eq!(plain.eta.to_bits(), r.eta.to_bits());
         assert_eq!(plain.lambda.to_bits(), r.lambda.to_bits());
         assert_eq!(plain.steps, r.steps);
+    }
+
+    #[test]
+    fn the_consistency_pass_counts_are_nested() {
+        let scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.7, 1, 1, 80, 0.1);
+        let timed = BenchFlags::default().with_switches("phase-cpu").unwrap();
+        let (r, p) = run_profiled(&scene, &RunOptions::default(), timed).expect("run");
         // every held contact was a column of its step; repeats are a subset
         assert!(p.columns > 0, "{p:?}");
         assert!(p.held <= p.columns && p.held_repeat <= p.held, "{p:?}");
