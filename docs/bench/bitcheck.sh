@@ -10,7 +10,10 @@
 #   docs/bench/bitcheck.sh target/release/oddflow > after.txt
 #   diff docs/bench/bitcheck.txt after.txt
 #
-# docs/bench/bitcheck.txt is the list of the build before the last refactor. Pass
+# docs/bench/bitcheck.txt is the list of the build before the last refactor. A change that
+# only adds fields to the summary is checked with STRIP set to a jq filter that removes
+# them (applied to `run --json` and summary.json alike), e.g.
+# STRIP='del(.stress_by_source, .mean_spin)'. Pass
 # FEATURES=1 to include the scene of the check that builds with `--features experiments`
 # compile (`cargo build --release --features experiments`).
 set -euo pipefail
@@ -72,8 +75,8 @@ for entry in "${scenes[@]}"; do
   done
   out=$work/$name
   "$bin" run "${args[@]}" --out "$out" --json 2>/dev/null |
-    tail -n 1 | jq -cS 'del(.wall_seconds)' >"$work/$name.json"
-  jq -cS 'del(.wall_seconds)' "$out/summary.json" >"$out/summary.json.tmp"
+    tail -n 1 | jq -cS "del(.wall_seconds)${STRIP:+ | $STRIP}" >"$work/$name.json"
+  jq -cS "del(.wall_seconds)${STRIP:+ | $STRIP}" "$out/summary.json" >"$out/summary.json.tmp"
   mv "$out/summary.json.tmp" "$out/summary.json"
   files=$(cd "$out" && find . -type f | LC_ALL=C sort | xargs sha256sum | sha256sum | cut -c1-16)
   json=$(sha256sum "$work/$name.json" | cut -c1-16)

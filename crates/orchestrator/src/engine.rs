@@ -156,6 +156,9 @@ pub fn fake_result(scene: &Scene) -> RunResult {
         fabric_d: 0.0,
         fabric_g: 0.0,
         steady_state: Some(fake_steady(scene)),
+        stress_by_source: None,
+        mean_spin: None,
+        contact_antisymmetric: None,
         series: Some(fake_series(scene, eta, u(2))),
     }
 }

@@ -19,6 +19,9 @@ mod scene;
 pub mod series;
 mod simulate;
 #[cfg(test)]
+mod source_tests;
+mod sources;
+#[cfg(test)]
 mod tests;
 mod timing;
 
@@ -31,6 +34,7 @@ pub use scene::{
     STRESS_TOLERANCE, Scene, StepControl, default_stiffness,
 };
 pub use series::{TimeSeries, Window};
+pub use sources::{MeanSpin, SOURCE_COLUMNS, SourcePart, StressBySource};
 
 use cell::Cell;
 pub use engine::{BenchFlags, Profile};

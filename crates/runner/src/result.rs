@@ -75,6 +75,17 @@ pub struct RunResult {
     /// (steady: unknown).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steady_state: Option<SteadyState>,
+    /// The time-averaged stress split by source over the production window; the parts
+    /// sum to the total (docs/physics.md §4.1). Absent in results stored before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stress_by_source: Option<crate::StressBySource>,
+    /// ⟨Ω − Ω∞⟩ by size over the window, in units of |ṡ|.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_spin: Option<crate::MeanSpin>,
+    /// The antisymmetric part of the contact virial over the window (mean and standard
+    /// error, units η0|ṡ|), which the symmetrised stress drops.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_antisymmetric: Option<oddflow_rheology::Estimate>,
     /// The run's time series (not part of the JSON summary; a campaign stores it as a blob).
     #[serde(skip)]
     pub series: Option<crate::TimeSeries>,

@@ -4,6 +4,7 @@
 
 use crate::result::RunResult;
 use crate::series::{SERIES_COLUMNS, TimeSeries, Window};
+use crate::sources::{SOURCE_COLUMNS, Sources, summarise_sources};
 use oddflow_geometry::Sym2;
 use oddflow_rheology::{FlowBasis, Rheology};
 use serde::{Deserialize, Serialize};
@@ -21,6 +22,9 @@ pub(crate) struct Sample {
     /// Fabric ⟨n n⟩ over the active contacts (zero without contacts).
     #[serde(default)]
     pub(crate) fabric: Sym2,
+    /// The stress by source and the chirality-odd observables ([`Sources`]).
+    #[serde(default)]
+    pub(crate) sources: Sources,
 }
 
 /// Samples so far and the averages over the window.
@@ -81,12 +85,19 @@ impl Sampler {
             |s| s.fabric.xy,
             |s| s.fabric.yy,
         ];
+        let mut columns: Vec<Vec<f64>> = pick
+            .iter()
+            .map(|f| self.series.iter().map(f).collect())
+            .collect();
+        let sources: Vec<[f64; 18]> = self.series.iter().map(|s| s.sources.values()).collect();
+        columns.extend((0..SOURCE_COLUMNS.len()).map(|k| sources.iter().map(|v| v[k]).collect()));
         TimeSeries {
-            names: SERIES_COLUMNS.iter().map(|n| (*n).to_owned()).collect(),
-            columns: pick
+            names: SERIES_COLUMNS
                 .iter()
-                .map(|f| self.series.iter().map(f).collect())
+                .chain(&SOURCE_COLUMNS)
+                .map(|n| (*n).to_owned())
                 .collect(),
+            columns,
         }
     }
 
@@ -108,9 +119,13 @@ impl Sampler {
         rate: f64,
         shear: bool,
         total: f64,
+        engaged_and_free: bool,
     ) -> (RunResult, bool) {
         let (window, short) = self.window(total);
-        let w = self.time_series().summarise(basis, rate, window);
+        let series = self.time_series();
+        let w = series.summarise(basis, rate, window);
+        let from = series.len() - w.samples as usize;
+        let sources = summarise_sources(&series, from, basis, rate, engaged_and_free);
         let [eta, lambda, loe, sxx, sxy, syy, p, z, stuck, fd, fg] = w.estimates;
         let n1 = sxx.mean - syy.mean;
         let result = RunResult {
@@ -145,6 +160,9 @@ impl Sampler {
             fabric_d: fd.mean,
             fabric_g: fg.mean,
             steady_state: Some(w.steady),
+            stress_by_source: sources.as_ref().map(|s| s.stress.clone()),
+            mean_spin: sources.as_ref().map(|s| s.spin),
+            contact_antisymmetric: sources.as_ref().map(|s| s.antisymmetric),
             series: None,
         };
         (result, short)

@@ -111,11 +111,13 @@ fn summarise<B: Cell, F: FrictionLaw>(
 ) -> Result<(RunResult, Profile), RunError> {
     let total = engine.st.strain.min(scene.strain);
     let basis = flow_basis::<B>();
-    let (mut result, short) =
-        engine
-            .st
-            .sampler
-            .summarise(&basis, scene.rate_sign(), B::SHEAR, total);
+    let (mut result, short) = engine.st.sampler.summarise(
+        &basis,
+        scene.rate_sign(),
+        B::SHEAR,
+        total,
+        scene.model.ratchet(),
+    );
     if short {
         tracing::warn!(
             strain = total,

@@ -3,6 +3,7 @@
 
 use super::{Engine, Profile, Solution};
 use crate::sampling::Sample;
+use crate::sources::Sources;
 use oddflow_boundary::Boundary;
 use oddflow_contact::{FrictionLaw, spring_force};
 use oddflow_geometry::{Mat2Ext, Sym2, Vec2, Vec2Ext};
@@ -29,6 +30,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         let (mut contacts, mut stuck) = (0usize, 0usize);
         let mut fabric = Sym2::ZERO;
         let (mut max_overlap, mut max_stretch): (f64, f64) = (0.0, 0.0);
+        // the parts by source, beside the two sums the total is made of (so that the
+        // total keeps its bits)
+        let mut src = Sources::default();
         for (k, pr) in self.st.pairs.iter().enumerate() {
             let g = &sol.geo[k];
             let c = &self.st.contacts[k];
@@ -54,8 +58,24 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let (slip, _) = super::assembly::relative_motion(g, &sol.vel, i, j, bg);
                 let force = self.spring(g, c, dt_implicit).force_after(g, dv, slip);
                 stress.add(StressSource::Contact, s + g.separation.sym_outer(force));
+                let r = g.separation;
+                if F::TANGENTIAL {
+                    let (n, t) = (g.normal, g.tangent());
+                    let ft = t * force.dot(&t);
+                    src.contact_normal += s + r.sym_outer(n * force.dot(&n));
+                    if c.stuck {
+                        src.tangential_engaged += r.sym_outer(ft);
+                    } else {
+                        src.tangential_free += r.sym_outer(ft);
+                    }
+                    // r × F: the normal force along r adds nothing but rounding
+                    src.contact_antisymmetric += 0.5 * (r.x * ft.y - r.y * ft.x);
+                } else {
+                    src.contact_normal += s + r.sym_outer(force);
+                }
             } else {
                 stress.add(StressSource::Lubrication, s);
+                src.lubrication += s;
             }
         }
         // particle stress in 6πη0|ṡ| per unit volume A·a, reported in η0|ṡ|
@@ -66,6 +86,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         total += e * 2.0;
         let n = self.radii.len() as f64;
+        src.imposed = e * 2.0;
+        src.lubrication = src.lubrication * scale;
+        src.contact_normal = src.contact_normal * scale;
+        src.tangential_engaged = src.tangential_engaged * scale;
+        src.tangential_free = src.tangential_free * scale;
+        src.contact_antisymmetric *= scale;
+        src.spin = self.mean_spin(sol);
         Sample {
             strain: self.st.strain,
             stress: total,
@@ -83,7 +110,26 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             } else {
                 Sym2::ZERO
             },
+            sources: src,
         }
+    }
+
+    /// ⟨Ω − Ω∞⟩ of the small and of the large particles, from the velocities of `sol`
+    /// (solved relative to the flow); 0 for a size the scene does not have.
+    fn mean_spin(&self, sol: &Solution) -> [f64; 2] {
+        let (mut sum, mut count) = ([0.0; 2], [0usize; 2]);
+        for (p, &a) in self.radii.iter().enumerate() {
+            let k = usize::from(a > 0.5 * (1.0 + crate::LARGE_RADIUS));
+            sum[k] += sol.w(p);
+            count[k] += 1;
+        }
+        std::array::from_fn(|k| {
+            if count[k] > 0 {
+                sum[k] / count[k] as f64
+            } else {
+                0.0
+            }
+        })
     }
 
     /// Largest overlap over current contacts (for the divergence check).
