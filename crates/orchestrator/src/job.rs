@@ -65,6 +65,9 @@ pub struct JobSpec {
     pub scene_json: String,
     /// Run or derive.
     pub plan: Plan,
+    /// The variant label the views group by: the scene's friction variant
+    /// ([`Scene::variant`]) and the campaign's sweep point, if any.
+    pub variant: String,
 }
 
 #[derive(Serialize)]
@@ -88,11 +91,23 @@ impl JobSpec {
         Ok(JobSpec {
             id,
             campaign: campaign.to_owned(),
-            scene,
             params_hash,
             scene_json,
             plan: Plan::Run,
+            variant: scene.variant(),
+            scene,
         })
+    }
+
+    /// The job with the sweep point `label` added to its variant label.
+    pub fn with_sweep(mut self, label: &str) -> JobSpec {
+        if !label.is_empty() {
+            self.variant = match self.variant.as_str() {
+                "" => label.to_owned(),
+                v => format!("{v} {label}"),
+            };
+        }
+        self
     }
 
     /// Short human label: `gear shear phi=0.7 rate=+1 seed=2`.

@@ -77,7 +77,7 @@ type Point = (Flow, u64, i32, u64, String);
 fn point(job: &JobSpec) -> (Point, Model) {
     let s = &job.scene;
     (
-        (s.flow, s.phi.to_bits(), s.rate, s.seed, s.variant()),
+        (s.flow, s.phi.to_bits(), s.rate, s.seed, job.variant.clone()),
         s.model,
     )
 }

@@ -8,7 +8,7 @@
 //! virial), split into engaged (stuck) and free (sliding) contacts.
 
 use crate::series::TimeSeries;
-use oddflow_geometry::Sym2;
+use oddflow_geometry::{PairGeometry, Sym2, Vec2, Vec2Ext};
 use oddflow_rheology::steady::mean_and_error;
 use oddflow_rheology::{Estimate, FlowBasis, Rheology};
 use serde::{Deserialize, Serialize};
@@ -68,6 +68,47 @@ pub const SOURCE_COLUMNS: [&str; 18] = [
 ];
 
 impl Sources {
+    /// Files a contact of geometry `g`: its dashpot stresslet `s` and the spring force
+    /// `force` on i, split along n and t when the law has `tangential` forces (else the
+    /// force is filed whole as normal), the tangential part under engaged or free by
+    /// `stuck`.
+    #[inline]
+    pub(crate) fn add_contact(
+        &mut self,
+        s: Sym2,
+        g: &PairGeometry,
+        force: Vec2,
+        stuck: bool,
+        tangential: bool,
+    ) {
+        let r = g.separation;
+        if !tangential {
+            self.contact_normal += s + r.sym_outer(force);
+            return;
+        }
+        let (n, t) = (g.normal, g.tangent());
+        let ft = t * force.dot(&t);
+        self.contact_normal += s + r.sym_outer(n * force.dot(&n));
+        if stuck {
+            self.tangential_engaged += r.sym_outer(ft);
+        } else {
+            self.tangential_free += r.sym_outer(ft);
+        }
+        // r × F: the normal force along r adds nothing but rounding
+        self.contact_antisymmetric += 0.5 * (r.x * ft.y - r.y * ft.x);
+    }
+
+    /// Scales the pair sums by `scale` (6π/A) and sets the imposed term and the spins.
+    pub(crate) fn finish(&mut self, scale: f64, imposed: Sym2, spin: [f64; 2]) {
+        self.imposed = imposed;
+        self.lubrication = self.lubrication * scale;
+        self.contact_normal = self.contact_normal * scale;
+        self.tangential_engaged = self.tangential_engaged * scale;
+        self.tangential_free = self.tangential_free * scale;
+        self.contact_antisymmetric *= scale;
+        self.spin = spin;
+    }
+
     /// The values of [`SOURCE_COLUMNS`], in order.
     pub(crate) fn values(&self) -> [f64; 18] {
         let s = [

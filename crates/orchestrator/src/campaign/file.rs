@@ -82,6 +82,27 @@ pub struct GridFile {
     /// Friction coefficients μ of the `coulomb` model (required when it is in `models`).
     #[serde(default)]
     pub mu: Vec<f64>,
+    /// Sweep axis: normal spring constants k_n (campaign/sweep.rs).
+    #[serde(default)]
+    pub kn: Vec<f64>,
+    /// Sweep axis: multiples of the stiffness table's k_n.
+    #[serde(default)]
+    pub kn_scale: Vec<f64>,
+    /// Sweep axis: tangential spring constants k_t (frictional models).
+    #[serde(default)]
+    pub kt: Vec<f64>,
+    /// Sweep axis: k_t/k_n (frictional models).
+    #[serde(default)]
+    pub kt_over_kn: Vec<f64>,
+    /// Sweep axis: lubrication regularisations δ.
+    #[serde(default)]
+    pub delta: Vec<f64>,
+    /// Sweep axis: μ of engaged ratchet teeth (`inf` allowed).
+    #[serde(default)]
+    pub mu_lock: Vec<f64>,
+    /// Sweep axis: μ of free ratchet teeth.
+    #[serde(default)]
+    pub mu_free: Vec<f64>,
 }
 
 /// One `[[stiffness]]` entry: the spring constants at one φ, optionally for some models only.

@@ -8,14 +8,20 @@ mod length;
 mod numerics;
 
 pub(crate) use numerics::stored_numerics;
+mod friction;
 mod stiffness;
+mod sweep;
 
-pub use file::{CampaignFile, FrictionFile, GridFile, StiffnessFile, StrainFile};
+pub use file::{CampaignFile, GridFile, StiffnessFile, StrainFile};
+pub use friction::Friction;
+use friction::{check_friction, check_mu};
 pub use stiffness::Stiffness;
+use sweep::Point;
+pub use sweep::Sweep;
 
 use std::path::Path;
 
-use oddflow_runner::{Flow, Integrator, Model, Numerics, Rule, Scene};
+use oddflow_runner::{Flow, Integrator, Model, Numerics, Scene};
 use serde::{Deserialize, Serialize};
 
 use crate::error::CampaignError;
@@ -101,36 +107,11 @@ pub struct Campaign {
     /// Friction coefficients of the `coulomb` model.
     #[serde(skip_serializing_if = "Vec::is_empty", default)]
     pub mu: Vec<f64>,
+    /// Sweep axes of the grid (left out of the definition when there are none).
+    #[serde(skip_serializing_if = "Sweep::is_empty", default)]
+    pub sweep: Sweep,
     #[serde(skip)]
     jobs: Vec<JobSpec>,
-}
-
-/// A checked ratchet friction variant: the scene's `rule`, `mu_lock` and `mu_free`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Friction {
-    /// Engagement rule.
-    pub rule: Rule,
-    /// μ of engaged teeth; `None` is ∞.
-    pub mu_lock: Option<f64>,
-    /// μ of free teeth; `None` is 0.
-    pub mu_free: Option<f64>,
-}
-
-impl Friction {
-    fn only_default(v: &[Friction]) -> bool {
-        v == [Friction::DEFAULT]
-    }
-
-    fn default_list() -> Vec<Friction> {
-        vec![Friction::DEFAULT]
-    }
-
-    /// The default variant.
-    pub const DEFAULT: Friction = Friction {
-        rule: Rule::Centre,
-        mu_lock: None,
-        mu_free: None,
-    };
 }
 
 impl Campaign {
@@ -174,6 +155,15 @@ impl Campaign {
         let numerics = raw.numerics.unwrap_or_default();
         let phi = check_phi(&raw.grid.phi)?;
         let models = check_models(&raw.grid.models)?;
+        let sweep = Sweep::check(
+            &raw.grid,
+            &sweep::Context {
+                models: &models,
+                numerics: &numerics,
+                stiffness: &raw.stiffness,
+                friction: &raw.friction,
+            },
+        )?;
         let (strain, target_se) = length::check_length(&raw.strain, raw.target_se, raw.max_strain)?;
         let mut campaign = Campaign {
             name: check_name(&raw.name)?,
@@ -193,6 +183,7 @@ impl Campaign {
             checkpoint_every: check_checkpoint_every(raw.checkpoint_every)?,
             friction: check_friction(&raw.friction)?,
             mu: raw.grid.mu.clone(),
+            sweep,
             jobs: Vec::new(),
         };
         check_mu(&campaign.models, &campaign.mu)?;
@@ -218,12 +209,12 @@ impl Campaign {
         let mut jobs = Vec::new();
         for &flow in &self.flows {
             for &model in &self.models {
-                for variant in self.variants(model) {
+                for (variant, point) in self.variants_and_points(model) {
                     for &phi in &self.phi {
                         for &rate in &self.rates {
                             for &seed in &self.seeds {
-                                let mut scene =
-                                    self.scene(model, flow, phi, rate, seed, &variant)?;
+                                let at = (phi, rate, seed);
+                                let mut scene = self.scene(model, flow, at, &variant, &point)?;
                                 scene.init_mirror = self.symmetry == Symmetry::Simulate
                                     && crate::symmetry::starts_mirrored(
                                         flow,
@@ -235,9 +226,9 @@ impl Campaign {
                                 if jobs.is_empty() {
                                     self.check_window()?;
                                 }
-                                jobs.push(
-                                    JobSpec::new(&self.name, scene).map_err(|e| e.to_string())?,
-                                );
+                                let job =
+                                    JobSpec::new(&self.name, scene).map_err(|e| e.to_string())?;
+                                jobs.push(job.with_sweep(&point.label()));
                             }
                         }
                     }
@@ -245,6 +236,15 @@ impl Campaign {
             }
         }
         Ok(jobs)
+    }
+
+    /// The friction variants of a model, each with every sweep point of the model.
+    fn variants_and_points(&self, model: Model) -> Vec<(Variant, Point)> {
+        let points = self.sweep.points(model);
+        self.variants(model)
+            .into_iter()
+            .flat_map(|v| points.iter().map(move |p| (v, *p)))
+            .collect()
     }
 
     /// The friction variants a model runs with: the `[[friction]]` entries for the
@@ -273,10 +273,9 @@ impl Campaign {
         &self,
         model: Model,
         flow: Flow,
-        phi: f64,
-        rate: i32,
-        seed: u64,
+        (phi, rate, seed): (f64, i32, u64),
         variant: &Variant,
+        point: &Point,
     ) -> Result<Scene, String> {
         let mut scene = Scene::new(model, flow, phi, rate, seed, self.particles, self.strain);
         match *variant {
@@ -302,69 +301,21 @@ impl Campaign {
         scene.numerics.kn = Some(kn);
         // k_t has no effect on smooth particles; leaving it out keeps their hash canonical.
         scene.numerics.kt = model.frictional().then_some(kt);
-        scene.validate()?;
+        point.apply(&mut scene);
+        scene.validate().map_err(|e| match point.label() {
+            l if l.is_empty() => e,
+            l => format!("grid point {l}: {e}"),
+        })?;
         Ok(scene)
     }
 }
 
 /// The friction beyond the model of one job.
+#[derive(Clone, Copy)]
 enum Variant {
     None,
     Ratchet(Friction),
     Coulomb(f64),
-}
-
-fn check_friction(entries: &[FrictionFile]) -> Result<Vec<Friction>, String> {
-    if entries.is_empty() {
-        return Ok(vec![Friction::DEFAULT]);
-    }
-    let mut out = Vec::with_capacity(entries.len());
-    for (i, e) in entries.iter().enumerate() {
-        let rule = match &e.rule {
-            Some(r) => r
-                .parse::<Rule>()
-                .map_err(|m| format!("friction[{i}].{m}"))?,
-            None => Rule::Centre,
-        };
-        let coefficient = |key: &str, v: Option<f64>, default: f64| match v {
-            None => Ok(None),
-            Some(x) if x == default => Ok(None),
-            Some(x) if x.is_finite() && (0.0..=oddflow_runner::MU_MAX).contains(&x) => Ok(Some(x)),
-            Some(x) => Err(format!(
-                "friction[{i}].{key} = {x}: allowed range is [0, {}] or inf",
-                oddflow_runner::MU_MAX
-            )),
-        };
-        let f = Friction {
-            rule,
-            mu_lock: coefficient("mu_lock", e.mu_lock, f64::INFINITY)?,
-            mu_free: coefficient("mu_free", e.mu_free, 0.0)?,
-        };
-        if out.contains(&f) {
-            return Err(format!("friction[{i}]: the same variant appears twice"));
-        }
-        out.push(f);
-    }
-    Ok(out)
-}
-
-fn check_mu(models: &[Model], mu: &[f64]) -> Result<(), String> {
-    let coulomb = models.contains(&Model::Coulomb);
-    if coulomb && mu.is_empty() {
-        return Err("grid.mu = []: model coulomb needs a non-empty list of friction coefficients in [0, 1000000]".into());
-    }
-    if !coulomb && !mu.is_empty() {
-        return Err("grid.mu: only for model coulomb (ratchets take [[friction]] entries)".into());
-    }
-    for (i, &m) in mu.iter().enumerate() {
-        if !(m.is_finite() && (0.0..=oddflow_runner::MU_MAX).contains(&m)) {
-            return Err(format!(
-                "grid.mu[{i}] = {m}: allowed range is [0, {}]",
-                oddflow_runner::MU_MAX
-            ));
-        }
-    }
-    distinct("grid.mu", mu)
 }
 
 fn check_name(name: &str) -> Result<String, String> {
@@ -493,5 +444,7 @@ fn check_checkpoint_every(value: Option<f64>) -> Result<f64, String> {
     }
 }
 
+#[cfg(test)]
+mod sweep_tests;
 #[cfg(test)]
 mod tests;

@@ -58,21 +58,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let (slip, _) = super::assembly::relative_motion(g, &sol.vel, i, j, bg);
                 let force = self.spring(g, c, dt_implicit).force_after(g, dv, slip);
                 stress.add(StressSource::Contact, s + g.separation.sym_outer(force));
-                let r = g.separation;
-                if F::TANGENTIAL {
-                    let (n, t) = (g.normal, g.tangent());
-                    let ft = t * force.dot(&t);
-                    src.contact_normal += s + r.sym_outer(n * force.dot(&n));
-                    if c.stuck {
-                        src.tangential_engaged += r.sym_outer(ft);
-                    } else {
-                        src.tangential_free += r.sym_outer(ft);
-                    }
-                    // r × F: the normal force along r adds nothing but rounding
-                    src.contact_antisymmetric += 0.5 * (r.x * ft.y - r.y * ft.x);
-                } else {
-                    src.contact_normal += s + r.sym_outer(force);
-                }
+                src.add_contact(s, g, force, c.stuck, F::TANGENTIAL);
             } else {
                 stress.add(StressSource::Lubrication, s);
                 src.lubrication += s;
@@ -86,13 +72,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         total += e * 2.0;
         let n = self.radii.len() as f64;
-        src.imposed = e * 2.0;
-        src.lubrication = src.lubrication * scale;
-        src.contact_normal = src.contact_normal * scale;
-        src.tangential_engaged = src.tangential_engaged * scale;
-        src.tangential_free = src.tangential_free * scale;
-        src.contact_antisymmetric *= scale;
-        src.spin = self.mean_spin(sol);
+        src.finish(scale, e * 2.0, self.mean_spin(sol));
         Sample {
             strain: self.st.strain,
             stress: total,

@@ -106,7 +106,7 @@ async fn insert_job<DB: Sql>(
         .bind(&job.id)
         .bind(&job.campaign)
         .bind(s.model.name())
-        .bind(s.variant())
+        .bind(&job.variant)
         .bind(s.flow.name())
         .bind(s.phi)
         .bind(i64::from(s.rate))
