@@ -159,6 +159,7 @@ pub fn fake_result(scene: &Scene) -> RunResult {
         stress_by_source: None,
         mean_spin: None,
         contact_antisymmetric: None,
+        contacts_by_angle: None,
         series: Some(fake_series(scene, eta, u(2))),
     }
 }

@@ -2,6 +2,7 @@
 //! sparse solve, time integration, sampling, checkpoints) and returns its [`RunResult`].
 //! [`run`] is the one entry point; it knows nothing of tokio, SQL or campaigns.
 
+mod angles;
 mod cell;
 mod checkpoint;
 #[cfg(test)]
@@ -25,6 +26,7 @@ mod sources;
 mod tests;
 mod timing;
 
+pub use angles::{ANGLE_BINS, ContactsByAngle};
 pub use output::write_atomic;
 pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{EngagementSummary, ObservableSteady, Progress, RunError, RunResult, SteadyState};

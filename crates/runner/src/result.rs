@@ -86,6 +86,10 @@ pub struct RunResult {
     /// error, units η0|ṡ|), which the symmetrised stress drops.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_antisymmetric: Option<oddflow_rheology::Estimate>,
+    /// Contacts by the angle of their normal over the production window (from its first
+    /// whole strain).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contacts_by_angle: Option<crate::ContactsByAngle>,
     /// The run's time series (not part of the JSON summary; a campaign stores it as a blob).
     #[serde(skip)]
     pub series: Option<crate::TimeSeries>,

@@ -2,6 +2,7 @@
 //! series, and averaged over the steady-state window (detected, or from an explicit
 //! strain) with errors from each observable's statistical inefficiency (crate::series).
 
+use crate::angles::AngleBlocks;
 use crate::result::RunResult;
 use crate::series::{SERIES_COLUMNS, TimeSeries, Window};
 use crate::sources::{SOURCE_COLUMNS, Sources, summarise_sources};
@@ -35,6 +36,9 @@ pub(crate) struct Sampler {
     /// Explicit start of the averaging window; `None`: detected from the series.
     pub(crate) average_from: Option<f64>,
     pub(crate) series: Vec<Sample>,
+    /// Contacts by angle, in blocks of strain ([`AngleBlocks`]).
+    #[serde(default)]
+    pub(crate) angles: AngleBlocks,
 }
 
 impl Sampler {
@@ -44,6 +48,7 @@ impl Sampler {
             next: 0.0,
             average_from,
             series: Vec::new(),
+            angles: AngleBlocks::default(),
         }
     }
 
@@ -163,6 +168,7 @@ impl Sampler {
             stress_by_source: sources.as_ref().map(|s| s.stress.clone()),
             mean_spin: sources.as_ref().map(|s| s.spin),
             contact_antisymmetric: sources.as_ref().map(|s| s.antisymmetric),
+            contacts_by_angle: None,
             series: None,
         };
         (result, short)

@@ -145,6 +145,11 @@ fn summarise<B: Cell, F: FrictionLaw>(
                 .summary(scene.particles, total - scene.engagement_from().min(total)),
         );
     }
+    result.contacts_by_angle = engine
+        .st
+        .sampler
+        .angles
+        .summary(result.average_from, scene.particles);
     let (kn, kt) = scene.stiffness();
     result.kn = kn;
     result.kt = kt;

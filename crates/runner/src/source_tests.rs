@@ -132,7 +132,8 @@ fn the_parts_sum_to_the_total_on_dense_scenes_of_every_model_and_flow() {
     for model in Model::ALL {
         for flow in [Flow::Shear, Flow::Extension] {
             let mut scene = Scene::new(model, flow, 0.72, 1, 4, 100, 0.6);
-            scene.average_from = Some(0.1);
+            // from strain 0, so that the angle bins' window (whole strains) is the run's
+            scene.average_from = Some(0.0);
             if model == Model::Coulomb {
                 scene.mu = Some(0.5);
             }
@@ -158,6 +159,20 @@ fn the_parts_sum_to_the_total_on_dense_scenes_of_every_model_and_flow() {
                 (None, None) => assert!(!model.ratchet(), "{model}"),
                 _ => panic!("{model}: engaged without free or the reverse"),
             }
+            // the angle bins hold every contact of the window's samples
+            let g = r.contacts_by_angle.as_ref().expect("contacts by angle");
+            let width = std::f64::consts::PI / crate::ANGLE_BINS as f64;
+            let half_z: f64 = g.density.iter().sum::<f64>() * width;
+            assert!(
+                g.normal_force.iter().all(|f| *f <= 0.0),
+                "{model} {flow}: repulsive"
+            );
+            assert_eq!(g.samples, r.samples, "{model} {flow}");
+            assert!(
+                (half_z - 0.5 * r.z).abs() <= 1e-12 * r.z,
+                "{model} {flow}: {half_z} {}",
+                r.z
+            );
             if model == Model::Smooth {
                 assert_eq!(s.contact_tangential.eta, 0.0);
                 assert_eq!(r.contact_antisymmetric.expect("antisymmetric").mean, 0.0);
@@ -214,6 +229,23 @@ fn mirrored_runs_give_the_mirrored_sources_spins_and_antisymmetric_stress_bit_fo
             b.contact_antisymmetric.unwrap(),
         );
         assert!(negated(ta.mean, tb.mean), "{model} {flow}");
+        // contacts by angle: bin k onto bin 35 − k, tangential forces change sign
+        let (ga, gb) = (a.contacts_by_angle.unwrap(), b.contacts_by_angle.unwrap());
+        assert_eq!(ga.samples, gb.samples);
+        for k in 0..crate::ANGLE_BINS {
+            let m = crate::ANGLE_BINS - 1 - k;
+            assert_eq!(
+                ga.density[k].to_bits(),
+                gb.density[m].to_bits(),
+                "{model} {flow} bin {k}"
+            );
+            let (ea, eb) = (ga.engaged_fraction[k], gb.engaged_fraction[m]);
+            assert_eq!(ea.to_bits(), eb.to_bits(), "{model} {flow} bin {k}");
+            let (na, nb) = (ga.normal_force[k], gb.normal_force[m]);
+            assert_eq!(na.to_bits(), nb.to_bits(), "{model} {flow} bin {k}");
+            let (fa, fb) = (ga.tangential_force[k], gb.tangential_force[m]);
+            assert!(negated(fa, fb), "{model} {flow} bin {k}");
+        }
         assert!(
             wa.small != 0.0 && ta.mean != 0.0,
             "{model} {flow}: {wa:?} {ta:?}"

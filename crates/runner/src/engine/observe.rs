@@ -2,11 +2,12 @@
 //! views of the engine (none of them changes the dynamics).
 
 use super::{Engine, Profile, Solution};
+use crate::angles::AngleSums;
 use crate::sampling::Sample;
 use crate::sources::Sources;
 use oddflow_boundary::Boundary;
-use oddflow_contact::{FrictionLaw, spring_force};
-use oddflow_geometry::{Mat2Ext, Sym2, Vec2, Vec2Ext};
+use oddflow_contact::{ContactState, FrictionLaw, spring_force};
+use oddflow_geometry::{Mat2Ext, PairGeometry, Sym2, Vec2, Vec2Ext};
 use oddflow_lubrication::{PairVelocity, pair_resistance};
 use oddflow_rheology::StressSource;
 
@@ -17,13 +18,27 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     pub(super) fn sample_if_due(&mut self, sol: &Solution, dt_implicit: Option<f64>) {
         if self.st.sampler.due(self.st.strain) {
             self.counters.stress.resume();
-            let s = self.sample(sol, dt_implicit);
+            let mut angles = AngleSums::default();
+            let s = self.sample_into(sol, dt_implicit, Some(&mut angles));
             self.st.sampler.record(s);
+            self.st.sampler.angles.record(s.strain, &angles);
             self.counters.stress.pause();
         }
     }
 
+    #[cfg(test)]
     pub(crate) fn sample(&self, sol: &Solution, dt_implicit: Option<f64>) -> Sample {
+        self.sample_into(sol, dt_implicit, None)
+    }
+
+    /// [`Engine::sample`], also filing each contact by the angle of its normal into
+    /// `angles` when given.
+    fn sample_into(
+        &self,
+        sol: &Solution,
+        dt_implicit: Option<f64>,
+        mut angles: Option<&mut AngleSums>,
+    ) -> Sample {
         let e = self.st.cell.strain_rate();
         let bg = self.background();
         let mut stress = oddflow_rheology::StressBySource::default();
@@ -34,20 +49,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         // total keeps its bits)
         let mut src = Sources::default();
         for (k, pr) in self.st.pairs.iter().enumerate() {
-            let g = &sol.geo[k];
-            let c = &self.st.contacts[k];
-            let Some((cs, cl)) = self.coefficients(g, c) else {
+            let (g, c) = (&sol.geo[k], &self.st.contacts[k]);
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            let Some(s) = self.pair_stresslet(sol, g, c, (i, j), e) else {
                 continue;
             };
-            let (i, j) = (pr.i as usize, pr.j as usize);
-            let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
-            let v = PairVelocity {
-                u_i: sol.u(i),
-                w_i: sol.w(i),
-                u_j: sol.u(j),
-                w_j: sol.w(j),
-            };
-            let s = res.stresslet(g.normal, &v, e);
             if c.active {
                 contacts += 1;
                 fabric += g.normal.sym_outer(g.normal);
@@ -59,6 +65,9 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 let force = self.spring(g, c, dt_implicit).force_after(g, dv, slip);
                 stress.add(StressSource::Contact, s + g.separation.sym_outer(force));
                 src.add_contact(s, g, force, c.stuck, F::TANGENTIAL);
+                if let Some(a) = angles.as_deref_mut() {
+                    a.add_contact(g, force, c.stuck, F::TANGENTIAL);
+                }
             } else {
                 stress.add(StressSource::Lubrication, s);
                 src.lubrication += s;
@@ -92,6 +101,28 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             },
             sources: src,
         }
+    }
+
+    /// The stresslet of a pair (i, j) of geometry `g` and state `c` under the velocities
+    /// of `sol` and the strain rate `e`, or `None` when it does not interact.
+    #[inline]
+    fn pair_stresslet(
+        &self,
+        sol: &Solution,
+        g: &PairGeometry,
+        c: &ContactState,
+        (i, j): (usize, usize),
+        e: Sym2,
+    ) -> Option<Sym2> {
+        let (cs, cl) = self.coefficients(g, c)?;
+        let res = pair_resistance(g.radius_i, g.radius_j, cs, cl);
+        let v = PairVelocity {
+            u_i: sol.u(i),
+            w_i: sol.w(i),
+            u_j: sol.u(j),
+            w_j: sol.w(j),
+        };
+        Some(res.stresslet(g.normal, &v, e))
     }
 
     /// ⟨Ω − Ω∞⟩ of the small and of the large particles, from the velocities of `sol`
