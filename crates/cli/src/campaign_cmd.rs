@@ -6,7 +6,7 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::{Context, bail};
@@ -19,6 +19,7 @@ use oddflow_orchestrator::{
 };
 use oddflow_runner::Flow;
 
+use crate::interrupt::{Messages, spawn_interrupt_handler};
 use crate::setup::{open, positive_seconds, runtime, seconds};
 
 /// Default database path (its directory also holds `checkpoints/<file stem>/`).
@@ -207,7 +208,7 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
         return Ok(());
     }
     let stop = Arc::new(AtomicBool::new(false));
-    spawn_interrupt_handler(stop.clone());
+    spawn_interrupt_handler(stop.clone(), JOBS_INTERRUPTED);
     let reporter = reporter(args.progress, workers);
     let mut opts = RunnerOptions::for_database(Path::new(&args.db));
     opts.checkpoint_dir = args
@@ -290,30 +291,10 @@ pub(crate) fn check_cores(
 /// First Ctrl-C or SIGTERM (Slurm's time limit, `scancel`): stop cleanly (checkpoint,
 /// back to pending). A second one: quit at once; the jobs left `running` are re-queued
 /// by the next start, or by another worker once their lease runs out.
-pub(crate) fn spawn_interrupt_handler(stop: Arc<AtomicBool>) {
-    tokio::spawn(async move {
-        let mut term =
-            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
-        let mut signal = async || match term.as_mut() {
-            Some(t) => tokio::select! {
-                r = tokio::signal::ctrl_c() => r.is_ok(),
-                r = t.recv() => r.is_some(),
-            },
-            None => tokio::signal::ctrl_c().await.is_ok(),
-        };
-        if !signal().await {
-            return;
-        }
-        eprintln!(
-            "interrupt: stopping; running jobs write a checkpoint and go back to pending (interrupt again to quit at once)"
-        );
-        stop.store(true, Ordering::Relaxed);
-        if signal().await {
-            eprintln!("second interrupt: quitting now; the unfinished jobs are re-queued later");
-            std::process::exit(130);
-        }
-    });
-}
+pub(crate) const JOBS_INTERRUPTED: Messages = Messages {
+    first: "interrupt: stopping; running jobs write a checkpoint and go back to pending (interrupt again to quit at once)",
+    second: "second interrupt: quitting now; the unfinished jobs are re-queued later",
+};
 
 /// `oddflow results`: one of the aggregate views as a table, CSV or JSON.
 pub(crate) fn main_results(args: ResultsArgs) -> anyhow::Result<()> {

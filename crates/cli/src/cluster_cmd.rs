@@ -12,7 +12,8 @@ use anyhow::{Context, bail};
 use clap::Args;
 use oddflow_orchestrator::{Campaign, RunnerOptions, is_postgres_url, redact, run_worker};
 
-use crate::campaign_cmd::{ProgressMode, check_cores, engine, reporter, spawn_interrupt_handler};
+use crate::campaign_cmd::{JOBS_INTERRUPTED, ProgressMode, check_cores, engine, reporter};
+use crate::interrupt::spawn_interrupt_handler;
 use crate::setup::{open, positive_seconds, runtime, seconds};
 
 /// Flags of `oddflow worker`.
@@ -81,7 +82,7 @@ pub(crate) fn main_worker(args: WorkerArgs) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         let store = Arc::new(open(&args.db, args.op_timeout, false).await?);
         let stop = Arc::new(AtomicBool::new(false));
-        spawn_interrupt_handler(stop.clone());
+        spawn_interrupt_handler(stop.clone(), JOBS_INTERRUPTED);
         let slots = usize::from(args.slots);
         let mut opts = RunnerOptions::for_database(std::path::Path::new(&args.db));
         opts.checkpoint_dir = args

@@ -5,10 +5,13 @@ mod campaign_cmd;
 mod cluster_cmd;
 mod error_line;
 mod estimate_cmd;
+mod interrupt;
 mod length;
 mod numerics_flags;
 mod run_cmd;
+mod run_dir;
 mod setup;
+mod snapshots;
 
 use clap::{Parser, Subcommand};
 
@@ -80,6 +83,11 @@ fn main() -> std::process::ExitCode {
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) if e.is::<interrupt::Stopped>() => {
+            let code = e.downcast_ref::<interrupt::Stopped>().map_or(1, |s| s.code);
+            eprintln!("{e}");
+            std::process::ExitCode::from(code)
+        }
         Err(e) => {
             eprintln!("error: {}", error_line::error_line(&e));
             std::process::ExitCode::FAILURE

@@ -1,13 +1,17 @@
 //! `oddflow run`: one scene from flags or a scene file, with a progress bar on a terminal,
 //! a printed summary and, with `--json`, one JSON object as the last line of stdout.
 
+use crate::interrupt::{Messages, Received, Stopped, spawn_interrupt_handler};
 use crate::length::LengthArgs;
 use crate::numerics_flags::NumericsArgs;
+use crate::run_dir::{self, Folder, Status};
+use crate::setup::runtime;
+use crate::snapshots;
 use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oddflow_runner::{
-    Flow, Given, Model, Numerics, PARTICLES_MIN, Rule, RunOptions, RunResult, Scene,
+    Flow, Given, Model, Numerics, PARTICLES_MIN, Rule, RunError, RunOptions, RunResult, Scene,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -60,12 +64,29 @@ pub(crate) struct RunArgs {
     /// Scene file (JSON or TOML, the `Scene` struct); flags given too override it.
     #[arg(long)]
     scene: Option<PathBuf>,
-    /// Output directory for the time series, snapshots and summary.
+    /// Output directory for the time series, snapshots and summary; it also gets run.json
+    /// (the build, scene and state of the run) and checkpoint.json, to resume from.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Strains at which to write snapshots (comma separated; default: start and end).
-    #[arg(long, value_delimiter = ',')]
-    snapshots: Option<Vec<f64>>,
+    /// Strain between two checkpoints written to --out (default 1). A run stopped by
+    /// SIGTERM or Ctrl-C writes one too, with its partial series and summary, and exits
+    /// 143 (SIGTERM) or 130 (SIGINT).
+    #[arg(long, allow_hyphen_values = true)]
+    checkpoint_every: Option<f64>,
+    /// Continue the run in DIR (written by --out DIR) from its checkpoint, to its own end
+    /// or to a new --strain beyond the checkpoint (the largest strain of an automatic
+    /// run). The scene, snapshots and switches come from DIR/run.json; the result is the
+    /// same bits as an uninterrupted run. A folder without a checkpoint yet runs from 0.
+    #[arg(long, value_name = "DIR", conflicts_with_all = [
+        "model", "mu", "mu_lock", "mu_free", "rule", "flow", "phi", "rate", "seed",
+        "particles", "average_from", "init_mirror", "scene", "out", "snapshots",
+        "target_se", "max_strain", "bench_switch", "NumericsArgs",
+    ])]
+    resume: Option<PathBuf>,
+    /// Strains at which to write snapshots, comma separated, each a strain or a range
+    /// from:to:step (e.g. 0:10:0.5,15; default: start and end).
+    #[arg(long, allow_hyphen_values = true)]
+    snapshots: Option<String>,
     /// Print the summary as one JSON object on the last line of stdout.
     #[arg(long)]
     json: bool,
@@ -322,59 +343,96 @@ fn print_summary(scene: &Scene, r: &RunResult) {
     );
 }
 
+/// The scene of a run and its folder: a new run from flags or a scene file (its folder,
+/// with --out, checked to hold no run), or the run of `--resume DIR`.
+fn plan(args: &RunArgs) -> anyhow::Result<(Scene, Option<Folder>)> {
+    let every = args
+        .checkpoint_every
+        .map(run_dir::checkpoint_every)
+        .transpose()?;
+    if let Some(dir) = &args.resume {
+        let folder = run_dir::resume(dir, args.length.strain.as_deref(), every)?;
+        return Ok((folder.manifest.scene.clone(), Some(folder)));
+    }
+    let snapshots = args
+        .snapshots
+        .as_deref()
+        .map(snapshots::parse)
+        .transpose()?;
+    let scene = scene_from(args)?;
+    scene.validate().map_err(anyhow::Error::msg)?;
+    let folder = match &args.out {
+        Some(dir) => Some(run_dir::fresh(
+            dir,
+            &scene,
+            snapshots,
+            every,
+            &args.bench_switch,
+        )?),
+        None => {
+            anyhow::ensure!(
+                every.is_none(),
+                "--checkpoint-every needs --out DIR (the checkpoint is written there)"
+            );
+            None
+        }
+    };
+    Ok((scene, folder))
+}
+
+/// What `oddflow run` says on SIGTERM or Ctrl-C.
+const RUN_INTERRUPTED: Messages = Messages {
+    first: "interrupt: stopping at the next step; a run with --out writes its checkpoint (interrupt again to quit at once)",
+    second: "second interrupt: quitting now; `oddflow run --resume DIR` continues from the last checkpoint written",
+};
+
 /// Runs `oddflow run`.
 pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
-    let scene = scene_from(&args)?;
-    scene.validate().map_err(anyhow::Error::msg)?;
+    let (scene, mut folder) = plan(&args)?;
+    let threads = threads(args.threads)?;
+    anyhow::ensure!(
+        args.time_from.is_finite() && args.time_from >= 0.0 && args.time_from < scene.strain,
+        "time-from: {} is out of range; allowed: 0 <= time-from < strain",
+        args.time_from
+    );
+    let switches = folder.as_ref().map_or(args.bench_switch.as_str(), |f| {
+        f.manifest.bench_switch.as_str()
+    });
+    let flags = oddflow_runner::BenchFlags {
+        time_from: args.time_from,
+        ..Default::default()
+    }
+    .with_switches(switches)
+    .map_err(anyhow::Error::msg)?;
     let stop = Arc::new(AtomicBool::new(false));
-    let bar = if std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(1000);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} strain {msg} [{bar:40}] {percent}% ({per_sec}, ETA {eta})",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        Some(b)
-    } else {
-        None
-    };
+    let rt = runtime()?;
+    let _signals = rt.enter();
+    let received = spawn_interrupt_handler(stop.clone(), RUN_INTERRUPTED);
+    let bar = progress_bar();
     let progress = |p: oddflow_runner::Progress| {
         if let Some(b) = &bar {
             b.set_position((1000.0 * p.strain / p.total) as u64);
             b.set_message(format!("{:.3}/{}", p.strain, p.total));
         }
     };
-    let snapshots = args
-        .snapshots
-        .clone()
-        .unwrap_or_else(|| vec![0.0, scene.strain]);
     let opts = RunOptions {
-        out_dir: args.out.clone(),
-        snapshot_strains: snapshots,
-        checkpoint: None,
+        out_dir: folder.as_ref().map(|f| f.dir.clone()),
+        snapshot_strains: folder.as_ref().map(Folder::snapshots).unwrap_or_default(),
+        checkpoint: folder.as_ref().map(Folder::checkpointing),
         stop: Some(&stop),
         progress: Some(&progress),
-        threads: threads(args.threads)?,
+        threads,
     };
-    tracing::info!(model = %scene.model, flow = %scene.flow, phi = scene.phi, rate = scene.rate, seed = scene.seed, particles = scene.particles, "starting run");
-    anyhow::ensure!(
-        args.time_from.is_finite() && args.time_from >= 0.0 && args.time_from < scene.strain,
-        "time-from: {} is out of range; allowed: 0 <= time-from < strain",
-        args.time_from
-    );
-    let flags = oddflow_runner::BenchFlags {
-        time_from: args.time_from,
-        ..Default::default()
+    if let Some(f) = folder.as_mut() {
+        f.record(Status::Running, None)?;
     }
-    .with_switches(&args.bench_switch)
-    .map_err(anyhow::Error::msg)?;
+    tracing::info!(model = %scene.model, flow = %scene.flow, phi = scene.phi, rate = scene.rate, seed = scene.seed, particles = scene.particles, "starting run");
     // the switches always apply; the phase timers run only when the profile is asked for
     let result = oddflow_runner::run_with(&scene, &opts, flags, args.profile);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let (result, profile) = result.context("run failed")?;
+    let (result, profile) = ended(folder.as_mut(), result, &received)?;
     print_summary(&scene, &result);
     if args.json {
         let mut v = serde_json::to_value(&result)?;
@@ -388,4 +446,64 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&v)?);
     }
     Ok(())
+}
+
+/// The bar of a run on a terminal.
+fn progress_bar() -> Option<ProgressBar> {
+    std::io::stderr().is_terminal().then(|| {
+        let b = ProgressBar::new(1000);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{spinner} strain {msg} [{bar:40}] {percent}% ({per_sec}, ETA {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    })
+}
+
+/// A run's end as its folder records it; an interrupted run ends in a [`Stopped`] that
+/// says how to resume it.
+fn ended<T>(
+    folder: Option<&mut Folder>,
+    result: Result<(RunResult, T), RunError>,
+    received: &Received,
+) -> anyhow::Result<(RunResult, T)> {
+    match (result, folder) {
+        (Ok(r), Some(f)) => {
+            f.record(Status::Finished, Some(r.0.strain))?;
+            Ok(r)
+        }
+        (Ok(r), None) => Ok(r),
+        (Err(RunError::Interrupted { strain }), folder) => {
+            let (signal, code) = received.exit().unwrap_or(("a signal", 130));
+            let kept = match folder {
+                Some(f) => {
+                    f.record(Status::Interrupted, Some(strain))?;
+                    let dir = f.dir.display();
+                    format!(
+                        "checkpoint, partial timeseries.csv and summary.json (\"partial\": true) written to {dir}; continue with: oddflow run --resume {dir}"
+                    )
+                }
+                None => {
+                    "nothing was kept (with --out DIR a run writes a checkpoint to resume from)"
+                        .to_owned()
+                }
+            };
+            Err(Stopped {
+                code,
+                message: format!("interrupted by {signal} at strain {strain:.4}: {kept}"),
+            }
+            .into())
+        }
+        (Err(e), folder) => {
+            if let Some(f) = folder {
+                // the error is what the user needs; a failure to record it is only logged
+                if let Err(record) = f.record(Status::Failed, None) {
+                    tracing::warn!("{record:#}");
+                }
+            }
+            Err(anyhow::Error::new(e).context("run failed"))
+        }
+    }
 }

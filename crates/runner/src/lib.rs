@@ -22,6 +22,7 @@ mod simulate;
 mod tests;
 mod timing;
 
+pub use checkpoint::{CheckpointInfo, read_checkpoint};
 pub use output::write_atomic;
 pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{EngagementSummary, ObservableSteady, Progress, RunError, RunResult, SteadyState};

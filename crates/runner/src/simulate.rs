@@ -44,6 +44,7 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
         let resumable = engine.resumable_here();
         if resumable && opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             save_checkpoint(scene, &engine.st, opts)?;
+            write_partial(scene, opts, &engine, &timing)?;
             return Err(RunError::Interrupted {
                 strain: engine.st.strain,
             });
@@ -100,29 +101,21 @@ fn flow_basis<B: Cell>() -> FlowBasis {
     }
 }
 
-/// The result of a finished run, its timed profile, and its time series and summary
-/// files.
-fn summarise<B: Cell, F: FrictionLaw>(
+/// The result of the run in `engine` over strain 0 … `total` (its steady-state analysis,
+/// engagement statistics and counts; no wall time), and whether it was shorter than the
+/// averaging start.
+fn result_of<B: Cell, F: FrictionLaw>(
     scene: &Scene,
-    opts: &RunOptions<'_>,
     engine: &Engine<B, F>,
-    timing: &Timing,
+    total: f64,
     target_met: bool,
-) -> Result<(RunResult, Profile), RunError> {
-    let total = engine.st.strain.min(scene.strain);
+) -> (RunResult, bool) {
     let basis = flow_basis::<B>();
     let (mut result, short) =
         engine
             .st
             .sampler
             .summarise(&basis, scene.rate_sign(), B::SHEAR, total);
-    if short {
-        tracing::warn!(
-            strain = total,
-            average_from = scene.average_from,
-            "run shorter than the averaging start: averaging from strain 0"
-        );
-    }
     if let Some(st) = result.steady_state.as_mut() {
         st.target_se = scene.target_se;
         st.ended_by = match (scene.target_se, target_met) {
@@ -131,9 +124,6 @@ fn summarise<B: Cell, F: FrictionLaw>(
             (Some(_), false) => "max_strain",
         }
         .into();
-        if !st.steady {
-            tracing::warn!(from = st.from_strain, reason = %st.reason, "the run has not reached a steady state");
-        }
     }
     if F::TANGENTIAL {
         result.engagement = Some(
@@ -147,6 +137,30 @@ fn summarise<B: Cell, F: FrictionLaw>(
     result.kn = kn;
     result.kt = kt;
     result.steps = engine.st.steps;
+    (result, short)
+}
+
+/// The result of a finished run, its timed profile, and its time series and summary
+/// files.
+fn summarise<B: Cell, F: FrictionLaw>(
+    scene: &Scene,
+    opts: &RunOptions<'_>,
+    engine: &Engine<B, F>,
+    timing: &Timing,
+    target_met: bool,
+) -> Result<(RunResult, Profile), RunError> {
+    let total = engine.st.strain.min(scene.strain);
+    let (mut result, short) = result_of(scene, engine, total, target_met);
+    if short {
+        tracing::warn!(
+            strain = total,
+            average_from = scene.average_from,
+            "run shorter than the averaging start: averaging from strain 0"
+        );
+    }
+    if let Some(st) = result.steady_state.as_ref().filter(|st| !st.steady) {
+        tracing::warn!(from = st.from_strain, reason = %st.reason, "the run has not reached a steady state");
+    }
     result.wall_seconds = timing.wall_seconds();
     let profile = timing.window(engine.profile(), engine.st.steps, result.wall_seconds);
     tracing::debug!(?profile, "phase profile");
@@ -158,14 +172,60 @@ fn summarise<B: Cell, F: FrictionLaw>(
     }
     let series = engine.st.sampler.time_series();
     if let Some(dir) = &opts.out_dir {
-        let csv = series.csv(&basis, scene.rate_sign(), B::SHEAR);
-        write_atomic(&dir.join("timeseries.csv"), csv.as_bytes())?;
-        let json = serde_json::to_string_pretty(&result)
-            .map_err(|e| RunError::Io(std::io::Error::other(e)))?;
-        write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+        let summary = serde_json::to_string_pretty(&result).map_err(io_error)?;
+        write_series_and_summary::<B>(scene, dir, &series, &summary)?;
     }
     result.series = Some(series);
     Ok((result, profile))
+}
+
+/// The time series and summary so far of a run stopped before its end, the summary
+/// marked `"partial": true` (its steady state, if any, `ended_by` "interrupted"), so that
+/// what the run has computed can be read before it is resumed.
+fn write_partial<B: Cell, F: FrictionLaw>(
+    scene: &Scene,
+    opts: &RunOptions<'_>,
+    engine: &Engine<B, F>,
+    timing: &Timing,
+) -> Result<(), RunError> {
+    let Some(dir) = &opts.out_dir else {
+        return Ok(());
+    };
+    let (mut result, _) = result_of(scene, engine, engine.st.strain, false);
+    if let Some(st) = result.steady_state.as_mut() {
+        st.ended_by = "interrupted".into();
+    }
+    result.wall_seconds = timing.wall_seconds();
+    /// A summary with the key `partial` after the result's.
+    #[derive(serde::Serialize)]
+    struct Partial<'a> {
+        #[serde(flatten)]
+        result: &'a RunResult,
+        partial: bool,
+    }
+    let summary = serde_json::to_string_pretty(&Partial {
+        result: &result,
+        partial: true,
+    })
+    .map_err(io_error)?;
+    let series = engine.st.sampler.time_series();
+    write_series_and_summary::<B>(scene, dir, &series, &summary)
+}
+
+fn write_series_and_summary<B: Cell>(
+    scene: &Scene,
+    dir: &std::path::Path,
+    series: &crate::TimeSeries,
+    summary: &str,
+) -> Result<(), RunError> {
+    let csv = series.csv(&flow_basis::<B>(), scene.rate_sign(), B::SHEAR);
+    write_atomic(&dir.join("timeseries.csv"), csv.as_bytes())?;
+    write_atomic(&dir.join("summary.json"), summary.as_bytes())?;
+    Ok(())
+}
+
+fn io_error(e: serde_json::Error) -> RunError {
+    RunError::Io(std::io::Error::other(e))
 }
 
 fn write_due_snapshots<B: Cell, F: FrictionLaw>(
