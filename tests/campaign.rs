@@ -351,6 +351,28 @@ fn a_failing_job_is_recorded_and_does_not_stop_the_others() {
         "{}",
         text(&status.stdout)
     );
+    // the same in JSON: the campaign's counts and each failure with its job and error
+    let json = run(oddflow().args(["status", "--json", "--db"]).arg(&db));
+    assert_ok(&json);
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let c = &v["campaigns"][0];
+    assert_eq!(
+        (c["campaign"].as_str(), c["jobs"].as_i64()),
+        (Some("failing"), Some(16))
+    );
+    assert_eq!(
+        (c["done"].as_i64(), c["failed"].as_i64()),
+        (Some(8), Some(8))
+    );
+    let failures = c["failures"].as_array().unwrap();
+    assert_eq!(failures.len(), 8);
+    assert!(
+        failures
+            .iter()
+            .all(|f| f["label"].as_str().unwrap().contains("seed=666")
+                && f["error"].as_str().unwrap().contains("failing seed")),
+        "{c}"
+    );
 
     let retry = run(fake(&mut campaign_cmd(&file, &db), 20).arg("--retry-failed"));
     assert!(
@@ -620,6 +642,42 @@ fn results_and_status_filter_and_format() {
     assert_ok(&status);
     let s = text(&status.stdout);
     assert!(s.contains("res") && s.contains("finished"), "{s}");
+    let json = run(oddflow()
+        .args(["status", "--json", "--campaign", "res", "--db"])
+        .arg(&db));
+    assert_ok(&json);
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let reader = Db::open(&db);
+    let c = &v["campaigns"][0];
+    assert_eq!(v["campaigns"].as_array().unwrap().len(), 1);
+    assert_eq!(c["campaign"], "res");
+    assert_eq!(
+        (c["jobs"].as_i64(), c["done"].as_i64()),
+        (
+            Some(reader.count("SELECT COUNT(*) FROM jobs")),
+            Some(reader.count("SELECT COUNT(*) FROM jobs WHERE state = 'done'"))
+        )
+    );
+    assert_eq!(
+        (c["eta"].as_str(), &c["eta_seconds"]),
+        (Some("finished"), &serde_json::Value::Null)
+    );
+    assert_eq!(v["workers"], serde_json::json!([]));
+    // results, like status, refuse a campaign the database does not hold
+    for command in ["results", "status"] {
+        let unknown = run(oddflow()
+            .args([command, "--campaign", "nope", "--db"])
+            .arg(&db));
+        assert!(
+            !unknown.status.success(),
+            "{command} --campaign nope was accepted"
+        );
+        assert!(
+            text(&unknown.stderr).contains("campaign \"nope\" is not in"),
+            "{}",
+            text(&unknown.stderr)
+        );
+    }
     let missing = run(oddflow()
         .arg("status")
         .arg("--db")

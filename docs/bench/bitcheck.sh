@@ -4,8 +4,8 @@
 # engagement rule, a mirrored start, a reversed rate, two threads, an automatic length and
 # the experiment switches, and prints one line per scene: its name and the SHA-256 of its
 # `run --json` summary (wall time removed) and of every file its output folder holds
-# (summary.json likewise without the wall time). Two builds keep every bit when their
-# outputs are identical:
+# (summary.json likewise without the wall time; run.json and checkpoint.json left out).
+# Two builds keep every bit when their outputs are identical:
 #
 #   docs/bench/bitcheck.sh target/release/oddflow > after.txt
 #   diff docs/bench/bitcheck.txt after.txt
@@ -75,7 +75,11 @@ for entry in "${scenes[@]}"; do
     tail -n 1 | jq -cS 'del(.wall_seconds)' >"$work/$name.json"
   jq -cS 'del(.wall_seconds)' "$out/summary.json" >"$out/summary.json.tmp"
   mv "$out/summary.json.tmp" "$out/summary.json"
-  files=$(cd "$out" && find . -type f | LC_ALL=C sort | xargs sha256sum | sha256sum | cut -c1-16)
+  # run.json names the build (which differs between the two builds compared) and
+  # checkpoint.json is the state a resume starts from; the series, summary and snapshots
+  # hash what the run computed
+  files=$(cd "$out" && find . -type f ! -name run.json ! -name checkpoint.json |
+    LC_ALL=C sort | xargs sha256sum | sha256sum | cut -c1-16)
   json=$(sha256sum "$work/$name.json" | cut -c1-16)
   printf '%-20s json %s files %s\n' "$name" "$json" "$files"
 done

@@ -137,6 +137,10 @@ pub(crate) struct StatusArgs {
     /// as abandoned.
     #[arg(long, default_value_t = 300.0)]
     lease_timeout: f64,
+    /// Print the status as one JSON object: per campaign the table's row (`eta_seconds`
+    /// beside `eta`), builds, failures, unsteady and running jobs; then the workers.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Registers (or updates) a campaign's jobs and says so.
@@ -337,6 +341,13 @@ pub(crate) fn main_results(args: ResultsArgs) -> anyhow::Result<()> {
     filter.check().map_err(anyhow::Error::msg)?;
     runtime()?.block_on(async {
         let store = open(&args.db, args.busy_timeout, false).await?;
+        // a campaign the database does not hold is an error, as in `oddflow status`
+        if let Some(c) = &filter.campaign
+            && store.status(Some(c)).await?.is_empty()
+        {
+            store.close().await;
+            bail!("campaign {c:?} is not in {}", store.location());
+        }
         let table = store.table(view, &filter).await?;
         store.close().await;
         print!("{}", text::render(&table, format));
@@ -356,7 +367,12 @@ pub(crate) fn main_status(args: StatusArgs) -> anyhow::Result<()> {
             bail!("campaign {c:?} is not in {}", store.location());
         }
         let lease = seconds("lease-timeout", args.lease_timeout)?;
-        print!("{}", text::status_with_lease(&statuses, lease));
+        if args.json {
+            let v = text::status_json(&statuses, lease);
+            println!("{}", serde_json::to_string_pretty(&v)?);
+        } else {
+            print!("{}", text::status_with_lease(&statuses, lease));
+        }
         Ok(())
     })
 }

@@ -10,6 +10,7 @@ mod length;
 mod numerics_flags;
 mod run_cmd;
 mod run_dir;
+mod run_summary;
 mod setup;
 mod snapshots;
 

@@ -278,71 +278,6 @@ impl WithModelFlow for Scene {
     }
 }
 
-fn print_summary(scene: &Scene, r: &RunResult) {
-    println!(
-        "oddflow run: {}{} in {}, phi = {}, rate = {:+}, seed = {}, N = {}",
-        scene.model,
-        match scene.variant() {
-            v if v.is_empty() => String::new(),
-            v => format!(" ({v})"),
-        },
-        scene.flow,
-        scene.phi,
-        scene.rate,
-        scene.seed,
-        scene.particles
-    );
-    println!(
-        "  averaged over strain {} .. {} ({} samples), {} steps, {:.1} s",
-        oddflow_orchestrator::number::num(r.average_from),
-        oddflow_orchestrator::number::num(r.strain),
-        r.samples,
-        r.steps,
-        r.wall_seconds
-    );
-    if let Some(st) = &r.steady_state {
-        let verdict = if st.steady {
-            "steady".to_owned()
-        } else {
-            format!("NOT STEADY: {}", st.reason)
-        };
-        println!(
-            "  window {} from strain {:.2}: g = {:.1} samples, {:.0} effective, {verdict}; ended by {}{}",
-            st.window,
-            st.from_strain,
-            st.statistical_inefficiency,
-            st.effective_samples,
-            st.ended_by,
-            st.target_se
-                .map(|t| format!(" (target {t}, reached {:.4})", st.eta_relative_se))
-                .unwrap_or_default()
-        );
-    }
-    // four significant digits, as `oddflow results` and the report print them
-    use oddflow_orchestrator::number::num;
-    println!("  eta/eta0       = {} ± {}", num(r.eta), num(r.eta_se));
-    println!(
-        "  lambda/eta0    = {} ± {}   (lambda/eta = {} ± {})",
-        num(r.lambda),
-        num(r.lambda_se),
-        num(r.lambda_over_eta),
-        num(r.lambda_over_eta_se)
-    );
-    println!("  theta          = {} rad", num(r.theta));
-    if let (Some(n1), Some(psi1)) = (r.n1, r.psi1) {
-        println!(
-            "  N1/(eta0|s|)   = {}   Psi1/eta0 = {}   (Psi1 = N1/|s| = 2 sgn(s) lambda)",
-            num(n1),
-            num(psi1)
-        );
-    }
-    println!("  p/(eta0|s|)    = {}", num(r.p));
-    println!(
-        "  Z = {:.3}, stuck fraction = {:.3}, max overlap = {:.2e}, max stretch = {:.2e}, kn = {}, kt = {}",
-        r.z, r.stuck_fraction, r.max_overlap, r.max_stretch, r.kn, r.kt
-    );
-}
-
 /// The scene of a run and its folder: a new run from flags or a scene file (its folder,
 /// with --out, checked to hold no run), or the run of `--resume DIR`.
 fn plan(args: &RunArgs) -> anyhow::Result<(Scene, Option<Folder>)> {
@@ -433,7 +368,7 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
         b.finish_and_clear();
     }
     let (result, profile) = ended(folder.as_mut(), result, &received)?;
-    print_summary(&scene, &result);
+    crate::run_summary::print_summary(&scene, &result);
     if args.json {
         let mut v = serde_json::to_value(&result)?;
         v["units"] = serde_json::json!(

@@ -4,6 +4,7 @@
 
 mod mirror;
 mod status;
+mod status_json;
 mod summary;
 mod table;
 #[cfg(test)]
@@ -11,5 +12,6 @@ mod tests;
 
 pub use mirror::{MIN_SEEDS_TO_COMPARE, MIN_WINDOW_TO_COMPARE};
 pub use status::{builds_list, eta_seconds, new_build_warning, status, status_with_lease};
+pub use status_json::status_json;
 pub use summary::{campaign_summary, summary};
 pub use table::{Format, render};

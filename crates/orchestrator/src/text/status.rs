@@ -107,6 +107,21 @@ pub fn new_build_warning(status: &CampaignStatus, build: &str) -> Option<String>
 /// One line per worker process (host, pid) with running jobs: how many, and the age of
 /// its freshest heartbeat.
 fn workers_lines(statuses: &[CampaignStatus], t: f64) -> String {
+    let mut out = String::new();
+    for (host, pid, jobs, age) in workers(statuses, t) {
+        let _ = writeln!(
+            out,
+            "worker {host} pid {pid}: {jobs} running job{}, heartbeat {} ago",
+            if jobs == 1 { "" } else { "s" },
+            duration(age)
+        );
+    }
+    out
+}
+
+/// The worker processes (host, pid) with running jobs: how many, and the age in seconds
+/// of the freshest heartbeat, sorted by host and pid.
+pub(super) fn workers(statuses: &[CampaignStatus], t: f64) -> Vec<(String, u32, usize, f64)> {
     let mut workers: Vec<(String, u32, usize, f64)> = Vec::new();
     for job in statuses.iter().flat_map(|s| &s.running_jobs) {
         let o = &job.lease.owner;
@@ -120,16 +135,7 @@ fn workers_lines(statuses: &[CampaignStatus], t: f64) -> String {
         }
     }
     workers.sort_by(|a, b| (&a.0, a.1).cmp(&(&b.0, b.1)));
-    let mut out = String::new();
-    for (host, pid, jobs, age) in workers {
-        let _ = writeln!(
-            out,
-            "worker {host} pid {pid}: {jobs} running job{}, heartbeat {} ago",
-            if jobs == 1 { "" } else { "s" },
-            duration(age)
-        );
-    }
-    out
+    workers
 }
 
 /// `<label> on <worker>: strain a/b, heartbeat N s ago`, flagged when its owner is gone
@@ -155,18 +161,30 @@ fn running_line(job: &RunningJob, me: &Owner, t: f64, lease: std::time::Duration
 /// Lease timeout `status` assumes for jobs of other hosts (the `campaign` default).
 const STATUS_LEASE: std::time::Duration = std::time::Duration::from_secs(300);
 
-fn status_row(s: &CampaignStatus, me: &Owner, t: f64, lease: std::time::Duration) -> Vec<String> {
+/// The ETA of a campaign in seconds (when known) and as the table shows it.
+pub(super) fn eta(
+    s: &CampaignStatus,
+    me: &Owner,
+    t: f64,
+    lease: std::time::Duration,
+) -> (Option<f64>, String) {
     let live = s
         .running_jobs
         .iter()
         .filter(|j| !me.is_stale(&j.lease, t, lease))
         .count() as i64;
-    let eta = match (eta_seconds(s, live), s.pending + s.running) {
+    let seconds = eta_seconds(s, live);
+    let text = match (seconds, s.pending + s.running) {
         (_, 0) => "finished".to_string(),
         (Some(t), _) => format!("~{}", duration(t)),
         (None, _) if live == 0 => "idle (no live runner)".to_string(),
         (None, _) => "unknown".to_string(),
     };
+    (seconds.filter(|_| s.pending + s.running > 0), text)
+}
+
+fn status_row(s: &CampaignStatus, me: &Owner, t: f64, lease: std::time::Duration) -> Vec<String> {
+    let (_, eta) = eta(s, me, t, lease);
     vec![
         s.campaign.clone(),
         s.revision.clone(),
