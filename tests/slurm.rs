@@ -277,8 +277,16 @@ fn wait_for_pending_sigterm(pid: &str) {
     });
 }
 
+/// One single-node Slurm at a time: the tests of this file share its ports.
+static ONE_SLURM: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_slurm() -> std::sync::MutexGuard<'static, ()> {
+    ONE_SLURM.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 #[test]
 fn a_slurm_array_finishes_the_campaign_after_a_task_is_cancelled() {
+    let _one = one_slurm();
     let Some(slurm) = Slurm::start() else { return };
     let Some(pg) = PgServer::start() else { return };
     let url = pg.create_db("slurm");
@@ -381,5 +389,109 @@ fn a_slurm_array_finishes_the_campaign_after_a_task_is_cancelled() {
     assert!(
         all_csv(&url) == reference,
         "results differ from the uninterrupted SQLite run"
+    );
+}
+
+/// The single-run script of docs/cluster.md ("One run under Slurm"): the batch process
+/// `exec`s `oddflow run`, is sent SIGTERM as `--signal=B:TERM@…` sends it (here by
+/// `scancel --batch --signal=TERM` once the first checkpoint exists), checkpoints and
+/// exits 143; the same script submitted again resumes the run to its end, and the folder
+/// holds what an uninterrupted run's does, bit for bit (summary.json but its wall time).
+#[test]
+fn a_single_run_under_slurm_stops_on_sigterm_and_the_same_script_resumes_it() {
+    let _one = one_slurm();
+    let Some(slurm) = Slurm::start() else { return };
+    let scene = "--model ratchet-cw --flow shear --phi 0.65 --rate +1 --particles 80 --strain 12";
+    let reference = slurm.dir.join("reference");
+    let out = oddflow()
+        .arg("run")
+        .args(scene.split(' '))
+        .args(["--checkpoint-every", "0.5", "--out"])
+        .arg(&reference)
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let dir = slurm.dir.join("r1");
+    let script = slurm.dir.join("run.sbatch");
+    let bin = env!("CARGO_BIN_EXE_oddflow");
+    let log = slurm.dir.join("logs");
+    std::fs::write(
+        &script,
+        format!(
+            "#!/bin/bash\n#SBATCH --time=00:20:00\n#SBATCH --cpus-per-task=1\n\
+             #SBATCH --signal=B:TERM@120\n#SBATCH --output={log}/%j.out\nset -euo pipefail\n\
+             dir={dir}\nif [[ -f $dir/run.json ]]; then\n  exec {bin} run --resume \"$dir\"\nfi\n\
+             exec {bin} run {scene} --checkpoint-every 0.5 --out \"$dir\"\n",
+            log = log.display(),
+            dir = dir.display(),
+        ),
+    )
+    .unwrap();
+    let submit = || {
+        let out = slurm
+            .cmd("sbatch")
+            .arg("--parsable")
+            .arg(&script)
+            .output()
+            .unwrap();
+        assert_ok(&out);
+        text(&out.stdout).trim().to_owned()
+    };
+    let gone = |job: &str| {
+        wait_for(Duration::from_secs(300), "the job to end", || {
+            text(
+                &slurm
+                    .cmd("squeue")
+                    .args(["-h", "-j", job])
+                    .output()
+                    .unwrap()
+                    .stdout,
+            )
+            .trim()
+            .is_empty()
+        })
+    };
+    let first = submit();
+    wait_for(Duration::from_secs(120), "the first checkpoint", || {
+        dir.join("checkpoint.json").exists()
+    });
+    let cancel = slurm
+        .cmd("scancel")
+        .args(["--batch", "--signal=TERM", &first])
+        .output()
+        .unwrap();
+    assert_ok(&cancel);
+    gone(&first);
+    let first_log = std::fs::read_to_string(log.join(format!("{first}.out"))).unwrap();
+    assert!(
+        first_log.contains("interrupted by SIGTERM")
+            && first_log.contains(&format!("oddflow run --resume {}", dir.display())),
+        "{first_log}"
+    );
+    let second = submit();
+    gone(&second);
+    let second_log = std::fs::read_to_string(log.join(format!("{second}.out"))).unwrap();
+    assert!(second_log.contains("resuming"), "{second_log}");
+    let folder = |d: &Path| -> Vec<(String, Vec<u8>)> {
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(d)
+            .unwrap()
+            .flatten()
+            .map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                let mut bytes = std::fs::read(e.path()).unwrap();
+                if name == "summary.json" {
+                    let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+                    v.as_object_mut().unwrap().remove("wall_seconds");
+                    bytes = serde_json::to_vec(&v).unwrap();
+                }
+                (name, bytes)
+            })
+            .collect();
+        files.sort();
+        files
+    };
+    assert!(
+        folder(&dir) == folder(&reference),
+        "the resumed folder differs from the uninterrupted run's:\n{second_log}"
     );
 }
