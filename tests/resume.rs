@@ -316,13 +316,33 @@ fn bad_values_and_folders_are_refused_by_name_and_lose_nothing() {
     for (name, bytes) in files(&run_dir) {
         std::fs::write(garbled.join(name), bytes).unwrap();
     }
+    // a checkpoint cut in half; one that parses but holds one particle of the 60; a
+    // record that does not parse
+    let copy = |name: &str| {
+        let to = dir.join(name);
+        std::fs::create_dir_all(&to).unwrap();
+        for (file, bytes) in files(&run_dir) {
+            std::fs::write(to.join(file), bytes).unwrap();
+        }
+        to
+    };
+    let (hostile, unreadable) = (copy("hostile"), copy("unreadable"));
     let ck = std::fs::read(garbled.join("checkpoint.json")).unwrap();
     std::fs::write(garbled.join("checkpoint.json"), &ck[..ck.len() / 2]).unwrap();
+    let mut state = json_file(&hostile.join("checkpoint.json"));
+    state["state"]["positions"] = serde_json::json!([state["state"]["positions"][0]]);
+    std::fs::write(
+        hostile.join("checkpoint.json"),
+        serde_json::to_vec(&state).unwrap(),
+    )
+    .unwrap();
+    std::fs::write(unreadable.join("run.json"), b"{\"oddflow\": ").unwrap();
     let (r, g, e) = (
         run_dir.to_str().unwrap(),
         garbled.to_str().unwrap(),
         empty.to_str().unwrap(),
     );
+    let (h, u) = (hostile.to_str().unwrap(), unreadable.to_str().unwrap());
     fn fresh<'a>(smooth: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
         [smooth, extra].concat()
     }
@@ -372,6 +392,16 @@ fn bad_values_and_folders_are_refused_by_name_and_lose_nothing() {
             format!("--resume {g}: checkpoint {g}/checkpoint.json does not parse"),
         ),
         (
+            vec!["--resume", h, "--strain", "4"],
+            format!(
+                "--resume {h}: checkpoint {h}/checkpoint.json holds 1 positions (finite ones for the scene's 60 particles expected)"
+            ),
+        ),
+        (
+            vec!["--resume", u],
+            format!("--resume {u}: {u}/run.json does not parse"),
+        ),
+        (
             vec!["--resume", r, "--strain", "0.5"],
             "--strain = 0.5: allowed range with --resume is (".into(),
         ),
@@ -396,7 +426,8 @@ fn bad_values_and_folders_are_refused_by_name_and_lose_nothing() {
             "'--resume <DIR>' cannot be used with '--out <OUT>'".into(),
         ),
     ];
-    let before = [files(&run_dir), files(&garbled), files(&empty)];
+    let all = || [&run_dir, &garbled, &empty, &hostile, &unreadable].map(|d| files(d));
+    let before = all();
     for (args, says) in cases {
         let out = oddflow().arg("run").args(&args).output().unwrap();
         let stderr = text(&out.stderr);
@@ -407,6 +438,6 @@ fn bad_values_and_folders_are_refused_by_name_and_lose_nothing() {
         );
         assert!(!stderr.contains("unexpected argument"), "{stderr}");
     }
-    assert_eq!([files(&run_dir), files(&garbled), files(&empty)], before);
+    assert!(all() == before, "a refused command changed a folder");
     let _ = std::fs::remove_dir_all(&dir);
 }
