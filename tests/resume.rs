@@ -247,6 +247,18 @@ fn a_finished_run_continued_to_a_longer_strain_is_the_longer_run() {
         text(&out.stderr)
     );
     let mut continued = outputs(&out, &dir);
+    let mut longer = longer;
+    // the folder's record remembers the other build, and is otherwise the longer run's
+    let record = |o: &mut Outputs| -> serde_json::Value {
+        serde_json::from_slice(&o.files.remove("run.json").unwrap()).unwrap()
+    };
+    let mut continued_record = record(&mut continued);
+    let earlier = continued_record
+        .as_object_mut()
+        .unwrap()
+        .remove("earlier_builds");
+    assert_eq!(earlier, Some(serde_json::json!(["0.0.0 (elsewhere)"])));
+    assert_eq!(continued_record, record(&mut longer));
     for extra in ["snapshot_0003.0000.xyz", "snapshot_0003.0000_contacts.csv"] {
         assert!(continued.files.remove(extra).is_some(), "{extra} missing");
     }

@@ -35,6 +35,10 @@ pub(crate) enum Status {
 pub(crate) struct Manifest {
     /// The build that last ran in the folder (`oddflow --version`).
     pub(crate) oddflow: String,
+    /// Other builds that ran in the folder before it, first first (a run resumed by
+    /// another build is not bit for bit an uninterrupted run of either).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) earlier_builds: Vec<String>,
     pub(crate) status: Status,
     /// Strain reached when the run was interrupted or finished.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -75,7 +79,12 @@ impl Folder {
     pub(crate) fn record(&mut self, status: Status, reached: Option<f64>) -> anyhow::Result<()> {
         self.manifest.status = status;
         self.manifest.strain_reached = reached;
-        self.manifest.oddflow = BUILD.to_owned();
+        if self.manifest.oddflow != BUILD {
+            let earlier = std::mem::replace(&mut self.manifest.oddflow, BUILD.to_owned());
+            if !self.manifest.earlier_builds.contains(&earlier) {
+                self.manifest.earlier_builds.push(earlier);
+            }
+        }
         let path = self.dir.join(MANIFEST);
         let text = serde_json::to_string_pretty(&self.manifest)?;
         oddflow_runner::write_atomic(&path, text.as_bytes())
@@ -117,6 +126,7 @@ pub(crate) fn fresh(
         dir: dir.to_owned(),
         manifest: Manifest {
             oddflow: BUILD.to_owned(),
+            earlier_builds: Vec::new(),
             status: Status::Running,
             strain_reached: None,
             checkpoint_every: every.unwrap_or(CHECKPOINT_EVERY),
