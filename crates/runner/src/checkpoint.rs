@@ -66,7 +66,7 @@ pub fn read_checkpoint(path: &Path) -> Result<CheckpointInfo, String> {
     struct Head {
         scene: Scene,
     }
-    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot be read: {e}"))?;
     let head: Head = serde_json::from_slice(&bytes).map_err(|e| format!("does not parse: {e}"))?;
     head.scene
         .validate()
