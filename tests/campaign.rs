@@ -549,14 +549,19 @@ fn a_damaged_database_is_reported_once_with_what_to_do() {
     }
 }
 
-#[test]
-fn results_and_status_filter_and_format() {
-    let dir = temp_dir("results");
+/// A finished fake campaign "res" (three seeds) in a database of its own: (dir, db).
+fn finished_res_campaign(tag: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = temp_dir(tag);
     let file = write_campaign(&dir, "res", "1, 2, 3");
     let db = dir.join("db.sqlite");
     assert_ok(&run(fake(&mut campaign_cmd(&file, &db), 5)));
-    let results = |args: &[&str]| run(oddflow().arg("results").arg("--db").arg(&db).args(args));
+    (dir, db)
+}
 
+#[test]
+fn results_filter_by_flow_view_and_quantity_in_each_format() {
+    let (_dir, db) = finished_res_campaign("results-filter");
+    let results = |args: &[&str]| run(oddflow().arg("results").arg("--db").arg(&db).args(args));
     let json = results(&["--format", "json", "--flow", "shear", "--quantity", "eta"]);
     assert_ok(&json);
     let rows: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
@@ -593,6 +598,19 @@ fn results_and_status_filter_and_format() {
         "{table}"
     );
 
+    let bad = results(&["--quantity", "viscosity"]);
+    assert!(!bad.status.success());
+    assert!(
+        text(&bad.stderr).contains("allowed: eta, lambda"),
+        "{}",
+        text(&bad.stderr)
+    );
+}
+
+#[test]
+fn each_jobs_steady_state_and_stored_series_are_queryable() {
+    let (_dir, db) = finished_res_campaign("results-series");
+    let results = |args: &[&str]| run(oddflow().arg("results").arg("--db").arg(&db).args(args));
     // each job's steady state, and its stored series as CSV
     let steady = results(&["--view", "steady-state", "--format", "csv"]);
     assert_ok(&steady);
@@ -625,15 +643,11 @@ fn results_and_status_filter_and_format() {
         "{}",
         text(&missing.stderr)
     );
+}
 
-    let bad = results(&["--quantity", "viscosity"]);
-    assert!(!bad.status.success());
-    assert!(
-        text(&bad.stderr).contains("allowed: eta, lambda"),
-        "{}",
-        text(&bad.stderr)
-    );
-
+#[test]
+fn status_reports_a_campaign_as_a_table_and_as_json() {
+    let (_dir, db) = finished_res_campaign("results-status");
     let status = run(oddflow()
         .arg("status")
         .arg("--db")
@@ -663,6 +677,11 @@ fn results_and_status_filter_and_format() {
         (Some("finished"), &serde_json::Value::Null)
     );
     assert_eq!(v["workers"], serde_json::json!([]));
+}
+
+#[test]
+fn results_and_status_refuse_a_campaign_or_database_they_do_not_hold() {
+    let (dir, db) = finished_res_campaign("results-unknown");
     // results, like status, refuse a campaign the database does not hold
     for command in ["results", "status"] {
         let unknown = run(oddflow()

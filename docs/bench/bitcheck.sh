@@ -13,7 +13,8 @@
 # docs/bench/bitcheck.txt is the list of the build before the last refactor. A change that
 # only adds fields to the summary is checked with STRIP set to a jq filter that removes
 # them (applied to `run --json` and summary.json alike), e.g.
-# STRIP='del(.stress_by_source, .mean_spin)'. Pass
+# STRIP='del(.stress_by_source, .mean_spin)', and one that adds files with SKIP_FILES set to
+# their names. Pass
 # FEATURES=1 to include the scene of the check that builds with `--features experiments`
 # compile (`cargo build --release --features experiments`).
 set -euo pipefail
@@ -81,7 +82,11 @@ for entry in "${scenes[@]}"; do
   # run.json names the build (which differs between the two builds compared) and
   # checkpoint.json is the state a resume starts from; the series, summary and snapshots
   # hash what the run computed
-  files=$(cd "$out" && find . -type f ! -name run.json ! -name checkpoint.json |
+  # SKIP_FILES: names of files a change adds, left out when comparing with a list made
+  # before them
+  skip=(! -name run.json ! -name checkpoint.json)
+  for f in ${SKIP_FILES:-}; do skip+=(! -name "$f"); done
+  files=$(cd "$out" && find . -type f "${skip[@]}" |
     LC_ALL=C sort | xargs sha256sum | sha256sum | cut -c1-16)
   json=$(sha256sum "$work/$name.json" | cut -c1-16)
   printf '%-20s json %s files %s\n' "$name" "$json" "$files"

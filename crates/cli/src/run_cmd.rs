@@ -357,6 +357,7 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
         stop: Some(&stop),
         progress: Some(&progress),
         threads,
+        build: Some(oddflow_orchestrator::BUILD),
     };
     if let Some(f) = folder.as_mut() {
         f.record(Status::Running, None)?;

@@ -7,6 +7,7 @@ mod cell;
 mod checkpoint;
 #[cfg(test)]
 mod control_tests;
+mod describe;
 mod engine;
 #[cfg(test)]
 mod order_tests;
@@ -28,6 +29,7 @@ mod timing;
 
 pub use angles::{ANGLE_BINS, ContactsByAngle};
 pub use checkpoint::{CheckpointInfo, read_checkpoint};
+pub use describe::{ANGLE_UNITS, SERIES_UNITS, SUMMARY_UNITS};
 pub use output::write_atomic;
 pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{EngagementSummary, ObservableSteady, Progress, RunError, RunResult, SteadyState};
@@ -75,6 +77,8 @@ pub struct RunOptions<'a> {
     /// Results are bit-identical for every thread count: each sum keeps its order (test
     /// `results_are_bit_identical_for_a_thread_count`).
     pub threads: usize,
+    /// The build writing the outputs (`oddflow --version`), recorded in summary.json.
+    pub build: Option<&'a str>,
 }
 
 /// Runs one scene to its total strain.

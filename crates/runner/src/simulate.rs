@@ -3,6 +3,7 @@
 
 use crate::cell::{Cell, check_cell_size, initial_state};
 use crate::checkpoint::{load_checkpoint, save_checkpoint, save_if_due};
+use crate::describe::{series_columns_csv, summary_json};
 use crate::engine::{Engine, OVERLAP_BOUND};
 use crate::timing::Timing;
 use crate::{BenchFlags, Profile, Progress, RunError, RunOptions, RunResult, Scene};
@@ -179,7 +180,7 @@ fn summarise<B: Cell, F: FrictionLaw>(
     }
     let series = engine.st.sampler.time_series();
     if let Some(dir) = &opts.out_dir {
-        let summary = serde_json::to_string_pretty(&result).map_err(io_error)?;
+        let summary = summary_json(&result, scene, opts.build, false).map_err(io_error)?;
         write_series_and_summary::<B>(scene, dir, &series, &summary)?;
     }
     result.series = Some(series);
@@ -203,18 +204,7 @@ fn write_partial<B: Cell, F: FrictionLaw>(
         st.ended_by = "interrupted".into();
     }
     result.wall_seconds = timing.wall_seconds();
-    /// A summary with the key `partial` after the result's.
-    #[derive(serde::Serialize)]
-    struct Partial<'a> {
-        #[serde(flatten)]
-        result: &'a RunResult,
-        partial: bool,
-    }
-    let summary = serde_json::to_string_pretty(&Partial {
-        result: &result,
-        partial: true,
-    })
-    .map_err(io_error)?;
+    let summary = summary_json(&result, scene, opts.build, true).map_err(io_error)?;
     let series = engine.st.sampler.time_series();
     write_series_and_summary::<B>(scene, dir, &series, &summary)
 }
@@ -227,6 +217,8 @@ fn write_series_and_summary<B: Cell>(
 ) -> Result<(), RunError> {
     let csv = series.csv(&flow_basis::<B>(), scene.rate_sign(), B::SHEAR);
     write_atomic(&dir.join("timeseries.csv"), csv.as_bytes())?;
+    let columns = series_columns_csv();
+    write_atomic(&dir.join("timeseries.columns.csv"), columns.as_bytes())?;
     write_atomic(&dir.join("summary.json"), summary.as_bytes())?;
     Ok(())
 }

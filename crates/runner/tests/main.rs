@@ -533,3 +533,62 @@ fn automatic_length_is_the_same_on_one_and_two_threads_and_after_a_resume() {
     assert_eq!(bits(&one), bits(&resumed), "resumed against uninterrupted");
     assert_eq!(one.series, resumed.series, "the stored series");
 }
+
+#[test]
+fn the_output_folder_says_what_produced_it_and_in_which_units() {
+    let dir = std::env::temp_dir().join(format!("oddflow-describe-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut scene = Scene::new(Model::RatchetCw, Flow::Shear, 0.6, 1, 3, 60, 0.3);
+    scene.average_from = Some(0.1);
+    let opts = RunOptions {
+        out_dir: Some(dir.clone()),
+        build: Some("0.0.0 (test)"),
+        ..Default::default()
+    };
+    let r = run(&scene, &opts).expect("run");
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // the scene in full reads back as the scene that ran, with its revision and build
+    let back = Scene::from_stored_json(&v["scene"].to_string()).expect("scene");
+    assert_eq!(back, scene);
+    assert_eq!(
+        v["numerics_revision"],
+        oddflow_runner::NUMERICS_REVISION.to_string()
+    );
+    assert_eq!(v["build"], "0.0.0 (test)");
+    assert!(v.get("partial").is_none());
+    assert_eq!(v["eta"].as_f64().unwrap().to_bits(), r.eta.to_bits());
+    // every number at the top level of the result has a unit
+    let units = v["units"].as_object().unwrap();
+    let result = serde_json::to_value(&r).unwrap();
+    for (key, value) in result.as_object().unwrap() {
+        if value.is_number() || value.is_object() {
+            assert!(units.contains_key(key), "no unit for {key}");
+        }
+    }
+    // a custom scheme says so
+    let mut custom = scene.clone();
+    custom.numerics.events = Events::Consistent;
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    run(&custom, &opts).expect("run");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["numerics_revision"], oddflow_runner::CUSTOM);
+    // the time series' columns sidecar names every column of timeseries.csv, in order
+    let mut series = csv::Reader::from_path(dir.join("timeseries.csv")).unwrap();
+    let header: Vec<String> = series.headers().unwrap().iter().map(String::from).collect();
+    assert!(series.records().count() > 10);
+    let mut sidecar = csv::Reader::from_path(dir.join("timeseries.columns.csv")).unwrap();
+    assert_eq!(
+        sidecar.headers().unwrap().iter().collect::<Vec<_>>(),
+        ["column", "unit", "description"]
+    );
+    let named: Vec<String> = sidecar
+        .records()
+        .map(|r| r.unwrap()[0].to_owned())
+        .collect();
+    assert_eq!(named, header);
+    let _ = std::fs::remove_dir_all(&dir);
+}
