@@ -4,7 +4,8 @@
 # engagement rule, a mirrored start, a reversed rate, two threads, an automatic length and
 # the experiment switches, and prints one line per scene: its name and the SHA-256 of its
 # `run --json` summary (wall time removed) and of every file its output folder holds
-# (summary.json likewise without the wall time; run.json and checkpoint.json left out).
+# (summary.json likewise without the wall time and the build; run.json and checkpoint.json
+# left out).
 # Two builds keep every bit when their outputs are identical:
 #
 #   docs/bench/bitcheck.sh target/release/oddflow > after.txt
@@ -77,7 +78,8 @@ for entry in "${scenes[@]}"; do
   out=$work/$name
   "$bin" run "${args[@]}" --out "$out" --json 2>/dev/null |
     tail -n 1 | jq -cS "del(.wall_seconds)${STRIP:+ | $STRIP}" >"$work/$name.json"
-  jq -cS "del(.wall_seconds)${STRIP:+ | $STRIP}" "$out/summary.json" >"$out/summary.json.tmp"
+  # summary.json names the build too
+  jq -cS "del(.wall_seconds, .build)${STRIP:+ | $STRIP}" "$out/summary.json" >"$out/summary.json.tmp"
   mv "$out/summary.json.tmp" "$out/summary.json"
   # run.json names the build (which differs between the two builds compared) and
   # checkpoint.json is the state a resume starts from; the series, summary and snapshots
