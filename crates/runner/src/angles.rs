@@ -109,9 +109,8 @@ impl AngleBlocks {
         if self.blocks.len() <= k {
             self.blocks.resize_with(k + 1, AngleSums::default);
         }
-        let mut s = one.clone();
-        s.samples = 1;
-        self.blocks[k].add(&s);
+        self.blocks[k].add(one);
+        self.blocks[k].samples += 1;
     }
 
     /// The window's distribution from the first whole block at or after `from` (the last

@@ -232,23 +232,8 @@ impl TimeSeries {
     /// the stored columns and η, λ, θ, p, N1 (shear) derived from them.
     pub fn csv(&self, basis: &FlowBasis, rate: f64, shear: bool) -> String {
         let mut w = csv::Writer::from_writer(Vec::new());
-        let head = [
-            "strain",
-            "sxx",
-            "sxy",
-            "syy",
-            "p",
-            "eta",
-            "lambda",
-            "theta",
-            "n1",
-            "z",
-            "stuck_fraction",
-            "max_overlap",
-            "max_stretch",
-            "dt",
-        ];
-        w.write_record(head)
+        // the columns as their sidecar names them (crate::describe)
+        w.write_record(crate::SERIES_UNITS.map(|c| c.0))
             .expect("a CSV record written to memory");
         for i in 0..self.len() {
             let s = self.stress(i);

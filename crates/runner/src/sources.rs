@@ -98,10 +98,11 @@ impl Sources {
         self.contact_antisymmetric += 0.5 * (r.x * ft.y - r.y * ft.x);
     }
 
-    /// Scales the pair sums by `scale` (6π/A) and sets the imposed term and the spins.
-    pub(crate) fn finish(&mut self, scale: f64, imposed: Sym2, spin: [f64; 2]) {
+    /// Scales the contact sums by `scale` (6π/A) and sets the imposed term, the
+    /// lubrication (the sum the total is made of, scaled alike) and the spins.
+    pub(crate) fn finish(&mut self, scale: f64, imposed: Sym2, lubrication: Sym2, spin: [f64; 2]) {
         self.imposed = imposed;
-        self.lubrication = self.lubrication * scale;
+        self.lubrication = lubrication * scale;
         self.contact_normal = self.contact_normal * scale;
         self.tangential_engaged = self.tangential_engaged * scale;
         self.tangential_free = self.tangential_free * scale;
@@ -237,15 +238,9 @@ pub(crate) fn summarise_sources(
         )
     };
     let parts: Vec<Vec<Sym2>> = PARTS.iter().map(|p| stress_of(p)).collect::<Option<_>>()?;
-    let (sxx, sxy, syy) = (col("sxx")?, col("sxy")?, col("syy")?);
-    let total: Vec<Sym2> = (0..sxx.len())
-        .map(|i| Sym2::new(sxx[i], sxy[i], syy[i]))
-        .collect();
-    let eta: Vec<f64> = total
-        .iter()
-        .map(|s| Rheology::of(*s, basis, rate).eta)
-        .collect();
-    let part = |s: &[Sym2]| share(s, &eta, basis, rate);
+    let (eta, _) = series.eta_lambda(basis, rate);
+    let eta = &eta[w.min(eta.len())..];
+    let part = |s: &[Sym2]| share(s, eta, basis, rate);
     let tangential: Vec<Sym2> = parts[3]
         .iter()
         .zip(&parts[4])

@@ -131,11 +131,11 @@ impl Sweep {
         if !self.delta.is_empty() && cx.numerics.delta != Numerics::default().delta {
             return Err("grid.delta and numerics.delta both set δ: use one of them".into());
         }
-        for (axis, values) in [("mu_lock", &self.mu_lock), ("mu_free", &self.mu_free)] {
-            let set = |f: &FrictionFile| match axis {
-                "mu_lock" => f.mu_lock.is_some(),
-                _ => f.mu_free.is_some(),
-            };
+        let friction: [(&str, &[f64], fn(&FrictionFile) -> bool); 2] = [
+            ("mu_lock", &self.mu_lock, |f| f.mu_lock.is_some()),
+            ("mu_free", &self.mu_free, |f| f.mu_free.is_some()),
+        ];
+        for (axis, values, set) in friction {
             if !values.is_empty() && cx.friction.iter().any(set) {
                 return Err(format!(
                     "grid.{axis} and [[friction]] entries with {axis} both set it: use one of them"

@@ -70,7 +70,6 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
                 }
             } else {
                 stress.add(StressSource::Lubrication, s);
-                src.lubrication += s;
             }
         }
         // particle stress in 6πη0|ṡ| per unit volume A·a, reported in η0|ṡ|
@@ -81,7 +80,8 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         }
         total += e * 2.0;
         let n = self.radii.len() as f64;
-        src.finish(scale, e * 2.0, self.mean_spin(sol));
+        let lubrication = stress.parts[StressSource::Lubrication as usize];
+        src.finish(scale, e * 2.0, lubrication, self.mean_spin(sol));
         Sample {
             strain: self.st.strain,
             stress: total,
