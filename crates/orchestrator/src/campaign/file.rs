@@ -82,6 +82,8 @@ pub struct GridFile {
     /// Friction coefficients μ of the `coulomb` model (required when it is in `models`).
     #[serde(default)]
     pub mu: Vec<f64>,
+    /// How the sweep axes combine: `product` (default) or `one-at-a-time`.
+    pub design: Option<String>,
     /// Sweep axis: normal spring constants k_n (campaign/sweep.rs).
     #[serde(default)]
     pub kn: Vec<f64>,

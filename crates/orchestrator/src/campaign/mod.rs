@@ -17,7 +17,7 @@ pub use friction::Friction;
 use friction::{check_friction, check_mu};
 pub use stiffness::Stiffness;
 use sweep::Point;
-pub use sweep::Sweep;
+pub use sweep::{Design, Sweep};
 
 use std::path::Path;
 
@@ -207,6 +207,8 @@ impl Campaign {
 
     fn expand(&self) -> Result<Vec<JobSpec>, String> {
         let mut jobs = Vec::new();
+        // One at a time, a value may give the baseline scene again: that is the baseline job.
+        let mut ids = std::collections::HashSet::new();
         for &flow in &self.flows {
             for &model in &self.models {
                 for (variant, point) in self.variants_and_points(model) {
@@ -228,7 +230,9 @@ impl Campaign {
                                 }
                                 let job =
                                     JobSpec::new(&self.name, scene).map_err(|e| e.to_string())?;
-                                jobs.push(job.with_sweep(&point.label()));
+                                if ids.insert(job.id.clone()) {
+                                    jobs.push(job.with_sweep(&point.label()));
+                                }
                             }
                         }
                     }

@@ -10,6 +10,12 @@
 //! stiffness table's at its φ); either keeps k_t/k_n unless `kt` (absolute) or
 //! `kt_over_kn` sets it. A μ_lock of ∞ and a μ_free of 0 are the defaults, so those jobs
 //! are the very jobs of a campaign without the axis.
+//!
+//! `grid.design` says how the axes combine: `product` (the default) runs every
+//! combination, `one-at-a-time` runs the baseline (no axis set) and each axis's values
+//! with every other axis at the baseline, the design of a sensitivity study. A value that
+//! gives the baseline scene again (k_n × 1, the table's k_t/k_n, the default δ or μ_lock)
+//! is the baseline job itself.
 
 use oddflow_runner::{Flow, MU_MAX, Model, Numerics, Scene};
 use serde::{Deserialize, Serialize};
@@ -19,9 +25,39 @@ use super::file::{FrictionFile, GridFile, StiffnessFile};
 /// Largest factor of `kn_scale` and `kt_over_kn`.
 const FACTOR_MAX: f64 = 1e6;
 
+/// How the sweep axes combine (`grid.design`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Design {
+    /// Every combination of the axes' values.
+    #[default]
+    Product,
+    /// The baseline, and each axis's values with the others at the baseline.
+    OneAtATime,
+}
+
+impl Design {
+    fn is_product(&self) -> bool {
+        *self == Design::Product
+    }
+
+    fn parse(given: Option<&str>) -> Result<Design, String> {
+        match given {
+            None | Some("product") => Ok(Design::Product),
+            Some("one-at-a-time") => Ok(Design::OneAtATime),
+            Some(other) => Err(format!(
+                "grid.design: unknown value {other:?}; allowed: product, one-at-a-time"
+            )),
+        }
+    }
+}
+
 /// The checked sweep axes (empty: none).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Sweep {
+    /// How the axes combine (left out of the definition for the product).
+    #[serde(default, skip_serializing_if = "Design::is_product")]
+    pub design: Design,
     /// Normal spring constants k_n.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub kn: Vec<f64>,
@@ -76,6 +112,7 @@ impl Sweep {
     /// model of the grid. Errors name the field, the value and what is allowed.
     pub(super) fn check(grid: &GridFile, cx: &Context) -> Result<Sweep, String> {
         let s = Sweep {
+            design: Design::parse(grid.design.as_deref())?,
             kn: grid.kn.clone(),
             kn_scale: grid.kn_scale.clone(),
             kt: grid.kt.clone(),
@@ -185,9 +222,12 @@ impl Sweep {
         Ok(())
     }
 
-    /// The sweep points of `model`: the product of the axes that act on it, one default
-    /// point when none does.
+    /// The sweep points of `model`: the product of the axes that act on it (or, one at a
+    /// time, the default point and then each axis alone), one default point when none does.
     pub(super) fn points(&self, model: Model) -> Vec<Point> {
+        if self.design == Design::OneAtATime {
+            return self.points_one_at_a_time(model);
+        }
         let axis = |v: &[f64], acts: bool| -> Vec<Option<f64>> {
             if v.is_empty() || !acts {
                 vec![None]
@@ -217,6 +257,31 @@ impl Sweep {
                         }
                     }
                 }
+            }
+        }
+        out
+    }
+}
+
+impl Sweep {
+    fn points_one_at_a_time(&self, model: Model) -> Vec<Point> {
+        let (frictional, ratchet) = (model.frictional(), model.ratchet());
+        type Set = fn(&mut Point, f64);
+        let axes: [(&[f64], bool, Set); 7] = [
+            (&self.kn, true, |p, v| p.kn = Some(v)),
+            (&self.kn_scale, true, |p, v| p.kn_scale = Some(v)),
+            (&self.kt, frictional, |p, v| p.kt = Some(v)),
+            (&self.kt_over_kn, frictional, |p, v| p.kt_over_kn = Some(v)),
+            (&self.delta, true, |p, v| p.delta = Some(v)),
+            (&self.mu_lock, ratchet, |p, v| p.mu_lock = Some(v)),
+            (&self.mu_free, ratchet, |p, v| p.mu_free = Some(v)),
+        ];
+        let mut out = vec![Point::default()];
+        for (values, acts, set) in axes {
+            for &v in values.iter().filter(|_| acts) {
+                let mut p = Point::default();
+                set(&mut p, v);
+                out.push(p);
             }
         }
         out

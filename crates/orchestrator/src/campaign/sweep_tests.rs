@@ -207,3 +207,55 @@ fn axes_without_a_use_or_set_twice_are_refused_naming_the_field() {
     let with_friction = "models = [\"ratchet-cw\"]\nmu_lock = [1.0]\n[[friction]]\nmu_lock = 2.0\n";
     refused(with_friction, &["grid.mu_lock", "[[friction]]"]);
 }
+
+#[test]
+fn one_at_a_time_runs_the_baseline_once_and_each_axis_alone() {
+    let c = campaign(
+        "models = [\"smooth\", \"gear\", \"ratchet-cw\"]\ndesign = \"one-at-a-time\"\n\
+         kn_scale = [0.5, 1.0, 3.0]\nkt_over_kn = [0.25, 0.5]\ndelta = [1e-2, 1e-3]\nmu_lock = [1.0, inf]\n",
+    )
+    .unwrap();
+    let labels = |m: Model| -> Vec<String> {
+        c.jobs()
+            .iter()
+            .filter(|j| j.scene.model == m)
+            .map(|j| j.variant.clone())
+            .collect()
+    };
+    // k_n × 1, k_t/k_n = 0.5 (the table's), δ = 1e-3 (the default) and μ_lock = ∞ give
+    // the baseline scene again, so they are the baseline job, labelled "".
+    assert_eq!(labels(Model::Smooth), ["", "kn_scale=0.5", "kn_scale=3", "delta=0.01"]);
+    assert_eq!(
+        labels(Model::Gear),
+        ["", "kn_scale=0.5", "kn_scale=3", "kt_over_kn=0.25", "delta=0.01"]
+    );
+    assert_eq!(
+        labels(Model::RatchetCw),
+        ["", "kn_scale=0.5", "kn_scale=3", "kt_over_kn=0.25", "delta=0.01", "mu_lock=1"]
+    );
+    let (kn0, kt0) = default_stiffness(Model::Gear, 0.7);
+    for j in c.jobs().iter().filter(|j| j.scene.model == Model::Gear) {
+        let n = &j.scene.numerics;
+        let want = match j.variant.as_str() {
+            "kn_scale=0.5" => (0.5 * kn0, 0.5 * kt0, 1e-3),
+            "kn_scale=3" => (3.0 * kn0, 3.0 * kt0, 1e-3),
+            "kt_over_kn=0.25" => (kn0, 0.25 * kn0, 1e-3),
+            "delta=0.01" => (kn0, kt0, 1e-2),
+            _ => (kn0, kt0, 1e-3),
+        };
+        assert_eq!((n.kn.unwrap(), n.kt.unwrap(), n.delta), want, "{}", j.variant);
+    }
+    let product = campaign(
+        "models = [\"gear\"]\nkn_scale = [0.5, 3.0]\ndelta = [1e-2, 1e-4]\n",
+    )
+    .unwrap();
+    assert_eq!(product.jobs().len(), 4);
+}
+
+#[test]
+fn an_unknown_design_is_refused_by_name() {
+    refused(
+        "models = [\"gear\"]\ndesign = \"latin\"\nkn_scale = [3.0]\n",
+        &["grid.design", "latin", "one-at-a-time"],
+    );
+}
