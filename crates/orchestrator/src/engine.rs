@@ -11,7 +11,10 @@ use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use oddflow_runner::series::SERIES_COLUMNS;
-use oddflow_runner::{Progress, RunError, RunOptions, RunResult, Scene, SteadyState, TimeSeries};
+use oddflow_runner::{
+    MeanSpin, Progress, RunError, RunOptions, RunResult, Scene, SourcePart, SteadyState,
+    StressBySource, TimeSeries,
+};
 
 use crate::hash::{canonical_json, fnv1a64};
 
@@ -156,11 +159,42 @@ pub fn fake_result(scene: &Scene) -> RunResult {
         fabric_d: 0.0,
         fabric_g: 0.0,
         steady_state: Some(fake_steady(scene)),
-        stress_by_source: None,
-        mean_spin: None,
-        contact_antisymmetric: None,
+        stress_by_source: Some(fake_sources(scene, eta, lambda, u(3))),
+        mean_spin: Some(MeanSpin {
+            small: 0.1 * lambda,
+            large: 0.2 * lambda,
+            ..MeanSpin::default()
+        }),
+        contact_antisymmetric: serde_json::from_value(
+            serde_json::json!({"mean": 0.3 * lambda, "se": 0.0}),
+        )
+        .ok(),
         contacts_by_angle: None,
         series: Some(fake_series(scene, eta, u(2))),
+    }
+}
+
+/// A split of η and λ by source that sums to them: the imposed term 1, a share `f` of the
+/// rest to lubrication, the remainder to contacts (half normal, half tangential for
+/// frictional models, which the ratchets split again into engaged and free).
+fn fake_sources(scene: &Scene, eta: f64, lambda: f64, f: f64) -> StressBySource {
+    let part = |e: f64, l: f64| SourcePart {
+        eta: e,
+        lambda: l,
+        lambda_over_eta: l / eta,
+        ..SourcePart::default()
+    };
+    let (e, l) = (eta - 1.0, lambda);
+    let t = if scene.model.frictional() { 0.5 } else { 0.0 };
+    let tangential = part(t * (1.0 - f) * e, t * (1.0 - f) * l);
+    let half = part(0.5 * tangential.eta, 0.5 * tangential.lambda);
+    StressBySource {
+        imposed: part(1.0, 0.0),
+        lubrication: part(f * e, f * l),
+        contact_normal: part((1.0 - t) * (1.0 - f) * e, (1.0 - t) * (1.0 - f) * l),
+        contact_tangential: tangential,
+        contact_tangential_engaged: scene.model.ratchet().then_some(half),
+        contact_tangential_free: scene.model.ratchet().then_some(half),
     }
 }
 

@@ -46,8 +46,8 @@ pub use scheduler::run::{run_campaign, run_worker};
 pub use scheduler::{Outcome, Reporter, RunReport, RunnerOptions, checkpoint_dir};
 pub use store::{
     BuildUse, CampaignDefinition, CampaignStatus, Cell, ClaimedJob, DbStore, Dump, Failure, Filter,
-    JobResult, PgOptions, PgStore, QUANTITIES, Registration, RunningJob, SqliteStore, Store,
-    StoreOptions, StoreResult, Table, View, is_postgres_url, redact,
+    JobResult, PgOptions, PgStore, QUANTITIES, Registration, RunningJob, SOURCE_QUANTITIES,
+    SqliteStore, Store, StoreOptions, StoreResult, Table, View, is_postgres_url, redact,
 };
 pub use ui::{BarsReporter, LogReporter};
 

@@ -2,7 +2,7 @@
 //! over seeds, rate and chirality parity, mirror consistency, and derived state points.
 
 use oddflow_orchestrator::{Cell, Filter, Store, Table, View};
-use oddflow_runner::{Model, Scene};
+use oddflow_runner::{MeanSpin, Model, RunResult, Scene, SourcePart, StressBySource};
 
 use crate::common::{campaign, finish_all, open, result_with, temp_db};
 
@@ -305,5 +305,164 @@ async fn derived_state_points_carry_the_parity_signs() {
     assert!(
         mirror.rows.is_empty(),
         "derived points were compared: {mirror:?}"
+    );
+}
+
+/// A result whose stress by source, spins and antisymmetric stress are set from the scene:
+/// lubrication carries η − 1 − c and λ − l, normal contacts c and l, the imposed term 1.
+fn result_with_sources(s: &Scene, eta: f64, lambda: f64, c: f64, l: f64) -> RunResult {
+    let mut r = result_with(s, eta, lambda);
+    let part = |e: f64, lam: f64| SourcePart {
+        eta: e,
+        lambda: lam,
+        lambda_over_eta: lam / eta,
+        ..SourcePart::default()
+    };
+    r.stress_by_source = Some(StressBySource {
+        imposed: part(1.0, 0.0),
+        lubrication: part(eta - 1.0 - c, lambda - l),
+        contact_normal: part(c, l),
+        contact_tangential: part(0.0, 0.0),
+        contact_tangential_engaged: None,
+        contact_tangential_free: None,
+    });
+    r.mean_spin = Some(MeanSpin {
+        small: 0.5 * l,
+        large: l,
+        ..MeanSpin::default()
+    });
+    r.contact_antisymmetric =
+        Some(serde_json::from_value(serde_json::json!({"mean": -l, "se": 0.0})).unwrap());
+    r
+}
+
+#[tokio::test]
+async fn the_stress_by_source_aggregates_per_part_with_the_parity_signs() {
+    let db = temp_db("aggregates-sources");
+    let store = open(&db).await;
+    let c = campaign(
+        "src",
+        r#""smooth", "ratchet-cw", "ratchet-ccw""#,
+        r#""shear""#,
+        "1, -1",
+        "1, 2",
+        "symmetry = \"derive\"",
+    );
+    store.register(&c, None).await.unwrap();
+    finish_all(&store, "src", |s| {
+        let k = s.seed as f64;
+        let (eta, lambda) = (3.0 + k, 0.1 * k * s.rate as f64);
+        if s.model == Model::Smooth {
+            // Smooth particles' results stored before the split: no part rows.
+            return result_with(s, eta, lambda);
+        }
+        result_with_sources(s, eta, lambda, 0.5 * k, 0.04 * k + 0.01 * s.rate as f64)
+    })
+    .await;
+    let f = Filter {
+        campaign: Some("src".into()),
+        ..Filter::default()
+    };
+    let agg = store.table(View::Aggregates, &f).await.unwrap();
+    let get = |m: &str, sign: i64, q: &str| {
+        lookup(
+            &agg,
+            &[
+                ("model", text(m)),
+                ("sign", Cell::Sign(sign)),
+                ("quantity", text(q)),
+            ],
+            "mean",
+        )
+    };
+    // ratchet-cw +, seeds 1 and 2: contact_normal.eta = 0.5, 1.0; lambda part 0.05, 0.09;
+    // lubrication.eta = 4 − 1 − 0.5, 5 − 1 − 1 (mean 2.75); spins half and whole the contact λ part.
+    close(
+        get("ratchet-cw", 1, "contact_normal.eta"),
+        0.75,
+        "cw+ normal eta",
+    );
+    close(
+        get("ratchet-cw", 1, "contact_normal.lambda"),
+        0.07,
+        "cw+ normal lambda",
+    );
+    close(
+        get("ratchet-cw", 1, "lubrication.eta"),
+        2.75,
+        "cw+ lubrication eta",
+    );
+    close(
+        get("ratchet-cw", 1, "lubrication.lambda"),
+        0.15 - 0.07,
+        "cw+ lub lambda",
+    );
+    close(get("ratchet-cw", 1, "imposed.eta"), 1.0, "imposed");
+    close(get("ratchet-cw", 1, "spin_large"), 0.07, "spin");
+    close(
+        get("ratchet-cw", 1, "contact_antisymmetric"),
+        -0.07,
+        "antisymmetric",
+    );
+    // The parts sum to the total.
+    let sum: f64 = [
+        "imposed",
+        "lubrication",
+        "contact_normal",
+        "contact_tangential",
+    ]
+    .iter()
+    .map(|p| get("ratchet-cw", -1, &format!("{p}.lambda")).unwrap())
+    .sum();
+    close(get("ratchet-cw", -1, "lambda"), sum, "sum rule");
+    // ratchet-ccw + is derived from ratchet-cw − (contact λ part 0.03, 0.07): η parts
+    // equal, λ parts and the pseudo-scalars change sign.
+    close(
+        get("ratchet-ccw", 1, "contact_normal.eta"),
+        0.75,
+        "ccw+ normal eta",
+    );
+    close(
+        get("ratchet-ccw", 1, "contact_normal.lambda"),
+        -0.05,
+        "ccw+ normal lambda",
+    );
+    close(
+        get("ratchet-ccw", 1, "spin_small"),
+        0.025 * -1.0,
+        "ccw+ spin",
+    );
+    close(
+        get("ratchet-ccw", 1, "contact_antisymmetric"),
+        0.05,
+        "ccw+ antisymmetric",
+    );
+    // Results without the split add no rows, and the chirality parity covers the parts.
+    assert_eq!(get("smooth", 1, "lubrication.eta"), None);
+    assert!(get("smooth", 1, "eta").is_some());
+    let chir = store.table(View::ChiralityParity, &f).await.unwrap();
+    let odd = lookup(
+        &chir,
+        &[
+            ("sign", Cell::Sign(1)),
+            ("quantity", text("contact_normal.lambda")),
+        ],
+        "odd",
+    );
+    close(odd, (0.07 - -0.05) / 2.0, "odd part of the contact lambda");
+    // A part's name is a valid filter; a made-up one is refused naming the field.
+    let one = Filter {
+        quantity: Some("lubrication.lambda_over_eta".into()),
+        ..f.clone()
+    };
+    assert!(one.check().is_ok());
+    let bad = Filter {
+        quantity: Some("lubrication.zeta".into()),
+        ..f
+    };
+    let e = bad.check().unwrap_err();
+    assert!(
+        e.contains("quantity") && e.contains("lubrication.eta"),
+        "{e}"
     );
 }

@@ -17,7 +17,7 @@ pub use friction::Friction;
 use friction::{check_friction, check_mu};
 pub use stiffness::Stiffness;
 use sweep::Point;
-pub use sweep::{Design, Sweep};
+pub use sweep::Sweep;
 
 use std::path::Path;
 

@@ -224,14 +224,30 @@ fn one_at_a_time_runs_the_baseline_once_and_each_axis_alone() {
     };
     // k_n × 1, k_t/k_n = 0.5 (the table's), δ = 1e-3 (the default) and μ_lock = ∞ give
     // the baseline scene again, so they are the baseline job, labelled "".
-    assert_eq!(labels(Model::Smooth), ["", "kn_scale=0.5", "kn_scale=3", "delta=0.01"]);
+    assert_eq!(
+        labels(Model::Smooth),
+        ["", "kn_scale=0.5", "kn_scale=3", "delta=0.01"]
+    );
     assert_eq!(
         labels(Model::Gear),
-        ["", "kn_scale=0.5", "kn_scale=3", "kt_over_kn=0.25", "delta=0.01"]
+        [
+            "",
+            "kn_scale=0.5",
+            "kn_scale=3",
+            "kt_over_kn=0.25",
+            "delta=0.01"
+        ]
     );
     assert_eq!(
         labels(Model::RatchetCw),
-        ["", "kn_scale=0.5", "kn_scale=3", "kt_over_kn=0.25", "delta=0.01", "mu_lock=1"]
+        [
+            "",
+            "kn_scale=0.5",
+            "kn_scale=3",
+            "kt_over_kn=0.25",
+            "delta=0.01",
+            "mu_lock=1"
+        ]
     );
     let (kn0, kt0) = default_stiffness(Model::Gear, 0.7);
     for j in c.jobs().iter().filter(|j| j.scene.model == Model::Gear) {
@@ -243,12 +259,15 @@ fn one_at_a_time_runs_the_baseline_once_and_each_axis_alone() {
             "delta=0.01" => (kn0, kt0, 1e-2),
             _ => (kn0, kt0, 1e-3),
         };
-        assert_eq!((n.kn.unwrap(), n.kt.unwrap(), n.delta), want, "{}", j.variant);
+        assert_eq!(
+            (n.kn.unwrap(), n.kt.unwrap(), n.delta),
+            want,
+            "{}",
+            j.variant
+        );
     }
-    let product = campaign(
-        "models = [\"gear\"]\nkn_scale = [0.5, 3.0]\ndelta = [1e-2, 1e-4]\n",
-    )
-    .unwrap();
+    let product =
+        campaign("models = [\"gear\"]\nkn_scale = [0.5, 3.0]\ndelta = [1e-2, 1e-4]\n").unwrap();
     assert_eq!(product.jobs().len(), 4);
 }
 

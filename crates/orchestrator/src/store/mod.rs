@@ -20,7 +20,7 @@ pub use any::DbStore;
 pub use dump::Dump;
 pub use postgres::{PgOptions, PgStore, is_postgres_url, redact};
 pub use sqlite::{SqliteStore, StoreOptions};
-pub use tables::{Cell, Filter, QUANTITIES, Table, View};
+pub use tables::{Cell, Filter, QUANTITIES, SOURCE_QUANTITIES, Table, View};
 
 use std::future::Future;
 use std::path::Path;

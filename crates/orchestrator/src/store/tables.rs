@@ -17,6 +17,33 @@ pub const QUANTITIES: [&str; 10] = [
     "stuck_fraction",
 ];
 
+/// Quantities read from each result's JSON (the stress by source, the spins and the
+/// antisymmetric contact stress; docs/physics.md §4.1), after [`QUANTITIES`] in display
+/// order: `part.eta`, `part.lambda` and `part.lambda_over_eta` per part.
+pub const SOURCE_QUANTITIES: [&str; 21] = [
+    "imposed.eta",
+    "imposed.lambda",
+    "imposed.lambda_over_eta",
+    "lubrication.eta",
+    "lubrication.lambda",
+    "lubrication.lambda_over_eta",
+    "contact_normal.eta",
+    "contact_normal.lambda",
+    "contact_normal.lambda_over_eta",
+    "contact_tangential.eta",
+    "contact_tangential.lambda",
+    "contact_tangential.lambda_over_eta",
+    "contact_tangential_engaged.eta",
+    "contact_tangential_engaged.lambda",
+    "contact_tangential_engaged.lambda_over_eta",
+    "contact_tangential_free.eta",
+    "contact_tangential_free.lambda",
+    "contact_tangential_free.lambda_over_eta",
+    "spin_small",
+    "spin_large",
+    "contact_antisymmetric",
+];
+
 /// One of the result views.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum View {
@@ -78,7 +105,7 @@ pub struct Filter {
     pub campaign: Option<String>,
     /// Only this flow.
     pub flow: Option<Flow>,
-    /// Only this quantity (one of [`QUANTITIES`]).
+    /// Only this quantity (one of [`QUANTITIES`] or [`SOURCE_QUANTITIES`]).
     pub quantity: Option<String>,
 }
 
@@ -86,10 +113,13 @@ impl Filter {
     /// Checks the quantity name.
     pub fn check(&self) -> Result<(), String> {
         match &self.quantity {
-            Some(q) if !QUANTITIES.contains(&q.as_str()) => Err(format!(
-                "quantity = {q:?}: allowed: {}",
-                QUANTITIES.join(", ")
-            )),
+            Some(q) if !QUANTITIES.iter().chain(&SOURCE_QUANTITIES).any(|k| k == q) => {
+                Err(format!(
+                    "quantity = {q:?}: allowed: {}, and from the stress by source: {}",
+                    QUANTITIES.join(", "),
+                    SOURCE_QUANTITIES.join(", ")
+                ))
+            }
             _ => Ok(()),
         }
     }
