@@ -188,3 +188,54 @@ fn bad_input_gets_a_clear_error() {
         "an estimate or a refused command created the database"
     );
 }
+
+/// An estimate and an export only read their source: a database of an older schema (the
+/// committed paper500 one) is read through an upgraded snapshot and stays byte for byte.
+#[test]
+fn estimate_and_export_leave_an_older_database_untouched() {
+    let dir = std::env::temp_dir().join(format!("oddflow-untouched-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let db = dir.join("old.sqlite");
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("docs/results/paper500/paper500.sqlite");
+    std::fs::copy(&src, &db).unwrap();
+    let before = std::fs::read(&db).unwrap();
+    let campaign = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/smoke.toml");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_oddflow"))
+        .arg("campaign")
+        .arg(&campaign)
+        .arg("--estimate")
+        .arg("--db")
+        .arg(&db)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("finished runs"),
+        "fitted on the stored runs: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_oddflow"))
+        .arg("export")
+        .arg("--db")
+        .arg(&db)
+        .arg("--to")
+        .arg(dir.join("copy.sqlite"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        std::fs::read(&db).unwrap() == before,
+        "the source was written"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

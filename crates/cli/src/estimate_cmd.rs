@@ -4,14 +4,12 @@
 use std::path::Path;
 
 use oddflow_orchestrator::estimate::{Estimate, StoredRuns, estimate, stored_samples};
-use oddflow_orchestrator::{
-    Campaign, DbStore, OrchestratorError, SqliteStore, StoreOptions, is_postgres_url,
-};
+use oddflow_orchestrator::{Campaign, DbStore, SqliteStore, is_postgres_url};
 
 use crate::setup::{open, runtime, seconds};
 
 /// The runs of `db` for the cost model: a SQLite file is read without writing to it (one
-/// of an older schema is brought up to date first, as every command does); a file that
+/// of an older schema through an upgraded snapshot, the file itself untouched); a file that
 /// does not exist has none.
 async fn stored_runs(db: &str, busy_timeout: f64) -> anyhow::Result<StoredRuns> {
     if !is_postgres_url(db) && !Path::new(db).exists() {
@@ -20,22 +18,21 @@ async fn stored_runs(db: &str, busy_timeout: f64) -> anyhow::Result<StoredRuns> 
             samples: Vec::new(),
         });
     }
-    let store = if is_postgres_url(db) {
-        open(db, busy_timeout, false).await?
+    // Read-only: a database of an older schema is read through an upgraded snapshot, so
+    // an estimate never migrates the file it reads.
+    let (store, snapshot) = if is_postgres_url(db) {
+        (open(db, busy_timeout, false).await?, None)
     } else {
-        let read_only = StoreOptions {
-            busy_timeout: seconds("busy-timeout", busy_timeout)?,
-            create: false,
-            read_only: true,
-        };
-        match SqliteStore::open(Path::new(db), &read_only).await {
-            Ok(s) => DbStore::Sqlite(s),
-            Err(OrchestratorError::SchemaTooOld { .. }) => open(db, busy_timeout, false).await?,
-            Err(e) => return Err(e.into()),
-        }
+        let timeout = seconds("busy-timeout", busy_timeout)?;
+        let (s, dir) = SqliteStore::open_for_reading(Path::new(db), timeout).await?;
+        (DbStore::Sqlite(s), dir)
     };
-    let runs = stored_samples(&store).await?;
+    let runs = stored_samples(&store).await;
     store.close().await;
+    if let Some(dir) = snapshot {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    let runs = runs?;
     Ok(runs)
 }
 

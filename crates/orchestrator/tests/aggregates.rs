@@ -353,8 +353,10 @@ async fn the_stress_by_source_aggregates_per_part_with_the_parity_signs() {
         let k = s.seed as f64;
         let (eta, lambda) = (3.0 + k, 0.1 * k * s.rate as f64);
         if s.model == Model::Smooth {
-            // Smooth particles' results stored before the split: no part rows.
-            return result_with(s, eta, lambda);
+            // Smooth particles' results as stored before the split: no part rows.
+            let mut r = result_with(s, eta, lambda);
+            (r.stress_by_source, r.mean_spin, r.contact_antisymmetric) = (None, None, None);
+            return r;
         }
         result_with_sources(s, eta, lambda, 0.5 * k, 0.04 * k + 0.01 * s.rate as f64)
     })

@@ -48,6 +48,11 @@ pub struct ReportArgs {
     /// window 3–15 and the automatic length replayed on its series.
     #[arg(long, conflicts_with_all = ["rules", "verdict"])]
     pub steady: bool,
+    /// Write the sensitivity page instead (OUT/sensitivity.md): λ/η, its chirality parts
+    /// and their split by source against k_n, k_t/k_n, δ and μ_lock, from a campaign
+    /// that varies them one at a time (default campaign "sensitivity").
+    #[arg(long, conflicts_with_all = ["rules", "verdict", "steady"])]
+    pub sensitivity: bool,
     /// Database of the rules study the verdict page compares with (read-only).
     #[arg(long, default_value = "docs/results/rules/rules.sqlite")]
     pub rules_db: PathBuf,
@@ -111,6 +116,12 @@ pub fn main(args: ReportArgs) -> Result<(), ReportError> {
             files.len(),
             args.out.join("steady_state").display()
         );
+        return Ok(());
+    }
+    if args.sensitivity {
+        let campaign = args.campaign.as_deref().unwrap_or("sensitivity");
+        let path = crate::sensitivity::generate(&args.db, campaign, &args.out)?;
+        println!("wrote {}", path.display());
         return Ok(());
     }
     if args.verdict {

@@ -27,6 +27,7 @@ mod parameters;
 pub mod plot;
 mod report;
 pub mod rules;
+pub mod sensitivity;
 pub mod snapshot;
 pub mod steady;
 pub mod trends;

@@ -73,12 +73,23 @@ pub struct Sweep {
     /// Lubrication regularisations δ.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub delta: Vec<f64>,
-    /// Friction coefficients of engaged ratchet teeth (∞ allowed).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    /// Friction coefficients of engaged ratchet teeth (∞ allowed; JSON has no ∞, so the
+    /// stored definition holds it as null, read back as ∞).
+    #[serde(
+        default,
+        skip_serializing_if = "Vec::is_empty",
+        deserialize_with = "infinite_from_null"
+    )]
     pub mu_lock: Vec<f64>,
     /// Friction coefficients of free ratchet teeth.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub mu_free: Vec<f64>,
+}
+
+/// Reads a list of numbers in which null stands for ∞ (as serde_json writes ∞).
+fn infinite_from_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let v: Vec<Option<f64>> = Deserialize::deserialize(d)?;
+    Ok(v.into_iter().map(|x| x.unwrap_or(f64::INFINITY)).collect())
 }
 
 /// One point of the sweep: the value of each axis that has one.

@@ -278,3 +278,11 @@ fn an_unknown_design_is_refused_by_name() {
         &["grid.design", "latin", "one-at-a-time"],
     );
 }
+
+#[test]
+fn a_definition_with_an_infinite_mu_lock_reads_back() {
+    let c = campaign("models = [\"ratchet-cw\"]\nmu_lock = [1.0, inf]\n").unwrap();
+    let json = c.definition_json().unwrap();
+    let back: Campaign = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.sweep.mu_lock, [1.0, f64::INFINITY]);
+}

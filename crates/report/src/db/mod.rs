@@ -127,22 +127,21 @@ impl Database {
                 .await
                 .map_err(ReportError::Store)?
         } else {
-            let read_only = StoreOptions {
-                create: false,
-                read_only: true,
-                ..StoreOptions::default()
-            };
-            match SqliteStore::open(path, &read_only).await {
-                Ok(s) => DbStore::Sqlite(s),
+            match SqliteStore::open_for_reading(path, StoreOptions::default().busy_timeout).await {
+                Ok((s, dir)) => {
+                    copy = dir;
+                    DbStore::Sqlite(s)
+                }
                 Err(OrchestratorError::NoDatabase { .. }) => {
                     return Err(ReportError::NoDatabase {
                         path: path.to_owned(),
                     });
                 }
-                Err(OrchestratorError::SchemaTooOld { .. }) => {
-                    let (dir, store) = Self::upgraded_copy(path).await?;
-                    copy = Some(dir);
-                    store
+                Err(error @ OrchestratorError::Migrate { .. }) => {
+                    return Err(ReportError::Upgrade {
+                        path: path.to_owned(),
+                        error,
+                    });
                 }
                 Err(e) => return Err(ReportError::Store(e)),
             }
@@ -153,43 +152,6 @@ impl Database {
             variant: String::new(),
             copy,
         })
-    }
-
-    /// A database of an older schema: copied to a temporary directory, the copy migrated.
-    async fn upgraded_copy(path: &Path) -> Result<(PathBuf, DbStore), ReportError> {
-        let dir = std::env::temp_dir().join(format!(
-            "oddflow-report-upgrade-{}-{}",
-            std::process::id(),
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_nanos())
-        ));
-        let io = |e| ReportError::Io {
-            path: dir.clone(),
-            cause: e,
-        };
-        std::fs::create_dir_all(&dir).map_err(io)?;
-        let file = dir.join("upgraded.sqlite");
-        std::fs::copy(path, &file).map_err(|e| ReportError::Io {
-            path: path.to_owned(),
-            cause: e,
-        })?;
-        tracing::info!(
-            "{} has an older schema: reading an upgraded copy",
-            path.display()
-        );
-        let opts = StoreOptions {
-            create: false,
-            ..StoreOptions::default()
-        };
-        let store =
-            SqliteStore::open(&file, &opts)
-                .await
-                .map_err(|error| ReportError::Upgrade {
-                    path: path.to_owned(),
-                    error,
-                })?;
-        Ok((dir, DbStore::Sqlite(store)))
     }
 
     /// Reads the rows of friction variant `variant` (e.g. `"slip"`; empty for the

@@ -175,6 +175,8 @@ pub struct StoredRun {
     pub model: Model,
     /// Seed.
     pub seed: i64,
+    /// The job's variant label (friction beyond the model, sweep axes).
+    pub variant: String,
     /// The job's scene.
     pub scene: Scene,
     /// The stored result.
@@ -212,6 +214,7 @@ impl Database {
                 id: j.id.clone(),
                 model: self.parse_name(&j.model, "model")?,
                 seed: j.seed,
+                variant: j.variant.clone(),
                 scene,
                 result,
                 series,
