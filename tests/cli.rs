@@ -528,3 +528,45 @@ fn unpublished_revisions_and_settings_that_act_on_nothing_are_refused_by_name() 
         "{stderr}"
     );
 }
+
+#[test]
+fn a_run_off_a_terminal_logs_a_progress_line_every_few_percent() {
+    let args = with("--strain", "2");
+    let out = Command::new(env!("CARGO_BIN_EXE_oddflow"))
+        .arg("run")
+        .args(&args)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("progress: strain "))
+        .collect();
+    // one line per 5 % (steps report every 32 steps, so a few may share one)
+    assert!(lines.len() >= 10, "{stderr}");
+    let percents: Vec<f64> = lines
+        .iter()
+        .map(|l| {
+            let open = l.find('(').unwrap();
+            let close = l.find(" %)").unwrap();
+            l[open + 1..close].parse().unwrap()
+        })
+        .collect();
+    assert!(percents.windows(2).all(|w| w[1] > w[0]), "{percents:?}");
+    for l in &lines {
+        assert!(
+            l.contains("elapsed ") && l.contains("ETA ") && l.contains("steps "),
+            "{l}"
+        );
+    }
+    let eta: f64 = lines
+        .last()
+        .unwrap()
+        .rsplit(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .expect("η over the last strain once samples exist");
+    assert!(eta > 1.0, "η of a suspension exceeds the solvent's: {eta}");
+}

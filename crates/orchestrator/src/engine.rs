@@ -100,6 +100,7 @@ fn fake_run(scene: &Scene, opts: &RunOptions<'_>, job_millis: u64) -> Result<Run
                 strain,
                 total: scene.strain,
                 steps: u64::from(done),
+                eta: None,
             });
         }
     }

@@ -217,4 +217,6 @@ pub struct Progress {
     pub total: f64,
     /// Steps so far.
     pub steps: u64,
+    /// η over the last strain unit of samples (`None` before the first sample).
+    pub eta: Option<f64>,
 }

@@ -65,6 +65,21 @@ impl Sampler {
         }
     }
 
+    /// η averaged over the samples of the last `span` strain (for progress lines; `None`
+    /// before the first sample).
+    pub(crate) fn recent_eta(&self, basis: &FlowBasis, rate: f64, span: f64) -> Option<f64> {
+        let last = self.series.last()?.strain;
+        let (sum, n) = self
+            .series
+            .iter()
+            .rev()
+            .take_while(|s| s.strain >= last - span)
+            .fold((0.0, 0usize), |(sum, n), s| {
+                (sum + Rheology::of(s.stress, basis, rate).eta, n + 1)
+            });
+        Some(sum / n as f64)
+    }
+
     /// Sets the step length of the last sample (known only after the step).
     pub(crate) fn set_last_dt(&mut self, dt: f64) {
         if let Some(s) = self.series.last_mut() {

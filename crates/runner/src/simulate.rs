@@ -86,6 +86,7 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
                     strain: engine.st.strain,
                     total,
                     steps: engine.st.steps,
+                    eta: engine.st.sampler.recent_eta(&basis, scene.rate_sign(), 1.0),
                 });
             }
         }
