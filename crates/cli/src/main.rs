@@ -8,6 +8,7 @@ mod estimate_cmd;
 mod interrupt;
 mod length;
 mod numerics_flags;
+mod progress;
 mod run_cmd;
 mod run_dir;
 mod run_summary;
