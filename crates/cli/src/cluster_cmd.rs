@@ -3,20 +3,18 @@
 //! slurm` writes (and submits) an sbatch job array of workers.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::{Context, bail};
 use clap::Args;
-use oddflow_orchestrator::{
-    Campaign, DbStore, RunnerOptions, SqliteStore, is_postgres_url, redact, run_worker,
-};
+use oddflow_orchestrator::{Campaign, RunnerOptions, is_postgres_url, redact, run_worker};
 
 use crate::campaign_cmd::{JOBS_INTERRUPTED, ProgressMode, check_cores, engine, reporter};
 use crate::interrupt::spawn_interrupt_handler;
-use crate::setup::{open, positive_seconds, runtime, seconds};
+use crate::setup::{open, open_to_read, positive_seconds, runtime, seconds};
 
 /// Flags of `oddflow worker`.
 #[derive(Args, Debug)]
@@ -150,21 +148,9 @@ pub(crate) fn main_export(args: ExportArgs) -> anyhow::Result<()> {
         "--db and --to are the same database; allowed: two different ones"
     );
     runtime()?.block_on(async {
-        // The source is only read: one of an older schema through an upgraded snapshot.
-        let (from, snapshot) = if is_postgres_url(&args.db) {
-            (open(&args.db, 30.0, false).await?, None)
-        } else {
-            let (s, dir) =
-                SqliteStore::open_for_reading(Path::new(&args.db), seconds("busy-timeout", 30.0)?)
-                    .await?;
-            (DbStore::Sqlite(s), dir)
-        };
+        let from = open_to_read(&args.db, 30.0).await?;
         let to = open(&args.to, 30.0, true).await?;
-        let dump = from.dump(args.campaign.as_deref()).await;
-        if dump.is_err() {
-            from.close().await;
-        }
-        let dump = dump?;
+        let dump = from.dump(args.campaign.as_deref()).await?;
         to.load(&dump, args.replace).await?;
         let counts: Vec<String> = dump
             .counts()
@@ -181,9 +167,6 @@ pub(crate) fn main_export(args: ExportArgs) -> anyhow::Result<()> {
         );
         from.close().await;
         to.close().await;
-        if let Some(dir) = snapshot {
-            let _ = std::fs::remove_dir_all(dir);
-        }
         Ok(())
     })
 }

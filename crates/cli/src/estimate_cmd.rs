@@ -4,9 +4,9 @@
 use std::path::Path;
 
 use oddflow_orchestrator::estimate::{Estimate, StoredRuns, estimate, stored_samples};
-use oddflow_orchestrator::{Campaign, DbStore, SqliteStore, is_postgres_url};
+use oddflow_orchestrator::{Campaign, DbStore, is_postgres_url};
 
-use crate::setup::{open, runtime, seconds};
+use crate::setup::{open_to_read, runtime};
 
 /// The runs of `db` for the cost model: a SQLite file is read without writing to it (one
 /// of an older schema through an upgraded snapshot, the file itself untouched); a file that
@@ -18,20 +18,9 @@ async fn stored_runs(db: &str, busy_timeout: f64) -> anyhow::Result<StoredRuns> 
             samples: Vec::new(),
         });
     }
-    // Read-only: a database of an older schema is read through an upgraded snapshot, so
-    // an estimate never migrates the file it reads.
-    let (store, snapshot) = if is_postgres_url(db) {
-        (open(db, busy_timeout, false).await?, None)
-    } else {
-        let timeout = seconds("busy-timeout", busy_timeout)?;
-        let (s, dir) = SqliteStore::open_for_reading(Path::new(db), timeout).await?;
-        (DbStore::Sqlite(s), dir)
-    };
+    let store = open_to_read(db, busy_timeout).await?;
     let runs = stored_samples(&store).await;
     store.close().await;
-    if let Some(dir) = snapshot {
-        let _ = std::fs::remove_dir_all(dir);
-    }
     let runs = runs?;
     Ok(runs)
 }

@@ -31,6 +31,19 @@ pub(crate) fn positive_seconds(flag: &str, value: f64) -> anyhow::Result<Duratio
 
 /// Opens the store `db` names: a SQLite file (`create`: make it if missing) or a
 /// PostgreSQL URL.
+/// Opens a database that the command only reads: a SQLite file of an older schema through
+/// an upgraded snapshot, so the file itself is never migrated.
+pub(crate) async fn open_to_read(db: &str, busy_timeout: f64) -> anyhow::Result<DbStore> {
+    if oddflow_orchestrator::is_postgres_url(db) {
+        return open(db, busy_timeout, false).await;
+    }
+    let timeout = seconds("busy-timeout", busy_timeout)?;
+    let store =
+        oddflow_orchestrator::SqliteStore::open_for_reading(std::path::Path::new(db), timeout)
+            .await?;
+    Ok(DbStore::Sqlite(store))
+}
+
 pub(crate) async fn open(db: &str, busy_timeout: f64, create: bool) -> anyhow::Result<DbStore> {
     let opts = StoreOptions {
         busy_timeout: seconds("busy-timeout", busy_timeout)?,

@@ -112,8 +112,6 @@ pub struct Database {
     path: PathBuf,
     /// The friction variant whose rows are read (empty: the defaults).
     variant: String,
-    /// Temporary directory of an upgraded copy, removed on close.
-    copy: Option<PathBuf>,
 }
 
 impl Database {
@@ -121,17 +119,13 @@ impl Database {
     pub async fn open(path: &Path) -> Result<Database, ReportError> {
         let name = path.to_string_lossy().into_owned();
         let shown = PathBuf::from(shown_db(path));
-        let mut copy = None;
         let store = if is_postgres_url(&name) {
             DbStore::open(&name, &StoreOptions::default(), &PgOptions::default())
                 .await
                 .map_err(ReportError::Store)?
         } else {
             match SqliteStore::open_for_reading(path, StoreOptions::default().busy_timeout).await {
-                Ok((s, dir)) => {
-                    copy = dir;
-                    DbStore::Sqlite(s)
-                }
+                Ok(s) => DbStore::Sqlite(s),
                 Err(OrchestratorError::NoDatabase { .. }) => {
                     return Err(ReportError::NoDatabase {
                         path: path.to_owned(),
@@ -150,7 +144,6 @@ impl Database {
             store,
             path: shown,
             variant: String::new(),
-            copy,
         })
     }
 
@@ -165,12 +158,9 @@ impl Database {
         &self.path
     }
 
-    /// Closes the connection (and removes an upgraded copy).
+    /// Closes the connection (and so removes an upgraded snapshot).
     pub async fn close(&self) {
         self.store.close().await;
-        if let Some(dir) = &self.copy {
-            let _ = std::fs::remove_dir_all(dir);
-        }
     }
 
     fn store_err(&self, e: OrchestratorError) -> ReportError {

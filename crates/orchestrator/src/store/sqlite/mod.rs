@@ -53,6 +53,8 @@ pub struct SqliteStore {
     pool: SqlitePool,
     path: PathBuf,
     busy_timeout: Duration,
+    /// Temporary directory of an upgraded snapshot this store reads, removed on close.
+    snapshot: Option<PathBuf>,
 }
 
 static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations");
@@ -105,6 +107,7 @@ impl SqliteStore {
             pool,
             path: path.to_owned(),
             busy_timeout: opts.busy_timeout,
+            snapshot: None,
         };
         store.migrate().await?;
         Ok(store)
@@ -130,6 +133,7 @@ impl SqliteStore {
             pool,
             path: path.to_owned(),
             busy_timeout: opts.busy_timeout,
+            snapshot: None,
         };
         let known = Self::known_schema_version();
         if let Some(applied) = store.unknown_migration().await? {
@@ -175,12 +179,9 @@ impl SqliteStore {
 
     /// Opens a database to read it and never write it: read-only when its schema is
     /// current; when older, a snapshot of it (`VACUUM INTO` from a read-only connection, so
-    /// it includes what the WAL holds) in a new temporary directory, migrated there. The
-    /// directory is returned with the store; the caller removes it after closing.
-    pub async fn open_for_reading(
-        path: &Path,
-        busy_timeout: Duration,
-    ) -> StoreResult<(SqliteStore, Option<PathBuf>)> {
+    /// it includes what the WAL holds) in a new temporary directory, migrated there and
+    /// removed by [`SqliteStore::close`].
+    pub async fn open_for_reading(path: &Path, busy_timeout: Duration) -> StoreResult<SqliteStore> {
         let read_only = StoreOptions {
             create: false,
             read_only: true,
@@ -190,7 +191,7 @@ impl SqliteStore {
             Err(OrchestratorError::SchemaTooOld { .. }) => {
                 Self::open_read_only_raw(path, busy_timeout).await?
             }
-            other => return other.map(|s| (s, None)),
+            other => return other,
         };
         let dir = std::env::temp_dir().join(format!(
             "oddflow-upgrade-{}-{}",
@@ -218,7 +219,10 @@ impl SqliteStore {
             busy_timeout,
         };
         match Self::open(&file, &writable).await {
-            Ok(s) => Ok((s, Some(dir))),
+            Ok(s) => Ok(SqliteStore {
+                snapshot: Some(dir),
+                ..s
+            }),
             Err(e) => {
                 let _ = std::fs::remove_dir_all(&dir);
                 Err(e)
@@ -242,6 +246,7 @@ impl SqliteStore {
             pool,
             path: path.to_owned(),
             busy_timeout,
+            snapshot: None,
         })
     }
 
@@ -255,9 +260,13 @@ impl SqliteStore {
         &self.pool
     }
 
-    /// Closes all connections (checkpointing the WAL).
+    /// Closes all connections (checkpointing the WAL), and removes the snapshot a store
+    /// of [`SqliteStore::open_for_reading`] read.
     pub async fn close(&self) {
         self.pool.close().await;
+        if let Some(dir) = &self.snapshot {
+            let _ = std::fs::remove_dir_all(dir);
+        }
     }
 
     /// Newest migration version this binary ships.
