@@ -2,8 +2,9 @@
 //! or Ctrl-C stops it with its partial outputs and a resume line, a SIGKILL loses only
 //! what came after the last checkpoint, and `oddflow run --resume DIR` ends with the same
 //! bits as an uninterrupted run (its JSON summary but the wall time, and every file of
-//! its folder), on one thread and on two, and also when it continues a finished run to a
-//! longer strain. Bad values and folders are refused by name, and nothing in them is lost.
+//! its folder, the trajectory included), on one thread and on two, and also when it
+//! continues a finished run to a longer strain. Bad values and folders are refused by
+//! name, and nothing in them is lost.
 
 mod support;
 
@@ -29,6 +30,10 @@ const SCENE: [&str; 10] = [
     "80",
 ];
 const LONG: Duration = Duration::from_secs(300);
+/// The flags of the interrupted runs and their references: the trajectory files are
+/// among the outputs compared bit for bit.
+const TRAJECTORY_AND_CHECKPOINTS: &[&str] =
+    &["--checkpoint-every", "0.5", "--trajectory-every", "0.25"];
 
 /// What a run leaves: its JSON summary without the wall time, and every file of its
 /// folder (summary.json without the wall time).
@@ -62,6 +67,16 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         map.insert(name, bytes);
     }
     map
+}
+
+/// Asserts two runs left the same bits, naming the first file that differs.
+fn same(got: &Outputs, want: &Outputs) {
+    assert_eq!(got.json, want.json, "the JSON summaries differ");
+    let names = |o: &Outputs| o.files.keys().cloned().collect::<Vec<_>>();
+    assert_eq!(names(got), names(want), "the folders hold other files");
+    for (name, bytes) in &want.files {
+        assert!(got.files[name] == *bytes, "{name} differs");
+    }
 }
 
 fn outputs(out: &Output, dir: &Path) -> Outputs {
@@ -122,7 +137,7 @@ fn interrupt(dir: &Path, strain: &str, sig: &str, code: i32, full_series: &[u8])
     let child = spawn(
         &[&SCENE[..], &["--strain", strain, "--json", "--out"]].concat(),
         dir,
-        &["--checkpoint-every", "0.5"],
+        TRAJECTORY_AND_CHECKPOINTS,
     );
     wait_for(LONG, "the first checkpoint", || {
         checkpoint_strain(dir).is_some()
@@ -151,7 +166,7 @@ fn interrupt(dir: &Path, strain: &str, sig: &str, code: i32, full_series: &[u8])
 fn stopped_killed_and_resumed(threads: &str) {
     let reference_dir = temp_dir("resume-reference");
     let reference = outputs(
-        &run(&reference_dir, "12", &["--checkpoint-every", "0.5"]),
+        &run(&reference_dir, "12", TRAJECTORY_AND_CHECKPOINTS),
         &reference_dir,
     );
     let dir = temp_dir("resume");
@@ -172,7 +187,7 @@ fn stopped_killed_and_resumed(threads: &str) {
         .args(["--threads", threads, "--json"])
         .output()
         .unwrap();
-    assert_eq!(outputs(&out, &dir), reference);
+    same(&outputs(&out, &dir), &reference);
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&reference_dir);
 }
@@ -196,7 +211,7 @@ fn a_run_stopped_by_sigterm_and_killed_resumes_to_the_same_bits_on_two_threads()
 fn ctrl_c_stops_a_run_that_then_resumes_to_the_same_bits() {
     let reference_dir = temp_dir("sigint-reference");
     let reference = outputs(
-        &run(&reference_dir, "10", &["--checkpoint-every", "0.5"]),
+        &run(&reference_dir, "10", TRAJECTORY_AND_CHECKPOINTS),
         &reference_dir,
     );
     let dir = temp_dir("sigint");
@@ -206,7 +221,7 @@ fn ctrl_c_stops_a_run_that_then_resumes_to_the_same_bits() {
         .arg(&dir)
         .output()
         .unwrap();
-    assert_eq!(outputs(&out, &dir), reference);
+    same(&outputs(&out, &dir), &reference);
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&reference_dir);
 }
@@ -217,9 +232,10 @@ fn ctrl_c_stops_a_run_that_then_resumes_to_the_same_bits() {
 #[test]
 fn a_finished_run_continued_to_a_longer_strain_is_the_longer_run() {
     let longer_dir = temp_dir("longer");
-    let longer = outputs(&run(&longer_dir, "6", &[]), &longer_dir);
+    let trajectory = ["--trajectory-every", "0.25"];
+    let longer = outputs(&run(&longer_dir, "6", &trajectory), &longer_dir);
     let dir = temp_dir("continued");
-    assert_ok(&run(&dir, "3", &[]));
+    assert_ok(&run(&dir, "3", &trajectory));
     let refused = oddflow()
         .args(["run", "--resume"])
         .arg(&dir)

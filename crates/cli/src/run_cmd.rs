@@ -79,13 +79,19 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "DIR", conflicts_with_all = [
         "model", "mu", "mu_lock", "mu_free", "rule", "flow", "phi", "rate", "seed",
         "particles", "average_from", "init_mirror", "scene", "out", "snapshots",
-        "target_se", "max_strain", "bench_switch", "NumericsArgs",
+        "trajectory_every", "target_se", "max_strain", "bench_switch", "NumericsArgs",
     ])]
     resume: Option<PathBuf>,
     /// Strains at which to write snapshots, comma separated, each a strain or a range
     /// from:to:step (e.g. 0:10:0.5,15; default: start and end).
     #[arg(long, allow_hyphen_values = true)]
     snapshots: Option<String>,
+    /// Strain between two frames of the trajectory: DIR/trajectory.xyz (multi-frame
+    /// extended XYZ with each frame's cell as Lattice= and Origin=, which OVITO and ASE
+    /// read as it is) and DIR/contacts.dump (each frame's contacts as bonds, LAMMPS dump
+    /// local). Needs --out.
+    #[arg(long, allow_hyphen_values = true, value_name = "STRAIN")]
+    trajectory_every: Option<f64>,
     /// Print the summary as one JSON object on the last line of stdout.
     #[arg(long)]
     json: bool,
@@ -295,18 +301,24 @@ fn plan(args: &RunArgs) -> anyhow::Result<(Scene, Option<Folder>)> {
         .transpose()?;
     let scene = scene_from(args)?;
     scene.validate().map_err(anyhow::Error::msg)?;
+    if let Some(v) = args.trajectory_every {
+        oddflow_runner::trajectory::check_every(v, scene.strain)
+            .map_err(|e| anyhow::anyhow!("--{e}"))?;
+    }
     let folder = match &args.out {
-        Some(dir) => Some(run_dir::fresh(
-            dir,
-            &scene,
-            snapshots,
-            every,
-            &args.bench_switch,
-        )?),
+        Some(dir) => {
+            let mut folder = run_dir::fresh(dir, &scene, snapshots, every, &args.bench_switch)?;
+            folder.manifest.trajectory_every = args.trajectory_every;
+            Some(folder)
+        }
         None => {
             anyhow::ensure!(
                 every.is_none(),
                 "--checkpoint-every needs --out DIR (the checkpoint is written there)"
+            );
+            anyhow::ensure!(
+                args.trajectory_every.is_none(),
+                "--trajectory-every needs --out DIR (the trajectory is written there)"
             );
             None
         }
@@ -354,6 +366,7 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
     let opts = RunOptions {
         out_dir: folder.as_ref().map(|f| f.dir.clone()),
         snapshot_strains: folder.as_ref().map(Folder::snapshots).unwrap_or_default(),
+        trajectory_every: folder.as_ref().and_then(|f| f.manifest.trajectory_every),
         checkpoint: folder.as_ref().map(Folder::checkpointing),
         stop: Some(&stop),
         progress: Some(&progress),

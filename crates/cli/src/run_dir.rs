@@ -48,6 +48,10 @@ pub(crate) struct Manifest {
     /// The strains of the snapshots asked for (absent: the start and the end).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) snapshots: Option<Vec<f64>>,
+    /// Strain between two frames of the trajectory (`--trajectory-every`), which a resume
+    /// keeps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) trajectory_every: Option<f64>,
     /// Benchmark switches of the run (`--bench-switch`), which a resume keeps.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub(crate) bench_switch: String,
@@ -131,6 +135,7 @@ pub(crate) fn fresh(
             strain_reached: None,
             checkpoint_every: every.unwrap_or(CHECKPOINT_EVERY),
             snapshots,
+            trajectory_every: None,
             bench_switch: bench_switch.to_owned(),
             scene: scene.clone(),
         },

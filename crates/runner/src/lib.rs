@@ -26,6 +26,7 @@ mod sources;
 #[cfg(test)]
 mod tests;
 mod timing;
+pub mod trajectory;
 
 pub use angles::{ANGLE_BINS, ContactsByAngle};
 pub use checkpoint::{CheckpointInfo, read_checkpoint};
@@ -65,6 +66,9 @@ pub struct RunOptions<'a> {
     pub out_dir: Option<PathBuf>,
     /// Strains at which snapshots are written (to `out_dir`).
     pub snapshot_strains: Vec<f64>,
+    /// Strain Δγ between two frames of the trajectory (`trajectory.xyz` and
+    /// `contacts.dump` in `out_dir`, [`trajectory`]); `None` writes none.
+    pub trajectory_every: Option<f64>,
     /// Checkpointing; when the file exists and belongs to the same scene, the run resumes
     /// from it, and the result is bit-identical to an uninterrupted run.
     pub checkpoint: Option<Checkpointing>,

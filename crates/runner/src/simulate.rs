@@ -32,6 +32,9 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
     };
     let mut timing = Timing::after_packing(start, flags);
     let diverged = |strain: f64, reason: String| RunError::Diverged { strain, reason };
+    if let (Some(dir), Some(_)) = (&opts.out_dir, opts.trajectory_every) {
+        crate::trajectory::prepare(dir, state.next_frame)?;
+    }
     let mut engine = Engine::<B, F>::with_threads(scene, radii, area, state, opts.threads)
         .map_err(|r| diverged(0.0, r))?;
     engine.flags = flags;
@@ -41,6 +44,10 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
     let mut target_met = false;
     while engine.st.strain < total - 1e-12 {
         timing.open_if_due(engine.st.strain, engine.st.steps, || engine.profile());
+        // before any checkpoint at this strain, so that a resumed run never writes them
+        // again (the velocities of the last solve are not in the state)
+        write_due_snapshots(&mut engine, opts)?;
+        crate::trajectory::write_due(&mut engine, opts)?;
         // a checkpoint is written only where the state alone determines what follows
         let resumable = engine.resumable_here();
         if resumable && opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
@@ -53,7 +60,6 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
         if resumable {
             save_if_due(scene, &mut engine.st, opts)?;
         }
-        write_due_snapshots(&mut engine, opts)?;
         let strain = engine.st.strain;
         let dt = engine
             .step(total - strain)
@@ -92,6 +98,7 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
         }
     }
     write_due_snapshots(&mut engine, opts)?;
+    crate::trajectory::write_due(&mut engine, opts)?;
     summarise(scene, opts, &engine, &timing, target_met)
 }
 

@@ -101,12 +101,19 @@ pub(crate) struct State<B> {
     pub(crate) sampler: Sampler,
     pub(crate) next_checkpoint: f64,
     pub(crate) next_snapshot: usize,
+    /// Frames of the trajectory written so far ([`crate::trajectory`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub(crate) next_frame: u64,
     /// Statistics of frictional contacts over the averaging window ([`Engagement`]).
     #[serde(default)]
     pub(crate) engagement: Engagement,
     /// What the error step control carries from one step to the next ([`control`]).
     #[serde(default, skip_serializing_if = "ControlMemory::is_empty")]
     pub(crate) control: ControlMemory,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }
 
 impl<B> State<B> {
@@ -132,6 +139,7 @@ impl<B> State<B> {
             sampler: Sampler::new(sample_every, average_from),
             next_checkpoint: 0.0,
             next_snapshot: 0,
+            next_frame: 0,
             engagement: Engagement::default(),
             control: ControlMemory::default(),
         }
