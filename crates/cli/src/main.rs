@@ -5,6 +5,7 @@ mod campaign_cmd;
 mod cluster_cmd;
 mod error_line;
 mod estimate_cmd;
+mod init;
 mod interrupt;
 mod length;
 mod numerics_flags;

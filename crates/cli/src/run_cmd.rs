@@ -1,6 +1,7 @@
 //! `oddflow run`: one scene from flags or a scene file, with a progress bar on a terminal,
 //! a printed summary and, with `--json`, one JSON object as the last line of stdout.
 
+use crate::init;
 use crate::interrupt::{Messages, Received, Stopped, spawn_interrupt_handler};
 use crate::length::LengthArgs;
 use crate::numerics_flags::NumericsArgs;
@@ -11,7 +12,8 @@ use crate::snapshots;
 use anyhow::{Context, bail};
 use clap::Args;
 use oddflow_runner::{
-    Flow, Given, Model, Numerics, PARTICLES_MIN, Rule, RunError, RunOptions, RunResult, Scene,
+    Flow, Given, Initial, Model, Numerics, PARTICLES_MIN, Rule, RunError, RunOptions, RunResult,
+    Scene,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -60,6 +62,20 @@ pub(crate) struct RunArgs {
     /// Start from the mirror image of the seed's configuration.
     #[arg(long)]
     init_mirror: bool,
+    /// Start from a frame of an extended-XYZ file (oddflow's trajectory or snapshot, or
+    /// a user's with Lattice=, pos and radius) instead of the seed's packing: N and φ
+    /// come from the frame, the flow goes on from its cell's shift or phase. The contact
+    /// history and the step control's memory are not in a frame: the run starts with the
+    /// frame's stress to rounding, then parts from the original run's own continuation at
+    /// the level of the integration error; to continue a run bit for bit, use --resume.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["phi", "particles", "init_mirror"])]
+    init: Option<PathBuf>,
+    /// The frame of --init: 0 the first, -1 the last (the default), as ASE counts.
+    #[arg(long, allow_hyphen_values = true, requires = "init", value_name = "K")]
+    frame: Option<i64>,
+    /// N and φ of the --init frame.
+    #[arg(skip)]
+    from_init: Option<(usize, f64)>,
     /// Scene file (JSON or TOML, the `Scene` struct); flags given too override it.
     #[arg(long)]
     scene: Option<PathBuf>,
@@ -79,7 +95,7 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "DIR", conflicts_with_all = [
         "model", "mu", "mu_lock", "mu_free", "rule", "flow", "phi", "rate", "seed",
         "particles", "average_from", "init_mirror", "scene", "out", "snapshots",
-        "trajectory_every", "target_se", "max_strain", "bench_switch", "NumericsArgs",
+        "trajectory_every", "init", "frame", "target_se", "max_strain", "bench_switch", "NumericsArgs",
     ])]
     resume: Option<PathBuf>,
     /// Strains at which to write snapshots, comma separated, each a strain or a range
@@ -223,10 +239,16 @@ fn scene_from_flags(args: &RunArgs) -> anyhow::Result<Scene> {
     let scene = Scene {
         model: Model::Smooth,
         flow: Flow::Shear,
-        phi: args.phi.ok_or_else(|| need("phi"))?,
+        phi: match args.from_init {
+            Some((_, phi)) => phi,
+            None => args.phi.ok_or_else(|| need("phi"))?,
+        },
         rate: parse_rate(args.rate.as_deref().ok_or_else(|| need("rate"))?)?,
         seed: whole("seed", args.seed, 0, u64::MAX)?,
-        particles: particles(args.particles.ok_or_else(|| need("particles"))?)?,
+        particles: match args.from_init {
+            Some((n, _)) => particles(n as i128)?,
+            None => particles(args.particles.ok_or_else(|| need("particles"))?)?,
+        },
         strain: 0.0,
         average_from: None,
         target_se: None,
@@ -263,6 +285,10 @@ fn key_overrides(args: &RunArgs, scene: &mut Scene) -> anyhow::Result<()> {
     if let Some(v) = args.particles {
         scene.particles = particles(v)?;
     }
+    if let Some((n, phi)) = args.from_init {
+        scene.particles = particles(n as i128)?;
+        scene.phi = phi;
+    }
     crate::length::length(&args.length, scene, false)
 }
 
@@ -285,15 +311,24 @@ impl WithModelFlow for Scene {
 
 /// The scene of a run and its folder: a new run from flags or a scene file (its folder,
 /// with --out, checked to hold no run), or the run of `--resume DIR`.
-fn plan(args: &RunArgs) -> anyhow::Result<(Scene, Option<Folder>)> {
+fn plan(args: &mut RunArgs) -> anyhow::Result<(Scene, Option<Folder>, Option<Initial>)> {
     let every = args
         .checkpoint_every
         .map(run_dir::checkpoint_every)
         .transpose()?;
     if let Some(dir) = &args.resume {
         let folder = run_dir::resume(dir, args.length.strain.as_deref(), every)?;
-        return Ok((folder.manifest.scene.clone(), Some(folder)));
+        let initial = folder.initial()?;
+        return Ok((folder.manifest.scene.clone(), Some(folder), initial));
     }
+    let frame = match &args.init {
+        Some(path) => {
+            let frame = init::read_frame(path, args.frame.unwrap_or(-1))?;
+            args.from_init = Some((frame.radii.len(), frame.phi()));
+            Some(frame)
+        }
+        None => None,
+    };
     let snapshots = args
         .snapshots
         .as_deref()
@@ -305,10 +340,23 @@ fn plan(args: &RunArgs) -> anyhow::Result<(Scene, Option<Folder>)> {
         oddflow_runner::trajectory::check_every(v, scene.strain)
             .map_err(|e| anyhow::anyhow!("--{e}"))?;
     }
+    let initial = match (&frame, &args.init) {
+        (Some(f), Some(path)) => {
+            let source = format!("{} frame {}", path.display(), args.frame.unwrap_or(-1));
+            let init = f
+                .initial(source)
+                .with_context(|| format!("--init {}", path.display()))?;
+            Some(init)
+        }
+        _ => None,
+    };
     let folder = match &args.out {
         Some(dir) => {
             let mut folder = run_dir::fresh(dir, &scene, snapshots, every, &args.bench_switch)?;
             folder.manifest.trajectory_every = args.trajectory_every;
+            if let (Some(f), Some(init)) = (&frame, &initial) {
+                folder.keep_init(&f.text, &init.source)?;
+            }
             Some(folder)
         }
         None => {
@@ -323,7 +371,7 @@ fn plan(args: &RunArgs) -> anyhow::Result<(Scene, Option<Folder>)> {
             None
         }
     };
-    Ok((scene, folder))
+    Ok((scene, folder, initial))
 }
 
 /// What `oddflow run` says on SIGTERM or Ctrl-C.
@@ -333,8 +381,8 @@ const RUN_INTERRUPTED: Messages = Messages {
 };
 
 /// Runs `oddflow run`.
-pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
-    let (scene, mut folder) = plan(&args)?;
+pub(crate) fn main(mut args: RunArgs) -> anyhow::Result<()> {
+    let (scene, mut folder, initial) = plan(&mut args)?;
     let threads = threads(args.threads)?;
     anyhow::ensure!(
         args.time_from.is_finite() && args.time_from >= 0.0 && args.time_from < scene.strain,
@@ -372,6 +420,7 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
         progress: Some(&progress),
         threads,
         build: Some(oddflow_orchestrator::BUILD),
+        initial,
     };
     if let Some(f) = folder.as_mut() {
         f.record(Status::Running, None)?;
@@ -379,6 +428,14 @@ pub(crate) fn main(args: RunArgs) -> anyhow::Result<()> {
     tracing::info!(model = %scene.model, flow = %scene.flow, phi = scene.phi, rate = scene.rate, seed = scene.seed, particles = scene.particles, "starting run");
     // the switches always apply; the phase timers run only when the profile is asked for
     let result = oddflow_runner::run_with(&scene, &opts, flags, args.profile);
+    // a configuration refused by the runner (its cell, its overlaps) is the file's fault
+    let result = match (result, &opts.initial) {
+        (Err(RunError::InvalidScene(why)), Some(init)) => Err(RunError::InvalidScene(format!(
+            "--init {}: {why}",
+            init.source
+        ))),
+        (r, _) => r,
+    };
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 pub(crate) const MANIFEST: &str = "run.json";
 /// The folder's checkpoint.
 pub(crate) const CHECKPOINT: &str = "checkpoint.json";
+/// The frame a run given `--init` started from.
+pub(crate) const INIT: &str = "init.xyz";
 /// Strain between two checkpoints unless `--checkpoint-every` says otherwise.
 pub(crate) const CHECKPOINT_EVERY: f64 = 1.0;
 
@@ -52,6 +54,11 @@ pub(crate) struct Manifest {
     /// keeps.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) trajectory_every: Option<f64>,
+    /// Where the run's first configuration came from (`--init FILE --frame K`); the frame
+    /// itself is kept in the folder as init.xyz, for a run restarted before its first
+    /// checkpoint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) init: Option<String>,
     /// Benchmark switches of the run (`--bench-switch`), which a resume keeps.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub(crate) bench_switch: String,
@@ -77,6 +84,27 @@ impl Folder {
     /// The snapshot strains: those asked for, else the start and the end.
     pub(crate) fn snapshots(&self) -> Vec<f64> {
         (self.manifest.snapshots.clone()).unwrap_or_else(|| vec![0.0, self.manifest.scene.strain])
+    }
+
+    /// Keeps the frame a run starts from in the folder (init.xyz) and its source in
+    /// run.json.
+    pub(crate) fn keep_init(&mut self, frame: &str, source: &str) -> anyhow::Result<()> {
+        let path = self.dir.join(INIT);
+        oddflow_runner::write_atomic(&path, frame.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        self.manifest.init = Some(source.to_owned());
+        Ok(())
+    }
+
+    /// The configuration the folder's run started from, when it was given one.
+    pub(crate) fn initial(&self) -> anyhow::Result<Option<oddflow_runner::Initial>> {
+        let Some(source) = &self.manifest.init else {
+            return Ok(None);
+        };
+        let path = self.dir.join(INIT);
+        let frame = crate::init::read_frame(&path, 0)
+            .with_context(|| format!("--resume {}", self.dir.display()))?;
+        frame.initial(source.clone()).map(Some)
     }
 
     /// Writes `run.json` with the run's status (atomically).
@@ -136,6 +164,7 @@ pub(crate) fn fresh(
             checkpoint_every: every.unwrap_or(CHECKPOINT_EVERY),
             snapshots,
             trajectory_every: None,
+            init: None,
             bench_switch: bench_switch.to_owned(),
             scene: scene.clone(),
         },

@@ -104,6 +104,9 @@ struct Summary<'a> {
     numerics_revision: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     build: Option<&'a str>,
+    /// The configuration the run started from, when not the seed's packing.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    init: Option<&'a str>,
     units: Units,
 }
 
@@ -120,6 +123,7 @@ pub(crate) fn summary_json(
     result: &RunResult,
     scene: &Scene,
     build: Option<&str>,
+    init: Option<&str>,
     partial: bool,
 ) -> Result<String, serde_json::Error> {
     serde_json::to_string_pretty(&Summary {
@@ -128,6 +132,7 @@ pub(crate) fn summary_json(
         scene,
         numerics_revision: scene.numerics.revision_label(),
         build,
+        init,
         units: Units {
             fields: SUMMARY_UNITS.into_iter().collect(),
             contacts_by_angle: ANGLE_UNITS,

@@ -83,6 +83,26 @@ pub struct RunOptions<'a> {
     pub threads: usize,
     /// The build writing the outputs (`oddflow --version`), recorded in summary.json.
     pub build: Option<&'a str>,
+    /// A configuration to start from instead of the seed's packing ([`Initial`]); a
+    /// checkpoint to resume from still comes first.
+    pub initial: Option<Initial>,
+}
+
+/// A configuration to start a run from (`oddflow run --init FILE`): positions in the
+/// order of [`radii`]`(N)`, and the cell, whose basis must be one the flow's boundary
+/// takes (the Lees–Edwards cell at some shift, the Kraynik–Reinelt cell at some phase).
+/// The contact history (tangential stretches, stuck teeth) and the step control's memory
+/// are not in a configuration: a run started from the frame of another run at strain γ
+/// has the stress of that frame to rounding, then parts from the run's own continuation
+/// at the level of the integration error.
+#[derive(Clone, Debug)]
+pub struct Initial {
+    /// Particle centres, in the frame of the cell's centre.
+    pub positions: Vec<[f64; 2]>,
+    /// The cell vectors a1 and a2.
+    pub basis: [[f64; 2]; 2],
+    /// Where the configuration came from, recorded in summary.json as `init`.
+    pub source: String,
 }
 
 /// Runs one scene to its total strain.

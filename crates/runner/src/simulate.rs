@@ -1,7 +1,7 @@
 //! The time loop of one scene: set-up (a checkpoint to resume from, or a new packing), the
 //! steps with their checkpoints, snapshots and divergence checks, and the summary.
 
-use crate::cell::{Cell, check_cell_size, initial_state};
+use crate::cell::{Cell, check_cell_size, given_state, initial_state};
 use crate::checkpoint::{load_checkpoint, save_checkpoint, save_if_due};
 use crate::describe::{series_columns_csv, summary_json};
 use crate::engine::{Engine, OVERLAP_BOUND};
@@ -26,9 +26,10 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
     let area = packing::cell_area(&radii, scene.phi);
     let side = area.sqrt();
     check_cell_size::<B>(scene, side)?;
-    let state = match load_checkpoint::<B>(scene, opts) {
-        Some(s) => s,
-        None => initial_state::<B>(scene, &radii, side)?,
+    let (state, given) = match (load_checkpoint::<B>(scene, opts), &opts.initial) {
+        (Some(s), _) => (s, false),
+        (None, Some(init)) => (given_state::<B>(scene, &radii, init)?, true),
+        (None, None) => (initial_state::<B>(scene, &radii, side)?, false),
     };
     let mut timing = Timing::after_packing(start, flags);
     let diverged = |strain: f64, reason: String| RunError::Diverged { strain, reason };
@@ -37,6 +38,14 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
     }
     let mut engine = Engine::<B, F>::with_threads(scene, radii, area, state, opts.threads)
         .map_err(|r| diverged(0.0, r))?;
+    if given {
+        let overlap = engine.max_overlap();
+        if !(overlap <= INIT_OVERLAP_MAX) {
+            return Err(RunError::InvalidScene(format!(
+                "the initial configuration has particles overlapping by {overlap:.3} a; allowed: at most {INIT_OVERLAP_MAX} a (contacts of a sheared suspension overlap by about 1e-3 a)"
+            )));
+        }
+    }
     engine.flags = flags;
     engine.counters.time(timed, flags.phase_cpu);
     let total = scene.strain;
@@ -100,6 +109,13 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
     write_due_snapshots(&mut engine, opts)?;
     crate::trajectory::write_due(&mut engine, opts)?;
     summarise(scene, opts, &engine, &timing, target_met)
+}
+
+/// Largest overlap −h (in a) an initial configuration may have.
+pub const INIT_OVERLAP_MAX: f64 = 0.1;
+
+fn init_source<'a>(opts: &'a RunOptions<'_>) -> Option<&'a str> {
+    opts.initial.as_ref().map(|i| i.source.as_str())
 }
 
 fn flow_basis<B: Cell>() -> FlowBasis {
@@ -188,7 +204,8 @@ fn summarise<B: Cell, F: FrictionLaw>(
     }
     let series = engine.st.sampler.time_series();
     if let Some(dir) = &opts.out_dir {
-        let summary = summary_json(&result, scene, opts.build, false).map_err(io_error)?;
+        let summary =
+            summary_json(&result, scene, opts.build, init_source(opts), false).map_err(io_error)?;
         write_series_and_summary::<B>(scene, dir, &series, &summary)?;
     }
     result.series = Some(series);
@@ -212,7 +229,8 @@ fn write_partial<B: Cell, F: FrictionLaw>(
         st.ended_by = "interrupted".into();
     }
     result.wall_seconds = timing.wall_seconds();
-    let summary = summary_json(&result, scene, opts.build, true).map_err(io_error)?;
+    let summary =
+        summary_json(&result, scene, opts.build, init_source(opts), true).map_err(io_error)?;
     let series = engine.st.sampler.time_series();
     write_series_and_summary::<B>(scene, dir, &series, &summary)
 }
