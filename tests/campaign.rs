@@ -864,3 +864,42 @@ fn threads_per_job_beyond_the_cores_is_refused_before_the_database_is_touched() 
     ]));
     assert_ok(&out);
 }
+
+/// `oddflow campaign FILE --json` ends with one JSON object: this run's counts, the
+/// campaign's row of `oddflow status --json`, and the aggregates and mirror views as
+/// `oddflow results --format json` prints them.
+#[test]
+fn the_end_of_run_summary_is_also_one_json_object() {
+    let dir = temp_dir("summary-json");
+    let file = write_campaign(&dir, "sj", "1, 2");
+    let db = dir.join("db.sqlite");
+    let out = run(fake(campaign_cmd(&file, &db).arg("--json"), 0));
+    assert_ok(&out);
+    let stdout = text(&out.stdout);
+    let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert_eq!(v["campaign"], "sj");
+    assert_eq!(v["run"]["jobs"], 16);
+    assert_eq!(v["run"]["completed"], 16);
+    assert_eq!(v["run"]["failed"], 0);
+    assert_eq!(v["run"]["interrupted"], false);
+    assert_eq!(v["status"]["done"], 16);
+    for (key, view) in [("aggregates", "aggregates"), ("mirror", "mirror")] {
+        let results = run(oddflow()
+            .args([
+                "results",
+                "--campaign",
+                "sj",
+                "--format",
+                "json",
+                "--view",
+                view,
+                "--db",
+            ])
+            .arg(&db));
+        assert_ok(&results);
+        let rows: serde_json::Value = serde_json::from_slice(&results.stdout).unwrap();
+        assert_eq!(v[key], rows, "{key}");
+        assert!(!rows.as_array().unwrap().is_empty(), "{key} has rows");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

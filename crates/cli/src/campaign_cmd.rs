@@ -82,8 +82,9 @@ pub(crate) struct CampaignArgs {
     /// when it has none), and say what the prediction rests on.
     #[arg(long)]
     estimate: bool,
-    /// With --estimate: also print the estimate as one JSON object, the last line.
-    #[arg(long, requires = "estimate")]
+    /// Also print the end-of-run summary (with --estimate: the estimate) as one JSON
+    /// object, the last line of stdout.
+    #[arg(long)]
     json: bool,
 }
 
@@ -224,6 +225,7 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
     opts.retry_failed = args.retry_failed;
     opts.engine = engine();
     opts.lease_timeout = seconds("lease-timeout", args.lease_timeout)?;
+    let opts_lease = opts.lease_timeout;
     opts.heartbeat_every = positive_seconds("heartbeat", args.heartbeat)?;
     if is_postgres_url(&args.db) {
         // Other hosts share the server: ride out its restarts and re-queue their
@@ -255,6 +257,20 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
         "{}",
         text::campaign_summary(store.as_ref(), &campaign.name).await?
     );
+    if args.json {
+        let mut v = text::campaign_summary_json(store.as_ref(), &campaign.name, opts_lease).await?;
+        v["run"] = serde_json::json!({
+            "revision": reg.revision,
+            "jobs": reg.jobs,
+            "inserted": reg.inserted,
+            "requeued": report.requeued,
+            "reset_failed": report.reset_failed,
+            "completed": report.completed,
+            "failed": report.failed,
+            "interrupted": report.interrupted,
+        });
+        println!("{}", serde_json::to_string(&v)?);
+    }
     let failed = store
         .status(Some(&campaign.name))
         .await?

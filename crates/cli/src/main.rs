@@ -10,8 +10,10 @@ mod interrupt;
 mod length;
 mod numerics_flags;
 mod progress;
+mod rerun_cmd;
 mod run_cmd;
 mod run_dir;
+mod run_exec;
 mod run_summary;
 mod setup;
 mod snapshots;
@@ -31,6 +33,10 @@ enum Command {
     /// Run one scene and print its steady-state summary.
     #[command(allow_negative_numbers = true)]
     Run(run_cmd::RunArgs),
+    /// Run a stored job again from its stored scene, with full outputs, and say whether it
+    /// reproduced the stored numbers.
+    #[command(allow_negative_numbers = true)]
+    Rerun(rerun_cmd::RerunArgs),
     /// Benchmarks: cost against error, scaling, skipped work, reference comparison.
     #[command(allow_negative_numbers = true)]
     Bench(oddflow_bench::BenchArgs),
@@ -75,6 +81,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run_cmd::main(args),
+        Command::Rerun(args) => rerun_cmd::main(args),
         Command::Bench(args) => oddflow_bench::main(args),
         Command::Campaign(args) => campaign_cmd::main_campaign(args),
         Command::Results(args) => campaign_cmd::main_results(args),

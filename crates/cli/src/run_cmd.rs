@@ -1,23 +1,14 @@
 //! `oddflow run`: one scene from flags or a scene file, with a progress bar on a terminal,
 //! a printed summary and, with `--json`, one JSON object as the last line of stdout.
 
-use crate::init;
-use crate::interrupt::{Messages, Received, Stopped, spawn_interrupt_handler};
 use crate::length::LengthArgs;
 use crate::numerics_flags::NumericsArgs;
-use crate::progress::{ProgressLines, progress_bar};
-use crate::run_dir::{self, Folder, Status};
-use crate::setup::runtime;
-use crate::snapshots;
+use crate::run_dir::{self, Folder};
+use crate::{init, run_exec, snapshots};
 use anyhow::{Context, bail};
 use clap::Args;
-use oddflow_runner::{
-    Flow, Given, Initial, Model, Numerics, PARTICLES_MIN, Rule, RunError, RunOptions, RunResult,
-    Scene,
-};
+use oddflow_runner::{Flow, Given, Initial, Model, Numerics, PARTICLES_MIN, Rule, Scene};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 
 /// Flags of `oddflow run`.
 #[derive(Args, Debug)]
@@ -374,12 +365,6 @@ fn plan(args: &mut RunArgs) -> anyhow::Result<(Scene, Option<Folder>, Option<Ini
     Ok((scene, folder, initial))
 }
 
-/// What `oddflow run` says on SIGTERM or Ctrl-C.
-const RUN_INTERRUPTED: Messages = Messages {
-    first: "interrupt: stopping at the next step; a run with --out writes its checkpoint (interrupt again to quit at once)",
-    second: "second interrupt: quitting now; `oddflow run --resume DIR` continues from the last checkpoint written",
-};
-
 /// Runs `oddflow run`.
 pub(crate) fn main(mut args: RunArgs) -> anyhow::Result<()> {
     let (scene, mut folder, initial) = plan(&mut args)?;
@@ -398,48 +383,14 @@ pub(crate) fn main(mut args: RunArgs) -> anyhow::Result<()> {
     }
     .with_switches(switches)
     .map_err(anyhow::Error::msg)?;
-    let stop = Arc::new(AtomicBool::new(false));
-    let rt = runtime()?;
-    let _signals = rt.enter();
-    let received = spawn_interrupt_handler(stop.clone(), RUN_INTERRUPTED);
-    let bar = progress_bar();
-    let lines = ProgressLines::new(bar.is_none());
-    let progress = |p: oddflow_runner::Progress| {
-        if let Some(b) = &bar {
-            b.set_position((1000.0 * p.strain / p.total) as u64);
-            b.set_message(format!("{:.3}/{}", p.strain, p.total));
-        }
-        lines.report(&p);
-    };
-    let opts = RunOptions {
-        out_dir: folder.as_ref().map(|f| f.dir.clone()),
-        snapshot_strains: folder.as_ref().map(Folder::snapshots).unwrap_or_default(),
-        trajectory_every: folder.as_ref().and_then(|f| f.manifest.trajectory_every),
-        checkpoint: folder.as_ref().map(Folder::checkpointing),
-        stop: Some(&stop),
-        progress: Some(&progress),
-        threads,
-        build: Some(oddflow_orchestrator::BUILD),
+    let (result, profile) = run_exec::execute(
+        &scene,
+        folder.as_mut(),
         initial,
-    };
-    if let Some(f) = folder.as_mut() {
-        f.record(Status::Running, None)?;
-    }
-    tracing::info!(model = %scene.model, flow = %scene.flow, phi = scene.phi, rate = scene.rate, seed = scene.seed, particles = scene.particles, "starting run");
-    // the switches always apply; the phase timers run only when the profile is asked for
-    let result = oddflow_runner::run_with(&scene, &opts, flags, args.profile);
-    // a configuration refused by the runner (its cell, its overlaps) is the file's fault
-    let result = match (result, &opts.initial) {
-        (Err(RunError::InvalidScene(why)), Some(init)) => Err(RunError::InvalidScene(format!(
-            "--init {}: {why}",
-            init.source
-        ))),
-        (r, _) => r,
-    };
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
-    let (result, profile) = ended(folder.as_mut(), result, &received)?;
+        threads,
+        flags,
+        args.profile,
+    )?;
     crate::run_summary::print_summary(&scene, &result);
     if args.json {
         let mut v = serde_json::to_value(&result)?;
@@ -453,50 +404,4 @@ pub(crate) fn main(mut args: RunArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&v)?);
     }
     Ok(())
-}
-
-/// A run's end as its folder records it; an interrupted run ends in a [`Stopped`] that
-/// says how to resume it.
-fn ended<T>(
-    folder: Option<&mut Folder>,
-    result: Result<(RunResult, T), RunError>,
-    received: &Received,
-) -> anyhow::Result<(RunResult, T)> {
-    match (result, folder) {
-        (Ok(r), Some(f)) => {
-            f.record(Status::Finished, Some(r.0.strain))?;
-            Ok(r)
-        }
-        (Ok(r), None) => Ok(r),
-        (Err(RunError::Interrupted { strain }), folder) => {
-            let (signal, code) = received.exit().unwrap_or(("a signal", 130));
-            let kept = match folder {
-                Some(f) => {
-                    f.record(Status::Interrupted, Some(strain))?;
-                    let dir = f.dir.display();
-                    format!(
-                        "checkpoint, partial timeseries.csv and summary.json (\"partial\": true) written to {dir}; continue with: oddflow run --resume {dir}"
-                    )
-                }
-                None => {
-                    "nothing was kept (with --out DIR a run writes a checkpoint to resume from)"
-                        .to_owned()
-                }
-            };
-            Err(Stopped {
-                code,
-                message: format!("interrupted by {signal} at strain {strain:.4}: {kept}"),
-            }
-            .into())
-        }
-        (Err(e), folder) => {
-            if let Some(f) = folder {
-                // the error is what the user needs; a failure to record it is only logged
-                if let Err(record) = f.record(Status::Failed, None) {
-                    tracing::warn!("{record:#}");
-                }
-            }
-            Err(anyhow::Error::new(e).context("run failed"))
-        }
-    }
 }
