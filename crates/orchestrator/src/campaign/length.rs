@@ -18,6 +18,11 @@ pub(super) fn check_length(
                     "target_se, max_strain: only with strain = \"auto\" (strain = {v})"
                 ));
             }
+            if !(*v > 0.0 && *v <= 100_000.0) {
+                return Err(format!(
+                    "strain = {v}: allowed: a number in (0, 100000] or \"auto\""
+                ));
+            }
             Ok((*v, None))
         }
         StrainFile::Word(w) if w == "auto" => {

@@ -151,26 +151,84 @@ impl Campaign {
     }
 
     /// The checked conversion; the error names the field, the value and what is allowed.
+    /// Every field is checked before any error is returned, so a file with several
+    /// mistakes gets them all at once, one per line (a check that needs another field,
+    /// such as the stiffness table's φ, runs only once that field passed).
     pub fn from_file(raw: CampaignFile) -> Result<Campaign, String> {
-        let numerics = raw.numerics.unwrap_or_default();
-        let phi = check_phi(&raw.grid.phi)?;
-        let models = check_models(&raw.grid.models)?;
-        let sweep = Sweep::check(
-            &raw.grid,
-            &sweep::Context {
-                models: &models,
-                numerics: &numerics,
-                stiffness: &raw.stiffness,
-                friction: &raw.friction,
-            },
-        )?;
-        let (strain, target_se) = length::check_length(&raw.strain, raw.target_se, raw.max_strain)?;
+        let mut errors = Mistakes::default();
+        let numerics = raw.numerics.clone().unwrap_or_default();
+        let phi = errors.keep(check_phi(&raw.grid.phi));
+        let models = errors.keep(check_models(&raw.grid.models));
+        let name = errors.keep(check_name(&raw.name));
+        let flows = errors.keep(check_flows(&raw.grid.flows));
+        let rates = errors.keep(check_rates(&raw.grid.rates));
+        let seeds = errors.keep(check_seeds(&raw.grid.seeds));
+        let length = errors.keep(length::check_length(
+            &raw.strain,
+            raw.target_se,
+            raw.max_strain,
+        ));
+        let symmetry = errors.keep(check_symmetry(raw.symmetry.as_deref()));
+        let checkpoint_every = errors.keep(check_checkpoint_every(raw.checkpoint_every));
+        let friction = errors.keep(check_friction(&raw.friction));
+        errors.keep(check_particles(raw.particles));
+        let sweep = models.as_ref().and_then(|models| {
+            errors.keep(Sweep::check(
+                &raw.grid,
+                &sweep::Context {
+                    models,
+                    numerics: &numerics,
+                    stiffness: &raw.stiffness,
+                    friction: &raw.friction,
+                },
+            ))
+        });
+        let stiffness = match (&phi, &models) {
+            (Some(phi), Some(models)) => {
+                errors.keep(stiffness::check(&raw.stiffness, phi, models, &numerics))
+            }
+            _ => None,
+        };
+        if let Some(models) = &models {
+            errors.keep(check_mu(models, &raw.grid.mu));
+        }
+        let (
+            Some(phi),
+            Some(models),
+            Some(name),
+            Some(flows),
+            Some(rates),
+            Some(seeds),
+            Some((strain, target_se)),
+            Some(symmetry),
+            Some(checkpoint_every),
+            Some(friction),
+            Some(sweep),
+            Some(stiffness),
+        ) = (
+            phi,
+            models,
+            name,
+            flows,
+            rates,
+            seeds,
+            length,
+            symmetry,
+            checkpoint_every,
+            friction,
+            sweep,
+            stiffness,
+        )
+        else {
+            return Err(errors.text());
+        };
+        errors.into_result()?;
         let mut campaign = Campaign {
-            name: check_name(&raw.name)?,
-            flows: check_flows(&raw.grid.flows)?,
-            rates: check_rates(&raw.grid.rates)?,
-            seeds: check_seeds(&raw.grid.seeds)?,
-            stiffness: stiffness::check(&raw.stiffness, &phi, &models, &numerics)?,
+            name,
+            flows,
+            rates,
+            seeds,
+            stiffness,
             models,
             phi,
             particles: raw.particles,
@@ -179,14 +237,13 @@ impl Campaign {
             average_from: raw.average_from,
             numerics,
             integrator_given: raw.integrator_given,
-            symmetry: check_symmetry(raw.symmetry.as_deref())?,
-            checkpoint_every: check_checkpoint_every(raw.checkpoint_every)?,
-            friction: check_friction(&raw.friction)?,
+            symmetry,
+            checkpoint_every,
+            friction,
             mu: raw.grid.mu.clone(),
             sweep,
             jobs: Vec::new(),
         };
-        check_mu(&campaign.models, &campaign.mu)?;
         campaign.jobs = campaign.expand()?;
         if campaign.symmetry == Symmetry::Derive {
             plan_derived(&mut campaign.jobs)?;
@@ -311,6 +368,43 @@ impl Campaign {
             l => format!("grid point {l}: {e}"),
         })?;
         Ok(scene)
+    }
+}
+
+/// The mistakes found in a campaign file so far, each naming its field.
+#[derive(Default)]
+struct Mistakes(Vec<String>);
+
+impl Mistakes {
+    /// The value of a check that passed; a failed one's message is kept.
+    fn keep<T>(&mut self, r: Result<T, String>) -> Option<T> {
+        r.map_err(|e| self.0.push(e)).ok()
+    }
+
+    /// One mistake as it is; several, counted and one per line.
+    fn text(&self) -> String {
+        match self.0.as_slice() {
+            [one] => one.clone(),
+            all => format!("{} mistakes:\n  - {}", all.len(), all.join("\n  - ")),
+        }
+    }
+
+    fn into_result(self) -> Result<(), String> {
+        if self.0.is_empty() {
+            Ok(())
+        } else {
+            Err(self.text())
+        }
+    }
+}
+
+/// N in [`oddflow_runner::PARTICLES_MIN`], 200 000.
+fn check_particles(n: usize) -> Result<(), String> {
+    let min = oddflow_runner::PARTICLES_MIN;
+    if (min..=200_000).contains(&n) {
+        Ok(())
+    } else {
+        Err(format!("particles = {n}: allowed range is [{min}, 200000]"))
     }
 }
 

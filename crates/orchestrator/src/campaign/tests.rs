@@ -347,3 +347,32 @@ fn a_campaign_setting_that_acts_on_none_of_its_models_is_refused() {
     // where one model switches, events act
     parse(&format!("{GOOD}[numerics]\nevents = \"lagged\"\n")).expect("ratchets switch");
 }
+
+/// A file with a mistake in each of several fields gets them all in one error, each
+/// naming its field; one mistake alone is reported as it always was.
+#[test]
+fn every_mistake_of_a_file_is_reported_at_once() {
+    let text = "name = \"bad name\"\nparticles = 3\nstrain = -2.0\ncheckpoint_every = -1.0\nsymmetry = \"both\"\n\
+                [grid]\nmodels = [\"smooth\", \"spiky\"]\nflows = [\"shear\"]\nphi = [1.5]\nrates = [2]\nseeds = [1]\n";
+    let e = parse(text).unwrap_err();
+    assert!(e.contains("8 mistakes:"), "{e}");
+    for field in [
+        "name = ",
+        "particles = 3",
+        "strain = -2",
+        "checkpoint_every = -1",
+        "symmetry",
+        "spiky",
+        "phi",
+        "rates",
+    ] {
+        assert!(e.contains(field), "{field} not named in: {e}");
+    }
+    assert_eq!(e.matches("\n  - ").count(), 8, "{e}");
+    let one = parse(
+        "name = \"ok\"\nparticles = 60\nstrain = 1.0\n[grid]\nmodels = [\"smooth\"]\nflows = [\"shear\"]\nphi = [1.5]\nrates = [1]\nseeds = [1]\n",
+    )
+    .unwrap_err();
+    assert!(!one.contains("mistakes"), "{one}");
+    assert!(one.contains("phi"), "{one}");
+}
