@@ -86,7 +86,8 @@ for entry in "${scenes[@]}"; do
   # hash what the run computed
   # SKIP_FILES: names of files a change adds, left out when comparing with a list made
   # before them
-  skip=(! -name run.json ! -name checkpoint.json)
+  # (and the contact lists' column sidecar, a fixed text added after the list was made)
+  skip=(! -name run.json ! -name checkpoint.json ! -name snapshot_contacts.columns.csv)
   for f in ${SKIP_FILES:-}; do skip+=(! -name "$f"); done
   files=$(cd "$out" && find . -type f "${skip[@]}" |
     LC_ALL=C sort | xargs sha256sum | sha256sum | cut -c1-16)

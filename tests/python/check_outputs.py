@@ -9,7 +9,8 @@ contacts.dump. Checks, for every folder given:
   0 <= s1, s2 <= 1, and the ids are 1 ... N;
 - contacts.dump has one block per frame, with ids in 1 ... N;
 - timeseries.csv reads with pd.read_csv unchanged, its columns are those the sidecar
-  timeseries.columns.csv names (read with index_col="column"), in order, all numeric.
+  timeseries.columns.csv names (read with index_col="column"), in order, all numeric;
+- every snapshot_*_contacts.csv has the columns snapshot_contacts.columns.csv names.
 
 Exits non-zero with the first thing that is wrong.
 """
@@ -89,6 +90,11 @@ def check(folder):
         fail(f"{folder}: the sidecar lacks unit or description")
     if not all(pd.api.types.is_numeric_dtype(t) for t in series.dtypes):
         fail(f"{folder}: a column of timeseries.csv is not numeric")
+    sidecar = pd.read_csv(folder / "snapshot_contacts.columns.csv", index_col="column")
+    for path in sorted(folder.glob("snapshot_*_contacts.csv")):
+        contacts = pd.read_csv(path)
+        if list(contacts.columns) != list(sidecar.index):
+            fail(f"{path}: columns differ from snapshot_contacts.columns.csv")
     print(f"ok {folder}: {len(frames)} frames of {n} particles, {len(series)} samples")
 
 

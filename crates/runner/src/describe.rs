@@ -79,12 +79,50 @@ pub const SERIES_UNITS: [(&str, &str, &str); 14] = [
     ("dt", "1 (|rate| t)", "step length at the sample"),
 ];
 
+/// The columns of a snapshot's contact list (`snapshot_*_contacts.csv`): column, unit,
+/// description.
+pub const CONTACT_UNITS: [(&str, &str, &str); 7] = [
+    (
+        "i",
+        "",
+        "index of the first particle (0-based, the order of the snapshot)",
+    ),
+    ("j", "", "index of the second particle (0-based)"),
+    ("rx", "a", "x of the separation r_j - r_i (minimum image)"),
+    ("ry", "a", "y of the separation r_j - r_i (minimum image)"),
+    (
+        "normal_force",
+        "6 pi eta0 a^2 |rate|",
+        "spring force along the normal, > 0 repulsive",
+    ),
+    (
+        "tangential_force",
+        "6 pi eta0 a^2 |rate|",
+        "spring force along the tangent",
+    ),
+    (
+        "stuck",
+        "",
+        "1: an engaged ratchet tooth or a sticking Coulomb contact; 0: sliding or free",
+    ),
+];
+
+/// The sidecar of the snapshots' contact lists.
+pub(crate) fn contact_columns_csv() -> String {
+    columns_csv(&CONTACT_UNITS)
+}
+
 /// The columns sidecar of timeseries.csv (`column,unit,description`).
 pub(crate) fn series_columns_csv() -> String {
+    columns_csv(&SERIES_UNITS)
+}
+
+/// `column,unit,description`, one row per column.
+fn columns_csv(rows: &[(&str, &str, &str)]) -> String {
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(["column", "unit", "description"])
         .expect("a CSV record written to memory");
-    for row in SERIES_UNITS {
+    for row in rows {
         w.write_record([row.0, row.1, row.2])
             .expect("a CSV record written to memory");
     }

@@ -30,7 +30,7 @@ pub mod trajectory;
 
 pub use angles::{ANGLE_BINS, ContactsByAngle};
 pub use checkpoint::{CheckpointInfo, read_checkpoint};
-pub use describe::{ANGLE_UNITS, SERIES_UNITS, SUMMARY_UNITS};
+pub use describe::{ANGLE_UNITS, CONTACT_UNITS, SERIES_UNITS, SUMMARY_UNITS};
 pub use output::write_atomic;
 pub use packing::{LARGE_RADIUS, PACKING_TOLERANCE, cell_area, radii, species};
 pub use result::{EngagementSummary, ObservableSteady, Progress, RunError, RunResult, SteadyState};
@@ -40,6 +40,7 @@ pub use scene::{
     STRESS_TOLERANCE, Scene, StepControl, default_stiffness,
 };
 pub use series::{TimeSeries, Window};
+pub use simulate::CONTACT_COLUMNS;
 pub use sources::{MeanSpin, SOURCE_COLUMNS, SourcePart, StressBySource};
 
 use cell::Cell;

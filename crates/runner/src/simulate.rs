@@ -111,6 +111,9 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
     summarise(scene, opts, &engine, &timing, target_met)
 }
 
+/// The sidecar naming the columns and units of the snapshots' contact lists.
+pub const CONTACT_COLUMNS: &str = "snapshot_contacts.columns.csv";
+
 /// Largest overlap −h (in a) an initial configuration may have.
 pub const INIT_OVERLAP_MAX: f64 = 0.1;
 
@@ -289,6 +292,10 @@ fn write_due_snapshots<B: Cell, F: FrictionLaw>(
         write_atomic(
             &dir.join(format!("{name}_contacts.csv")),
             output::contacts_csv(&engine.contact_list()).as_bytes(),
+        )?;
+        write_atomic(
+            &dir.join(CONTACT_COLUMNS),
+            crate::describe::contact_columns_csv().as_bytes(),
         )?;
         engine.st.next_snapshot += 1;
     }
