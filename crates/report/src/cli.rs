@@ -53,6 +53,11 @@ pub struct ReportArgs {
     /// that varies them one at a time (default campaign "sensitivity").
     #[arg(long, conflicts_with_all = ["rules", "verdict", "steady"])]
     pub sensitivity: bool,
+    /// Write the sources page instead (OUT/sources.md): the chirality-even and -odd parts
+    /// of λ/η split by source (lubrication, normal contact, tangential contact on engaged
+    /// and free teeth) against φ, one figure per flow (default campaign "sources").
+    #[arg(long, conflicts_with_all = ["rules", "verdict", "steady", "sensitivity"])]
+    pub sources: bool,
     /// Database of the rules study the verdict page compares with (read-only).
     #[arg(long, default_value = "docs/results/rules/rules.sqlite")]
     pub rules_db: PathBuf,
@@ -116,6 +121,12 @@ pub fn main(args: ReportArgs) -> Result<(), ReportError> {
             files.len(),
             args.out.join("steady_state").display()
         );
+        return Ok(());
+    }
+    if args.sources {
+        let campaign = args.campaign.as_deref().unwrap_or("sources");
+        let path = crate::sources::generate(&args.db, campaign, &args.out)?;
+        println!("wrote {}", path.display());
         return Ok(());
     }
     if args.sensitivity {

@@ -29,6 +29,7 @@ mod report;
 pub mod rules;
 pub mod sensitivity;
 pub mod snapshot;
+pub mod sources;
 pub mod steady;
 pub mod trends;
 pub mod variants;

@@ -7,6 +7,7 @@
 
 mod results;
 pub use results::StoredRun;
+pub use views::ChiralityPartRow;
 mod views;
 
 use std::path::{Path, PathBuf};

@@ -171,6 +171,37 @@ impl Database {
         Ok(out)
     }
 
+    /// The `chirality_parity` rows of a campaign whose quantity is λ/η or a part's
+    /// contribution to it (`<part>.lambda_over_eta`), with the quantity's name: the
+    /// quantities the report's [`Quantity`] does not list are read here by name.
+    pub async fn chirality_parts(
+        &self,
+        campaign: &str,
+    ) -> Result<Vec<ChiralityPartRow>, ReportError> {
+        let t = self.rows(View::ChiralityParity, campaign).await?;
+        let mut out = Vec::new();
+        for r in t.iter() {
+            let quantity = r.text("quantity")?;
+            if quantity != "lambda_over_eta" && !quantity.ends_with(".lambda_over_eta") {
+                continue;
+            }
+            out.push(ChiralityPartRow {
+                flow: r.parse("flow")?,
+                phi: r.coord("phi")?,
+                sign: r.sign("sign")?,
+                part: quantity
+                    .strip_suffix(".lambda_over_eta")
+                    .unwrap_or("total")
+                    .to_owned(),
+                even: r.value("even")?,
+                odd: r.value("odd")?,
+                se: r.value("se")?,
+                seeds: r.int("n_cw")?.min(r.int("n_ccw")?),
+            });
+        }
+        Ok(out)
+    }
+
     /// The `mirror_consistency` view of a campaign, sorted (flow, relation, model, sign
     /// descending, φ, quantity).
     pub async fn mirror(&self, campaign: &str) -> Result<Vec<MirrorRow>, ReportError> {
@@ -225,6 +256,28 @@ impl Rows {
             cells,
         })
     }
+}
+
+/// One row of the chirality-parity view for λ/η (`part` "total") or one part's
+/// contribution to it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChiralityPartRow {
+    /// Flow.
+    pub flow: oddflow_runner::Flow,
+    /// φ.
+    pub phi: f64,
+    /// Rate sign.
+    pub sign: i32,
+    /// "total", or the part (`stress_by_source` key).
+    pub part: String,
+    /// ½(I + II).
+    pub even: Option<f64>,
+    /// ½(I − II).
+    pub odd: Option<f64>,
+    /// Standard error of either.
+    pub se: Option<f64>,
+    /// Seeds of the ratchet with fewer.
+    pub seeds: i64,
 }
 
 /// One row of a view, read by column name.

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use oddflow_runner::{Model, RunResult};
 
-mod page;
+pub(crate) mod page;
 
 use crate::db::StoredRun;
 use crate::steady::mean_se;
