@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 
 use oddflow_runner::Flow;
 
+mod angles;
+
 use crate::db::ChiralityPartRow;
 use crate::format::{num, pm};
 use crate::sensitivity::Stat;
@@ -29,6 +31,9 @@ pub const PARTS: [&str; 6] = [
     "contact_tangential_engaged",
     "contact_tangential_free",
 ];
+
+/// The φ (× 1000) of the contacts-by-angle figures.
+const ANGLE_PHIS: [i64; 2] = [500, 700];
 
 /// How the page names a part.
 fn name(part: &str) -> &'static str {
@@ -120,6 +125,7 @@ pub fn generate(db: &Path, campaign: &str, out: &Path) -> Result<PathBuf, Report
         let d = Database::open(db).await?;
         let counts = d.choose_campaign(Some(campaign)).await?;
         let rows = d.chirality_parts(campaign).await?;
+        let runs = d.stored_runs(campaign).await?;
         let info = d.campaign_info(counts.clone()).await?;
         d.close().await;
         let mut s = Split::of(&rows);
@@ -132,8 +138,9 @@ pub fn generate(db: &Path, campaign: &str, out: &Path) -> Result<PathBuf, Report
             .iter()
             .map(|(b, n)| format!("{b} ({n} results)"))
             .collect();
-        Ok::<_, ReportError>(s)
+        Ok::<_, ReportError>((s, runs))
     })?;
+    let (s, runs) = s;
     let dir = out.join("sources");
     std::fs::create_dir_all(&dir).map_err(ReportError::io(&dir))?;
     let mut text = page(&s, &crate::db::shown_db(db), campaign);
@@ -147,6 +154,24 @@ pub fn generate(db: &Path, campaign: &str, out: &Path) -> Result<PathBuf, Report
                 figure.title, figure.name, figure.caption
             );
         }
+    }
+    let angles = angles::figures(&runs, &ANGLE_PHIS);
+    if !angles.is_empty() {
+        let _ = writeln!(
+            text,
+            "## Contacts by angle\n\nWhere around a particle the contacts sit, whether they \
+             hold, and what they carry, against the angle of the contact normal to the flow \
+             (docs/physics.md §4.2), shear at rate +1, ratchets against smooth and gear-like \
+             particles.\n"
+        );
+    }
+    for figure in angles {
+        crate::plot::save(&figure, &dir, &figure.name)?;
+        let _ = write!(
+            text,
+            "![{}](sources/{}.png)\n\n{}\n\n",
+            figure.title, figure.name, figure.caption
+        );
     }
     let path = out.join("sources.md");
     std::fs::write(&path, text).map_err(ReportError::io(&path))?;
@@ -206,7 +231,7 @@ pub fn page(s: &Split, db: &str, campaign: &str) -> String {
                         .and_then(|x| if odd { x.odd } else { x.even })
                 };
                 let seeds = pick("total").map_or(0, |x| x.n);
-                let mut row = format!("| {} | {seeds} |", num(phi as f64 / 1000.0));
+                let mut row = format!("| {} | {seeds} |", (phi as f64 / 1000.0));
                 for p in PARTS {
                     let _ = write!(row, " {} |", cell(pick(p)));
                 }
@@ -242,7 +267,7 @@ fn carriers(s: &Split, flow: Flow) -> String {
         let _ = write!(
             t,
             " At φ = {}: the odd part of λ/η is {} ({}); {} carries {} ({}, {} % of it)",
-            num(phi as f64 / 1000.0),
+            (phi as f64 / 1000.0),
             pm(total.mean, total.se),
             sign(&total),
             name(best),
