@@ -1,6 +1,7 @@
 //! Pages generated from committed databases are what is committed, byte for byte:
 //! `docs/results/verdict.md` regenerated from `docs/results/paper500/paper500.sqlite` and
-//! `docs/results/rules/rules.sqlite` (read-only) with the command its page names, and the
+//! `docs/results/rules/rules.sqlite`, with the split by source and the sensitivity
+//! campaign beside them (read-only), with the command its page names, and the
 //! trends of `docs/results/report.md` from the first.
 
 use std::path::{Path, PathBuf};
@@ -32,9 +33,16 @@ fn the_verdict_page_regenerates_byte_for_byte_from_the_committed_database() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let db = "docs/results/paper500/paper500.sqlite";
     let rules = "docs/results/rules/rules.sqlite";
+    // read too, for the explanation of the odd part (the defaults of --sources-db and
+    // --sensitivity-db)
+    let extra = [
+        "docs/results/sources/sources.sqlite",
+        "docs/results/sensitivity/sensitivity.sqlite",
+    ];
     let before = (
         std::fs::read(root.join(db)).unwrap(),
         std::fs::read(root.join(rules)).unwrap(),
+        extra.map(|p| std::fs::read(root.join(p)).ok()),
     );
     let out = regenerate(
         "pages-verdict",
@@ -65,6 +73,7 @@ fn the_verdict_page_regenerates_byte_for_byte_from_the_committed_database() {
     // the databases are only read
     assert_eq!(std::fs::read(root.join(db)).unwrap(), before.0);
     assert_eq!(std::fs::read(root.join(rules)).unwrap(), before.1);
+    assert_eq!(extra.map(|p| std::fs::read(root.join(p)).ok()), before.2);
 }
 
 /// The section of a report page from `heading` to the next second-level heading.

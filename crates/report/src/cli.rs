@@ -58,6 +58,14 @@ pub struct ReportArgs {
     /// and free teeth) against φ, one figure per flow (default campaign "sources").
     #[arg(long, conflicts_with_all = ["rules", "verdict", "steady", "sensitivity"])]
     pub sources: bool,
+    /// Database of the split by source (campaign "sources") whose numbers explain the
+    /// odd part of λ/η on the verdict page (read-only; left out when absent).
+    #[arg(long, default_value = "docs/results/sources/sources.sqlite")]
+    pub sources_db: PathBuf,
+    /// Database of the sensitivity campaign the verdict page cites on the odd part's sign
+    /// (read-only; left out when absent).
+    #[arg(long, default_value = "docs/results/sensitivity/sensitivity.sqlite")]
+    pub sensitivity_db: PathBuf,
     /// Database of the rules study the verdict page compares with (read-only).
     #[arg(long, default_value = "docs/results/rules/rules.sqlite")]
     pub rules_db: PathBuf,
@@ -141,6 +149,10 @@ pub fn main(args: ReportArgs) -> Result<(), ReportError> {
             args.campaign.as_deref(),
             &args.rules_db,
             &args.rules_campaign,
+            &crate::verdict::Extra {
+                sources_db: Some(&args.sources_db),
+                sensitivity_db: Some(&args.sensitivity_db),
+            },
             &args.out,
         )?;
         println!("wrote {}", path.display());

@@ -198,29 +198,32 @@ pub struct Parity {
     pub odd_sources: Vec<Option<Stat>>,
 }
 
+/// The campaign's cells (read-only).
+pub async fn load(db: &Path, campaign: &str) -> Result<Sensitivity, ReportError> {
+    let d = Database::open(db).await?;
+    let counts = d.choose_campaign(Some(campaign)).await?;
+    let runs = d.stored_runs(campaign).await?;
+    let info = d.campaign_info(counts.clone()).await?;
+    d.close().await;
+    let mut s = Sensitivity::of(&runs);
+    s.done = counts.done;
+    s.jobs = counts.jobs;
+    s.revision = info.campaign.numerics.revision_label();
+    s.builds = counts
+        .builds
+        .iter()
+        .map(|(b, n)| format!("{b} ({n} results)"))
+        .collect();
+    Ok(s)
+}
+
 /// Reads the campaign (default "sensitivity") and writes `OUT/sensitivity.md`.
 pub fn generate(db: &Path, campaign: &str, out: &Path) -> Result<PathBuf, ReportError> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .map_err(ReportError::io(db))?;
-    let s = runtime.block_on(async {
-        let d = Database::open(db).await?;
-        let counts = d.choose_campaign(Some(campaign)).await?;
-        let runs = d.stored_runs(campaign).await?;
-        let info = d.campaign_info(counts.clone()).await?;
-        d.close().await;
-        let mut s = Sensitivity::of(&runs);
-        s.done = counts.done;
-        s.jobs = counts.jobs;
-        s.revision = info.campaign.numerics.revision_label();
-        s.builds = counts
-            .builds
-            .iter()
-            .map(|(b, n)| format!("{b} ({n} results)"))
-            .collect();
-        Ok::<_, ReportError>(s)
-    })?;
+    let s = runtime.block_on(load(db, campaign))?;
     let figures = out.join("sensitivity");
     std::fs::create_dir_all(&figures).map_err(ReportError::io(&figures))?;
     let figure = sources_figure(&s);

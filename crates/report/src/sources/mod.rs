@@ -100,18 +100,43 @@ impl Split {
         s
     }
 
-    fn get(&self, flow: Flow, phi: i64, part: &str) -> Option<Parts> {
+    /// The even and odd parts of `part` at (flow, φ × 1000).
+    pub fn get(&self, flow: Flow, phi: i64, part: &str) -> Option<Parts> {
         self.cells.get(&(flow, phi))?.get(part).copied()
     }
 
     /// The φ (× 1000) of a flow.
-    fn phis(&self, flow: Flow) -> Vec<i64> {
+    pub fn phis(&self, flow: Flow) -> Vec<i64> {
         self.cells
             .keys()
             .filter(|(f, _)| *f == flow)
             .map(|(_, p)| *p)
             .collect()
     }
+}
+
+/// The campaign's split by source, and its stored runs (read-only).
+pub async fn load(
+    db: &Path,
+    campaign: &str,
+) -> Result<(Split, Vec<crate::db::StoredRun>), ReportError> {
+    let d = Database::open(db).await?;
+    let counts = d.choose_campaign(Some(campaign)).await?;
+    let rows = d.chirality_parts(campaign).await?;
+    let runs = d.stored_runs(campaign).await?;
+    let info = d.campaign_info(counts.clone()).await?;
+    d.close().await;
+    let mut s = Split::of(&rows);
+    s.done = counts.done;
+    s.jobs = counts.jobs;
+    s.revision = info.campaign.numerics.revision_label();
+    s.particles = info.campaign.particles;
+    s.builds = counts
+        .builds
+        .iter()
+        .map(|(b, n)| format!("{b} ({n} results)"))
+        .collect();
+    Ok((s, runs))
 }
 
 /// Reads the campaign (default "sources") and writes `OUT/sources.md` with its figures in
@@ -121,26 +146,7 @@ pub fn generate(db: &Path, campaign: &str, out: &Path) -> Result<PathBuf, Report
         .enable_all()
         .build()
         .map_err(ReportError::io(db))?;
-    let s = runtime.block_on(async {
-        let d = Database::open(db).await?;
-        let counts = d.choose_campaign(Some(campaign)).await?;
-        let rows = d.chirality_parts(campaign).await?;
-        let runs = d.stored_runs(campaign).await?;
-        let info = d.campaign_info(counts.clone()).await?;
-        d.close().await;
-        let mut s = Split::of(&rows);
-        s.done = counts.done;
-        s.jobs = counts.jobs;
-        s.revision = info.campaign.numerics.revision_label();
-        s.particles = info.campaign.particles;
-        s.builds = counts
-            .builds
-            .iter()
-            .map(|(b, n)| format!("{b} ({n} results)"))
-            .collect();
-        Ok::<_, ReportError>((s, runs))
-    })?;
-    let (s, runs) = s;
+    let (s, runs) = runtime.block_on(load(db, campaign))?;
     let dir = out.join("sources");
     std::fs::create_dir_all(&dir).map_err(ReportError::io(&dir))?;
     let mut text = page(&s, &crate::db::shown_db(db), campaign);

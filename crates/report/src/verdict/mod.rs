@@ -125,6 +125,19 @@ pub struct VerdictData {
     pub rules_source: Source,
     /// Its variants.
     pub rules: RulesData,
+    /// The split of λ/η by source (campaign `sources`), when its database is at hand.
+    pub sources: Option<(String, crate::sources::Split)>,
+    /// The sensitivity campaign, when its database is at hand.
+    pub sensitivity: Option<(String, crate::sensitivity::Sensitivity)>,
+}
+
+/// The databases beside the main one and the rules study, read when they exist.
+#[derive(Clone, Debug, Default)]
+pub struct Extra<'a> {
+    /// The split by source (campaign "sources").
+    pub sources_db: Option<&'a Path>,
+    /// The sensitivity campaign (campaign "sensitivity").
+    pub sensitivity_db: Option<&'a Path>,
 }
 
 /// Reads one campaign's definition (read-only).
@@ -142,6 +155,7 @@ pub async fn load(
     campaign: Option<&str>,
     rules_db: &Path,
     rules_campaign: &str,
+    extra: &Extra<'_>,
 ) -> Result<VerdictData, ReportError> {
     let (database, main) = source(main_db, campaign).await?;
     let name = main.info.counts.name.clone();
@@ -156,12 +170,28 @@ pub async fn load(
     let (database, rules_source) = source(rules_db, Some(rules_campaign)).await?;
     database.close().await;
     let rules = variants::load(rules_db, rules_campaign).await?;
+    let sources = match extra.sources_db.filter(|p| p.exists()) {
+        Some(p) => Some((
+            crate::db::shown_db(p),
+            crate::sources::load(p, "sources").await?.0,
+        )),
+        None => None,
+    };
+    let sensitivity = match extra.sensitivity_db.filter(|p| p.exists()) {
+        Some(p) => Some((
+            crate::db::shown_db(p),
+            crate::sensitivity::load(p, "sensitivity").await?,
+        )),
+        None => None,
+    };
     Ok(VerdictData {
         main,
         main_aggregates,
         main_contacts,
         rules_source,
         rules,
+        sources,
+        sensitivity,
     })
 }
 
@@ -171,13 +201,14 @@ pub fn generate(
     campaign: Option<&str>,
     rules_db: &Path,
     rules_campaign: &str,
+    extra: &Extra<'_>,
     out: &Path,
 ) -> Result<PathBuf, ReportError> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .map_err(ReportError::io(main_db))?;
-    let data = runtime.block_on(load(main_db, campaign, rules_db, rules_campaign))?;
+    let data = runtime.block_on(load(main_db, campaign, rules_db, rules_campaign, extra))?;
     drop(runtime);
     std::fs::create_dir_all(out).map_err(ReportError::io(out))?;
     let path = out.join("verdict.md");

@@ -363,6 +363,12 @@ fn odd_sign(cx: &Context<'_>) -> Option<String> {
         last.1,
         fmt_phi(last.0)
     );
+    if let Some(text) = carried(cx) {
+        out.push_str(&text);
+        out.push_str(&sign_by_parameter(cx));
+        out.push_str(&rule_sign_changes(cx));
+        return Some(out);
+    }
     if !fabric.is_empty() {
         let _ = write!(
             out,
@@ -392,6 +398,89 @@ fn odd_sign(cx: &Context<'_>) -> Option<String> {
     }
     out.push_str(&rule_sign_changes(cx));
     Some(out)
+}
+
+/// Which source carries the odd part of λ/η, per flow and φ, from the split by source
+/// (`None` without it). The fabric is no explanation: where normal contact forces
+/// dominate, the contact part of λ is −Σ r|F_n|(nn:Ĝ)/(2ṡV), so the odd parts of λ and of
+/// F:Ĝ have opposite signs by construction; the split says which forces carry it.
+fn carried(cx: &Context<'_>) -> Option<String> {
+    use crate::sources::Split;
+    let (db, split): &(String, Split) = cx.data.sources.as_ref()?;
+    let mut flows = Vec::new();
+    for flow in [Flow::Shear, Flow::Extension] {
+        let mut at = Vec::new();
+        for phi in split.phis(flow) {
+            let odd = |p: &str| split.get(flow, phi, p).and_then(|x| x.odd);
+            let (Some(total), Some(normal), Some(lub), Some(tan)) = (
+                odd("total"),
+                odd("contact_normal"),
+                odd("lubrication"),
+                odd("contact_tangential"),
+            ) else {
+                continue;
+            };
+            at.push(format!(
+                "φ = {}: {} of which normal contact {}, lubrication {}, tangential contact {}",
+                fmt_phi(phi as f64 / 1000.0),
+                crate::format::pm(total.mean, total.se),
+                crate::format::pm(normal.mean, normal.se),
+                crate::format::pm(lub.mean, lub.se),
+                crate::format::pm(tan.mean, tan.se),
+            ));
+        }
+        if !at.is_empty() {
+            flows.push(format!("in {flow}, {}", at.join("; ")));
+        }
+    }
+    if flows.is_empty() {
+        return None;
+    }
+    let seeds = split
+        .cells
+        .values()
+        .filter_map(|c| c.get("total").and_then(|p| p.odd).map(|s| s.n))
+        .max()
+        .unwrap_or(0);
+    Some(format!(
+        " What carries it, from the stress split by source (docs/results/sources.md; `{db}`, N = {}, up to {seeds} seeds, each run averaged over its detected steady state): {}. The contact fabric's rotation is no explanation of its own: where normal contact forces dominate, the contact part of λ is −Σ r|F_n|(nn:Ĝ)/(2ṡV), so the odd parts of λ and of F:Ĝ have opposite signs by construction.",
+        split.particles,
+        flows.join(". And ")
+    ))
+}
+
+/// The odd part's sign at every setting of the sensitivity campaign (`""` without it).
+fn sign_by_parameter(cx: &Context<'_>) -> String {
+    let Some((db, s)) = cx.data.sensitivity.as_ref() else {
+        return String::new();
+    };
+    let mut odd = Vec::new();
+    for (phi, settings) in &s.cells {
+        for setting in settings.keys() {
+            if let Some(o) = s.parity(*phi, setting).and_then(|p| p.odd) {
+                odd.push(o);
+            }
+        }
+    }
+    if odd.is_empty() {
+        return String::new();
+    }
+    let negative = odd.iter().filter(|o| o.mean < 0.0).count();
+    let with_error = odd.iter().filter(|o| o.se.is_some()).count();
+    let resolved = odd
+        .iter()
+        .filter(|o| matches!(crate::sensitivity::page::sign(o), "+" | "−"))
+        .count();
+    let lo = odd.iter().map(|o| o.mean).fold(f64::INFINITY, f64::min);
+    let hi = odd.iter().map(|o| o.mean).fold(f64::NEG_INFINITY, f64::max);
+    format!(
+        " Its sign against the parameters the paper fixes loosely (docs/results/sensitivity.md; `{db}`, shear, {} of {} jobs done): the odd part of λ/η is negative at {negative} of {} (φ, setting) points with both ratchets (k_n from ⅓ to 10 times the table's, k_t/k_n 0.25 to 1, δ 1e-2 to 1e-4, μ_lock 1 and ∞), between {} and {}; of the {with_error} with two or more seeds of each ratchet, {resolved} are resolved from zero at 95 % (Student t).",
+        s.done,
+        s.jobs,
+        odd.len(),
+        num(lo),
+        num(hi)
+    )
 }
 
 /// The sentence on the rules whose odd part of λ/η changes sign between neighbouring φ.
