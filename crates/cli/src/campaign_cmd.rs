@@ -258,18 +258,7 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
         text::campaign_summary(store.as_ref(), &campaign.name).await?
     );
     if args.json {
-        let mut v = text::campaign_summary_json(store.as_ref(), &campaign.name, opts_lease).await?;
-        v["run"] = serde_json::json!({
-            "revision": reg.revision,
-            "jobs": reg.jobs,
-            "inserted": reg.inserted,
-            "requeued": report.requeued,
-            "reset_failed": report.reset_failed,
-            "completed": report.completed,
-            "failed": report.failed,
-            "interrupted": report.interrupted,
-        });
-        println!("{}", serde_json::to_string(&v)?);
+        print_json(store.as_ref(), &campaign.name, opts_lease, &report).await?;
     }
     let failed = store
         .status(Some(&campaign.name))
@@ -288,6 +277,30 @@ async fn run(args: CampaignArgs, campaign: Campaign) -> anyhow::Result<()> {
             campaign.name
         );
     }
+    Ok(())
+}
+
+/// The end-of-run summary as one JSON object on the last line of stdout: the campaign's
+/// status, aggregates and mirror rows, and this run's counts.
+async fn print_json(
+    store: &DbStore,
+    campaign: &str,
+    lease: Duration,
+    report: &oddflow_orchestrator::RunReport,
+) -> anyhow::Result<()> {
+    let reg = &report.registration;
+    let mut v = text::campaign_summary_json(store, campaign, lease).await?;
+    v["run"] = serde_json::json!({
+        "revision": reg.revision,
+        "jobs": reg.jobs,
+        "inserted": reg.inserted,
+        "requeued": report.requeued,
+        "reset_failed": report.reset_failed,
+        "completed": report.completed,
+        "failed": report.failed,
+        "interrupted": report.interrupted,
+    });
+    println!("{}", serde_json::to_string(&v)?);
     Ok(())
 }
 

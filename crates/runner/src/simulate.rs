@@ -21,33 +21,8 @@ pub(crate) fn simulate<B: Cell, F: FrictionLaw>(
     flags: BenchFlags,
     timed: bool,
 ) -> Result<(RunResult, Profile), RunError> {
-    let start = Instant::now();
-    let radii = packing::radii(scene.particles);
-    let area = packing::cell_area(&radii, scene.phi);
-    let side = area.sqrt();
-    check_cell_size::<B>(scene, side)?;
-    let (state, given) = match (load_checkpoint::<B>(scene, opts), &opts.initial) {
-        (Some(s), _) => (s, false),
-        (None, Some(init)) => (given_state::<B>(scene, &radii, init)?, true),
-        (None, None) => (initial_state::<B>(scene, &radii, side)?, false),
-    };
-    let mut timing = Timing::after_packing(start, flags);
+    let (mut engine, mut timing) = start::<B, F>(scene, opts, flags, timed)?;
     let diverged = |strain: f64, reason: String| RunError::Diverged { strain, reason };
-    if let (Some(dir), Some(_)) = (&opts.out_dir, opts.trajectory_every) {
-        crate::trajectory::prepare(dir, state.next_frame)?;
-    }
-    let mut engine = Engine::<B, F>::with_threads(scene, radii, area, state, opts.threads)
-        .map_err(|r| diverged(0.0, r))?;
-    if given {
-        let overlap = engine.max_overlap();
-        if !(overlap <= INIT_OVERLAP_MAX) {
-            return Err(RunError::InvalidScene(format!(
-                "the initial configuration has particles overlapping by {overlap:.3} a; allowed: at most {INIT_OVERLAP_MAX} a (contacts of a sheared suspension overlap by about 1e-3 a)"
-            )));
-        }
-    }
-    engine.flags = flags;
-    engine.counters.time(timed, flags.phase_cpu);
     let total = scene.strain;
     let basis = flow_basis::<B>();
     let mut target_met = false;
@@ -119,6 +94,47 @@ pub const INIT_OVERLAP_MAX: f64 = 0.1;
 
 fn init_source<'a>(opts: &'a RunOptions<'_>) -> Option<&'a str> {
     opts.initial.as_ref().map(|i| i.source.as_str())
+}
+
+/// The engine at the run's start (a checkpoint to resume from, a given configuration, or
+/// the seed's packing) and the timing that starts after the packing; a given
+/// configuration whose particles overlap by more than [`INIT_OVERLAP_MAX`] is refused.
+fn start<B: Cell, F: FrictionLaw>(
+    scene: &Scene,
+    opts: &RunOptions<'_>,
+    flags: BenchFlags,
+    timed: bool,
+) -> Result<(Engine<B, F>, Timing), RunError> {
+    let start = Instant::now();
+    let radii = packing::radii(scene.particles);
+    let area = packing::cell_area(&radii, scene.phi);
+    let side = area.sqrt();
+    check_cell_size::<B>(scene, side)?;
+    let (state, given) = match (load_checkpoint::<B>(scene, opts), &opts.initial) {
+        (Some(s), _) => (s, false),
+        (None, Some(init)) => (given_state::<B>(scene, &radii, init)?, true),
+        (None, None) => (initial_state::<B>(scene, &radii, side)?, false),
+    };
+    let timing = Timing::after_packing(start, flags);
+    if let (Some(dir), Some(_)) = (&opts.out_dir, opts.trajectory_every) {
+        crate::trajectory::prepare(dir, state.next_frame)?;
+    }
+    let mut engine = Engine::<B, F>::with_threads(scene, radii, area, state, opts.threads)
+        .map_err(|reason| RunError::Diverged {
+            strain: 0.0,
+            reason,
+        })?;
+    if given {
+        let overlap = engine.max_overlap();
+        if !(overlap <= INIT_OVERLAP_MAX) {
+            return Err(RunError::InvalidScene(format!(
+                "the initial configuration has particles overlapping by {overlap:.3} a; allowed: at most {INIT_OVERLAP_MAX} a (contacts of a sheared suspension overlap by about 1e-3 a)"
+            )));
+        }
+    }
+    engine.flags = flags;
+    engine.counters.time(timed, flags.phase_cpu);
+    Ok((engine, timing))
 }
 
 fn flow_basis<B: Cell>() -> FlowBasis {

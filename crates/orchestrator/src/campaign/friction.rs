@@ -84,5 +84,5 @@ pub(super) fn check_mu(models: &[Model], mu: &[f64]) -> Result<(), String> {
             ));
         }
     }
-    super::distinct("grid.mu", mu)
+    super::lists::distinct("grid.mu", mu)
 }

@@ -3,8 +3,10 @@
 //! which holds every job with its resolved stiffness and its run-or-derive plan.
 //! Per-scene fields are checked by `Scene::validate`, so the messages are the runner's.
 
+mod checks;
 mod file;
 mod length;
+mod lists;
 mod numerics;
 
 pub(crate) use numerics::stored_numerics;
@@ -14,7 +16,6 @@ mod sweep;
 
 pub use file::{CampaignFile, GridFile, StiffnessFile, StrainFile};
 pub use friction::Friction;
-use friction::{check_friction, check_mu};
 pub use stiffness::Stiffness;
 use sweep::Point;
 pub use sweep::Sweep;
@@ -155,93 +156,27 @@ impl Campaign {
     /// mistakes gets them all at once, one per line (a check that needs another field,
     /// such as the stiffness table's φ, runs only once that field passed).
     pub fn from_file(raw: CampaignFile) -> Result<Campaign, String> {
-        let mut errors = Mistakes::default();
         let numerics = raw.numerics.clone().unwrap_or_default();
-        let phi = errors.keep(check_phi(&raw.grid.phi));
-        let models = errors.keep(check_models(&raw.grid.models));
-        let name = errors.keep(check_name(&raw.name));
-        let flows = errors.keep(check_flows(&raw.grid.flows));
-        let rates = errors.keep(check_rates(&raw.grid.rates));
-        let seeds = errors.keep(check_seeds(&raw.grid.seeds));
-        let length = errors.keep(length::check_length(
-            &raw.strain,
-            raw.target_se,
-            raw.max_strain,
-        ));
-        let symmetry = errors.keep(check_symmetry(raw.symmetry.as_deref()));
-        let checkpoint_every = errors.keep(check_checkpoint_every(raw.checkpoint_every));
-        let friction = errors.keep(check_friction(&raw.friction));
-        errors.keep(check_particles(raw.particles));
-        let sweep = models.as_ref().and_then(|models| {
-            errors.keep(Sweep::check(
-                &raw.grid,
-                &sweep::Context {
-                    models,
-                    numerics: &numerics,
-                    stiffness: &raw.stiffness,
-                    friction: &raw.friction,
-                },
-            ))
-        });
-        let stiffness = match (&phi, &models) {
-            (Some(phi), Some(models)) => {
-                errors.keep(stiffness::check(&raw.stiffness, phi, models, &numerics))
-            }
-            _ => None,
-        };
-        if let Some(models) = &models {
-            errors.keep(check_mu(models, &raw.grid.mu));
-        }
-        let (
-            Some(phi),
-            Some(models),
-            Some(name),
-            Some(flows),
-            Some(rates),
-            Some(seeds),
-            Some((strain, target_se)),
-            Some(symmetry),
-            Some(checkpoint_every),
-            Some(friction),
-            Some(sweep),
-            Some(stiffness),
-        ) = (
-            phi,
-            models,
-            name,
-            flows,
-            rates,
-            seeds,
-            length,
-            symmetry,
-            checkpoint_every,
-            friction,
-            sweep,
-            stiffness,
-        )
-        else {
-            return Err(errors.text());
-        };
-        errors.into_result()?;
+        let f = checks::fields(&raw, &numerics)?;
         let mut campaign = Campaign {
-            name,
-            flows,
-            rates,
-            seeds,
-            stiffness,
-            models,
-            phi,
+            name: f.name,
+            flows: f.flows,
+            rates: f.rates,
+            seeds: f.seeds,
+            stiffness: f.stiffness,
+            models: f.models,
+            phi: f.phi,
             particles: raw.particles,
-            strain,
-            target_se,
+            strain: f.strain,
+            target_se: f.target_se,
             average_from: raw.average_from,
             numerics,
             integrator_given: raw.integrator_given,
-            symmetry,
-            checkpoint_every,
-            friction,
+            symmetry: f.symmetry,
+            checkpoint_every: f.checkpoint_every,
+            friction: f.friction,
             mu: raw.grid.mu.clone(),
-            sweep,
+            sweep: f.sweep,
             jobs: Vec::new(),
         };
         campaign.jobs = campaign.expand()?;
@@ -371,175 +306,12 @@ impl Campaign {
     }
 }
 
-/// The mistakes found in a campaign file so far, each naming its field.
-#[derive(Default)]
-struct Mistakes(Vec<String>);
-
-impl Mistakes {
-    /// The value of a check that passed; a failed one's message is kept.
-    fn keep<T>(&mut self, r: Result<T, String>) -> Option<T> {
-        r.map_err(|e| self.0.push(e)).ok()
-    }
-
-    /// One mistake as it is; several, counted and one per line.
-    fn text(&self) -> String {
-        match self.0.as_slice() {
-            [one] => one.clone(),
-            all => format!("{} mistakes:\n  - {}", all.len(), all.join("\n  - ")),
-        }
-    }
-
-    fn into_result(self) -> Result<(), String> {
-        if self.0.is_empty() {
-            Ok(())
-        } else {
-            Err(self.text())
-        }
-    }
-}
-
-/// N in [`oddflow_runner::PARTICLES_MIN`], 200 000.
-fn check_particles(n: usize) -> Result<(), String> {
-    let min = oddflow_runner::PARTICLES_MIN;
-    if (min..=200_000).contains(&n) {
-        Ok(())
-    } else {
-        Err(format!("particles = {n}: allowed range is [{min}, 200000]"))
-    }
-}
-
 /// The friction beyond the model of one job.
 #[derive(Clone, Copy)]
 enum Variant {
     None,
     Ratchet(Friction),
     Coulomb(f64),
-}
-
-fn check_name(name: &str) -> Result<String, String> {
-    let ok = !name.is_empty()
-        && name.len() <= 64
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
-    if ok {
-        Ok(name.to_owned())
-    } else {
-        Err(format!(
-            "name = {name:?}: allowed: 1 to 64 characters from A-Z a-z 0-9 _ - ."
-        ))
-    }
-}
-
-fn non_empty<T>(field: &str, values: &[T], allowed: &str) -> Result<(), String> {
-    if values.is_empty() {
-        return Err(format!(
-            "{field} = []: allowed: a non-empty list of {allowed}"
-        ));
-    }
-    Ok(())
-}
-
-fn distinct<T: PartialEq + std::fmt::Debug>(field: &str, values: &[T]) -> Result<(), String> {
-    for (i, v) in values.iter().enumerate() {
-        if values[..i].contains(v) {
-            return Err(format!(
-                "{field} = {values:?}: values must be distinct ({v:?} appears twice)"
-            ));
-        }
-    }
-    Ok(())
-}
-
-fn parse_list<T: std::str::FromStr<Err = String> + PartialEq + std::fmt::Debug>(
-    field: &str,
-    values: &[String],
-    allowed: &str,
-) -> Result<Vec<T>, String> {
-    non_empty(field, values, allowed)?;
-    let parsed = values
-        .iter()
-        .enumerate()
-        .map(|(i, v)| v.parse::<T>().map_err(|e| format!("{field}[{i}]: {e}")))
-        .collect::<Result<Vec<T>, String>>()?;
-    distinct(field, &parsed)?;
-    Ok(parsed)
-}
-
-fn check_models(values: &[String]) -> Result<Vec<Model>, String> {
-    parse_list(
-        "grid.models",
-        values,
-        "smooth, gear, ratchet-cw, ratchet-ccw, coulomb",
-    )
-}
-
-fn check_flows(values: &[String]) -> Result<Vec<Flow>, String> {
-    parse_list("grid.flows", values, "shear, extension")
-}
-
-fn check_phi(values: &[f64]) -> Result<Vec<f64>, String> {
-    non_empty("grid.phi", values, "areal fractions in (0, 0.8]")?;
-    for (i, &phi) in values.iter().enumerate() {
-        let mut probe = Scene::new(Model::Smooth, Flow::Shear, phi, 1, 0, 100, 10.0);
-        probe.average_from = Some(0.0);
-        probe
-            .validate()
-            .map_err(|e| format!("grid.phi[{i}]: {e}"))?;
-    }
-    distinct("grid.phi", values)?;
-    Ok(values.to_vec())
-}
-
-fn check_rates(values: &[i64]) -> Result<Vec<i32>, String> {
-    non_empty("grid.rates", values, "rate signs, 1 and -1")?;
-    let rates = values
-        .iter()
-        .enumerate()
-        .map(|(i, &r)| match r {
-            1 | -1 => Ok(r as i32),
-            _ => Err(format!(
-                "grid.rates[{i}] = {r}: allowed values are 1 and -1"
-            )),
-        })
-        .collect::<Result<Vec<i32>, String>>()?;
-    distinct("grid.rates", &rates)?;
-    Ok(rates)
-}
-
-fn check_seeds(values: &[i64]) -> Result<Vec<u64>, String> {
-    non_empty("grid.seeds", values, "seeds, integers >= 0")?;
-    let seeds = values
-        .iter()
-        .enumerate()
-        .map(|(i, &s)| {
-            u64::try_from(s)
-                .map_err(|_| format!("grid.seeds[{i}] = {s}: allowed range is [0, {}]", i64::MAX))
-        })
-        .collect::<Result<Vec<u64>, String>>()?;
-    distinct("grid.seeds", &seeds)?;
-    Ok(seeds)
-}
-
-fn check_symmetry(value: Option<&str>) -> Result<Symmetry, String> {
-    match value {
-        None | Some("simulate") => Ok(Symmetry::Simulate),
-        Some("derive") => Ok(Symmetry::Derive),
-        Some(other) => Err(format!(
-            "symmetry = {other:?}: allowed: \"simulate\", \"derive\""
-        )),
-    }
-}
-
-fn check_checkpoint_every(value: Option<f64>) -> Result<f64, String> {
-    let v = value.unwrap_or(DEFAULT_CHECKPOINT_EVERY);
-    if v.is_finite() && v > 0.0 && v <= 1e5 {
-        Ok(v)
-    } else {
-        Err(format!(
-            "checkpoint_every = {v}: allowed range is (0, 100000] (strain)"
-        ))
-    }
 }
 
 #[cfg(test)]

@@ -12,6 +12,6 @@ mod tests;
 
 pub use mirror::{MIN_SEEDS_TO_COMPARE, MIN_WINDOW_TO_COMPARE};
 pub use status::{builds_list, eta_seconds, new_build_warning, status, status_with_lease};
-pub use status_json::status_json;
-pub use summary::{campaign_summary, campaign_summary_json, summary};
+pub use status_json::{campaign_summary_json, status_json};
+pub use summary::{campaign_summary, summary};
 pub use table::{Format, render};

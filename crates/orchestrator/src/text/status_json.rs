@@ -5,7 +5,7 @@ use serde_json::{Value, json};
 
 use super::status::{eta, workers};
 use crate::owner::{Owner, now};
-use crate::store::CampaignStatus;
+use crate::store::{CampaignStatus, Filter, Store, StoreResult, Table, View};
 
 /// `{"campaigns": [...], "workers": [...]}`: per campaign its row of the table (counts,
 /// `eta` as the table shows it and `eta_seconds` when known), its builds, failed and
@@ -72,4 +72,32 @@ fn campaign(s: &CampaignStatus, me: &Owner, t: f64, lease: std::time::Duration) 
         "steady_unknown": s.steady_unknown,
         "running_jobs": running,
     })
+}
+
+/// The end-of-run summary of a campaign as one JSON object (`oddflow campaign --json`):
+/// `status`, its row of `oddflow status --json`; `aggregates` and `mirror`, the rows of
+/// those views as `oddflow results --format json` gives them.
+pub async fn campaign_summary_json<S: Store>(
+    store: &S,
+    campaign: &str,
+    lease: std::time::Duration,
+) -> StoreResult<serde_json::Value> {
+    let filter = Filter {
+        campaign: Some(campaign.to_owned()),
+        ..Filter::default()
+    };
+    let status = store.status(Some(campaign)).await?;
+    let rows = |t: &Table| -> serde_json::Value {
+        serde_json::from_str(&super::table::render(t, super::table::Format::Json))
+            .expect("the JSON rendering of a table parses")
+    };
+    let aggregates = rows(&store.table(View::Aggregates, &filter).await?);
+    let mirror = rows(&store.table(View::Mirror, &filter).await?);
+    let status = status_json(&status, lease)["campaigns"][0].take();
+    Ok(serde_json::json!({
+        "campaign": campaign,
+        "status": status,
+        "aggregates": aggregates,
+        "mirror": mirror,
+    }))
 }

@@ -92,34 +92,6 @@ pub async fn campaign_summary<S: Store>(store: &S, campaign: &str) -> StoreResul
     Ok(summary(status, &aggregates, &mirror, window))
 }
 
-/// The end-of-run summary of a campaign as one JSON object (`oddflow campaign --json`):
-/// `status`, its row of `oddflow status --json`; `aggregates` and `mirror`, the rows of
-/// those views as `oddflow results --format json` gives them.
-pub async fn campaign_summary_json<S: Store>(
-    store: &S,
-    campaign: &str,
-    lease: std::time::Duration,
-) -> StoreResult<serde_json::Value> {
-    let filter = Filter {
-        campaign: Some(campaign.to_owned()),
-        ..Filter::default()
-    };
-    let status = store.status(Some(campaign)).await?;
-    let rows = |t: &Table| -> serde_json::Value {
-        serde_json::from_str(&super::render(t, super::Format::Json))
-            .expect("the JSON rendering of a table parses")
-    };
-    let aggregates = rows(&store.table(View::Aggregates, &filter).await?);
-    let mirror = rows(&store.table(View::Mirror, &filter).await?);
-    let status = super::status_json(&status, lease)["campaigns"][0].take();
-    Ok(serde_json::json!({
-        "campaign": campaign,
-        "status": status,
-        "aggregates": aggregates,
-        "mirror": mirror,
-    }))
-}
-
 fn summary_table(agg: &Table) -> String {
     let col = |name| agg.column(name).unwrap_or(usize::MAX);
     let (flow, model, phi, sign, quantity) = (
