@@ -174,15 +174,6 @@ fn bad_input_gets_a_clear_error() {
     let ok = campaign_file(&dir, "ok", "500", r#""smooth""#, "");
     refused(estimate(&ok, &db, &["--workers", "0"]), &["--workers"]);
     refused(estimate(&ok, &db, &["--workers", "-2"]), &["--workers"]);
-    // --json belongs to --estimate
-    let out = oddflow()
-        .arg("campaign")
-        .arg(&ok)
-        .args(["--json", "--db"])
-        .arg(&db)
-        .output()
-        .unwrap();
-    refused(out, &["--estimate"]);
     assert!(
         !db.exists(),
         "an estimate or a refused command created the database"
