@@ -224,6 +224,15 @@ pub fn page(s: &Split, db: &str, campaign: &str) -> String {
         }
         for (odd, what) in [(true, "odd ½(I − II)"), (false, "even ½(I + II)")] {
             let _ = writeln!(t, "## {flow}: the {what} part of λ/η by source\n");
+            if flow == Flow::Extension && !odd {
+                let _ = writeln!(
+                    t,
+                    "In extension the reflection that maps the flow onto itself maps ratchet I \
+                     onto ratchet II and reverses λ, so the even part vanishes by symmetry: with \
+                     ratchet II derived from ratchet I's runs it is zero to the bit, an identity \
+                     and not a measurement.\n"
+                );
+            }
             let mut head = String::from("| φ | seeds |");
             for p in PARTS {
                 let _ = write!(head, " {} |", name(p));
