@@ -243,15 +243,6 @@ pub fn generate(db: &Path, campaign: &str, out: &Path) -> Result<PathBuf, Report
     Ok(path)
 }
 
-/// Colours of the sources in the figure.
-const SOURCE_STYLES: [(u8, u8, u8, crate::plot::Marker); 5] = [
-    (31, 119, 180, crate::plot::Marker::Circle),
-    (214, 39, 40, crate::plot::Marker::Square),
-    (44, 160, 44, crate::plot::Marker::TriangleUp),
-    (148, 103, 189, crate::plot::Marker::TriangleDown),
-    (140, 86, 75, crate::plot::Marker::Diamond),
-];
-
 /// The chirality-even and -odd parts of each source's contribution to λ/η against φ at
 /// the baseline (shear): one panel each.
 pub fn sources_figure(s: &Sensitivity) -> crate::plot::Figure {
@@ -267,7 +258,8 @@ pub fn sources_figure(s: &Sensitivity) -> crate::plot::Figure {
             .enumerate()
             .filter(|(k, _)| *k != 4)
             .map(|(k, name)| {
-                let (r, g, b, marker) = SOURCE_STYLES[k];
+                // the sources page's colours, λ/η itself first there
+                let (r, g, b, marker) = crate::sources::STYLES[k + 1];
                 let points = s
                     .cells
                     .keys()

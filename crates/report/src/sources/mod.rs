@@ -302,7 +302,7 @@ fn carriers(s: &Split, flow: Flow) -> String {
 }
 
 /// Colours and markers of the parts in the figures (λ/η itself in black).
-const STYLES: [(u8, u8, u8, crate::plot::Marker); 6] = [
+pub(crate) const STYLES: [(u8, u8, u8, crate::plot::Marker); 6] = [
     (0, 0, 0, crate::plot::Marker::Star),
     (31, 119, 180, crate::plot::Marker::Circle),
     (214, 39, 40, crate::plot::Marker::Square),
