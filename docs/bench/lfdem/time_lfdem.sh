@@ -17,16 +17,33 @@
 #   LFDEM=path      LF_DEM binary (required)
 #   ODDFLOW=path    oddflow binary used to make the configurations (default: the release build)
 #   RUNS=dir        where the runs go (default $TMPDIR/lfdem-runs); CONFS=dir for the configurations
+#   GNU_TIME=path   GNU time (default /usr/bin/time, Debian package time)
+# Exits non-zero if any scene fails (its CSV line is then missing; stderr names it), after
+# running the others.
 #
 # CHOLMOD (Debian's libcholmod3) runs its supernodal numeric factorisation in OpenMP
 # regions with a hard-coded num_threads(4), which ignores OMP_NUM_THREADS: 3 extra threads
 # then spin/futex-wait and inflate CPU time by ~40 %. OMP_THREAD_LIMIT=1 keeps LF_DEM on one
 # thread (checked: 1 task in /proc/PID/task), i.e. a single-core run like oddflow --threads 1.
 set -euo pipefail
+shopt -s inherit_errexit
+
+die() { echo "time_lfdem.sh: $*" >&2; exit 1; }
+# exe VAR VALUE -> the absolute path of the executable file VALUE (a bare name is looked up
+# in PATH); dies naming VAR if there is none
+exe() {
+	local path=$2
+	[[ $path == */* ]] || path=$(type -P -- "$path") || path=$2
+	[[ $path == /* ]] || path=$PWD/$path
+	[ -f "$path" ] && [ -x "$path" ] || die "$1=$2 is not an executable file"
+	echo "$path"
+}
 
 HERE=$(cd "$(dirname "$0")" && pwd)
-LFDEM=${LFDEM:?set LFDEM to the reference code's binary}
+LFDEM=${LFDEM:?set LFDEM to the path of the LF_DEM binary}
+LFDEM=$(exe LFDEM "$LFDEM")
 ODDFLOW=${ODDFLOW:-$HERE/../../../target/release/oddflow}
+GNU_TIME=$(exe GNU_TIME "${GNU_TIME:-/usr/bin/time}")
 RUNS=${RUNS:-${TMPDIR:-/tmp}/lfdem-runs}
 CONFS=${CONFS:-$RUNS/configurations}
 
@@ -37,25 +54,34 @@ declare -A STRAIN_OF=([smooth500]=1 [gear500]=1 [smooth3000]=0.3 [gear3000]=0.3)
 
 scenes=("$@")
 [ ${#scenes[@]} -eq 0 ] && scenes=(smooth500 gear500 smooth3000 gear3000)
+for sc in "${scenes[@]}"; do
+	[ -n "${MODEL[$sc]:-}" ] || { echo "time_lfdem.sh: unknown scene $sc (smooth500 gear500 smooth3000 gear3000)" >&2; exit 2; }
+done
 
-conf_for() { # N -> LF_DEM configuration file (made from oddflow's packing if missing)
+conf_for() { # N -> LF_DEM configuration file (made from the oddflow packing if missing)
 	local n=$1 conf=$CONFS/D2N${1}VF0.7_oddflow_seed1.dat
 	if [ ! -s "$conf" ]; then
 		local snapdir=$CONFS/smooth$n
 		mkdir -p "$CONFS"
 		if [ ! -s "$snapdir/snapshot_0000.0000.xyz" ]; then
-			"$ODDFLOW" run --model smooth --flow shear --phi 0.7 --rate 1 --particles "$n" \
+			local oddflow
+			oddflow=$(exe ODDFLOW "$ODDFLOW") || die "ODDFLOW is needed to make $conf"
+			"$oddflow" run --model smooth --flow shear --phi 0.7 --rate 1 --particles "$n" \
 				--strain 0.001 --average-from 0 --step-control fastest --d-max 2e-3 \
-				--out "$snapdir" --snapshots 0 > "$snapdir.log" 2>&1
+				--out "$snapdir" --snapshots 0 > "$snapdir.log" 2>&1 ||
+				die "oddflow failed making the N = $n packing, see $snapdir.log"
+			[ -s "$snapdir/snapshot_0000.0000.xyz" ] ||
+				die "oddflow wrote no $snapdir/snapshot_0000.0000.xyz, see $snapdir.log"
 		fi
-		python3 "$HERE/oddflow2lfdem.py" "$snapdir/snapshot_0000.0000.xyz" "$conf" 2>/dev/null
+		python3 "$HERE/oddflow2lfdem.py" "$snapdir/snapshot_0000.0000.xyz" "$conf" 2> "$snapdir.convert.log" ||
+			die "oddflow2lfdem.py failed making $conf, see $snapdir.convert.log"
 	fi
 	echo "$conf"
 }
 
+failed=()
 echo "scene,particles,strain,cpu_s,wall_s,cpu_s_per_strain,steps,steps_per_strain,moving_steps_per_strain,ms_per_step,eta_mean_second_half"
 for sc in "${scenes[@]}"; do
-	[ -n "${MODEL[$sc]:-}" ] || { echo "unknown scene $sc (smooth500 gear500 smooth3000 gear3000)" >&2; exit 2; }
 	model=${MODEL[$sc]} n=${NPART[$sc]} strain=${STRAIN:-${STRAIN_OF[$sc]}}
 	conf=$(conf_for "$n")
 	dir=$RUNS/${sc}_strain${strain}_$(date +%Y%m%d-%H%M%S)
@@ -64,24 +90,58 @@ for sc in "${scenes[@]}"; do
 	sed "s/^time_end = .*/time_end = ${strain}h;/" "$HERE/params/${model}_phi0.70.txt" > "$dir/$model.txt"
 	pin=()
 	[ -n "${LFDEM_CPU:-}" ] && pin=(taskset -c "$LFDEM_CPU")
+	rc=0
 	(
-		cd "$dir"
+		cd "$dir" &&
 		OMP_THREAD_LIMIT=1 OMP_NUM_THREADS=1 OMP_DYNAMIC=false OPENBLAS_NUM_THREADS=1 \
-			/usr/bin/time -f "%U %S %e" -o time.txt "${pin[@]}" \
+			"$GNU_TIME" -f "%U %S %e" -o time.txt "${pin[@]}" \
 			"$LFDEM" -f -r 1h conf.dat "$model.txt" > stdout.log 2> stderr.log
-	) || { echo "$sc: LF_DEM failed, see $dir/stderr.log" >&2; continue; }
-	python3 - "$dir" "$sc" "$n" "$strain" <<'EOF'
+	) || rc=$?
+	if [ $rc -ne 0 ]; then
+		echo "time_lfdem.sh: $sc: LF_DEM failed (exit status $rc), see $dir/stderr.log" >&2
+		failed+=("$sc")
+		continue
+	fi
+	python3 - "$dir" "$sc" "$n" "$strain" <<'EOF' || failed+=("$sc")
 import glob, sys
 d, sc, n, strain = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
-user, sysc, wall = map(float, open(f"{d}/time.txt").read().split()[-3:])
+
+def die(msg):
+    sys.exit(f"time_lfdem.sh: {sc}: {msg} (run directory {d})")
+
+def one(pattern):                        # the one LF_DEM output file matching pattern
+    files = glob.glob(f"{d}/{pattern}")
+    if len(files) != 1:
+        die(f"expected one {pattern} from LF_DEM, found {len(files)}")
+    return files[0]
+
+try:
+    user, sysc, wall = map(float, open(f"{d}/time.txt").read().split()[-3:])
+except (OSError, ValueError) as e:
+    die(f"no CPU times in time.txt ({e})")
 cpu = user + sysc
-tfile = glob.glob(f"{d}/t_*.dat")[0]
-steps = int(open(tfile).read().split("\n")[1].split()[3])
-rows = [l.split() for l in open(glob.glob(f"{d}/data_*.dat")[0]) if l.strip() and not l.startswith("#")]
-outputs = len(rows)                      # one stress-only step per output
-done = float(rows[-1][1])                # strain reached (runs to the next 0.01 output)
-eta = [float(r[3]) for r in rows if float(r[1]) >= done / 2]
+tfile = one("t_*.dat")
+try:
+    steps = int(open(tfile).read().split("\n")[1].split()[3])
+except (IndexError, ValueError):
+    die(f"{tfile}: no step count (4th field of line 2)")
+dfile = one("data_*.dat")
+rows = [l.split() for l in open(dfile) if l.strip() and not l.startswith("#")]
+if not rows:
+    die(f"{dfile}: no data rows")
+try:
+    outputs = len(rows)                  # one stress-only step per output
+    done = float(rows[-1][1])            # strain reached (runs to the next 0.01 output)
+    eta = [float(r[3]) for r in rows if float(r[1]) >= done / 2]
+except (IndexError, ValueError):
+    die(f"{dfile}: a data row without strain (column 2) and viscosity (column 4)")
+if done <= 0 or steps <= 0:
+    die(f"no progress: strain {done:g}, {steps} steps")
 print(f"{sc},{n},{done:g},{cpu:.2f},{wall:.2f},{cpu/done:.2f},{steps},{steps/done:.0f},"
       f"{(steps-outputs)/done:.0f},{1e3*cpu/steps:.2f},{sum(eta)/len(eta):.3f}")
 EOF
 done
+if [ ${#failed[@]} -gt 0 ]; then
+	echo "time_lfdem.sh: ${#failed[@]} of ${#scenes[@]} scenes failed, no CSV line for: ${failed[*]}" >&2
+	exit 1
+fi
