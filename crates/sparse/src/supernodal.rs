@@ -23,6 +23,8 @@ mod plan;
 mod schedule;
 #[cfg(test)]
 pub(crate) mod tests;
+#[cfg(test)]
+mod throughput;
 
 pub(crate) use plan::TreePlan;
 

@@ -169,6 +169,7 @@ impl Counters {
             refine_rounds: d.refine_rounds,
             fresh_columns: d.fresh_columns,
             error_estimate: c.error_estimate,
+            control_seconds: c.choose.seconds(),
             cap_steps: c.cap_steps,
             ..Profile::default()
         }

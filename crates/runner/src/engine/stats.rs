@@ -196,10 +196,14 @@ pub struct Profile {
     pub refine_rounds: u64,
     #[serde(default)]
     pub fresh_columns: u64,
-    /// Sum over steps of the error control's estimate of the step's local error (a;
-    /// `step_control = "error"` only).
+    /// Sum over steps of the error control's estimate of the step's local error (a
+    /// dimensionless sum, not a time; `step_control = "error"` or `"stress"` only).
     #[serde(default)]
     pub error_estimate: f64,
+    /// Wall seconds of the step control: the error estimate, the caps and the choice of
+    /// the next step (also counted in `contact_update`).
+    #[serde(default)]
+    pub control_seconds: f64,
     /// Steps of the error controls whose successor a cap shortened below what the
     /// controller wanted, by the cap that bound: closing pairs, the neighbour skin, the
     /// affine stretch of the neighbour list.

@@ -46,6 +46,8 @@ pub(crate) struct TreePlan {
     pub(super) task_flops: f64,
     pub(super) big_flops: f64,
     pub(super) panel: usize,
+    /// Widths up to which the dense work takes the plain loops ([`super::kernel::SMALL`]).
+    pub(crate) small: usize,
 }
 
 /// Why a symbolic factor and a matrix admit no plan.
@@ -133,6 +135,7 @@ impl TreePlan {
             task_flops: TASK_FLOPS,
             big_flops: BIG_FLOPS,
             panel: PANEL,
+            small: super::kernel::SMALL,
         })
     }
 

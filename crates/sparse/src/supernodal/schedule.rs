@@ -60,6 +60,30 @@ impl TreePlan {
         }
     }
 
+    /// The sequential factorisation of [`TreePlan::factorise`] with each supernode's work
+    /// timed: seconds per supernode (benchmarks of the dense kernels' throughput).
+    #[cfg(test)]
+    pub(crate) fn factorise_timed(&self, values: &[f64], l: &mut [f64]) -> Vec<f64> {
+        let failed: Mutex<Option<usize>> = Mutex::new(None);
+        let ctx = Ctx {
+            plan: self,
+            values,
+            failed: &failed,
+            bad: (0..self.begin.len())
+                .map(|_| AtomicBool::new(false))
+                .collect(),
+            threads: 1,
+        };
+        let mut parts = self.blocks_in_postorder(l);
+        let mut seconds = vec![0.0; self.begin.len()];
+        for &k in &self.post {
+            let t = std::time::Instant::now();
+            ctx.supernode(k, &mut parts, 0);
+            seconds[k] = t.elapsed().as_secs_f64();
+        }
+        seconds
+    }
+
     /// Every supernode's block of the factor's values `l`, in postorder: each subtree is
     /// then a consecutive run.
     fn blocks_in_postorder<'v>(&self, l: &'v mut [f64]) -> Vec<&'v mut [f64]> {
