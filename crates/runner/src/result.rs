@@ -161,8 +161,9 @@ pub struct EngagementSummary {
     /// tangential spring oscillating at the stability edge of the explicit step.
     #[serde(default)]
     pub slip_reversal_fraction: f64,
-    /// Projected Gauss–Seidel sweeps of the consistency pass per step (over the whole run
-    /// per step of the window: a cost indicator).
+    /// Work of the consistency pass's box problems per step, in passes over their matrix
+    /// (pivoting iterations and Gauss–Seidel sweeps; over the whole run per step of the
+    /// window: a cost indicator).
     #[serde(default)]
     pub pgs_sweeps_per_step: f64,
     /// Episodes by lifetime in steps: entry b counts lifetimes in [2^b, 2^(b+1)).

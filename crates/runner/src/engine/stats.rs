@@ -52,7 +52,9 @@ pub struct HoldCounts {
     pub extra_solves: u64,
     /// Steps whose consistency iteration stopped at its cap before converging.
     pub unconverged_steps: u64,
-    /// Projected Gauss–Seidel sweeps of the consistency pass (whole run).
+    /// Work of the consistency pass's box problems (whole run), in passes over the m×m
+    /// matrix: principal pivoting iterations, plus projected Gauss–Seidel sweeps where
+    /// the pivoting handed over.
     #[serde(default)]
     pub pgs_sweeps: u64,
 }

@@ -15,7 +15,7 @@
 use super::super::Background;
 use super::super::{Engine, Solution};
 use super::hold::{HoldBuffers, HoldOutcome};
-use super::lcp::projected_gauss_seidel;
+use super::lcp::solve_box;
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 
@@ -63,8 +63,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             self.extra_solve(&mut buf.responses[start..], Some(fresh))?;
             solves += fresh;
             self.box_problem(sol, buf, bg);
-            self.st.engagement.hold.pgs_sweeps +=
-                projected_gauss_seidel(&buf.dm, &buf.d1, &mut buf.beta);
+            self.st.engagement.hold.pgs_sweeps += solve_box(&buf.dm, &buf.d1, &mut buf.beta);
             // V = V₁ + Σ β_l v_l
             sol.vel.copy_from_slice(&buf.base);
             for (l, v) in buf.responses.chunks_exact(ndof).enumerate() {

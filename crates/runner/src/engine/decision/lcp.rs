@@ -42,6 +42,174 @@ pub(in crate::engine) fn projected_gauss_seidel(dm: &[f64], d1: &[f64], beta: &m
     sweeps
 }
 
+/// Largest number of principal pivoting iterations on one box problem before projected
+/// Gauss–Seidel takes over.
+const PIVOT_ITERATIONS: usize = 64;
+/// Iterations without fewer infeasible variables after which block pivoting falls back to
+/// single pivots (Júdice and Pires' backup count).
+const PIVOT_BACKUP: usize = 3;
+/// How far outside its bounds β, or d on the wrong side of zero, counts as infeasible in
+/// the pivoting (the linear solves leave rounding of about 1e-16 of the scale).
+const PIVOT_SLACK: f64 = 1e-13;
+
+/// Where a variable of the box problem sits: at β = 0, at β = 1, or free between them with
+/// d = 0.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Place {
+    Lower,
+    Upper,
+    Free,
+}
+
+/// The box complementarity problem of [`projected_gauss_seidel`], solved by block principal
+/// pivoting (J. J. Júdice and F. M. Pires, "A block principal pivoting algorithm for
+/// large-scale strictly monotone linear complementarity problems", Comput. Oper. Res. 21,
+/// 587–596, 1994, for bounds on both sides): guess which variables sit at 0, at 1 or
+/// between, solve D_FF β_F = −(d₁ + D_FU 1)_F for the free ones exactly (dense Gaussian
+/// elimination with partial pivoting), and move every variable that breaks its
+/// condition to the other side; when the count of such variables stops falling for
+/// [`PIVOT_BACKUP`] iterations only the last one moves (Murty's rule), which ends for any
+/// P-matrix. The starting guess is `beta`'s; a non-positive diagonal fixes β_k = 1, as
+/// in projected Gauss–Seidel. Where the pivoting does not end in [`PIVOT_ITERATIONS`]
+/// (or meets a singular D_FF), projected Gauss–Seidel solves the problem from the start
+/// `beta` held. Returns the work, in sweeps of m² multiplications (a pivoting iteration
+/// counts as one, a Gauss–Seidel sweep as one).
+pub(in crate::engine) fn solve_box(dm: &[f64], d1: &[f64], beta: &mut [f64]) -> u64 {
+    let m = d1.len();
+    let start: Vec<f64> = beta.to_vec();
+    let mut place: Vec<Place> = (0..m)
+        .map(|r| {
+            if dm[r * m + r] <= 0.0 || beta[r] >= 1.0 {
+                Place::Upper
+            } else if beta[r] <= 0.0 {
+                Place::Lower
+            } else {
+                Place::Free
+            }
+        })
+        .collect();
+    let fixed: Vec<bool> = (0..m).map(|r| dm[r * m + r] <= 0.0).collect();
+    let (mut best, mut backup) = (usize::MAX, PIVOT_BACKUP);
+    let mut a = Vec::new();
+    let mut rhs = Vec::new();
+    let mut free = Vec::new();
+    for iteration in 0..PIVOT_ITERATIONS {
+        free.clear();
+        free.extend((0..m).filter(|&r| place[r] == Place::Free));
+        for (r, b) in beta.iter_mut().enumerate() {
+            *b = match place[r] {
+                Place::Upper => 1.0,
+                _ => 0.0,
+            };
+        }
+        let nf = free.len();
+        a.clear();
+        rhs.clear();
+        for &r in &free {
+            a.extend(free.iter().map(|&l| dm[r * m + l]));
+            let mut v = -d1[r];
+            for (l, &b) in beta.iter().enumerate() {
+                if b != 0.0 {
+                    v -= dm[r * m + l];
+                }
+            }
+            rhs.push(v);
+        }
+        if !dense_solve(&mut a, &mut rhs, nf) {
+            break;
+        }
+        for (&r, &x) in free.iter().zip(&rhs) {
+            beta[r] = x;
+        }
+        // the variables that break their condition
+        let mut wrong = Vec::new();
+        for r in 0..m {
+            if fixed[r] {
+                continue;
+            }
+            let bad = match place[r] {
+                Place::Free => beta[r] < -PIVOT_SLACK || beta[r] > 1.0 + PIVOT_SLACK,
+                Place::Lower | Place::Upper => {
+                    let mut d = d1[r];
+                    for (l, &b) in beta.iter().enumerate() {
+                        d += dm[r * m + l] * b;
+                    }
+                    if place[r] == Place::Lower {
+                        d < -PIVOT_SLACK
+                    } else {
+                        d > PIVOT_SLACK
+                    }
+                }
+            };
+            if bad {
+                wrong.push(r);
+            }
+        }
+        if wrong.is_empty() {
+            for b in beta.iter_mut() {
+                *b = b.clamp(0.0, 1.0);
+            }
+            return iteration as u64 + 1;
+        }
+        if wrong.len() < best {
+            best = wrong.len();
+            backup = PIVOT_BACKUP;
+        } else if backup > 0 {
+            backup -= 1;
+        } else {
+            let last = *wrong.last().expect("not empty");
+            wrong.clear();
+            wrong.push(last);
+        }
+        for &r in &wrong {
+            place[r] = match place[r] {
+                Place::Free if beta[r] < 0.0 => Place::Lower,
+                Place::Free => Place::Upper,
+                _ => Place::Free,
+            };
+        }
+    }
+    beta.copy_from_slice(&start);
+    PIVOT_ITERATIONS as u64 + projected_gauss_seidel(dm, d1, beta)
+}
+
+/// Solves the n×n system `a` x = `b` (row-major, overwritten) in place by Gaussian
+/// elimination with partial pivoting; x replaces `b`. False if a pivot vanishes.
+fn dense_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&x, &y| a[x * n + c].abs().total_cmp(&a[y * n + c].abs()))
+            .unwrap_or(c);
+        if a[p * n + c] == 0.0 || !a[p * n + c].is_finite() {
+            return false;
+        }
+        if p != c {
+            for k in 0..n {
+                a.swap(p * n + k, c * n + k);
+            }
+            b.swap(p, c);
+        }
+        let pivot = a[c * n + c];
+        for r in c + 1..n {
+            let f = a[r * n + c] / pivot;
+            if f != 0.0 {
+                for k in c..n {
+                    a[r * n + k] -= f * a[c * n + k];
+                }
+                b[r] -= f * b[c];
+            }
+        }
+    }
+    for c in (0..n).rev() {
+        let mut x = b[c];
+        for k in c + 1..n {
+            x -= a[c * n + k] * b[k];
+        }
+        b[c] = x / a[c * n + c];
+    }
+    true
+}
+
 /// How far β and d are from complementary: |d| where 0 < β < 1, how negative d is at
 /// β = 0 and how positive at β = 1, except for a contact whose diagonal of the m×m
 /// response matrix `dm` is not positive (removing its spring does not raise its own
@@ -92,7 +260,7 @@ pub(in crate::engine) fn broyden(
 
 #[cfg(test)]
 mod tests {
-    use super::{complementarity_gap, projected_gauss_seidel};
+    use super::{complementarity_gap, projected_gauss_seidel, solve_box};
 
     #[test]
     fn projected_gauss_seidel_solves_an_interior_and_a_bound_problem() {
@@ -109,6 +277,88 @@ mod tests {
         let mut beta = [0.0; 2];
         projected_gauss_seidel(&dm, &[-5.0, 1.0], &mut beta);
         assert_eq!(beta, [1.0, 0.0]);
+    }
+
+    /// A random m×m problem: D = I·(m/4 + 1) + a random matrix with entries in [−½, ½]
+    /// (not symmetric; its symmetric part is positive definite, the random part's spectrum
+    /// being about ±√(m/3)/2 wide, so D is a P-matrix), d₁ within ±¾(m + 4).
+    fn problem(m: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut dm: Vec<f64> = (0..m * m).map(|_| next()).collect();
+        for r in 0..m {
+            dm[r * m + r] += m as f64 / 4.0 + 1.0;
+        }
+        let d1 = (0..m).map(|_| next() * 1.5 * (m as f64 + 4.0)).collect();
+        (dm, d1)
+    }
+
+    #[test]
+    fn block_pivoting_solves_what_gauss_seidel_solves() {
+        // the two problems of the Gauss–Seidel test
+        let dm = [2.0, 1.0, 1.0, 2.0];
+        let mut beta = [0.0; 2];
+        solve_box(&dm, &[-1.0, -1.0], &mut beta);
+        for b in beta {
+            assert!((b - 1.0 / 3.0).abs() < 1e-15, "{b}");
+        }
+        let mut beta = [0.0; 2];
+        solve_box(&dm, &[-5.0, 1.0], &mut beta);
+        assert_eq!(beta, [1.0, 0.0]);
+        // random problems with variables at both bounds and between, from a cold and a
+        // warm start: complementary to rounding, and Gauss–Seidel's answer
+        let mut places = [0usize; 3];
+        for (m, seed) in [(3, 1), (10, 2), (40, 3), (120, 4), (120, 5)] {
+            let (dm, d1) = problem(m, seed);
+            let mut pivoted = vec![0.0; m];
+            let work = solve_box(&dm, &d1, &mut pivoted);
+            assert!(
+                work <= super::PIVOT_ITERATIONS as u64,
+                "m {m}: handed over ({work})"
+            );
+            let d: Vec<f64> = (0..m)
+                .map(|r| d1[r] + (0..m).map(|l| dm[r * m + l] * pivoted[l]).sum::<f64>())
+                .collect();
+            let gap = complementarity_gap(&pivoted, &d, &dm);
+            assert!(gap < 1e-12, "m {m}: gap {gap:e}");
+            let mut swept = vec![0.0; m];
+            projected_gauss_seidel(&dm, &d1, &mut swept);
+            for (a, b) in pivoted.iter().zip(&swept) {
+                assert!((a - b).abs() < 1e-10, "m {m}: {a} against {b}");
+            }
+            let mut warm: Vec<f64> = pivoted.iter().map(|b| 0.5 * b + 0.25).collect();
+            solve_box(&dm, &d1, &mut warm);
+            assert!(
+                warm.iter()
+                    .zip(&pivoted)
+                    .all(|(a, b)| (a - b).abs() < 1e-12)
+            );
+            for &b in &pivoted {
+                places[if b == 0.0 {
+                    0
+                } else if b == 1.0 {
+                    1
+                } else {
+                    2
+                }] += 1;
+            }
+        }
+        assert!(places.iter().all(|&c| c > 10), "{places:?}");
+    }
+
+    #[test]
+    fn a_non_positive_diagonal_lets_go_in_both_solvers() {
+        let dm = [-1.0, 0.5, 0.5, 2.0];
+        let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+        solve_box(&dm, &[0.3, -1.0], &mut a);
+        projected_gauss_seidel(&dm, &[0.3, -1.0], &mut b);
+        assert_eq!(a[0], 1.0);
+        assert!((a[1] - b[1]).abs() < 1e-12, "{a:?} {b:?}");
     }
 
     #[test]

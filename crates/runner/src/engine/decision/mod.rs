@@ -24,7 +24,7 @@
 //! in β, d = d₁ + D β, with D_kl = χ_k Δw_k under the response v_l = R⁻¹(−T_l) to removing
 //! contact l's spring (one solve on the same factorisation per candidate). β solves the
 //! box complementarity problem β ∈ [0, 1]: β_k = 0 ⇒ d_k ≥ 0, β_k = 1 ⇒ d_k ≤ 0, else
-//! d_k = 0 ([`lcp::projected_gauss_seidel`] on the small dense D), and V = V₁ + Σ β_l v_l.
+//! d_k = 0 ([`lcp::solve_box`], block principal pivoting on the small dense D), and V = V₁ + Σ β_l v_l.
 //! Engaged contacts that V reverses join the candidates and the problem is solved again.
 //! A held contact keeps its teeth engaged with the stretch α ξ, the load that holds it on
 //! the switching surface; one with β = 1 lets go. Then free contacts with χ·w > 0 engage

@@ -28,7 +28,7 @@
 use super::super::Background;
 use super::super::{Engine, Solution};
 use super::hold::{HoldBuffers, HoldOutcome};
-use super::lcp::{HOLD_TOLERANCE, broyden, complementarity_gap, projected_gauss_seidel};
+use super::lcp::{HOLD_TOLERANCE, broyden, complementarity_gap, solve_box};
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 
@@ -171,8 +171,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             buf.d_start.push(d);
             buf.d1.push(d - shift);
         }
-        self.st.engagement.hold.pgs_sweeps +=
-            projected_gauss_seidel(&buf.dm, &buf.d1, &mut buf.beta);
+        self.st.engagement.hold.pgs_sweeps += solve_box(&buf.dm, &buf.d1, &mut buf.beta);
         // exact velocities for this β: V = V₁ + R⁻¹(−Σ β_l T_l)
         buf.responses.clear();
         buf.responses.resize(ndof, 0.0);
