@@ -41,6 +41,12 @@ pub struct Solver {
     /// of threads. The triangular solves are faer's, sequential: its parallel solves
     /// change the last bits with the thread count at N = 10 000.
     tree: Option<TreePlan>,
+    /// The fill-reducing permutation (x_perm[i] = x[fwd[i]], x[i] = x_perm[inv[i]]), and
+    /// the buffers of the single-right-side solve.
+    fwd: Vec<usize>,
+    inv: Vec<usize>,
+    permuted: Vec<f64>,
+    solve_scratch: Vec<f64>,
     /// Scratch of faer's own factorisation (tests only), for the current pattern.
     #[cfg(test)]
     faer_stack: Option<MemBuffer>,
@@ -61,6 +67,10 @@ impl Solver {
         Solver {
             threads: threads.max(1),
             tree: None,
+            fwd: Vec::new(),
+            inv: Vec::new(),
+            permuted: Vec::new(),
+            solve_scratch: Vec::new(),
             #[cfg(test)]
             faer_stack: None,
             n: particles * DOF,
@@ -155,6 +165,17 @@ impl Solver {
         self.tree = Some(
             TreePlan::new(&symbolic, &self.col_ptr, &self.row_idx).map_err(|e| e.to_string())?,
         );
+        match symbolic.perm() {
+            Some(p) => {
+                let (fwd, inv) = p.arrays();
+                self.fwd = fwd.to_vec();
+                self.inv = inv.to_vec();
+            }
+            None => {
+                self.fwd = (0..self.n).collect();
+                self.inv = (0..self.n).collect();
+            }
+        }
         self.symbolic = Some(symbolic);
         self.analyses += 1;
         Ok(())
@@ -290,8 +311,24 @@ impl Solver {
         Ok(())
     }
 
-    /// Solves R x = rhs in place with the last factorisation.
+    /// Solves R x = rhs in place with the last factorisation (the supernodal solves of
+    /// [`crate::supernodal`], sequential: the same bits on any thread count).
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        let Some(tree) = self.tree.as_ref() else {
+            return;
+        };
+        self.permuted.clear();
+        self.permuted.extend(self.fwd.iter().map(|&f| rhs[f]));
+        tree.solve_in_place(&self.l_values, &mut self.permuted, &mut self.solve_scratch);
+        for (x, &i) in rhs.iter_mut().zip(&self.inv) {
+            *x = self.permuted[i];
+        }
+    }
+
+    /// faer's solve of R x = rhs in place with the last factorisation (tests: the
+    /// reference of [`Solver::solve_in_place`]).
+    #[cfg(test)]
+    pub(crate) fn faer_solve_in_place(&mut self, rhs: &mut [f64]) {
         let Some(symbolic) = self.symbolic.as_ref() else {
             return;
         };

@@ -21,6 +21,7 @@ mod kernel;
 mod panels;
 mod plan;
 mod schedule;
+mod solve;
 #[cfg(test)]
 pub(crate) mod tests;
 #[cfg(test)]

@@ -13,7 +13,8 @@ Coulomb friction with μ = 1)."""
 import csv, json, os, subprocess, sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-OUT = os.path.join(HERE, "revision3.csv")
+# REVISION3_CSV=path writes the rows elsewhere (a later build's check against this file)
+OUT = os.environ.get("REVISION3_CSV", os.path.join(HERE, "revision3.csv"))
 FIELDS = ["scene", "seed", "eta", "lambda_over_eta", "steps", "cpu_seconds", "revision",
           "held_per_step", "refine_rounds_per_step", "fresh_columns_per_step", "average_from"]
 SCENES = ["ratchet-ccw-shear-0.7", "ratchet-cw-shear-0.7", "ratchet-ccw-extension-0.7",

@@ -88,20 +88,22 @@ impl Default for Scratch {
 /// of [`panel_cholesky`] and [`small_update`], which beat the general kernels on blocks
 /// this narrow; wider ones take faer's.
 pub(crate) const SMALL: usize = 16;
+/// The widest `small` a plan may take (the loops' fixed buffers).
+pub(crate) const SMALL_MAX: usize = 64;
 
 /// Rows of one block of the plain loops: accumulators for `ROWS` rows (× 4 columns in the
 /// update) stay in registers while the sum runs over the columns of the descendant.
 const ROWS: usize = 8;
 
 /// The Cholesky factorisation in place of a supernode's whole block: `a` holds `w`
-/// (≤ [`SMALL`]) columns of `h` rows (column-major), the lower triangle of the diagonal
+/// (≤ [`SMALL_MAX`]) columns of `h` rows (column-major), the lower triangle of the diagonal
 /// block on top and the rows below it under it. Column by column (left-looking): every
 /// entry of column j from row j down takes Σ_{k<j} L_ik L_jk, summed in increasing k, then
 /// the column is divided by the square root of its pivot. The error is the index of a
 /// non-positive (or NaN) pivot.
 #[inline(always)]
 pub(super) fn panel_cholesky(a: &mut [f64], h: usize, w: usize) -> Result<(), usize> {
-    let mut coef = [0.0f64; SMALL];
+    let mut coef = [0.0f64; SMALL_MAX];
     for j in 0..w {
         let (left, right) = a.split_at_mut(j * h);
         let cj = &mut right[j..h];
@@ -147,7 +149,7 @@ pub(super) fn panel_cholesky(a: &mut [f64], h: usize, w: usize) -> Result<(), us
 
 /// Subtracts a narrow descendant's update from supernode block `ls` (`height` rows),
 /// straight through the row map `rel`: `ld` holds the descendant's final block, `dw`
-/// (≤ [`SMALL`]) columns of `ldh` rows, whose rows from `first` on (`rel.len()` of them)
+/// (≤ [`SMALL_MAX`]) columns of `ldh` rows, whose rows from `first` on (`rel.len()` of them)
 /// meet the supernode, the first `mid` of them in its columns. Four columns at a time,
 /// entry (i, jj) of the update is Σ_k ld[first + i, k]·ld[first + jj, k], summed in
 /// increasing k into `tmp` (at least 4 × `rel.len()` long), then scattered.
@@ -165,7 +167,7 @@ fn small_update(
     tmp: &mut [f64],
 ) {
     let below = rel.len();
-    let mut a = [[0.0f64; 4]; SMALL];
+    let mut a = [[0.0f64; 4]; SMALL_MAX];
     let mut jb = 0;
     while jb < mid {
         let nc = (mid - jb).min(4);

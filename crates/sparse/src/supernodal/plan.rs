@@ -46,7 +46,8 @@ pub(crate) struct TreePlan {
     pub(super) task_flops: f64,
     pub(super) big_flops: f64,
     pub(super) panel: usize,
-    /// Widths up to which the dense work takes the plain loops ([`super::kernel::SMALL`]).
+    /// Widths up to which the dense work takes the plain loops ([`super::kernel::SMALL`];
+    /// at most [`super::kernel::SMALL_MAX`]).
     pub(crate) small: usize,
 }
 

@@ -263,6 +263,50 @@ fn a_symbolic_factor_that_is_not_supernodal_is_refused_as_such() {
     assert!(!text.contains("outside"), "{text}");
 }
 
+#[test]
+fn the_supernodal_solve_is_faers_solve_to_rounding_and_the_same_bits_for_any_thread_count() {
+    for (n, seed) in [(1500, 3), (400, 5)] {
+        let pairs = network(n, seed);
+        let mut rng = SplitMix64::new(seed + 10);
+        let rhs: Vec<f64> = (0..n * DOF).map(|_| rng.uniform() - 0.5).collect();
+        let mut answers = Vec::new();
+        for threads in [1, 2] {
+            pool(threads).install(|| {
+                let mut s = Solver::with_threads(n, threads);
+                s.set_pattern(pairs.iter().copied()).expect("pattern");
+                fill(&mut s, n, &pairs, 11);
+                s.factorise().expect("factor");
+                let mut mine = rhs.clone();
+                s.solve_in_place(&mut mine);
+                let mut faers = rhs.clone();
+                s.faer_solve_in_place(&mut faers);
+                let scale = faers.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let worst = mine
+                    .iter()
+                    .zip(&faers)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0f64, f64::max);
+                assert!(worst <= 1e-12 * scale, "n {n}: {worst:e} of {scale:e}");
+                // the residual of R x = b, from the stored upper triangle
+                let mut r = rhs.clone();
+                for c in 0..n * DOF {
+                    for k in s.col_ptr()[c]..s.col_ptr()[c + 1] {
+                        let row = s.row_idx()[k];
+                        r[row] -= s.values[k] * mine[c];
+                        if row != c {
+                            r[c] -= s.values[k] * mine[row];
+                        }
+                    }
+                }
+                let res = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert!(res < 1e-10, "n {n}: residual {res:e}");
+                answers.push(mine.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+            });
+        }
+        assert_eq!(answers[0], answers[1], "n {n}: two threads against one");
+    }
+}
+
 mod timing {
     use super::*;
     use crate::solver::Solver;

@@ -73,7 +73,7 @@ fn study(
     let symbolic =
         factorize_symbolic_cholesky(sym, Side::Upper, ordering, params).expect("symbolic");
     let mut plan = TreePlan::new(&symbolic, s.col_ptr(), s.row_idx()).expect("plan");
-    plan.small = small;
+    plan.small = small.min(super::kernel::SMALL_MAX);
     let (flops, entries) = column_flops(&symbolic);
     let mut l = vec![0.0; symbolic.len_val()];
     let mut best = f64::MAX;
@@ -285,6 +285,30 @@ fn print_throughput() {
     let mut s = Solver::with_threads(n, 1);
     s.set_pattern(pairs.iter().copied()).expect("pattern");
     fill(&mut s, n, &pairs, 11);
+    // one right side: faer's supernodal solve against this crate's, same factor
+    s.factorise().expect("factor");
+    let rhs: Vec<f64> = (0..s.col_ptr().len() - 1)
+        .map(|k| (k % 7) as f64 - 3.0)
+        .collect();
+    let (mut mine, mut faers) = (f64::MAX, f64::MAX);
+    for _ in 0..50 {
+        let mut x = rhs.clone();
+        let t = Instant::now();
+        s.faer_solve_in_place(&mut x);
+        faers = faers.min(t.elapsed().as_secs_f64());
+        let mut x = rhs.clone();
+        let t = Instant::now();
+        s.solve_in_place(&mut x);
+        mine = mine.min(t.elapsed().as_secs_f64());
+    }
+    println!(
+        "one right side, fastest of 50: faer {:.3} ms, supernodal loops {:.3} ms (×{:.2}), \
+         {} factor entries",
+        faers * 1e3,
+        mine * 1e3,
+        faers / mine,
+        s.factor_len()
+    );
     let mut base = None;
     let relaxations: [(&str, Option<&[(usize, f64)]>); 6] = [
         (

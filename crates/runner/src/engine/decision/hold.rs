@@ -65,6 +65,11 @@ pub(in crate::engine) struct Carried {
     block: u64,
     index: BTreeMap<(u32, u32), usize>,
     columns: Vec<f64>,
+    /// The response matrix the last hold of the block ended with (Broyden's corrections
+    /// included), per unit excess stretch of the contact each column removes, and the
+    /// pairs of its rows and columns.
+    matrix: Vec<f64>,
+    matrix_at: BTreeMap<(u32, u32), usize>,
 }
 
 impl Carried {
@@ -75,7 +80,34 @@ impl Carried {
             self.block = block;
             self.index.clear();
             self.columns.clear();
+            self.matrix.clear();
+            self.matrix_at.clear();
         }
+    }
+
+    /// Keeps the m×m response matrix `dm` (row-major) of the contacts `ids`, whose
+    /// columns were computed for the excess stretches `excess`.
+    pub(in crate::engine) fn keep_matrix(
+        &mut self,
+        ids: &[(u32, u32)],
+        dm: &[f64],
+        excess: &[f64],
+    ) {
+        let m = ids.len();
+        self.matrix.clear();
+        self.matrix
+            .extend((0..m * m).map(|i| dm[i] / excess[i % m]));
+        self.matrix_at.clear();
+        self.matrix_at
+            .extend(ids.iter().enumerate().map(|(at, &id)| (id, at)));
+    }
+
+    /// Entry (row `r`, column `l`) of the kept matrix per unit excess, where both pairs
+    /// are in it.
+    pub(in crate::engine) fn matrix_entry(&self, r: (u32, u32), l: (u32, u32)) -> Option<f64> {
+        let m = self.matrix_at.len();
+        let (&a, &b) = (self.matrix_at.get(&r)?, self.matrix_at.get(&l)?);
+        Some(self.matrix[a * m + b])
     }
 
     pub(in crate::engine) fn column(&self, id: (u32, u32), ndof: usize) -> Option<&[f64]> {

@@ -155,8 +155,13 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         } else {
             CONSISTENCY_SOLVES
         };
+        buf.carried.enter_block(self.st.steps);
         let direct = self.hold_reversed(sol, buf, cap, bg)?;
+        // the direct hold's fresh columns (and, where it ended, its exact D) are kept
+        // for the refinement, now or later in the block
+        self.keep_direct_columns(sol, buf);
         if direct.converged {
+            self.keep_matrix(sol, buf);
             return Ok(direct);
         }
         buf.held.clear();
@@ -169,6 +174,23 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             solves: direct.solves + refined.solves,
             converged: true,
         })
+    }
+
+    /// Keeps the responses the direct hold solved, one per candidate it took, per unit
+    /// excess stretch.
+    fn keep_direct_columns(&self, sol: &Solution, buf: &mut HoldBuffers) {
+        let ndof = sol.vel.len();
+        let HoldBuffers {
+            held,
+            responses,
+            carried,
+            ..
+        } = buf;
+        for (h, v) in held.iter().zip(responses.chunks_exact(ndof)) {
+            let p = self.st.pairs[h.k];
+            let excess = self.st.contacts[h.k].stretch - self.free_stretch(h.k, sol.geo[h.k].gap);
+            carried.keep((p.i, p.j), v, excess);
+        }
     }
 
     /// Profile counts of the step's columns and held contacts, and of those that were

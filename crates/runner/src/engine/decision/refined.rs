@@ -32,6 +32,21 @@ use super::lcp::{HOLD_TOLERANCE, broyden, complementarity_gap, solve_box};
 use oddflow_boundary::Boundary;
 use oddflow_contact::FrictionLaw;
 
+/// Where a round's D̃ comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Fill {
+    /// As it stands (the last round's, with Broyden's correction).
+    None,
+    /// Every entry from the kept responses (after they were computed afresh).
+    Columns,
+    /// The first round of a step: the entries between contacts of the matrix the last
+    /// hold of the block ended with, the others from the kept responses.
+    Carried,
+    /// New candidates from this index on: their rows and columns from the kept
+    /// responses, the rest as it stands.
+    From(usize),
+}
+
 /// Rounds of the refinement before the kept responses are computed afresh.
 const ROUNDS_BEFORE_REFRESH: usize = 10;
 /// Rounds in all before the step gives up with an error (the exact responses converge in
@@ -60,16 +75,17 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         buf: &mut HoldBuffers,
         bg: Background,
     ) -> Result<HoldOutcome, String> {
-        buf.carried.enter_block(self.st.steps);
         let (mut solves, mut rounds, mut converged) = (0usize, 0usize, false);
         loop {
             // engaged contacts the present velocities reverse join the set with β = 0
             let before = buf.held.len();
             self.add_candidates(sol, buf, bg);
             let grew = buf.held.len() > before;
+            let mut fill = Fill::None;
             if grew {
                 solves += self.keep_missing(sol, buf, before, false)?;
                 buf.beta.resize(buf.held.len(), 0.0);
+                fill = Fill::From(before);
             } else if converged || buf.held.is_empty() {
                 break;
             }
@@ -83,8 +99,11 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             let refresh = rounds % ROUNDS_BEFORE_REFRESH == 0;
             if refresh {
                 solves += self.keep_missing(sol, buf, 0, true)?;
+                fill = Fill::Columns;
+            } else if rounds == 1 {
+                fill = Fill::Carried;
             }
-            let gap = self.round(sol, buf, grew || refresh || rounds == 1, bg)?;
+            let gap = self.round(sol, buf, fill, bg)?;
             solves += 1;
             converged = gap <= HOLD_TOLERANCE;
         }
@@ -92,6 +111,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         for (h, b) in buf.held.iter_mut().zip(&buf.beta) {
             h.alpha = 1.0 - b;
         }
+        self.keep_matrix(sol, buf);
         Ok(HoldOutcome {
             solves,
             converged: true,
@@ -135,6 +155,67 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         Ok(missing.len())
     }
 
+    /// Keeps the response matrix the hold ended with for the next step of the block.
+    pub(in crate::engine) fn keep_matrix(&self, sol: &Solution, buf: &mut HoldBuffers) {
+        buf.ids.clear();
+        buf.ids.extend(buf.held.iter().map(|h| self.pair_id(h.k)));
+        buf.d_start.clear();
+        buf.d_start
+            .extend(buf.held.iter().map(|h| self.excess_stretch(sol, h.k)));
+        buf.carried.keep_matrix(&buf.ids, &buf.dm, &buf.d_start);
+    }
+
+    /// Entry (r, l) of D̃ from contact l's kept response: the change of contact r's
+    /// decision variable when l's spring is removed.
+    fn entry_from_column(&self, sol: &Solution, buf: &HoldBuffers, r: usize, l: usize) -> f64 {
+        let ndof = sol.vel.len();
+        let k = buf.held[l].k;
+        let column = buf.carried.column(self.pair_id(k), ndof).expect("kept");
+        self.excess_stretch(sol, k) * self.decision_response(sol, column, buf.held[r].k)
+    }
+
+    /// Fills D̃ as `fill` says (see [`Fill`]).
+    fn fill_matrix(&self, sol: &Solution, buf: &mut HoldBuffers, fill: Fill) {
+        let m = buf.held.len();
+        match fill {
+            Fill::None => {}
+            Fill::Columns | Fill::Carried => {
+                buf.dm.clear();
+                buf.dm.resize(m * m, 0.0);
+                for r in 0..m {
+                    for l in 0..m {
+                        let carried = match fill {
+                            Fill::Carried => {
+                                let (a, b) = (buf.held[r].k, buf.held[l].k);
+                                buf.carried
+                                    .matrix_entry(self.pair_id(a), self.pair_id(b))
+                                    .map(|x| x * self.excess_stretch(sol, b))
+                            }
+                            _ => None,
+                        };
+                        buf.dm[r * m + l] =
+                            carried.unwrap_or_else(|| self.entry_from_column(sol, buf, r, l));
+                    }
+                }
+            }
+            Fill::From(old) => {
+                // the old m×m block keeps its entries (and this step's corrections)
+                let mut dm = vec![0.0; m * m];
+                for r in 0..old {
+                    dm[r * m..r * m + old].copy_from_slice(&buf.dm[r * old..(r + 1) * old]);
+                }
+                for r in 0..m {
+                    for l in 0..m {
+                        if r >= old || l >= old {
+                            dm[r * m + l] = self.entry_from_column(sol, buf, r, l);
+                        }
+                    }
+                }
+                buf.dm = dm;
+            }
+        }
+    }
+
     /// One round: the box problem of D̃ about the present β and the decision variables
     /// d of the present velocities (exact for that β: new candidates enter with β = 0),
     /// then the exact velocities for its solution by one solve. Returns how far the new
@@ -143,23 +224,12 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
         &mut self,
         sol: &mut Solution,
         buf: &mut HoldBuffers,
-        rebuild: bool,
+        fill: Fill,
         bg: Background,
     ) -> Result<f64, String> {
         let ndof = sol.vel.len();
         let m = buf.held.len();
-        if rebuild {
-            buf.dm.clear();
-            buf.dm.resize(m * m, 0.0);
-            for l in 0..m {
-                let k = buf.held[l].k;
-                let column = buf.carried.column(self.pair_id(k), ndof).expect("kept");
-                let excess = self.excess_stretch(sol, k);
-                for (r, h) in buf.held.iter().enumerate() {
-                    buf.dm[r * m + l] = excess * self.decision_response(sol, column, h.k);
-                }
-            }
-        }
+        self.fill_matrix(sol, buf, fill);
         // d₁ of the linearisation d ≈ d₁ + D̃ β about the present β
         buf.d1.clear();
         buf.d_start.clear();
