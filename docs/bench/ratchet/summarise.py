@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""Prints the tables of docs/bench/ratchet.md from the committed CSVs (no rerun)."""
+"""Prints the tables of docs/bench/ratchet.md from the committed CSVs (no rerun);
+`--build FILE ...` compares a later build's five seeds (revision3.py with REVISION3_CSV)
+with the references and with the same scenes of revision3.csv."""
 import csv, math, os
 from collections import defaultdict
 
@@ -148,7 +150,48 @@ def revision3():
               f"{per('fresh_columns_per_step'):.2f} |")
 
 
+def build_check(paths):
+    """A later build's five seeds (revision3.py with REVISION3_CSV) against the references
+    and against the same scenes of revision3.csv, seed by seed."""
+    def load(path):
+        rows = defaultdict(dict)
+        with open(path) as f:
+            for r in csv.DictReader(f):
+                rows[(r["scene"], r.get("average_from") or "3")][int(r["seed"])] = r
+        return rows
+    new = defaultdict(dict)
+    for path in paths:
+        for k, v in load(path).items():
+            new[k].update(v)
+    old = load(os.path.join(HERE, "revision3.csv"))
+    print("| scene | seeds | η | λ/η | Δη/σ | Δ(λ/η)/σ | η, the earlier build | λ/η, the earlier "
+          "build | Δη/σ, earlier | Δ(λ/η)/σ, earlier | steps/strain (earlier) | CPU s (earlier) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for (key, start), by_seed in sorted(new.items()):
+        scene, _, variant = key.partition("+")
+        ref = REFERENCE[scene]
+        was = old.get((key, start), {})
+        stats = []
+        for rows in (by_seed, was):
+            seeds = sorted(rows)
+            eta, eta_se = mean_se([float(rows[q]["eta"]) for q in seeds])
+            lam, lam_se = mean_se([float(rows[q]["lambda_over_eta"]) for q in seeds])
+            stats.append((eta, eta_se, lam, lam_se,
+                          (eta - ref[0]) / math.hypot(eta_se, ref[1]),
+                          (lam - ref[2]) / math.hypot(lam_se, ref[3]),
+                          sum(float(rows[q]["steps"]) for q in seeds) / len(seeds) / STRAIN,
+                          sum(float(rows[q]["cpu_seconds"]) for q in seeds) / len(seeds)))
+        (e, es, l, ls, de, dl, st, cpu), (e0, es0, l0, ls0, de0, dl0, st0, cpu0) = stats
+        print(f"| {scene} | {len(by_seed)} | {e:.2f} ± {es:.2f} | {l:.4f} ± {ls:.4f} | {de:+.1f} "
+              f"| {dl:+.1f} | {e0:.2f} ± {es0:.2f} | {l0:.4f} ± {ls0:.4f} | {de0:+.1f} | {dl0:+.1f} "
+              f"| {st:.0f} ({st0:.0f}) | {cpu:.1f} ({cpu0:.1f}) |")
+
+
 if __name__ == "__main__":
+    import sys
+    if sys.argv[1:2] == ["--build"]:
+        build_check(sys.argv[2:])
+        sys.exit(0)
     held()
     print()
     experiment()

@@ -99,30 +99,7 @@ fn study(
         flops / best * 1e-9,
         b0 / best
     );
-    let mut lo = 1;
-    for hi in CLASSES {
-        let ks: Vec<usize> = (0..plan.begin.len())
-            .filter(|&k| (lo..=hi).contains(&(plan.end[k] - plan.begin[k])))
-            .collect();
-        if !ks.is_empty() {
-            let f: f64 = ks.iter().map(|&k| plan.own_flops[k]).sum();
-            let t: f64 = ks.iter().map(|&k| sec[k]).sum();
-            println!(
-                "  width {lo:>3}–{}: {:>5} supernodes, {:5.1} % of the operations, {:5.1} % of \
-                 the time, {:5.2} GFLOP/s",
-                if hi == usize::MAX {
-                    "∞".into()
-                } else {
-                    hi.to_string()
-                },
-                ks.len(),
-                100.0 * f / plan.flops(),
-                100.0 * t / sec.iter().sum::<f64>(),
-                f / t * 1e-9
-            );
-        }
-        lo = hi + 1;
-    }
+    print_classes(&plan, &sec);
 }
 
 /// The pairs of a suspension's matrix: `n` discs of radii 1 and 1.4 (two small to one
@@ -270,22 +247,36 @@ fn dissection(n: usize, pairs: &[(usize, usize)], coords: &[[f64; 2]], leaf: usi
         .collect()
 }
 
-#[test]
-#[ignore]
-fn print_throughput() {
-    let n: usize = std::env::var("TREE_N")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(3000);
-    let (n, pairs, coords) = match std::env::var("TREE_XYZ") {
-        Ok(path) => snapshot_pairs(&path),
-        Err(_) => (n, suspension(n, 3), Vec::new()),
-    };
-    println!("{n} discs, {} pairs", pairs.len());
-    let mut s = Solver::with_threads(n, 1);
-    s.set_pattern(pairs.iter().copied()).expect("pattern");
-    fill(&mut s, n, &pairs, 11);
-    // one right side: faer's supernodal solve against this crate's, same factor
+/// The share of the operations and of the time, and the throughput, of each width class.
+fn print_classes(plan: &TreePlan, sec: &[f64]) {
+    let mut lo = 1;
+    for hi in CLASSES {
+        let ks: Vec<usize> = (0..plan.begin.len())
+            .filter(|&k| (lo..=hi).contains(&(plan.end[k] - plan.begin[k])))
+            .collect();
+        if !ks.is_empty() {
+            let f: f64 = ks.iter().map(|&k| plan.own_flops[k]).sum();
+            let t: f64 = ks.iter().map(|&k| sec[k]).sum();
+            println!(
+                "  width {lo:>3}–{}: {:>5} supernodes, {:5.1} % of the operations, {:5.1} % of \
+                 the time, {:5.2} GFLOP/s",
+                if hi == usize::MAX {
+                    "∞".into()
+                } else {
+                    hi.to_string()
+                },
+                ks.len(),
+                100.0 * f / plan.flops(),
+                100.0 * t / sec.iter().sum::<f64>(),
+                f / t * 1e-9
+            );
+        }
+        lo = hi + 1;
+    }
+}
+
+/// One right side: faer's supernodal solve against this crate's, on the same factor.
+fn time_solves(s: &mut Solver) {
     s.factorise().expect("factor");
     let rhs: Vec<f64> = (0..s.col_ptr().len() - 1)
         .map(|k| (k % 7) as f64 - 3.0)
@@ -309,6 +300,24 @@ fn print_throughput() {
         faers / mine,
         s.factor_len()
     );
+}
+
+#[test]
+#[ignore]
+fn print_throughput() {
+    let n: usize = std::env::var("TREE_N")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3000);
+    let (n, pairs, coords) = match std::env::var("TREE_XYZ") {
+        Ok(path) => snapshot_pairs(&path),
+        Err(_) => (n, suspension(n, 3), Vec::new()),
+    };
+    println!("{n} discs, {} pairs", pairs.len());
+    let mut s = Solver::with_threads(n, 1);
+    s.set_pattern(pairs.iter().copied()).expect("pattern");
+    fill(&mut s, n, &pairs, 11);
+    time_solves(&mut s);
     let mut base = None;
     let relaxations: [(&str, Option<&[(usize, f64)]>); 6] = [
         (

@@ -90,61 +90,12 @@ pub(in crate::engine) fn solve_box(dm: &[f64], d1: &[f64], beta: &mut [f64]) -> 
         .collect();
     let fixed: Vec<bool> = (0..m).map(|r| dm[r * m + r] <= 0.0).collect();
     let (mut best, mut backup) = (usize::MAX, PIVOT_BACKUP);
-    let mut a = Vec::new();
-    let mut rhs = Vec::new();
-    let mut free = Vec::new();
+    let mut scratch = (Vec::new(), Vec::new(), Vec::new());
     for iteration in 0..PIVOT_ITERATIONS {
-        free.clear();
-        free.extend((0..m).filter(|&r| place[r] == Place::Free));
-        for (r, b) in beta.iter_mut().enumerate() {
-            *b = match place[r] {
-                Place::Upper => 1.0,
-                _ => 0.0,
-            };
-        }
-        let nf = free.len();
-        a.clear();
-        rhs.clear();
-        for &r in &free {
-            a.extend(free.iter().map(|&l| dm[r * m + l]));
-            let mut v = -d1[r];
-            for (l, &b) in beta.iter().enumerate() {
-                if b != 0.0 {
-                    v -= dm[r * m + l];
-                }
-            }
-            rhs.push(v);
-        }
-        if !dense_solve(&mut a, &mut rhs, nf) {
+        if !solve_free(dm, d1, &place, beta, &mut scratch) {
             break;
         }
-        for (&r, &x) in free.iter().zip(&rhs) {
-            beta[r] = x;
-        }
-        // the variables that break their condition
-        let mut wrong = Vec::new();
-        for r in 0..m {
-            if fixed[r] {
-                continue;
-            }
-            let bad = match place[r] {
-                Place::Free => beta[r] < -PIVOT_SLACK || beta[r] > 1.0 + PIVOT_SLACK,
-                Place::Lower | Place::Upper => {
-                    let mut d = d1[r];
-                    for (l, &b) in beta.iter().enumerate() {
-                        d += dm[r * m + l] * b;
-                    }
-                    if place[r] == Place::Lower {
-                        d < -PIVOT_SLACK
-                    } else {
-                        d > PIVOT_SLACK
-                    }
-                }
-            };
-            if bad {
-                wrong.push(r);
-            }
-        }
+        let mut wrong = broken(dm, d1, &place, &fixed, beta);
         if wrong.is_empty() {
             for b in beta.iter_mut() {
                 *b = b.clamp(0.0, 1.0);
@@ -171,6 +122,76 @@ pub(in crate::engine) fn solve_box(dm: &[f64], d1: &[f64], beta: &mut [f64]) -> 
     }
     beta.copy_from_slice(&start);
     PIVOT_ITERATIONS as u64 + projected_gauss_seidel(dm, d1, beta)
+}
+
+/// One pivoting iteration's solve: β = 0 or 1 where `place` says so, and the free β from
+/// their rows of D β = −d₁, solved exactly. False if D_FF is singular.
+fn solve_free(
+    dm: &[f64],
+    d1: &[f64],
+    place: &[Place],
+    beta: &mut [f64],
+    (free, a, rhs): &mut (Vec<usize>, Vec<f64>, Vec<f64>),
+) -> bool {
+    let m = d1.len();
+    free.clear();
+    free.extend((0..m).filter(|&r| place[r] == Place::Free));
+    for (r, b) in beta.iter_mut().enumerate() {
+        *b = match place[r] {
+            Place::Upper => 1.0,
+            _ => 0.0,
+        };
+    }
+    let nf = free.len();
+    a.clear();
+    rhs.clear();
+    for &r in free.iter() {
+        a.extend(free.iter().map(|&l| dm[r * m + l]));
+        let mut v = -d1[r];
+        for (l, &b) in beta.iter().enumerate() {
+            if b != 0.0 {
+                v -= dm[r * m + l];
+            }
+        }
+        rhs.push(v);
+    }
+    if !dense_solve(a, rhs, nf) {
+        return false;
+    }
+    for (&r, &x) in free.iter().zip(rhs.iter()) {
+        beta[r] = x;
+    }
+    true
+}
+
+/// The variables that break their condition under `beta`: a free β outside [0, 1], d < 0
+/// at β = 0 or d > 0 at β = 1 (by more than [`PIVOT_SLACK`]), in increasing order.
+fn broken(dm: &[f64], d1: &[f64], place: &[Place], fixed: &[bool], beta: &[f64]) -> Vec<usize> {
+    let m = d1.len();
+    let mut wrong = Vec::new();
+    for r in 0..m {
+        if fixed[r] {
+            continue;
+        }
+        let bad = match place[r] {
+            Place::Free => beta[r] < -PIVOT_SLACK || beta[r] > 1.0 + PIVOT_SLACK,
+            Place::Lower | Place::Upper => {
+                let mut d = d1[r];
+                for (l, &b) in beta.iter().enumerate() {
+                    d += dm[r * m + l] * b;
+                }
+                if place[r] == Place::Lower {
+                    d < -PIVOT_SLACK
+                } else {
+                    d > PIVOT_SLACK
+                }
+            }
+        };
+        if bad {
+            wrong.push(r);
+        }
+    }
+    wrong
 }
 
 /// Solves the n×n system `a` x = `b` (row-major, overwritten) in place by Gaussian
