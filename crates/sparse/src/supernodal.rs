@@ -40,3 +40,10 @@ const BIG_FLOPS: f64 = 4.0e6;
 const PANEL: usize = 64;
 /// Rows of the panel solves that run as one task.
 const ROW_BLOCK: usize = 128;
+/// Supernodes and descendants up to this width (the default of a plan's `small`) run
+/// their dense work in the plain loops of `kernel::panel_cholesky` and
+/// `kernel::small_update`, which beat the general kernels on blocks this narrow; wider
+/// ones take faer's.
+pub(crate) const SMALL: usize = 16;
+/// The widest `small` a plan may take (the loops' fixed buffers).
+pub(crate) const SMALL_MAX: usize = 64;

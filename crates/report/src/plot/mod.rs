@@ -197,3 +197,14 @@ pub fn save(item: &impl Draw, dir: &Path, name: &str) -> Result<Written, ReportE
     }
     Ok(Written { svg, png })
 }
+
+/// Colours and markers of the stress's parts in the by-source figures (λ/η itself in
+/// black), shared by the sources and sensitivity pages.
+pub(crate) const PART_STYLES: [(u8, u8, u8, Marker); 6] = [
+    (0, 0, 0, Marker::Star),
+    (31, 119, 180, Marker::Circle),
+    (214, 39, 40, Marker::Square),
+    (44, 160, 44, Marker::TriangleUp),
+    (148, 103, 189, Marker::TriangleDown),
+    (140, 86, 75, Marker::Diamond),
+];

@@ -259,7 +259,7 @@ pub fn sources_figure(s: &Sensitivity) -> crate::plot::Figure {
             .filter(|(k, _)| *k != 4)
             .map(|(k, name)| {
                 // the sources page's colours, λ/η itself first there
-                let (r, g, b, marker) = crate::sources::STYLES[k + 1];
+                let (r, g, b, marker) = crate::plot::PART_STYLES[k + 1];
                 let points = s
                     .cells
                     .keys()

@@ -305,16 +305,6 @@ fn carriers(s: &Split, flow: Flow) -> String {
     t
 }
 
-/// Colours and markers of the parts in the figures (λ/η itself in black).
-pub(crate) const STYLES: [(u8, u8, u8, crate::plot::Marker); 6] = [
-    (0, 0, 0, crate::plot::Marker::Star),
-    (31, 119, 180, crate::plot::Marker::Circle),
-    (214, 39, 40, crate::plot::Marker::Square),
-    (44, 160, 44, crate::plot::Marker::TriangleUp),
-    (148, 103, 189, crate::plot::Marker::TriangleDown),
-    (140, 86, 75, crate::plot::Marker::Diamond),
-];
-
 /// The even and odd parts of each source's contribution to λ/η against φ, one flow.
 pub fn figure(s: &Split, flow: Flow) -> crate::plot::Figure {
     use crate::plot::{Figure, Panel, Point, Series, SeriesStyle};
@@ -328,7 +318,7 @@ pub fn figure(s: &Split, flow: Flow) -> crate::plot::Figure {
             .iter()
             .enumerate()
             .map(|(k, part)| {
-                let (r, g, b, marker) = STYLES[k];
+                let (r, g, b, marker) = crate::plot::PART_STYLES[k];
                 let points = s
                     .phis(flow)
                     .into_iter()

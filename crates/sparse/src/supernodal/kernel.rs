@@ -14,6 +14,7 @@ use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::reborrow::*;
 use faer::{Accum, MatMut, MatRef, Par};
 
+use super::SMALL_MAX;
 use super::plan::TreePlan;
 use super::schedule::Ctx;
 
@@ -83,13 +84,6 @@ impl Default for Scratch {
         }
     }
 }
-
-/// Supernodes and descendants up to this width (by default: [`TreePlan`]'s `small`) run their dense work in the plain loops
-/// of [`panel_cholesky`] and [`small_update`], which beat the general kernels on blocks
-/// this narrow; wider ones take faer's.
-pub(crate) const SMALL: usize = 16;
-/// The widest `small` a plan may take (the loops' fixed buffers).
-pub(crate) const SMALL_MAX: usize = 64;
 
 /// Rows of one block of the plain loops: accumulators for `ROWS` rows (× 4 columns in the
 /// update) stay in registers while the sum runs over the columns of the descendant.

@@ -46,8 +46,8 @@ pub(crate) struct TreePlan {
     pub(super) task_flops: f64,
     pub(super) big_flops: f64,
     pub(super) panel: usize,
-    /// Widths up to which the dense work takes the plain loops ([`super::kernel::SMALL`];
-    /// at most [`super::kernel::SMALL_MAX`]).
+    /// Widths up to which the dense work takes the plain loops ([`super::SMALL`];
+    /// at most [`super::SMALL_MAX`]).
     pub(crate) small: usize,
 }
 
@@ -136,7 +136,7 @@ impl TreePlan {
             task_flops: TASK_FLOPS,
             big_flops: BIG_FLOPS,
             panel: PANEL,
-            small: super::kernel::SMALL,
+            small: super::SMALL,
         })
     }
 

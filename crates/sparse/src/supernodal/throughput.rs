@@ -73,7 +73,7 @@ fn study(
     let symbolic =
         factorize_symbolic_cholesky(sym, Side::Upper, ordering, params).expect("symbolic");
     let mut plan = TreePlan::new(&symbolic, s.col_ptr(), s.row_idx()).expect("plan");
-    plan.small = small.min(super::kernel::SMALL_MAX);
+    plan.small = small.min(super::SMALL_MAX);
     let (flops, entries) = column_flops(&symbolic);
     let mut l = vec![0.0; symbolic.len_val()];
     let mut best = f64::MAX;
@@ -364,7 +364,7 @@ fn print_throughput() {
                     &format!("dissection to {leaf}, {name}"),
                     &s,
                     relax,
-                    super::kernel::SMALL,
+                    super::SMALL,
                     Some(&order),
                     &mut base,
                 );
@@ -372,6 +372,6 @@ fn print_throughput() {
         }
     }
     for (name, relax) in rest {
-        study(name, &s, *relax, super::kernel::SMALL, None, &mut base);
+        study(name, &s, *relax, super::SMALL, None, &mut base);
     }
 }
