@@ -92,6 +92,58 @@ fn check_engagement<B: Cell>(flow: Flow) {
     );
 }
 
+/// Frame indifference (docs/physics.md §3.2.3): a rigid rotation ω superposed on a contact
+/// pair, about any point, moves the decision variable of `centre` and `centre-hold` by
+/// χ ω r and that of `slip` and `one-way` by χ ω h, h the gap (an overlap here).
+fn check_rotation<B: Cell, F: FrictionLaw>(flow: Flow, model: Model, chi: f64) {
+    for (f, rate, n) in rule_cases().into_iter().filter(|c| c.0 == flow) {
+        for rule in Rule::ALL {
+            let mut e = two_particle_with::<B, F>(f, rate, model, n, |s| s.rule = rule);
+            e.solve(None).expect("solve");
+            let k = contact(&e);
+            let bg = e.background();
+            let (i, j) = (e.st.pairs[k].i as usize, e.st.pairs[k].j as usize);
+            let g = e.sol.geo[k];
+            assert!(g.gap < 0.0 && g.gap > -0.01, "{rule}: gap {}", g.gap);
+            let before = e.decision(&e.sol, &e.sol.vel, k, bg);
+            for (omega, shift) in [(0.5, Vec2::new(0.3, -0.7)), (-1.3, Vec2::new(-2.0, 0.4))] {
+                // about x₀ = x_i − shift/ω⊥: U_i gains a uniform shift, U_j the same plus
+                // ω ẑ × (x_j − x_i) = ω r t, both spins gain ω
+                let t = g.tangent() * (omega * g.distance);
+                let mut v = e.sol.vel.clone();
+                for (p, extra) in [(i, Vec2::zeros()), (j, t)] {
+                    v[3 * p] += shift.x + extra.x;
+                    v[3 * p + 1] += shift.y + extra.y;
+                    v[3 * p + 2] += omega;
+                }
+                let moved = e.decision(&e.sol, &v, k, bg) - before;
+                let expected = chi
+                    * omega
+                    * if rule.engages_on_slip() {
+                        g.gap
+                    } else {
+                        g.distance
+                    };
+                assert!(
+                    (moved - expected).abs() <= 1e-12 * (1.0 + before.abs() + expected.abs()),
+                    "{rule}, {f} rate {rate}, n {n:?}, ω {omega}: moved {moved:e}, expected {expected:e}"
+                );
+                if rule.engages_on_slip() {
+                    assert!(moved.abs() <= 0.01 * (omega * g.distance).abs());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_rigid_rotation_moves_the_centre_rules_by_omega_r_and_the_slip_rules_by_omega_h() {
+    check_rotation::<LeesEdwards, Ratchet<true>>(Flow::Shear, Model::RatchetCw, 1.0);
+    check_rotation::<LeesEdwards, Ratchet<false>>(Flow::Shear, Model::RatchetCcw, -1.0);
+    check_rotation::<KraynikReinelt, Ratchet<true>>(Flow::Extension, Model::RatchetCw, 1.0);
+    check_rotation::<KraynikReinelt, Ratchet<false>>(Flow::Extension, Model::RatchetCcw, -1.0);
+}
+
 #[test]
 fn each_rule_engages_on_its_own_variable_in_shear_collisions() {
     check_engagement::<LeesEdwards>(Flow::Shear);
