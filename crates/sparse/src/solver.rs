@@ -38,8 +38,9 @@ pub struct Solver {
     threads: usize,
     /// The elimination tree of the current pattern: the numeric factorisation runs its
     /// independent subtrees in parallel ([`TreePlan`]), with the same bits on any number
-    /// of threads. The triangular solves are faer's, sequential: its parallel solves
-    /// change the last bits with the thread count at N = 10 000.
+    /// of threads. The triangular solves are sequential: the single right side in the
+    /// tree's own supernodal loops, several at once in faer's (whose parallel solves
+    /// change the last bits with the thread count at N = 10 000).
     tree: Option<TreePlan>,
     /// The fill-reducing permutation (x_perm[i] = x[fwd[i]], x[i] = x_perm[inv[i]]), and
     /// the buffers of the single-right-side solve.
@@ -209,26 +210,9 @@ impl Solver {
         self.symbolic.as_ref().map_or(0, |s| s.len_val())
     }
 
-    /// Stored entries of each column of the Cholesky factor (diagonal included), from the
-    /// supernodal structure: column c of a supernode of width w has w − c entries in the
-    /// supernode's diagonal block and one per row below it.
+    /// Stored entries of each column of the current Cholesky factor ([`column_counts`]).
     fn factor_column_counts(&self) -> Vec<usize> {
-        let Some(SymbolicCholeskyRaw::Supernodal(s)) = self.symbolic.as_ref().map(|s| s.raw())
-        else {
-            return Vec::new();
-        };
-        let rows = s.col_ptr_for_row_idx();
-        let mut counts = Vec::with_capacity(self.n);
-        for (k, (&b, &e)) in s
-            .supernode_begin()
-            .iter()
-            .zip(s.supernode_end())
-            .enumerate()
-        {
-            let below = rows[k + 1] - rows[k];
-            counts.extend((0..e - b).map(|c| e - b - c + below));
-        }
-        counts
+        self.symbolic.as_ref().map_or_else(Vec::new, column_counts)
     }
 
     /// Floating-point operations of one numeric factorisation of the current pattern,
@@ -373,6 +357,27 @@ impl Solver {
         }
         m
     }
+}
+
+/// Stored entries of each column of the supernodal factor `symbolic` (diagonal included):
+/// column c of a supernode of width w has w − c entries in the supernode's diagonal block
+/// and one per row below it (empty for a simplicial factor).
+pub(crate) fn column_counts(symbolic: &SymbolicCholesky<usize>) -> Vec<usize> {
+    let SymbolicCholeskyRaw::Supernodal(s) = symbolic.raw() else {
+        return Vec::new();
+    };
+    let rows = s.col_ptr_for_row_idx();
+    let mut counts = Vec::with_capacity(symbolic.nrows());
+    for (k, (&b, &e)) in s
+        .supernode_begin()
+        .iter()
+        .zip(s.supernode_end())
+        .enumerate()
+    {
+        let below = rows[k + 1] - rows[k];
+        counts.extend((0..e - b).map(|c| e - b - c + below));
+    }
+    counts
 }
 
 /// The structure of an n × n upper triangle stored column by column, as faer reads it.

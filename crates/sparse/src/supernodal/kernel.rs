@@ -357,15 +357,16 @@ impl TreePlan {
         let mid = dpat[start..].partition_point(|&r| r < e);
         let below = dpat.len() - start;
         let dst = &dpat[start..];
+        let rel = &mut sc.rel;
+        rel.clear();
+        rel.extend(dst.iter().map(|&r| if r < e { r - b } else { sc.local[r] }));
         if dw <= self.small {
-            let rel = &mut sc.rel;
-            rel.clear();
-            rel.extend(dst.iter().map(|&r| if r < e { r - b } else { sc.local[r] }));
+            let first = dw + start;
             small_update(
                 raw,
                 dw + dpat.len(),
                 dw,
-                dw + start,
+                first,
                 mid,
                 rel,
                 ls,
@@ -382,9 +383,6 @@ impl TreePlan {
             Accum::Replace,
             1.0,
         );
-        let rel = &mut sc.rel;
-        rel.clear();
-        rel.extend(dst.iter().map(|&r| if r < e { r - b } else { sc.local[r] }));
         for jj in 0..mid {
             let c = rel[jj];
             let col = &mut ls[c * height..(c + 1) * height];

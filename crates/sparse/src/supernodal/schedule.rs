@@ -32,15 +32,7 @@ impl TreePlan {
     ) -> Result<(), String> {
         assert_eq!(l.len(), *self.val_ptr.last().unwrap_or(&0));
         let failed: Mutex<Option<usize>> = Mutex::new(None);
-        let ctx = Ctx {
-            plan: self,
-            values,
-            failed: &failed,
-            bad: (0..self.begin.len())
-                .map(|_| AtomicBool::new(false))
-                .collect(),
-            threads,
-        };
+        let ctx = Ctx::new(self, values, &failed, threads);
         let mut parts = self.blocks_in_postorder(l);
         if threads > 1 {
             // the roots' subtrees tile the postorder in order
@@ -65,15 +57,7 @@ impl TreePlan {
     #[cfg(test)]
     pub(crate) fn factorise_timed(&self, values: &[f64], l: &mut [f64]) -> Vec<f64> {
         let failed: Mutex<Option<usize>> = Mutex::new(None);
-        let ctx = Ctx {
-            plan: self,
-            values,
-            failed: &failed,
-            bad: (0..self.begin.len())
-                .map(|_| AtomicBool::new(false))
-                .collect(),
-            threads: 1,
-        };
+        let ctx = Ctx::new(self, values, &failed, 1);
         let mut parts = self.blocks_in_postorder(l);
         let mut seconds = vec![0.0; self.begin.len()];
         for &k in &self.post {
@@ -119,7 +103,26 @@ impl TreePlan {
     }
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
+    /// The context of one factorisation of `values` by `plan` on `threads` threads, with
+    /// no supernode failed yet.
+    fn new(
+        plan: &'a TreePlan,
+        values: &'a [f64],
+        failed: &'a Mutex<Option<usize>>,
+        threads: usize,
+    ) -> Self {
+        Ctx {
+            plan,
+            values,
+            failed,
+            bad: (0..plan.begin.len())
+                .map(|_| AtomicBool::new(false))
+                .collect(),
+            threads,
+        }
+    }
+
     /// Records a non-positive pivot of supernode s at column `col` (the smallest one, if
     /// several).
     pub(super) fn fail(&self, s: usize, col: usize) {

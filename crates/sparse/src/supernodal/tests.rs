@@ -21,16 +21,27 @@ pub(crate) fn network(n: usize, seed: u64) -> Vec<(usize, usize)> {
     let x: Vec<[f64; 2]> = (0..n)
         .map(|_| [rng.uniform() * side, rng.uniform() * side])
         .collect();
+    periodic_pairs(&x, side, |_, _| 2.9)
+}
+
+/// Every pair (i, j), i < j, of the points `x` in a periodic square of side `side` (each
+/// coordinate within one side of the others) closer than `range(i, j)`.
+pub(crate) fn periodic_pairs(
+    x: &[[f64; 2]],
+    side: f64,
+    range: impl Fn(usize, usize) -> f64,
+) -> Vec<(usize, usize)> {
     let mut pairs = Vec::new();
-    for i in 0..n {
-        for j in i + 1..n {
+    for i in 0..x.len() {
+        for j in i + 1..x.len() {
             let mut d2 = 0.0;
             for a in 0..2 {
                 let mut d = (x[i][a] - x[j][a]).abs();
                 d = d.min(side - d);
                 d2 += d * d;
             }
-            if d2 < 2.9 * 2.9 {
+            let r = range(i, j);
+            if d2 < r * r {
                 pairs.push((i, j));
             }
         }

@@ -8,38 +8,25 @@ use std::time::Instant;
 use faer::Side;
 use faer::sparse::SymbolicSparseColMatRef;
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
-    factorize_symbolic_cholesky,
+    CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
 };
 use faer::sparse::linalg::{SupernodalThreshold, SymbolicSupernodalParams};
 
 use super::plan::TreePlan;
-use super::tests::fill;
-use crate::solver::Solver;
+use super::tests::{fill, periodic_pairs};
+use crate::solver::{Solver, column_counts};
 use oddflow_geometry::SplitMix64;
 
 /// Upper ends of the width classes.
 const CLASSES: [usize; 8] = [3, 6, 12, 24, 48, 96, 192, usize::MAX];
 
 /// Σ c² over the factor's columns (c stored entries each), the count of
-/// [`Solver::factor_flops`].
+/// [`Solver::factor_flops`], and the stored entries.
 fn column_flops(symbolic: &SymbolicCholesky<usize>) -> (f64, usize) {
-    let SymbolicCholeskyRaw::Supernodal(s) = symbolic.raw() else {
-        return (f64::NAN, 0);
-    };
-    let rows = s.col_ptr_for_row_idx();
-    let mut flops = 0.0;
-    for (k, (&b, &e)) in s
-        .supernode_begin()
+    let flops = column_counts(symbolic)
         .iter()
-        .zip(s.supernode_end())
-        .enumerate()
-    {
-        let below = rows[k + 1] - rows[k];
-        flops += (0..e - b)
-            .map(|c| ((e - b - c + below) as f64).powi(2))
-            .sum::<f64>();
-    }
+        .map(|&c| (c * c) as f64)
+        .sum();
     (flops, symbolic.len_val())
 }
 
@@ -104,7 +91,7 @@ fn study(
 
 /// The pairs of a suspension's matrix: `n` discs of radii 1 and 1.4 (two small to one
 /// large, as a run's mixture) at random in a periodic square at area fraction 0.7, every
-/// pair within the runner's range (a + b)(1 + ĥ_max/2) + skin, ĥ_max = 0.5, skin 0.1.
+/// pair within the runner's [`range`].
 fn suspension(n: usize, seed: u64) -> Vec<(usize, usize)> {
     let mut rng = SplitMix64::new(seed);
     let r: Vec<f64> = (0..n).map(|i| if i % 3 == 2 { 1.4 } else { 1.0 }).collect();
@@ -113,26 +100,16 @@ fn suspension(n: usize, seed: u64) -> Vec<(usize, usize)> {
     let x: Vec<[f64; 2]> = (0..n)
         .map(|_| [rng.uniform() * side, rng.uniform() * side])
         .collect();
-    let mut pairs = Vec::new();
-    for i in 0..n {
-        for j in i + 1..n {
-            let mut d2 = 0.0;
-            for a in 0..2 {
-                let mut d = (x[i][a] - x[j][a]).abs();
-                d = d.min(side - d);
-                d2 += d * d;
-            }
-            let range = (r[i] + r[j]) * 1.25 + 0.1;
-            if d2 < range * range {
-                pairs.push((i, j));
-            }
-        }
-    }
-    pairs
+    periodic_pairs(&x, side, |i, j| range(r[i], r[j]))
+}
+
+/// The runner's pair range (a + b)(1 + ĥ_max/2) + skin at ĥ_max = 0.5, skin 0.1.
+fn range(a: f64, b: f64) -> f64 {
+    (a + b) * 1.25 + 0.1
 }
 
 /// The pairs of a run's snapshot at strain 0 (square cell; oddflow's extended XYZ with
-/// Lattice=, pos and radius), by the range of [`suspension`].
+/// Lattice=, pos and radius), by the runner's [`range`].
 fn snapshot_pairs(path: &str) -> (usize, Vec<(usize, usize)>, Vec<[f64; 2]>) {
     let text = std::fs::read_to_string(path).expect("snapshot");
     let mut lines = text.lines();
@@ -158,21 +135,8 @@ fn snapshot_pairs(path: &str) -> (usize, Vec<(usize, usize)>, Vec<[f64; 2]>) {
             [f[0], f[1], f[3]]
         })
         .collect();
-    let mut pairs = Vec::new();
-    for i in 0..n {
-        for j in i + 1..n {
-            let mut d2 = 0.0;
-            for a in 0..2 {
-                let d = (discs[i][a] - discs[j][a]).rem_euclid(side);
-                let d = d.min(side - d);
-                d2 += d * d;
-            }
-            let range = (discs[i][2] + discs[j][2]) * 1.25 + 0.1;
-            if d2 < range * range {
-                pairs.push((i, j));
-            }
-        }
-    }
+    let x: Vec<[f64; 2]> = discs.iter().map(|d| [d[0], d[1]]).collect();
+    let pairs = periodic_pairs(&x, side, |i, j| range(discs[i][2], discs[j][2]));
     let coords = discs
         .iter()
         .map(|d| [(d[0] / side).rem_euclid(1.0), (d[1] / side).rem_euclid(1.0)])

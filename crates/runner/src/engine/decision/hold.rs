@@ -44,6 +44,8 @@ pub(in crate::engine) struct HoldBuffers {
     pub(super) prev_columns: Vec<(u32, u32)>,
     pub(super) prev_held: Vec<(u32, u32)>,
     pub(super) ids: Vec<(u32, u32)>,
+    /// The held contacts' excess stretches, in the order of `held` (revision 3).
+    pub(super) excess: Vec<f64>,
     /// Revision 3: the responses kept within the current block, and d and β at the start
     /// of a refinement round.
     pub(in crate::engine) carried: Carried,

@@ -187,9 +187,7 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
             ..
         } = buf;
         for (h, v) in held.iter().zip(responses.chunks_exact(ndof)) {
-            let p = self.st.pairs[h.k];
-            let excess = self.st.contacts[h.k].stretch - self.free_stretch(h.k, sol.geo[h.k].gap);
-            carried.keep((p.i, p.j), v, excess);
+            carried.keep(self.pair_id(h.k), v, self.excess_stretch(sol, h.k));
         }
     }
 

@@ -56,14 +56,14 @@ const ROUNDS_MAX: usize = 40;
 impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     /// The pair (i, j) of listed pair k.
     #[inline]
-    fn pair_id(&self, k: usize) -> (u32, u32) {
+    pub(super) fn pair_id(&self, k: usize) -> (u32, u32) {
         let p = self.st.pairs[k];
         (p.i, p.j)
     }
 
     /// Contact k's stretch beyond what its free teeth keep.
     #[inline]
-    fn excess_stretch(&self, sol: &Solution, k: usize) -> f64 {
+    pub(super) fn excess_stretch(&self, sol: &Solution, k: usize) -> f64 {
         self.st.contacts[k].stretch - self.free_stretch(k, sol.geo[k].gap)
     }
 
@@ -159,61 +159,67 @@ impl<B: Boundary, F: FrictionLaw> Engine<B, F> {
     pub(in crate::engine) fn keep_matrix(&self, sol: &Solution, buf: &mut HoldBuffers) {
         buf.ids.clear();
         buf.ids.extend(buf.held.iter().map(|h| self.pair_id(h.k)));
-        buf.d_start.clear();
-        buf.d_start
+        buf.excess.clear();
+        buf.excess
             .extend(buf.held.iter().map(|h| self.excess_stretch(sol, h.k)));
-        buf.carried.keep_matrix(&buf.ids, &buf.dm, &buf.d_start);
+        buf.carried.keep_matrix(&buf.ids, &buf.dm, &buf.excess);
     }
 
-    /// Entry (r, l) of D̃ from contact l's kept response: the change of contact r's
-    /// decision variable when l's spring is removed.
-    fn entry_from_column(&self, sol: &Solution, buf: &HoldBuffers, r: usize, l: usize) -> f64 {
-        let ndof = sol.vel.len();
-        let k = buf.held[l].k;
-        let column = buf.carried.column(self.pair_id(k), ndof).expect("kept");
-        self.excess_stretch(sol, k) * self.decision_response(sol, column, buf.held[r].k)
+    /// Entry (r, l) of D̃ from contact l's kept response `column` for its excess stretch
+    /// `excess`: the change of contact r's decision variable when l's spring is removed.
+    fn entry_from_column(
+        &self,
+        sol: &Solution,
+        buf: &HoldBuffers,
+        r: usize,
+        (excess, column): (f64, &[f64]),
+    ) -> f64 {
+        excess * self.decision_response(sol, column, buf.held[r].k)
     }
 
-    /// Fills D̃ as `fill` says (see [`Fill`]).
+    /// Fills D̃ as `fill` says (see [`Fill`]). Each held contact's pair, excess stretch and
+    /// kept response are looked up once.
     fn fill_matrix(&self, sol: &Solution, buf: &mut HoldBuffers, fill: Fill) {
-        let m = buf.held.len();
-        match fill {
-            Fill::None => {}
-            Fill::Columns | Fill::Carried => {
-                buf.dm.clear();
-                buf.dm.resize(m * m, 0.0);
-                for r in 0..m {
-                    for l in 0..m {
-                        let carried = match fill {
-                            Fill::Carried => {
-                                let (a, b) = (buf.held[r].k, buf.held[l].k);
-                                buf.carried
-                                    .matrix_entry(self.pair_id(a), self.pair_id(b))
-                                    .map(|x| x * self.excess_stretch(sol, b))
-                            }
-                            _ => None,
-                        };
-                        buf.dm[r * m + l] =
-                            carried.unwrap_or_else(|| self.entry_from_column(sol, buf, r, l));
-                    }
+        if fill == Fill::None {
+            return;
+        }
+        let (m, ndof) = (buf.held.len(), sol.vel.len());
+        buf.ids.clear();
+        buf.ids.extend(buf.held.iter().map(|h| self.pair_id(h.k)));
+        buf.excess.clear();
+        buf.excess
+            .extend(buf.held.iter().map(|h| self.excess_stretch(sol, h.k)));
+        let kept = |l: usize| {
+            let column = buf.carried.column(buf.ids[l], ndof).expect("kept");
+            (buf.excess[l], column)
+        };
+        let mut dm = vec![0.0; m * m];
+        let old = match fill {
+            Fill::From(old) => old,
+            _ => 0,
+        };
+        // the old block keeps its entries (and this step's corrections)
+        for r in 0..old {
+            dm[r * m..r * m + old].copy_from_slice(&buf.dm[r * old..(r + 1) * old]);
+        }
+        for l in 0..m {
+            let column = kept(l);
+            for r in 0..m {
+                if r < old && l < old {
+                    continue;
                 }
-            }
-            Fill::From(old) => {
-                // the old m×m block keeps its entries (and this step's corrections)
-                let mut dm = vec![0.0; m * m];
-                for r in 0..old {
-                    dm[r * m..r * m + old].copy_from_slice(&buf.dm[r * old..(r + 1) * old]);
-                }
-                for r in 0..m {
-                    for l in 0..m {
-                        if r >= old || l >= old {
-                            dm[r * m + l] = self.entry_from_column(sol, buf, r, l);
-                        }
-                    }
-                }
-                buf.dm = dm;
+                let carried = match fill {
+                    Fill::Carried => buf
+                        .carried
+                        .matrix_entry(buf.ids[r], buf.ids[l])
+                        .map(|x| x * buf.excess[l]),
+                    _ => None,
+                };
+                dm[r * m + l] =
+                    carried.unwrap_or_else(|| self.entry_from_column(sol, buf, r, column));
             }
         }
+        buf.dm = dm;
     }
 
     /// One round: the box problem of D̃ about the present β and the decision variables
