@@ -38,7 +38,7 @@ def trends(folder):
     """{trend: (verdict, [(status, phis, key, line)])} from report.md's check blocks."""
     out, current, inside = {}, None, False
     for line in open(f"{folder}/report.md"):
-        m = re.match(r"### Trend (\d+): .* — (\S+)", line)
+        m = re.match(r"### Trend (\d+): .* — (.+)$", line.rstrip())
         if m:
             current = int(m.group(1))
             out[current] = (m.group(2), [])
@@ -47,7 +47,7 @@ def trends(folder):
             inside = not inside
             continue
         if inside and current is not None:
-            m = re.match(r"(pass|FAIL|n/a|INCONCLUSIVE)\s+(.*)", line.strip())
+            m = re.match(r"(holds|unresolved|CONTRADICTED|by symmetry)\s+(.*?)(?: \[[^\]]*\])?$", line.strip())
             if m:
                 phis = tuple(sorted({round(float(p), 4) for p in re.findall(r"φ\s*=\s*([0-9.]+)", m.group(2))}))
                 key = NUMBER.sub("#", re.sub(r"φ\s*=\s*[0-9.]+", "φ", m.group(2)))
@@ -123,7 +123,8 @@ def main():
     lines += [
         "Each trend of `report.md` is a list of comparisons, most at one φ. At the slice's φ",
         f"({', '.join(f'{p:g}' for p in phis)}) the same comparisons are made at N = 3000; a trend's",
-        "verdict at N = 3000 is taken as N = 500's with those comparisons' outcomes replaced.",
+        "verdict at N = 3000 is taken as N = 500's with those comparisons' outcomes replaced",
+        "(each outcome decided by Holm–Bonferroni over its own size's comparisons of the trend).",
         "",
         "| trend | verdict (N = 500) | comparisons at the slice's φ | outcome differs | verdict with N = 3000 there |",
         "|---|---|---|---|---|",
@@ -146,7 +147,15 @@ def main():
                 hybrid.append(s)
         if shared == 0:
             continue
-        new = "FAIL" if "FAIL" in hybrid else ("PASS" if all(h == "pass" for h in hybrid) else "INCONCLUSIVE")
+        # each size's contradictions are Holm's over its own comparisons (the same m)
+        if "CONTRADICTED" in hybrid:
+            new = "FAIL"
+        elif all(h == "by symmetry" for h in hybrid):
+            new = "holds by symmetry"
+        elif all(h in ("holds", "by symmetry") for h in hybrid):
+            new = "PASS"
+        else:
+            new = "not decidable"
         lines.append(f"| {t} | {verdict} | {shared} | {len(differs)} | {new} |")
         if new != verdict:
             flipped.append(f"trend {t} ({verdict} → {new})")

@@ -116,9 +116,13 @@ fn trends(results: &[TrendResult]) -> Vec<Block> {
     let mut out = vec![
         Block::Heading(2, "Trends against the paper (docs/physics.md §7)".into()),
         Block::Para(format!(
-            "{passed} of {} trends pass. A trend passes only where the data show it beyond one standard error; \
-             it is INCONCLUSIVE (missing data) where a needed point has no result or a single seed, and FAIL \
-             where any comparison that could be made fails. Each comparison is listed with its numbers.",
+            "{passed} of {} trends pass. Each comparison's margin (in standard errors) is read on Student's t \
+             with the degrees of freedom of its error. A trend FAILs where Holm–Bonferroni over its comparisons \
+             finds one contradicted at 5 % family-wise; it passes where none is and every comparison that must \
+             be shown is shown at 5 % one-sided; it is not decidable otherwise, and INCONCLUSIVE (missing data) \
+             where a needed point has no result or a single seed. Comparisons fixed by an exact symmetry of the \
+             data are marked \"by symmetry\" and do not count (docs/physics.md §7). Each comparison is listed \
+             with its numbers.",
             results.len()
         )),
         Block::Table(summary),
@@ -142,6 +146,10 @@ fn trend(r: &TrendResult) -> Vec<Block> {
         out.push(Block::Para(format!("**Note:** {note}")));
     }
     if !r.lines.is_empty() {
+        out.push(Block::Para(format!(
+            "**Comparisons:** {}.",
+            r.global_figure()
+        )));
         out.push(Block::Pre(r.lines.clone()));
     }
     if !r.missing.is_empty() {

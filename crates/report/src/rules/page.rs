@@ -22,6 +22,8 @@ fn status_cell(s: Status) -> &'static str {
         Status::Pass => "PASS",
         Status::Fail => "FAIL",
         Status::Inconclusive => "n/a",
+        Status::Undecided => "undecided",
+        Status::BySymmetry => "by symmetry",
     }
 }
 

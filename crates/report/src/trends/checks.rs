@@ -20,7 +20,6 @@ pub(crate) struct Ledger<'a> {
     pub(crate) lines: Vec<String>,
     pub(crate) comparisons: Vec<Comparison>,
     pub(crate) missing: Vec<String>,
-    pub(crate) failed: usize,
 }
 
 impl<'a> Ledger<'a> {
@@ -30,8 +29,12 @@ impl<'a> Ledger<'a> {
             lines: Vec::new(),
             comparisons: Vec::new(),
             missing: Vec::new(),
-            failed: 0,
         }
+    }
+
+    /// The aggregates the ledger reads.
+    pub(crate) fn aggregates(&self) -> &'a Aggregates {
+        self.agg
     }
 
     /// Grid points satisfying `keep`; records a missing range when there are none.
@@ -73,7 +76,7 @@ impl<'a> Ledger<'a> {
                 None
             }
             Some(e) => match e.se {
-                Some(se) => Some(Val::new(e.mean, se)),
+                Some(se) => Some(Val::over_seeds(e.mean, se, e.n)),
                 None => {
                     self.missing
                         .push(format!("{}: one seed, no standard error", what()));
@@ -89,21 +92,26 @@ impl<'a> Ledger<'a> {
         Some([v[0]?, v[1]?, v[2]?, v[3]?])
     }
 
-    /// Chirality-even and -odd parts ½(I ± II) at +rate.
+    /// Chirality-even and -odd parts ½(I ± II) at +rate. When one ratchet's value is the
+    /// bitwise mirror image of the other's (II derived from I), the part that cancels is
+    /// exactly zero by symmetry and the other is I itself.
     pub(crate) fn chirality(&mut self, flow: Flow, phi: f64, q: Quantity) -> Option<(Val, Val)> {
         let i = self.point(flow, Model::RatchetCw, phi, q);
         let ii = self.point(flow, Model::RatchetCcw, phi, q);
         let (i, ii) = (i?, ii?);
+        if i.same_bits(ii) {
+            return Some((i, Val::exact_zero()));
+        }
+        if i.same_bits(ii.scale(-1.0)) {
+            return Some((Val::exact_zero(), i));
+        }
         Some((i.add(ii).scale(0.5), i.sub(ii).scale(0.5)))
     }
 
-    /// Records one comparison and its line.
-    pub(crate) fn record(&mut self, ok: bool, line: String) {
-        if !ok {
-            self.failed += 1;
-        }
-        self.lines
-            .push(format!("{} {line}", if ok { "pass" } else { "FAIL" }));
+    /// Records one comparison's line (its verdict is prefixed when the statement is
+    /// decided, [`super::finish`]).
+    fn record(&mut self, line: String) {
+        self.lines.push(line);
     }
 
     /// Records one comparison, its line and its margin.
@@ -117,8 +125,11 @@ impl<'a> Ledger<'a> {
             ok,
             sigmas: c.sigmas,
             test: c.test,
+            dof: c.of.dof,
+            identity: c.of.exact,
+            contradicted: false,
         });
-        self.record(ok, line);
+        self.record(line);
     }
 
     /// `name < bound`.
@@ -132,7 +143,7 @@ impl<'a> Ledger<'a> {
         self.compare(
             below(x, bound),
             format!("{ctx}: {name} = {x} < {}", num(bound)),
-            c.margin(margin::below(x, bound)),
+            c.margin(margin::below(x, bound), x),
         );
     }
 
@@ -147,7 +158,7 @@ impl<'a> Ledger<'a> {
         self.compare(
             above(x, bound),
             format!("{ctx}: {name} = {x} > {}", num(bound)),
-            c.margin(margin::above(x, bound)),
+            c.margin(margin::above(x, bound), x),
         );
     }
 
@@ -159,7 +170,7 @@ impl<'a> Ledger<'a> {
         self.compare(
             greater(a, b),
             format!("{ctx}: {na} = {a} > {nb} = {b} (difference {d})"),
-            c.margin(margin::greater(a, b)),
+            c.margin(margin::greater(a, b), d),
         );
     }
 
@@ -180,7 +191,7 @@ impl<'a> Ledger<'a> {
         self.compare(
             between(x, a, b),
             format!("{ctx}: {nx} = {x} between {na} = {a} and {nb} = {b}"),
-            c.margin(margin::between(x, a, b)),
+            c.margin(margin::between(x, a, b), margin::between_side(x, a, b)),
         );
     }
 
@@ -201,7 +212,7 @@ impl<'a> Ledger<'a> {
         self.compare(
             not_outside(x, a, b),
             format!("{ctx}: {nx} = {x} not outside [{na} = {a}, {nb} = {b}] by more than 1 SE"),
-            c.margin(margin::not_outside(x, a, b)),
+            c.margin(margin::not_outside(x, a, b), margin::between_side(x, a, b)),
         );
     }
 
@@ -226,7 +237,7 @@ impl<'a> Ledger<'a> {
                 num(x.mean.abs() + x.se),
                 num(APPROX_FRACTION * (s.mean.abs() - s.se))
             ),
-            c.margin(margin::small(x, s)),
+            c.margin(margin::small(x, s), margin::small_error(x, s)),
         );
     }
 
@@ -243,7 +254,7 @@ impl<'a> Ledger<'a> {
         self.compare(
             agree(a, b, AGREE_SE),
             format!("{ctx}: {na} = {a} equals {nb} = {b} within {AGREE_SE} SE (difference {d})"),
-            c.margin(margin::agree(a, b)),
+            c.margin(margin::agree(a, b), d),
         );
     }
 
@@ -258,7 +269,7 @@ impl<'a> Ledger<'a> {
         self.compare(
             !above(x, 0.0),
             format!("{ctx}: {name} = {x} not positive beyond 1 SE"),
-            c.margin(margin::below(x, 0.0)),
+            c.margin(margin::below(x, 0.0), x),
         );
     }
 
@@ -294,7 +305,7 @@ impl<'a> Ledger<'a> {
                     a.abs(),
                     b.abs()
                 ),
-                c.margin(margin::greater(b.abs(), a.abs())),
+                c.margin(margin::greater(b.abs(), a.abs()), b.abs().sub(a.abs())),
             );
         }
     }
@@ -307,6 +318,8 @@ struct Cmp<'a> {
     subject: (&'a str, Val),
     reference: Option<(&'a str, Val)>,
     sigmas: f64,
+    /// What the margin is measured on: its degrees of freedom and whether it is exact.
+    of: Val,
     test: Test,
 }
 
@@ -318,12 +331,15 @@ impl<'a> Cmp<'a> {
             subject,
             reference: None,
             sigmas: 0.0,
+            of: Val::new(0.0, 0.0),
             test,
         }
     }
 
-    fn margin(mut self, sigmas: f64) -> Cmp<'a> {
+    /// The margin and the value it is measured on (the subject, or the difference).
+    fn margin(mut self, sigmas: f64, of: Val) -> Cmp<'a> {
         self.sigmas = sigmas;
+        self.of = of;
         self
     }
 }

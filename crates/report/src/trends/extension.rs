@@ -98,7 +98,9 @@ pub(super) fn angle(inp: &TrendInput<'_>) -> TrendResult {
             l.small(&c, ("θ(gear)", g), (&name, odd));
         }
         l.agree(&c, ("θ(ratchet I)", i), ("−θ(ratchet II)", ii.scale(-1.0)));
-        series.push((phi, i.sub(ii).scale(0.5)));
+        if let Some((_, odd)) = l.chirality(Flow::Extension, phi, Quantity::Theta) {
+            series.push((phi, odd));
+        }
     }
     l.grows("|odd(θ)|", &series);
     let note = scale.map(|(top, odd)| sign_note("θ", top, odd));

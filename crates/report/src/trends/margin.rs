@@ -13,11 +13,17 @@
 //! - `x not outside [a, b]` and "no drop": the smaller of (x − lo)/σ and (hi − x)/σ;
 //! - `a = b within k SE`: −|a − b|/σ(a − b).
 //!
-//! Comparisons that must be *shown* ([`Kind::Shown`]) pass at `sigmas > 1`; they are
-//! contradicted at `sigmas < −1` and unresolved in between. Comparisons that allow the
-//! statement within errors ([`Kind::Tolerance`]) pass at `sigmas ≥ −t`; a failure shows the
-//! opposite beyond the tolerance and so is always a contradiction.
+//! A margin is read on Student's t with the degrees of freedom of its error
+//! ([`Val::dof`]; Welch–Satterthwaite for differences). Comparisons that must be *shown*
+//! ([`Kind::Shown`]) hold when the margin is significant at [`ALPHA`] one-sided.
+//! Comparisons that allow the statement within errors ([`Kind::Tolerance`]) hold unless
+//! contradicted. Whether a comparison is contradicted is decided for the whole statement
+//! (Holm–Bonferroni over its comparisons' [`Comparison::p_against`], at family-wise
+//! [`ALPHA`]; see [`super::finish`]); a comparison that neither holds nor is contradicted
+//! is unresolved. A comparison fixed by an exact symmetry of the data (the difference of
+//! bitwise mirror images) is neither: it holds *by symmetry* and is not evidence.
 
+use super::stats::{ALPHA, t_cdf, t_upper};
 use super::val::{AGREE_SE, APPROX_FRACTION, Val};
 
 /// How a comparison is decided.
@@ -67,13 +73,14 @@ impl Test {
 /// What one comparison says.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Outcome {
-    /// It holds as the check asks.
+    /// It holds: shown at [`ALPHA`] one-sided, or (a tolerance) not contradicted.
     Holds,
-    /// It fails, and the data are within one standard error of its boundary: more seeds
-    /// or longer runs could turn it either way.
+    /// Neither shown nor contradicted: more seeds or longer runs could turn it either way.
     Unresolved,
-    /// It fails beyond the errors: the data show the opposite.
+    /// The data show the opposite, at family-wise [`ALPHA`] over the statement.
     Contradicted,
+    /// Fixed by an exact symmetry of the data, not measured: no evidence either way.
+    BySymmetry,
 }
 
 /// One comparison of a trend, with its numbers.
@@ -95,15 +102,40 @@ pub struct Comparison {
     pub sigmas: f64,
     /// Which comparison it is.
     pub test: Test,
+    /// Degrees of freedom of the margin's error.
+    pub dof: f64,
+    /// The compared quantity is fixed by an exact symmetry of the data.
+    pub identity: bool,
+    /// Contradicted at family-wise [`ALPHA`] over the statement's comparisons (set when
+    /// the statement is decided).
+    pub contradicted: bool,
 }
 
 impl Comparison {
-    /// Holds, unresolved or contradicted.
+    /// The p-value of the data against the comparison: the probability, were the truth on
+    /// the comparison's boundary, of a margin this far on the wrong side (both sides for an
+    /// equality).
+    pub fn p_against(&self) -> f64 {
+        match self.test {
+            Test::Agree => (2.0 * t_cdf(-self.sigmas.abs(), self.dof)).min(1.0),
+            _ => t_cdf(self.sigmas, self.dof),
+        }
+    }
+
+    /// The p-value for the comparison: the probability, were the truth on its boundary, of
+    /// a margin this far on the statement's side.
+    pub fn p_for(&self) -> f64 {
+        t_upper(self.sigmas, self.dof)
+    }
+
+    /// Holds, unresolved, contradicted or by symmetry.
     pub fn outcome(&self) -> Outcome {
-        if self.ok {
-            Outcome::Holds
-        } else if matches!(self.test.kind(), Kind::Tolerance(_)) || self.sigmas < -1.0 {
+        if self.identity {
+            Outcome::BySymmetry
+        } else if self.contradicted {
             Outcome::Contradicted
+        } else if matches!(self.test.kind(), Kind::Tolerance(_)) || self.p_for() <= ALPHA {
+            Outcome::Holds
         } else {
             Outcome::Unresolved
         }
@@ -116,6 +148,49 @@ impl Comparison {
         }
         let (_, s) = self.reference.as_ref()?;
         (s.mean != 0.0).then(|| self.subject.1.mean.abs() / s.mean.abs())
+    }
+}
+
+/// "margin +2.3σ, t on ν = 4, p = 0.04 against": the margin, its degrees of freedom and
+/// the p-value against the comparison (for one that must be shown, also the p-value for
+/// it); "exact, by symmetry" for an identity.
+pub fn describe(c: &Comparison) -> String {
+    if c.identity {
+        return "exact, by symmetry".into();
+    }
+    let z = if c.sigmas.is_infinite() {
+        if c.sigmas > 0.0 {
+            "+∞".into()
+        } else {
+            "−∞".into()
+        }
+    } else {
+        format!("{:+.1}", c.sigmas).replacen('-', "−", 1)
+    };
+    let nu = if c.dof.is_finite() {
+        format!("ν = {:.1}", c.dof)
+    } else {
+        "ν = ∞".into()
+    };
+    let p = match c.test.kind() {
+        Kind::Shown => format!(
+            "p = {} for, {} against",
+            p_text(c.p_for()),
+            p_text(c.p_against())
+        ),
+        Kind::Tolerance(_) => format!("p = {} against", p_text(c.p_against())),
+    };
+    format!("margin {z}σ, {nu}, {p}")
+}
+
+/// A p-value to two significant figures ("< 1e-6" below that).
+pub fn p_text(p: f64) -> String {
+    if p < 1e-6 {
+        "< 1e-6".into()
+    } else if p >= 0.01 {
+        format!("{p:.2}")
+    } else {
+        format!("{p:.1e}")
     }
 }
 
@@ -155,6 +230,28 @@ pub fn between(x: Val, a: Val, b: Val) -> f64 {
     greater(x, lo).min(greater(hi, x))
 }
 
+/// The difference the margin of `x` between `a` and `b` is measured on (the nearer side).
+pub fn between_side(x: Val, a: Val, b: Val) -> Val {
+    let (lo, hi) = if a.mean <= b.mean { (a, b) } else { (b, a) };
+    if greater(x, lo) <= greater(hi, x) {
+        x.sub(lo)
+    } else {
+        hi.sub(x)
+    }
+}
+
+/// The error the margin of `x ≈ 0 compared with s` is measured in: σ_x + f σ_s, with the
+/// degrees of freedom of the two terms combined by Welch–Satterthwaite; exact when `x` is.
+pub fn small_error(x: Val, s: Val) -> Val {
+    let f = APPROX_FRACTION;
+    Val {
+        mean: f * s.mean.abs() - x.mean.abs(),
+        se: x.se + f * s.se,
+        dof: super::stats::welch(&[(x.se, x.dof), (f * s.se, s.dof)]),
+        exact: x.exact,
+    }
+}
+
 /// Margin of `x` not outside [a, b] (either order); passes at ≥ −1.
 pub fn not_outside(x: Val, a: Val, b: Val) -> f64 {
     between(x, a, b)
@@ -192,6 +289,9 @@ mod tests {
             ok,
             sigmas,
             test,
+            dof: f64::INFINITY,
+            identity: false,
+            contradicted: false,
         }
     }
 
@@ -250,28 +350,45 @@ mod tests {
         }
     }
 
+    /// One comparison decided alone (a family of one), five seeds (ν = 4).
+    fn alone(sigmas: f64, test: Test) -> Outcome {
+        let mut c = vec![Comparison {
+            dof: 4.0,
+            ..cmp(false, sigmas, test)
+        }];
+        super::super::decide(&mut c);
+        c[0].outcome()
+    }
+
     #[test]
-    fn failures_are_unresolved_within_one_standard_error_and_contradicted_beyond() {
-        assert_eq!(cmp(true, 3.0, Test::Greater).outcome(), Outcome::Holds);
-        assert_eq!(cmp(false, 0.7, Test::Small).outcome(), Outcome::Unresolved);
-        assert_eq!(
-            cmp(false, -0.99, Test::Below).outcome(),
-            Outcome::Unresolved
-        );
-        assert_eq!(
-            cmp(false, -1.01, Test::Above).outcome(),
-            Outcome::Contradicted
-        );
-        // a tolerance is only failed beyond itself
-        assert_eq!(
-            cmp(false, -2.5, Test::Agree).outcome(),
-            Outcome::Contradicted
-        );
-        assert_eq!(cmp(true, -1.5, Test::Agree).outcome(), Outcome::Holds);
-        assert_eq!(
-            cmp(false, -1.2, Test::NoDrop).outcome(),
-            Outcome::Contradicted
-        );
+    fn margins_are_read_on_student_t_and_shown_or_contradicted_at_five_per_cent() {
+        // t₄: P(T > 3) = 0.0200, P(T > 2.5) = 0.0334, P(T > 1.5) = 0.104
+        assert_eq!(alone(3.0, Test::Greater), Outcome::Holds);
+        assert_eq!(alone(1.5, Test::Greater), Outcome::Unresolved);
+        assert_eq!(alone(-1.5, Test::Above), Outcome::Unresolved);
+        assert_eq!(alone(-2.5, Test::Above), Outcome::Contradicted);
+        // an equality is tested on both sides: 2 × 0.0334 > 0.05, 2 × 0.0200 < 0.05
+        assert_eq!(alone(-2.5, Test::Agree), Outcome::Holds);
+        assert_eq!(alone(-3.0, Test::Agree), Outcome::Contradicted);
+        // a tolerance holds unless contradicted
+        assert_eq!(alone(-1.5, Test::NoDrop), Outcome::Holds);
+        assert_eq!(alone(-2.5, Test::NoDrop), Outcome::Contradicted);
+        // an identity is neither
+        let mut c = vec![Comparison {
+            identity: true,
+            ..cmp(false, -9.0, Test::Agree)
+        }];
+        super::super::decide(&mut c);
+        assert_eq!(c[0].outcome(), Outcome::BySymmetry);
+        // with ten comparisons Holm's first threshold is 0.005: p = 0.0334 no longer is
+        let mut cs: Vec<Comparison> = (0..10)
+            .map(|k| Comparison {
+                dof: 4.0,
+                ..cmp(false, if k == 0 { -2.5 } else { 5.0 }, Test::Above)
+            })
+            .collect();
+        super::super::decide(&mut cs);
+        assert_eq!(cs[0].outcome(), Outcome::Unresolved);
     }
 
     #[test]

@@ -1,10 +1,15 @@
 //! The eight trends of the paper (docs/physics.md §7, "Against the paper"), each encoded as an
-//! explicit check on the positive-rate aggregates. A trend is a list of comparisons
-//! (see [`checks`] for how each is decided beyond one standard error):
-//! - **FAIL** if any comparison that could be made failed;
+//! explicit check on the positive-rate aggregates. A trend is a list of comparisons (see
+//! [`checks`] and [`margin`]), each with a margin read on Student's t ([`stats`]):
+//! - **FAIL** if Holm–Bonferroni over the comparisons, at family-wise [`stats::ALPHA`],
+//!   finds any contradicted;
 //! - otherwise **INCONCLUSIVE (missing data)** if a point it needs is missing (no result,
 //!   or a single seed and so no standard error), or the grid has no φ in its range;
-//! - otherwise **PASS**.
+//! - otherwise **holds by symmetry** if every comparison is fixed by an exact symmetry of
+//!   the data;
+//! - otherwise **PASS** if every other comparison holds (each shown at [`stats::ALPHA`]
+//!   one-sided: all of them together are then shown at that level, an intersection–union
+//!   test), and **not decidable** if some is unresolved.
 //!
 //! Every comparison is written out with the numbers that decided it.
 
@@ -12,22 +17,28 @@ pub mod checks;
 mod extension;
 pub mod margin;
 mod shear;
+pub mod stats;
 pub mod val;
 
 use oddflow_runner::Flow;
 
 use crate::data::Aggregates;
 use checks::Ledger;
+use margin::Outcome;
 
 /// The outcome of one trend.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
-    /// Every comparison was made and each was shown beyond one standard error.
+    /// Every comparison was made; each holds and at least one is evidence.
     Pass,
-    /// At least one comparison failed.
+    /// Some comparison is contradicted at family-wise [`stats::ALPHA`].
     Fail,
-    /// None failed, but some needed point is missing.
+    /// None contradicted, but some needed point is missing.
     Inconclusive,
+    /// None contradicted, none missing, but some comparison is unresolved.
+    Undecided,
+    /// Every comparison is fixed by an exact symmetry of the data.
+    BySymmetry,
 }
 
 impl std::fmt::Display for Status {
@@ -36,6 +47,8 @@ impl std::fmt::Display for Status {
             Status::Pass => "PASS",
             Status::Fail => "FAIL",
             Status::Inconclusive => "INCONCLUSIVE (missing data)",
+            Status::Undecided => "not decidable",
+            Status::BySymmetry => "holds by symmetry",
         })
     }
 }
@@ -61,6 +74,33 @@ pub struct TrendResult {
     pub missing: Vec<String>,
     /// A remark on conventions the outcome depends on (the sign of θ in extension).
     pub note: Option<String>,
+}
+
+impl TrendResult {
+    /// The statement's global figure: how many comparisons are contradicted at 5 % each,
+    /// against how many a true statement would show by chance, and what Holm's family-wise
+    /// rule keeps.
+    pub fn global_figure(&self) -> String {
+        let t = self;
+        let count = |o: Outcome| t.comparisons.iter().filter(|c| c.outcome() == o).count();
+        let evidence: Vec<_> = t.comparisons.iter().filter(|c| !c.identity).collect();
+        let alpha = stats::ALPHA;
+        let single = evidence.iter().filter(|c| c.p_against() <= alpha).count();
+        let identities = t.comparisons.len() - evidence.len();
+        format!(
+            "{} of {} comparisons hold, {} unresolved{}; {single} contradicted at 5 % taken one by one, where a true statement would show at most {:.1} by chance; {} contradicted at 5 % family-wise (Holm)",
+            count(Outcome::Holds),
+            evidence.len(),
+            count(Outcome::Unresolved),
+            if identities > 0 {
+                format!(", {identities} more by symmetry (not counted)")
+            } else {
+                String::new()
+            },
+            alpha * evidence.len() as f64,
+            count(Outcome::Contradicted)
+        )
+    }
 }
 
 /// What the trends are evaluated on: the aggregates and the φ grid of each flow.
@@ -124,17 +164,60 @@ pub(crate) struct Spec {
     pub(crate) criterion: &'static str,
 }
 
+/// Decides a statement's comparisons together: Holm–Bonferroni at family-wise
+/// [`stats::ALPHA`] over the p-values against them, comparisons fixed by symmetry left
+/// out. Marks the contradicted ones.
+pub fn decide(comparisons: &mut [margin::Comparison]) {
+    let evidence: Vec<usize> = (0..comparisons.len())
+        .filter(|&i| !comparisons[i].identity)
+        .collect();
+    let p: Vec<f64> = evidence
+        .iter()
+        .map(|&i| comparisons[i].p_against())
+        .collect();
+    for (&i, r) in evidence.iter().zip(stats::holm(&p, stats::ALPHA)) {
+        comparisons[i].contradicted = r;
+    }
+}
+
+/// The status of a decided statement (see the module documentation).
+pub fn status_of(comparisons: &[margin::Comparison], missing: bool) -> Status {
+    let outcomes: Vec<Outcome> = comparisons
+        .iter()
+        .map(margin::Comparison::outcome)
+        .collect();
+    if outcomes.contains(&Outcome::Contradicted) {
+        Status::Fail
+    } else if missing || outcomes.is_empty() {
+        Status::Inconclusive
+    } else if outcomes.iter().all(|&o| o == Outcome::BySymmetry) {
+        Status::BySymmetry
+    } else if outcomes.contains(&Outcome::Unresolved) {
+        Status::Undecided
+    } else {
+        Status::Pass
+    }
+}
+
+/// The prefix of a comparison's line.
+fn verdict_word(c: &margin::Comparison) -> &'static str {
+    match c.outcome() {
+        Outcome::Holds => "holds",
+        Outcome::Unresolved => "unresolved",
+        Outcome::Contradicted => "CONTRADICTED",
+        Outcome::BySymmetry => "by symmetry",
+    }
+}
+
 /// Turns a filled ledger into a result.
 pub(crate) fn finish(spec: Spec, mut ledger: Ledger<'_>, note: Option<String>) -> TrendResult {
     let mut seen = std::collections::HashSet::new();
     ledger.missing.retain(|m| seen.insert(m.clone()));
-    let status = if ledger.failed > 0 {
-        Status::Fail
-    } else if !ledger.missing.is_empty() || ledger.lines.is_empty() {
-        Status::Inconclusive
-    } else {
-        Status::Pass
-    };
+    decide(&mut ledger.comparisons);
+    let status = status_of(&ledger.comparisons, !ledger.missing.is_empty());
+    for (line, c) in ledger.lines.iter_mut().zip(&ledger.comparisons) {
+        *line = format!("{} {line} [{}]", verdict_word(c), margin::describe(c));
+    }
     TrendResult {
         number: spec.number,
         title: spec.title,
@@ -148,5 +231,7 @@ pub(crate) fn finish(spec: Spec, mut ledger: Ledger<'_>, note: Option<String>) -
     }
 }
 
+#[cfg(test)]
+mod synthetic;
 #[cfg(test)]
 mod tests;

@@ -4,6 +4,8 @@
 
 use oddflow_runner::{Flow, Model};
 
+use super::checks::Val;
+use super::margin::{Outcome, Test};
 use super::{Status, TrendInput, TrendResult, evaluate};
 use crate::data::{AggregateRow, Aggregates, Quantity};
 
@@ -134,7 +136,11 @@ fn statuses(results: &[TrendResult]) -> Vec<Status> {
 }
 
 fn explain(r: &TrendResult) -> String {
-    let fails: Vec<&String> = r.lines.iter().filter(|l| l.starts_with("FAIL")).collect();
+    let fails: Vec<&String> = r
+        .lines
+        .iter()
+        .filter(|l| l.starts_with("CONTRADICTED") || l.starts_with("unresolved"))
+        .collect();
     format!(
         "trend {}: {:?}, fails {fails:#?}, missing {:#?}",
         r.number, r.status, r.missing
@@ -174,7 +180,7 @@ fn ratchet_i_like_gear_in_dilute_shear_fails_trend_1() {
         results[0]
             .lines
             .iter()
-            .any(|l| l.starts_with("FAIL φ=0.4: Z(ratchet I) − Z(smooth)")),
+            .any(|l| l.starts_with("CONTRADICTED φ=0.4: Z(ratchet I) − Z(smooth)")),
         "{}",
         explain(&results[0])
     );
@@ -198,7 +204,7 @@ fn gear_without_a_sharp_rise_fails_trend_2() {
     assert!(
         r.lines
             .iter()
-            .any(|l| l.starts_with("FAIL gear slope φ=0.7→0.75")),
+            .any(|l| l.starts_with("CONTRADICTED gear slope φ=0.7→0.75")),
         "{}",
         explain(r)
     );
@@ -230,14 +236,14 @@ fn odd_part_of_wrong_sign_fails_trend_4() {
     assert!(
         r.lines
             .iter()
-            .any(|l| l.starts_with("FAIL φ=0.5: odd(λ/η)")),
+            .any(|l| l.starts_with("CONTRADICTED φ=0.5: odd(λ/η)")),
         "{}",
         explain(r)
     );
 }
 
 #[test]
-fn large_errors_make_a_trend_fail_not_pass() {
+fn large_errors_make_a_trend_undecided_not_pass() {
     let mut rows = paper_like();
     edit(
         &mut rows,
@@ -249,8 +255,8 @@ fn large_errors_make_a_trend_fail_not_pass() {
     );
     assert_eq!(
         run(rows)[2].status,
-        Status::Fail,
-        "λ/η(smooth) = −0.16 ± 1 is not shown negative"
+        Status::Undecided,
+        "λ/η(smooth) = −0.16 ± 1 is neither shown negative nor shown positive"
     );
 }
 
@@ -374,11 +380,116 @@ fn extension_sign_convention_is_reported_not_checked() {
 
 #[test]
 fn identical_values_differ_by_exactly_zero() {
-    use super::checks::Val;
     let a = Val::new(1.25, 0.1);
-    assert_eq!(a.sub(a), Val::new(0.0, 0.0));
+    assert_eq!(a.sub(a), Val::exact_zero());
     let b = Val::new(1.25, 0.1000001);
     let d = b.sub(a);
     assert_eq!(d.mean, 0.0);
     assert!((d.se - 0.1f64.hypot(0.1000001)).abs() < 1e-15);
+}
+
+/// Ratchet II in extension as the bitwise mirror image of ratchet I (its jobs derived by
+/// reflection): the ratchets' Z and η equal, θ and λ opposite, bit for bit.
+fn mirrored_extension() -> Vec<AggregateRow> {
+    let mut rows = paper_like();
+    let first: Vec<AggregateRow> = rows
+        .iter()
+        .filter(|r| r.flow == Flow::Extension && r.model == Model::RatchetCw)
+        .cloned()
+        .collect();
+    for i in first {
+        edit(
+            &mut rows,
+            Flow::Extension,
+            Model::RatchetCcw,
+            i.phi,
+            i.quantity,
+            |r| {
+                r.mean = match i.quantity {
+                    Quantity::Theta | Quantity::LambdaHalf => -i.mean,
+                    _ => i.mean,
+                };
+                r.se = i.se;
+            },
+        );
+    }
+    rows
+}
+
+#[test]
+fn comparisons_fixed_by_a_mirror_derivation_are_identities_and_do_not_count() {
+    let results = run(mirrored_extension());
+    // trend 6: the ratchets alike is an identity; between smooth and gear is evidence
+    let t6 = &results[5];
+    let alike: Vec<_> = t6
+        .comparisons
+        .iter()
+        .filter(|c| c.label.contains("(I) −"))
+        .collect();
+    assert!(!alike.is_empty());
+    assert!(alike.iter().all(|c| c.outcome() == Outcome::BySymmetry));
+    assert!(
+        t6.comparisons
+            .iter()
+            .filter(|c| c.label.contains("between"))
+            .all(|c| c.outcome() == Outcome::Holds)
+    );
+    assert_eq!(t6.status, Status::Pass, "{}", explain(t6));
+    assert!(t6.lines.iter().any(|l| l.starts_with("by symmetry")));
+    // trend 7: θ_I = −θ_II is an identity; the rest is evidence
+    let t7 = &results[6];
+    assert!(
+        t7.comparisons
+            .iter()
+            .filter(|c| c.test == Test::Agree)
+            .all(|c| c.identity)
+    );
+    assert_eq!(t7.status, Status::Pass, "{}", explain(t7));
+    // trend 8: the even part is exactly zero: every "≈ 0" comparison is an identity
+    let t8 = &results[7];
+    let small: Vec<_> = t8
+        .comparisons
+        .iter()
+        .filter(|c| c.test == Test::Small)
+        .collect();
+    assert!(!small.is_empty() && small.iter().all(|c| c.identity));
+    assert!(
+        t8.comparisons.iter().any(|c| !c.identity),
+        "the growth is measured"
+    );
+    // the odd part of a mirrored pair is ratchet I itself, with its own error
+    let agg = Aggregates::new(mirrored_extension());
+    let mut l = super::checks::Ledger::new(&agg);
+    let (even, odd) = l
+        .chirality(Flow::Extension, 0.5, Quantity::LambdaHalf)
+        .unwrap();
+    let i = agg
+        .get(
+            Flow::Extension,
+            Model::RatchetCw,
+            0.5,
+            1,
+            Quantity::LambdaHalf,
+        )
+        .unwrap();
+    assert!(even.exact && even.mean == 0.0 && even.se == 0.0);
+    assert_eq!(
+        (odd.mean, odd.se, odd.exact),
+        (i.mean, i.se.unwrap(), false)
+    );
+}
+
+#[test]
+fn a_statement_made_only_of_identities_holds_by_symmetry() {
+    let agg = Aggregates::new(Vec::new());
+    let mut l = super::checks::Ledger::new(&agg);
+    let a = Val::over_seeds(1.0, 0.1, 5);
+    for k in 0..4 {
+        l.agree(&format!("φ=0.{k}"), ("a", a), ("b", a));
+    }
+    super::decide(&mut l.comparisons);
+    assert_eq!(super::status_of(&l.comparisons, false), Status::BySymmetry);
+    l.greater("φ=0.9", ("c", Val::over_seeds(2.0, 0.1, 5)), ("a", a));
+    super::decide(&mut l.comparisons);
+    assert_eq!(super::status_of(&l.comparisons, false), Status::Pass);
 }

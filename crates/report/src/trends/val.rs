@@ -26,43 +26,100 @@ pub const AGREE_SE: f64 = 2.0;
 /// Tolerance on grid coordinates when selecting φ ranges.
 pub(crate) const PHI_EPS: f64 = 1e-9;
 
-/// A mean and its standard error.
+/// A mean, its standard error and the degrees of freedom of that error.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Val {
     /// Mean.
     pub mean: f64,
     /// Standard error.
     pub se: f64,
+    /// Degrees of freedom of the standard error (seeds − 1 for a mean over seeds; ∞ for an
+    /// error taken as known). A margin in standard errors is read on Student's t with
+    /// these degrees of freedom.
+    pub dof: f64,
+    /// The value is fixed by an exact symmetry of the data rather than measured: the
+    /// difference of bitwise identical values, or the part of ½(I ± II) that cancels when
+    /// one ratchet's value is the bitwise mirror image of the other's.
+    pub exact: bool,
 }
 
 impl Val {
-    /// A value with its error.
+    /// A value with an error taken as known.
     pub fn new(mean: f64, se: f64) -> Val {
-        Val { mean, se }
-    }
-
-    /// a − b, errors in quadrature. Bitwise identical values are the same data (a state
-    /// point derived from its mirror image): their difference is exactly zero, with no error.
-    pub fn sub(self, b: Val) -> Val {
-        if self.mean.to_bits() == b.mean.to_bits() && self.se.to_bits() == b.se.to_bits() {
-            return Val::new(0.0, 0.0);
+        Val {
+            mean,
+            se,
+            dof: f64::INFINITY,
+            exact: false,
         }
-        Val::new(self.mean - b.mean, self.se.hypot(b.se))
     }
 
-    /// a + b, errors in quadrature.
+    /// A mean over `n` seeds with its standard error: n − 1 degrees of freedom.
+    pub fn over_seeds(mean: f64, se: f64, n: i64) -> Val {
+        Val {
+            dof: (n - 1).max(1) as f64,
+            ..Val::new(mean, se)
+        }
+    }
+
+    /// Zero, exactly, by symmetry.
+    pub fn exact_zero() -> Val {
+        Val {
+            exact: true,
+            ..Val::new(0.0, 0.0)
+        }
+    }
+
+    /// The same value with `dof` degrees of freedom.
+    pub fn with_dof(self, dof: f64) -> Val {
+        Val { dof, ..self }
+    }
+
+    /// Whether `self` and `b` are the same bits (the same data).
+    pub fn same_bits(self, b: Val) -> bool {
+        self.mean.to_bits() == b.mean.to_bits() && self.se.to_bits() == b.se.to_bits()
+    }
+
+    /// a − b, errors in quadrature, degrees of freedom by Welch–Satterthwaite
+    /// ([`super::stats::welch`]). Bitwise identical values are the same data (a state
+    /// point derived from its mirror image): their difference is exactly zero, with no
+    /// error, by symmetry.
+    pub fn sub(self, b: Val) -> Val {
+        if self.same_bits(b) {
+            return Val::exact_zero();
+        }
+        self.combine(b, self.mean - b.mean)
+    }
+
+    /// a + b, errors in quadrature, degrees of freedom by Welch–Satterthwaite.
     pub fn add(self, b: Val) -> Val {
-        Val::new(self.mean + b.mean, self.se.hypot(b.se))
+        self.combine(b, self.mean + b.mean)
+    }
+
+    fn combine(self, b: Val, mean: f64) -> Val {
+        Val {
+            mean,
+            se: self.se.hypot(b.se),
+            dof: super::stats::welch(&[(self.se, self.dof), (b.se, b.dof)]),
+            exact: self.exact && b.exact,
+        }
     }
 
     /// k · a.
     pub fn scale(self, k: f64) -> Val {
-        Val::new(k * self.mean, k.abs() * self.se)
+        Val {
+            mean: k * self.mean,
+            se: k.abs() * self.se,
+            ..self
+        }
     }
 
     /// |a| with the same error.
     pub fn abs(self) -> Val {
-        Val::new(self.mean.abs(), self.se)
+        Val {
+            mean: self.mean.abs(),
+            ..self
+        }
     }
 }
 

@@ -7,7 +7,8 @@ use super::groups::failing_groups;
 use super::why::Context;
 use super::{Judged, Verdict, classify};
 use crate::trends::checks::APPROX_FRACTION;
-use crate::trends::margin::Comparison;
+use crate::trends::margin::{Comparison, Outcome};
+use crate::trends::stats::{ALPHA, t_quantile_upper};
 
 /// The section on conventions.
 pub(super) fn conventions(s: &mut String, cx: &Context<'_>) {
@@ -125,7 +126,7 @@ fn convention_moves(s: &mut String, main: &Judged) {
 fn approx_fraction(s: &mut String, main: &Judged) {
     let _ = writeln!(
         s,
-        "\n**What \"≈\" and \"near zero\" mean.** The paper gives no tolerance. This project reads them as |x| + σ < {APPROX_FRACTION}·(|reference| − σ).\n"
+        "\n**What \"≈\" and \"near zero\" mean.** The paper gives no tolerance. This project reads them as |x| < f·|reference| with f = {APPROX_FRACTION}, shown at 5 % one-sided: the margin (f|reference| − |x|)/(σ_x + f σ_reference) beyond t₀.₉₅ on its degrees of freedom.\n"
     );
     for n in 1..=8u8 {
         let (v, k) = main.best(n);
@@ -133,7 +134,11 @@ fn approx_fraction(s: &mut String, main: &Judged) {
             continue;
         }
         let t = main.trend(k, n);
-        let failing: Vec<&Comparison> = t.comparisons.iter().filter(|c| !c.ok).collect();
+        let failing: Vec<&Comparison> = t
+            .comparisons
+            .iter()
+            .filter(|c| matches!(c.outcome(), Outcome::Contradicted | Outcome::Unresolved))
+            .collect();
         if failing.is_empty()
             || !failing
                 .iter()
@@ -145,18 +150,20 @@ fn approx_fraction(s: &mut String, main: &Judged) {
             .iter()
             .map(|c| {
                 let (x, (_, r)) = (c.subject.1, c.reference.as_ref()?);
-                (r.mean.abs() > r.se).then(|| (x.mean.abs() + x.se) / (r.mean.abs() - r.se))
+                let t = t_quantile_upper(ALPHA, c.dof);
+                (r.mean.abs() > t * r.se)
+                    .then(|| (x.mean.abs() + t * x.se) / (r.mean.abs() - t * r.se))
             })
             .try_fold(0.0f64, |acc, f| f.map(|f| acc.max(f)));
         let _ = writeln!(
             s,
-            "- Statement {n} fails only on \"≈\" comparisons: {}.",
+            "- Statement {n} falls short only on \"≈\" comparisons: {}.",
             match needed {
                 Some(f) => format!(
                     "it would pass in the main campaign if \"≈\" allowed up to {f:.2} of the reference"
                 ),
                 None =>
-                    "no tolerance would make it pass, because a reference is not resolved beyond 1σ"
+                    "no tolerance would make it pass, because a reference is not resolved from zero at 5 %"
                         .into(),
             }
         );

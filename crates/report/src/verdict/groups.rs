@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use crate::format::phi as fmt_phi;
-use crate::trends::margin::Comparison;
+use crate::trends::margin::{Comparison, Outcome};
 
 /// φ values, comma-separated.
 pub(super) fn join_phi(phis: &[f64]) -> String {
@@ -15,11 +15,14 @@ pub(super) fn join_phi(phis: &[f64]) -> String {
         .join(", ")
 }
 
-/// The failing comparisons of a trend grouped by what they compare, in order of first
-/// appearance: (label, comparisons).
+/// The comparisons of a trend that do not hold (contradicted or unresolved) grouped by
+/// what they compare, in order of first appearance: (label, comparisons).
 pub(super) fn failing_groups(cmps: &[Comparison]) -> Vec<(String, Vec<&Comparison>)> {
     let mut out: Vec<(String, Vec<&Comparison>)> = Vec::new();
-    for c in cmps.iter().filter(|c| !c.ok) {
+    for c in cmps
+        .iter()
+        .filter(|c| matches!(c.outcome(), Outcome::Contradicted | Outcome::Unresolved))
+    {
         match out.iter_mut().find(|(l, _)| *l == c.label) {
             Some((_, v)) => v.push(c),
             None => out.push((c.label.clone(), vec![c])),
@@ -49,7 +52,7 @@ pub(super) fn numbers(c: &Comparison) -> String {
     if let Some((n, v)) = &c.reference {
         let _ = write!(out, " against {n} = {v}");
     }
-    let _ = write!(out, ", margin {}", sigmas(c.sigmas));
+    let _ = write!(out, ", {}", crate::trends::margin::describe(c));
     out
 }
 

@@ -3,14 +3,20 @@
 //! default contact rule and on every rule of the rules study, under each of the four
 //! conventions the paper leaves open ([`Convention`]); each comparison's margin in
 //! standard errors ([`crate::trends::margin`]) turns a trend's outcome into
-//! - **PASS**: every comparison holds beyond one standard error;
-//! - **FAIL**: some comparison is contradicted beyond its errors;
-//! - **not decidable**: nothing is contradicted, but some comparison is unresolved
-//!   (within one standard error of its boundary) or a point it needs is missing.
+//! - **PASS**: every comparison holds (each that must be shown is shown at 5 % one-sided on
+//!   Student's t) and at least one is evidence rather than an identity;
+//! - **FAIL**: Holm–Bonferroni over the statement's comparisons finds one contradicted at
+//!   5 % family-wise;
+//! - **holds by symmetry**: every comparison is fixed by an exact symmetry of the data;
+//! - **not decidable**: nothing is contradicted, but some comparison is unresolved or a
+//!   point it needs is missing.
+//!
+//! See [`crate::trends`] for the rule and docs/physics.md §7 for its derivation.
 //!
 //! A rule is judged by the convention that reads it best. For every statement no rule
 //! meets, the page says why from the data ([`why`]).
 
+mod collisions;
 mod conventions;
 mod groups;
 mod page;
@@ -24,7 +30,6 @@ use std::path::{Path, PathBuf};
 use oddflow_runner::{Flow, Model};
 
 use crate::data::Aggregates;
-use crate::trends::margin::Outcome;
 use crate::variants::{self, ContactStats, Convention, RulesData};
 use crate::{CampaignInfo, Database, ReportError, Status, TrendInput, TrendResult, evaluate};
 
@@ -37,6 +42,8 @@ pub enum Verdict {
     Fail,
     /// Nothing contradicted, something unresolved or missing.
     Undecided,
+    /// Every comparison is fixed by an exact symmetry of the data: no evidence.
+    BySymmetry,
     /// Every comparison holds.
     Pass,
 }
@@ -47,6 +54,7 @@ impl std::fmt::Display for Verdict {
             Verdict::Pass => "PASS",
             Verdict::Fail => "FAIL",
             Verdict::Undecided => "not decidable",
+            Verdict::BySymmetry => "holds by symmetry",
         })
     }
 }
@@ -55,14 +63,9 @@ impl std::fmt::Display for Verdict {
 pub fn classify(t: &TrendResult) -> Verdict {
     match t.status {
         Status::Pass => Verdict::Pass,
-        _ if t
-            .comparisons
-            .iter()
-            .any(|c| c.outcome() == Outcome::Contradicted) =>
-        {
-            Verdict::Fail
-        }
-        _ => Verdict::Undecided,
+        Status::Fail => Verdict::Fail,
+        Status::BySymmetry => Verdict::BySymmetry,
+        Status::Inconclusive | Status::Undecided => Verdict::Undecided,
     }
 }
 

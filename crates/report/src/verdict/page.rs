@@ -68,7 +68,7 @@ fn header(s: &mut String, d: &VerdictData) {
     }
     let _ = writeln!(
         s,
-        "\n**How to read it.** σ is one standard error over seeds. Each statement is decided by the comparisons of docs/results/report.md (docs/physics.md §7). **PASS**: every comparison holds beyond 1σ. **FAIL**: at least one is contradicted, i.e. the data lie beyond 1σ on the wrong side of its boundary. **not decidable**: nothing is contradicted, but some comparison lies within 1σ of its boundary, or a point is missing. A margin (in σ) is the distance of the data from the boundary, positive in the statement's favour. Each rule is judged under the convention that reads it best (see the last section). Values at ṡ > 0; odd = ½(I − II), even = ½(I + II).\n"
+        "\n**How to read it.** σ is one standard error over seeds. Each statement is decided by the comparisons of docs/results/report.md (docs/physics.md §7). A margin (in σ) is the distance of the data from a comparison's boundary, positive in the statement's favour; it is read on Student's t with the degrees of freedom of its error (seeds − 1 for one point, Welch–Satterthwaite for a difference), which gives its p-values for and against. **FAIL**: Holm–Bonferroni over the statement's comparisons finds at least one contradicted at 5 % family-wise. **PASS**: none contradicted, and every comparison that must be shown is shown at 5 % one-sided (so that the statement as a whole is shown at 5 %). **not decidable**: neither, or a point is missing. Comparisons fixed by an exact symmetry of the data (a ratchet II job derived from ratchet I by reflection makes their even quantities bitwise equal) are marked **by symmetry** and do not count; a statement made only of them **holds by symmetry**. Each rule is judged under the convention that reads it best (see the last section). Values at ṡ > 0; odd = ½(I − II), even = ½(I + II).\n"
     );
 }
 
@@ -127,12 +127,11 @@ pub(super) fn unmet(main: &Judged, rules: &[(String, Judged)]) -> Vec<u8> {
 /// What the main campaign shows for one trend: its verdict and its numbers.
 fn main_lines(s: &mut String, t: &crate::TrendResult) {
     let v = classify(t);
-    let holds = t.comparisons.iter().filter(|c| c.ok).count();
     let _ = writeln!(
         s,
-        "**Main campaign, `{}`:** {v}; {holds} of {} comparisons hold.",
+        "**Main campaign, `{}`:** {v}; {}.",
         variant_name(""),
-        t.comparisons.len()
+        t.global_figure()
     );
     if v == Verdict::Pass {
         if let Some(c) = t
@@ -224,6 +223,7 @@ pub fn page(d: &VerdictData) -> String {
         }
         let _ = writeln!(s);
     }
+    super::collisions::collisions(&mut s, &cx);
     super::conventions::conventions(&mut s, &cx);
     s
 }

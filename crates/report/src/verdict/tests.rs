@@ -85,11 +85,22 @@ fn a_failure_within_one_standard_error_is_not_decidable() {
 }
 
 #[test]
-fn a_failure_beyond_one_standard_error_fails() {
-    // odd at φ = 0.65 is −0.03: three standard errors on the wrong side
-    let t = trend4(&table(-0.1, [0.05, -0.03, -0.001, -0.04]));
+fn a_failure_beyond_holm_s_threshold_fails() {
+    // odd at φ = 0.65 is −0.06: six standard errors on the wrong side, p = 1.6e-4 on
+    // t with 8 degrees of freedom, below 0.05 over the statement's comparisons
+    let t = trend4(&table(-0.1, [0.05, -0.06, -0.001, -0.04]));
     assert_eq!(classify(&t), Verdict::Fail);
+    assert!((margin_of(&t, "odd(λ/η) > 0", 0.65) + 6.0).abs() < 1e-9);
+}
+
+#[test]
+fn three_standard_errors_against_one_of_many_comparisons_is_not_decidable() {
+    // −0.03 is three standard errors on the wrong side: p = 0.0085 on t₈, more than
+    // Holm's first threshold 0.05/m for this statement's m comparisons
+    let t = trend4(&table(-0.1, [0.05, -0.03, -0.001, -0.04]));
+    assert!(t.comparisons.len() > 6, "{}", t.comparisons.len());
     assert!((margin_of(&t, "odd(λ/η) > 0", 0.65) + 3.0).abs() < 1e-9);
+    assert_eq!(classify(&t), Verdict::Undecided);
 }
 
 #[test]
@@ -128,16 +139,23 @@ fn an_unresolved_comparison_says_what_more_data_could_do() {
         ok: false,
         sigmas,
         test: Test::Small,
+        dof: f64::INFINITY,
+        identity: false,
+        contradicted: false,
     };
     // φ = 0.3: the reference is 0.011 / 0.025 = 0.44σ from zero
     let weak = c(0.3, Val::new(0.002, 0.024), Val::new(-0.011, 0.025), 0.02);
-    // φ = 0.5: margin +0.25σ, so the errors must shrink 4× (16× the seeds)
+    // φ = 0.5: margin +0.25σ, known errors: to be shown at 5 % (1.645σ) the errors must
+    // shrink 6.6× (44× the seeds)
     let near = c(0.5, Val::new(0.01, 0.01), Val::new(0.2, 0.01), 0.25);
-    // φ = 0.6: margin −2σ, contradicted
-    let far = c(0.6, Val::new(0.1, 0.01), Val::new(0.2, 0.01), -2.0);
-    let text = group_sentences("a ≈ 0 compared with b", &[&weak, &near, &far]).join("\n");
+    // φ = 0.6: margin −3σ, p = 0.0013 against, below Holm's first threshold 0.05/3
+    let far = c(0.6, Val::new(0.1, 0.01), Val::new(0.2, 0.01), -3.0);
+    let mut cs = vec![weak, near, far];
+    crate::trends::decide(&mut cs);
+    let [weak, near, far] = [&cs[0], &cs[1], &cs[2]];
+    let text = group_sentences("a ≈ 0 compared with b", &[weak, near, far]).join("\n");
     assert!(text.contains("contradicted at φ = 0.6"), "{text}");
-    assert!(text.contains("2.0σ on the wrong side"), "{text}");
+    assert!(text.contains("3.0σ on the wrong side"), "{text}");
     assert!(text.contains("unresolved at φ = 0.3, 0.5"), "{text}");
     assert!(
         text.contains("At φ=0.3 b = -0.01100 ± 0.02500 is only 0.4σ from zero"),
@@ -146,7 +164,7 @@ fn an_unresolved_comparison_says_what_more_data_could_do() {
     assert!(text.contains("cannot be decided there"), "{text}");
     assert!(
         text.contains(
-            "At φ = 0.5, if the means held, the errors would have to shrink 4.0× (about 16×"
+            "At φ = 0.5, if the means held, the errors would have to shrink 6.6× (about 44×"
         ),
         "{text}"
     );

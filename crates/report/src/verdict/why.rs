@@ -29,7 +29,7 @@ pub(super) struct Context<'a> {
 impl Context<'_> {
     fn val(&self, flow: Flow, model: Model, phi: f64, q: Quantity) -> Option<Val> {
         let e = self.data.main_aggregates.get(flow, model, phi, 1, q)?;
-        Some(Val::new(e.mean, e.se?))
+        Some(Val::over_seeds(e.mean, e.se?, e.n))
     }
 
     fn stats(&self, model: Model, phi: f64) -> Option<&ContactStats> {
@@ -75,11 +75,13 @@ fn sigma_range(cs: &[&Comparison]) -> String {
     }
 }
 
-/// By how much the errors would have to shrink for an unresolved comparison to hold if
-/// the means stayed: a factor 1/margin (all errors scale together), or none when the
-/// mean leans against the statement.
+/// By how much the errors would have to shrink for an unresolved comparison to be shown
+/// (at 5 % one-sided on t with its present degrees of freedom) if the means stayed: a
+/// factor t₀.₉₅/margin (all errors scale together), or none when the mean leans against
+/// the statement.
 fn shrink(c: &Comparison) -> Option<f64> {
-    (c.sigmas > 0.0 && c.sigmas.is_finite()).then(|| 1.0 / c.sigmas)
+    let needed = crate::trends::stats::t_quantile_upper(crate::trends::stats::ALPHA, c.dof);
+    (c.sigmas > 0.0 && c.sigmas.is_finite()).then(|| needed / c.sigmas)
 }
 
 /// " (0.19–0.47 of its reference, …)" for "≈" comparisons.
@@ -147,7 +149,7 @@ fn unresolved_clauses(subject: &str, us: &[&Comparison]) -> String {
     if !behind.is_empty() {
         let _ = write!(
             out,
-            " At {} the mean is on the wrong side of the boundary, within 1σ: more data would more likely contradict the statement than confirm it.",
+            " At {} the mean is on the wrong side of the boundary, though not contradicted: more data would more likely contradict the statement than confirm it.",
             places(&behind)
         );
     }
