@@ -161,21 +161,30 @@ pub(crate) fn parts(
     Some((0.5 * (i.mean + ii.mean), 0.5 * (i.mean - ii.mean), se))
 }
 
-/// Where the odd part of λ/η in shear changes sign: pairs of neighbouring φ whose odd
-/// parts have opposite signs, each beyond one standard error (`strict`), or merely
-/// opposite means (not strict).
+/// Where the odd part of λ/η in shear changes sign: pairs of neighbouring φ (with two or
+/// more seeds) whose odd parts have opposite signs, each shown at 5 % one-sided on
+/// Student's t (`strict`), or merely opposite means (not strict).
 pub fn sign_changes(a: &Aggregates) -> Vec<(f64, f64, bool)> {
-    let phis = a.phis(Flow::Shear);
-    let vals: Vec<(f64, (f64, f64, Option<f64>))> = phis
-        .iter()
-        .filter_map(|&phi| parts(a, Flow::Shear, phi, Quantity::LambdaOverEta).map(|p| (phi, p)))
+    let mut l = crate::trends::checks::Ledger::new(a);
+    let vals: Vec<(f64, crate::trends::checks::Val)> = a
+        .phis(Flow::Shear)
+        .into_iter()
+        .filter_map(|phi| {
+            l.chirality(Flow::Shear, phi, Quantity::LambdaOverEta)
+                .map(|(_, odd)| (phi, odd))
+        })
         .collect();
+    // a sign is resolved when it is shown at 5 % one-sided on Student's t
+    let shown = |o: crate::trends::checks::Val| {
+        o.se > 0.0
+            && crate::trends::stats::t_upper(o.mean.abs() / o.se, o.dof)
+                <= crate::trends::stats::ALPHA
+    };
     let mut out = Vec::new();
     for w in vals.windows(2) {
-        let ((p0, (_, o0, s0)), (p1, (_, o1, s1))) = (w[0], w[1]);
-        if o0 * o1 < 0.0 {
-            let beyond = |o: f64, s: Option<f64>| s.is_some_and(|s| o.abs() > s);
-            out.push((p0, p1, beyond(o0, s0) && beyond(o1, s1)));
+        let ((p0, o0), (p1, o1)) = (w[0], w[1]);
+        if o0.mean * o1.mean < 0.0 {
+            out.push((p0, p1, shown(o0) && shown(o1)));
         }
     }
     out

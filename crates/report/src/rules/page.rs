@@ -79,7 +79,7 @@ fn what_ran(s: &mut String, data: &RulesData) {
 fn trend_table(s: &mut String, data: &RulesData) {
     let _ = writeln!(
         s,
-        "\n## The paper's eight trends, per rule and convention\n\nPASS: every comparison the trend needs holds beyond one standard error; FAIL: one fails; n/a: a point is missing. The criteria are those of docs/results/report.md.\n"
+        "\n## The paper's eight trends, per rule and convention\n\nPASS: every comparison the trend needs holds; FAIL: one is contradicted at 5 % family-wise (Holm–Bonferroni); undecided: neither; n/a: a point is missing. The criteria are those of docs/results/report.md.\n"
     );
     let _ = writeln!(
         s,
@@ -106,7 +106,7 @@ fn trend_table(s: &mut String, data: &RulesData) {
 fn sign_changes_table(s: &mut String, data: &RulesData, phis: &[f64]) {
     let _ = writeln!(
         s,
-        "\n## The odd part of λ/η in shear\n\nThe paper's odd part changes sign near φ = 0.7. Neighbouring φ with odd parts of opposite sign are listed; \"beyond 1σ\" when both are more than one standard error from zero. The sign itself depends on the convention for λ, a sign change does not.\n"
+        "\n## The odd part of λ/η in shear\n\nThe paper's odd part changes sign near φ = 0.7. Neighbouring φ with odd parts of opposite sign are listed; \"resolved\" when both signs are shown at 5 % one-sided (Student's t). The sign itself depends on the convention for λ, a sign change does not.\n"
     );
     let _ = write!(s, "| rule |");
     for p in phis {
@@ -127,7 +127,7 @@ fn sign_changes_table(s: &mut String, data: &RulesData, phis: &[f64]) {
         }
         let ch: Vec<String> = sign_changes(a)
             .into_iter()
-            .map(|(a, b, strict)| format!("{a}–{b}{}", if strict { " (beyond 1σ)" } else { "" }))
+            .map(|(a, b, strict)| format!("{a}–{b}{}", if strict { " (resolved)" } else { "" }))
             .collect();
         let _ = writeln!(
             s,

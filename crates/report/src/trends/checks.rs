@@ -195,7 +195,7 @@ impl<'a> Ledger<'a> {
         );
     }
 
-    /// `x` not outside [a, b] by more than one standard error.
+    /// `x` not outside [a, b] (holds unless contradicted).
     pub(crate) fn not_outside(
         &mut self,
         ctx: &str,
@@ -211,7 +211,7 @@ impl<'a> Ledger<'a> {
         );
         self.compare(
             not_outside(x, a, b),
-            format!("{ctx}: {nx} = {x} not outside [{na} = {a}, {nb} = {b}] by more than 1 SE"),
+            format!("{ctx}: {nx} = {x} not outside [{na} = {a}, {nb} = {b}]"),
             c.margin(margin::not_outside(x, a, b), margin::between_side(x, a, b)),
         );
     }
@@ -219,7 +219,7 @@ impl<'a> Ledger<'a> {
     /// `x` small compared with `s`.
     pub(crate) fn small(&mut self, ctx: &str, (nx, x): (&str, Val), (ns, s): (&str, Val)) {
         let unresolved = if s.mean.abs() <= s.se {
-            "; the reference itself is not resolved beyond 1 SE"
+            "; the reference itself is within 1 SE of zero"
         } else {
             ""
         };
@@ -244,21 +244,16 @@ impl<'a> Ledger<'a> {
     /// `a = b` within [`AGREE_SE`] standard errors.
     pub(crate) fn agree(&mut self, ctx: &str, (na, a): (&str, Val), (nb, b): (&str, Val)) {
         let d = a.sub(b);
-        let mut c = Cmp::new(
-            Test::Agree,
-            ctx,
-            format!("{na} = {nb} within {AGREE_SE} SE"),
-            (na, a),
-        );
+        let mut c = Cmp::new(Test::Agree, ctx, format!("{na} = {nb}"), (na, a));
         c.reference = Some((nb, b));
         self.compare(
             agree(a, b, AGREE_SE),
-            format!("{ctx}: {na} = {a} equals {nb} = {b} within {AGREE_SE} SE (difference {d})"),
+            format!("{ctx}: {na} = {a} equals {nb} = {b} (difference {d})"),
             c.margin(margin::agree(a, b), d),
         );
     }
 
-    /// `x` not positive beyond one standard error.
+    /// `x` not positive (holds unless contradicted).
     pub(crate) fn not_positive(&mut self, ctx: &str, name: &str, x: Val) {
         let c = Cmp::new(
             Test::NotPositive,
@@ -268,7 +263,7 @@ impl<'a> Ledger<'a> {
         );
         self.compare(
             !above(x, 0.0),
-            format!("{ctx}: {name} = {x} not positive beyond 1 SE"),
+            format!("{ctx}: {name} = {x} not positive"),
             c.margin(margin::below(x, 0.0), x),
         );
     }
@@ -294,14 +289,14 @@ impl<'a> Ledger<'a> {
             let mut c = Cmp::new(
                 Test::NoDrop,
                 &ctx,
-                format!("{name}: no drop beyond 1 SE"),
+                format!("{name}: no drop"),
                 ("|x|", b.abs()),
             );
             c.reference = Some(("|x| before", a.abs()));
             self.compare(
                 !greater(a.abs(), b.abs()),
                 format!(
-                    "{name}: no drop beyond 1 SE from φ={pa} ({}) to φ={pb} ({})",
+                    "{name}: no drop from φ={pa} ({}) to φ={pb} ({})",
                     a.abs(),
                     b.abs()
                 ),

@@ -80,8 +80,8 @@ pub(super) fn angle(inp: &TrendInput<'_>) -> TrendResult {
         claim: "extension: θ ≈ 0 for smooth and gear; ratchet I rises and ratchet II falls with φ (the trend holds \
                 when θ_I = −θ_II within errors and |θ| grows with φ)",
         criterion: "odd = ½(θ_I − θ_II). Every φ: θ(smooth) and θ(gear) ≈ 0 compared with odd at the densest φ; \
-                    θ_I = −θ_II within 2 SE. |odd| grows with φ (larger at the densest than at the most dilute \
-                    point, shown, and no drop beyond 1 SE between neighbours). The sign is reported, not checked.",
+                    θ_I = −θ_II (not contradicted). |odd| grows with φ (larger at the densest than at the most dilute \
+                    point, shown, and no drop between neighbours contradicted). The sign is reported, not checked.",
     };
     let mut l = Ledger::new(inp.aggregates);
     let grid = l.select(&inp.extension_phi, |_| true, "any extension φ");
@@ -115,7 +115,7 @@ pub(super) fn lambda_parity(inp: &TrendInput<'_>) -> TrendResult {
         claim: "extension: λ/(2η0) chirality-even part ≈ 0, odd part grows with φ",
         criterion: "even = ½(I + II), odd = ½(I − II) of λ/(2η0) at +rate. Every φ: even ≈ 0 compared with odd at \
                     the densest φ. |odd| grows with φ (larger at the densest than at the most dilute point, shown, \
-                    and no drop beyond 1 SE between neighbours). The sign is reported, not checked.",
+                    and no drop between neighbours contradicted). The sign is reported, not checked.",
     };
     let mut l = Ledger::new(inp.aggregates);
     let grid = l.select(&inp.extension_phi, |_| true, "any extension φ");

@@ -29,7 +29,7 @@ use super::val::{AGREE_SE, APPROX_FRACTION, Val};
 /// How a comparison is decided.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Kind {
-    /// The statement must be shown beyond one standard error (`sigmas > 1`).
+    /// The statement must be shown (at 5 % one-sided on Student's t).
     Shown,
     /// The statement holds unless the data contradict it by more than this many
     /// standard errors (`sigmas ≥ −t`).
@@ -47,15 +47,15 @@ pub enum Test {
     Greater,
     /// `x` strictly between `a` and `b`.
     Between,
-    /// `x` not outside [a, b] by more than 1σ.
+    /// `x` not outside [a, b] (unless contradicted).
     NotOutside,
     /// `x ≈ 0 compared with s`.
     Small,
     /// `a = b` within [`AGREE_SE`] σ.
     Agree,
-    /// `x` not positive beyond 1σ.
+    /// `x` not positive (unless contradicted).
     NotPositive,
-    /// `|x|` does not drop beyond 1σ between neighbouring φ.
+    /// `|x|` does not drop between neighbouring φ (unless contradicted).
     NoDrop,
 }
 

@@ -40,8 +40,8 @@ pub(super) fn contact_number(inp: &TrendInput<'_>) -> TrendResult {
         title: "shear: contact number Z (Fig. 2a)",
         claim: "shear, φ ≤ 0.5: Z < 1; ratchet I ≈ smooth, ratchet II ≈ gear; φ ≥ 0.6: Z > 1 and the two \
                 ratchets coincide between smooth and gear",
-        criterion: "φ ≤ 0.5: Z + SE < 1 for all four models; |Z_I − Z_smooth| and |Z_II − Z_gear| ≈ 0 compared \
-                    with |Z_gear − Z_smooth|. φ ≥ 0.6: Z − SE > 1 for all; |Z_I − Z_II| ≈ 0 compared with \
+        criterion: "φ ≤ 0.5: Z < 1 for all four models; |Z_I − Z_smooth| and |Z_II − Z_gear| ≈ 0 compared \
+                    with |Z_gear − Z_smooth|. φ ≥ 0.6: Z > 1 for all; |Z_I − Z_II| ≈ 0 compared with \
                     |Z_gear − Z_smooth|; each ratchet strictly between smooth and gear.",
     };
     let mut l = Ledger::new(inp.aggregates);
@@ -85,7 +85,7 @@ pub(super) fn viscosity(inp: &TrendInput<'_>) -> TrendResult {
         claim: "shear viscosity: ratchets between smooth and gear; gear rises sharply at φ = 0.75",
         criterion: "φ ≥ 0.6: each ratchet strictly between smooth and gear. φ < 0.6, where ratchet I ≈ smooth and \
                     ratchet II ≈ gear (trend 1), strict betweenness is not expected: there each ratchet must not lie \
-                    outside [smooth, gear] by more than one SE. Sharp rise: the gear slope dη/dφ into φ = 0.75 exceeds \
+                    outside [smooth, gear] (not contradicted). Sharp rise: the gear slope dη/dφ into φ = 0.75 exceeds \
                     2× every earlier gear slope and the slope of every other model into φ = 0.75.",
     };
     let mut l = Ledger::new(inp.aggregates);
@@ -157,9 +157,9 @@ pub(super) fn normal_stress_ratio(inp: &TrendInput<'_>) -> TrendResult {
         title: "shear: λ/η and θ (Fig. 3b)",
         claim: "λ/η and θ: clearly negative for smooth particles, near zero for gear-like ones up to φ ≈ 0.7 and \
                 turning positive near frictional jamming; ratchets I and II differ from each other",
-        criterion: "Every φ: λ/η + SE < 0 and θ + SE < 0 for smooth. φ ≤ 0.65: λ/η(gear) ≈ 0 compared with \
-                    λ/η(smooth). φ = 0.75: λ/η(gear) − SE > 0. Every φ except 0.7 (where trend 4 has their \
-                    difference vanish): |λ/η(I) − λ/η(II)| − SE > 0.",
+        criterion: "Every φ: λ/η < 0 and θ < 0 for smooth. φ ≤ 0.65: λ/η(gear) ≈ 0 compared with \
+                    λ/η(smooth). φ = 0.75: λ/η(gear) > 0. Every φ except 0.7 (where trend 4 has their \
+                    difference vanish): |λ/η(I) − λ/η(II)| > 0.",
     };
     let mut l = Ledger::new(inp.aggregates);
     let grid = &inp.shear_phi;
@@ -196,9 +196,9 @@ pub(super) fn ratio_parity(inp: &TrendInput<'_>) -> TrendResult {
         number: 4,
         title: "shear: chirality-even and -odd parts of λ/η (Fig. 3c)",
         claim: "λ/η chirality-even part negative; odd part > 0 for φ ≤ 0.65, < 0 for φ ≥ 0.7, ≈ 0 near 0.7",
-        criterion: "even = ½(I + II), odd = ½(I − II) at +rate. Every φ: even + SE < 0. φ ≤ 0.65: odd − SE > 0. \
-                    φ > 0.7: odd + SE < 0. At φ = 0.7 (the crossing): odd not positive beyond one SE, and |odd| \
-                    smaller than at both neighbouring grid points, shown.",
+        criterion: "even = ½(I + II), odd = ½(I − II) at +rate. Every φ: even < 0. φ ≤ 0.65: odd > 0. \
+                    φ > 0.7: odd < 0. At φ = 0.7 (the crossing): odd not positive (not contradicted), and |odd| \
+                    smaller than at both neighbouring grid points. Inequalities are shown at 5 % one-sided.",
     };
     let mut l = Ledger::new(inp.aggregates);
     let grid = &inp.shear_phi;

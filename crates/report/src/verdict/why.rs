@@ -329,7 +329,7 @@ fn rule_sign_changes(cx: &Context<'_>) -> String {
                     fmt_phi(p0),
                     fmt_phi(p1),
                     if strict {
-                        " (both beyond 1σ)"
+                        " (both signs shown at 5 %)"
                     } else {
                         " (not resolved)"
                     }
