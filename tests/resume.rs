@@ -469,3 +469,56 @@ fn bad_values_and_folders_are_refused_by_name_and_lose_nothing() {
     assert!(all() == before, "a refused command changed a folder");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_folder_a_process_runs_in_is_refused_to_a_second_until_the_first_ends() {
+    let dir = temp_dir("locked");
+    let child = spawn(
+        &[&SCENE[..], &["--strain", "500", "--out"]].concat(),
+        &dir,
+        &["--checkpoint-every", "0.2"],
+    );
+    wait_for(LONG, "the first checkpoint", || {
+        checkpoint_strain(&dir).is_some()
+    });
+    let busy = "another oddflow process is running in this folder";
+    let resume = oddflow()
+        .args(["run", "--resume"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(!resume.status.success());
+    assert!(
+        text(&resume.stderr).contains(busy),
+        "{}",
+        text(&resume.stderr)
+    );
+    let fresh = oddflow()
+        .arg("run")
+        .args(SCENE)
+        .args(["--strain", "1", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(!fresh.status.success());
+    assert!(
+        text(&fresh.stderr).contains(busy),
+        "{}",
+        text(&fresh.stderr)
+    );
+    // killed, the first process holds nothing: the folder resumes
+    let mut child = child;
+    child.kill().unwrap();
+    let _ = finish(child, LONG);
+    let reached = checkpoint_strain(&dir).unwrap();
+    let end = format!("{}", reached + 0.2);
+    let out = oddflow()
+        .args(["run", "--resume"])
+        .arg(&dir)
+        .args(["--strain", &end])
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    assert_eq!(json_file(&dir.join("run.json"))["status"], "finished");
+    let _ = std::fs::remove_dir_all(&dir);
+}

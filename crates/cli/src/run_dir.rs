@@ -2,6 +2,9 @@
 //! `run.json` (the build, the scene, the snapshot strains and how far the run came) and
 //! `checkpoint.json` (the runner's checkpoint, written every `--checkpoint-every` strain
 //! and when the run is stopped); `oddflow run --resume DIR` continues the run it holds.
+//! While a process runs in the folder it holds an exclusive lock on `run.lock` (empty), so
+//! that a second `oddflow run --out DIR` or `--resume DIR` is refused before it touches
+//! anything; the system drops the lock when the process ends, killed or not.
 
 use anyhow::{Context, bail};
 use oddflow_orchestrator::BUILD;
@@ -13,6 +16,8 @@ use std::path::{Path, PathBuf};
 pub(crate) const MANIFEST: &str = "run.json";
 /// The folder's checkpoint.
 pub(crate) const CHECKPOINT: &str = "checkpoint.json";
+/// The folder's lock file.
+pub(crate) const LOCK: &str = "run.lock";
 /// The frame a run given `--init` started from.
 pub(crate) const INIT: &str = "init.xyz";
 /// Strain between two checkpoints unless `--checkpoint-every` says otherwise.
@@ -70,6 +75,34 @@ pub(crate) struct Manifest {
 pub(crate) struct Folder {
     pub(crate) dir: PathBuf,
     pub(crate) manifest: Manifest,
+    /// The lock on `run.lock`, held as long as the folder is.
+    _lock: std::fs::File,
+}
+
+/// Takes the folder's lock (creating the folder if need be), or says which flag named a
+/// folder another process is running in.
+fn lock(dir: &Path, flag: &str) -> anyhow::Result<std::fs::File> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("{flag} {}: creating it", dir.display()))?;
+    let path = dir.join(LOCK);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .write(true)
+        .truncate(false)
+        .open(&path)
+        .with_context(|| format!("{flag} {}: opening {LOCK}", dir.display()))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => bail!(
+            "{flag} {}: another oddflow process is running in this folder (it holds {}); wait for it to end or stop it, then `oddflow run --resume {}`",
+            dir.display(),
+            path.display(),
+            dir.display()
+        ),
+        Err(std::fs::TryLockError::Error(e)) => {
+            bail!("{flag} {}: locking {}: {e}", dir.display(), path.display())
+        }
+    }
 }
 
 impl Folder {
@@ -143,6 +176,7 @@ pub(crate) fn fresh(
     every: Option<f64>,
     bench_switch: &str,
 ) -> anyhow::Result<Folder> {
+    let lock = lock(dir, "--out")?;
     let held = match read_manifest(dir) {
         Ok(m) => m.status != Status::Failed,
         Err(_) => dir.join(MANIFEST).exists(),
@@ -168,6 +202,7 @@ pub(crate) fn fresh(
             bench_switch: bench_switch.to_owned(),
             scene: scene.clone(),
         },
+        _lock: lock,
     })
 }
 
@@ -195,6 +230,9 @@ pub(crate) fn resume(
     every: Option<f64>,
 ) -> anyhow::Result<Folder> {
     let flag = |e: anyhow::Error| e.context(format!("--resume {}", dir.display()));
+    read_manifest(dir).map_err(flag)?;
+    // locked, the record is read again: a process that held the folder has ended
+    let lock = lock(dir, "--resume")?;
     let mut manifest = read_manifest(dir).map_err(flag)?;
     if manifest.oddflow != BUILD {
         tracing::warn!(
@@ -230,6 +268,7 @@ pub(crate) fn resume(
     Ok(Folder {
         dir: dir.to_owned(),
         manifest,
+        _lock: lock,
     })
 }
 
