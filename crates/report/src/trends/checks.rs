@@ -126,6 +126,7 @@ impl<'a> Ledger<'a> {
             sigmas: c.sigmas,
             test: c.test,
             dof: c.of.dof,
+            error: c.of.se,
             identity: c.of.exact,
             contradicted: false,
         });

@@ -104,6 +104,9 @@ pub struct Comparison {
     pub test: Test,
     /// Degrees of freedom of the margin's error.
     pub dof: f64,
+    /// The error the margin is measured in (in the compared quantity's units): the
+    /// margin times it is the effect, the data's distance from the boundary.
+    pub error: f64,
     /// The compared quantity is fixed by an exact symmetry of the data.
     pub identity: bool,
     /// Contradicted at family-wise [`ALPHA`] over the statement's comparisons (set when
@@ -126,6 +129,19 @@ impl Comparison {
     /// a margin this far on the statement's side.
     pub fn p_for(&self) -> f64 {
         t_upper(self.sigmas, self.dof)
+    }
+
+    /// The effect: the data's distance from the comparison's boundary in the compared
+    /// quantity's units, positive on the statement's side (none for an infinite margin).
+    pub fn effect(&self) -> Option<f64> {
+        (self.sigmas.is_finite() && self.error > 0.0).then(|| self.sigmas * self.error)
+    }
+
+    /// The effect's 95 % interval on Student's t with the margin's degrees of freedom.
+    pub fn effect_interval(&self) -> Option<(f64, f64)> {
+        let e = self.effect()?;
+        let half = super::stats::t_quantile_upper(0.025, self.dof) * self.error;
+        Some((e - half, e + half))
     }
 
     /// Holds, unresolved, contradicted or by symmetry.
@@ -151,7 +167,8 @@ impl Comparison {
     }
 }
 
-/// "margin +2.3σ, t on ν = 4, p = 0.04 against": the margin, its degrees of freedom and
+/// "effect +0.02 (95 % interval …), margin +2.3σ, ν = 4.0, p_for = 0.04, p_against = 0.96":
+/// the effect with its t interval, the margin, its degrees of freedom and
 /// the p-value against the comparison (for one that must be shown, also the p-value for
 /// it); "exact, by symmetry" for an identity.
 pub fn describe(c: &Comparison) -> String {
@@ -174,23 +191,42 @@ pub fn describe(c: &Comparison) -> String {
     };
     let p = match c.test.kind() {
         Kind::Shown => format!(
-            "p = {} for, {} against",
+            "p_for {}, p_against {}",
             p_text(c.p_for()),
             p_text(c.p_against())
         ),
-        Kind::Tolerance(_) => format!("p = {} against", p_text(c.p_against())),
+        Kind::Tolerance(_) => format!("p_against {}", p_text(c.p_against())),
     };
-    format!("margin {z}σ, {nu}, {p}")
+    let effect = match (c.effect(), c.effect_interval()) {
+        (Some(e), Some((lo, hi))) => format!(
+            "effect {} (95 % interval {} … {}), ",
+            signed(e),
+            signed(lo),
+            signed(hi)
+        ),
+        _ => String::new(),
+    };
+    format!("{effect}margin {z}σ, {nu}, {p}")
 }
 
-/// A p-value to two significant figures ("< 1e-6" below that).
+/// A number with its sign, four significant digits.
+fn signed(v: f64) -> String {
+    let t = super::super::format::num(v.abs());
+    if v < 0.0 {
+        format!("−{t}")
+    } else {
+        format!("+{t}")
+    }
+}
+
+/// "= 0.03", "= 2.1e-4" or "< 1e-6": a p-value to two significant figures.
 pub fn p_text(p: f64) -> String {
     if p < 1e-6 {
         "< 1e-6".into()
     } else if p >= 0.01 {
-        format!("{p:.2}")
+        format!("= {p:.2}")
     } else {
-        format!("{p:.1e}")
+        format!("= {p:.1e}")
     }
 }
 
@@ -290,6 +326,7 @@ mod tests {
             sigmas,
             test,
             dof: f64::INFINITY,
+            error: 1.0,
             identity: false,
             contradicted: false,
         }

@@ -493,3 +493,25 @@ fn a_statement_made_only_of_identities_holds_by_symmetry() {
     super::decide(&mut l.comparisons);
     assert_eq!(super::status_of(&l.comparisons, false), Status::Pass);
 }
+
+#[test]
+fn a_comparison_reports_its_effect_with_a_student_t_interval() {
+    let agg = Aggregates::new(Vec::new());
+    let mut l = super::checks::Ledger::new(&agg);
+    // five seeds each, equal errors: ν = 8, t₀.₉₇₅ = 2.306
+    l.greater(
+        "φ=0.5",
+        ("a", Val::over_seeds(1.0, 0.1, 5)),
+        ("b", Val::over_seeds(0.5, 0.1, 5)),
+    );
+    let c = &l.comparisons[0];
+    assert!((c.dof - 8.0).abs() < 1e-12);
+    assert!((c.effect().unwrap() - 0.5).abs() < 1e-12);
+    let (lo, hi) = c.effect_interval().unwrap();
+    let half = 2.306_004 * 0.1f64.hypot(0.1);
+    assert!((lo - (0.5 - half)).abs() < 1e-5, "{lo}");
+    assert!((hi - (0.5 + half)).abs() < 1e-5, "{hi}");
+    // x < bound: the effect is bound − x
+    l.below("φ=0.6", "x", Val::over_seeds(-0.04, 0.01, 5), 0.0);
+    assert!((l.comparisons[1].effect().unwrap() - 0.04).abs() < 1e-12);
+}

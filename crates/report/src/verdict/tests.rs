@@ -140,6 +140,7 @@ fn an_unresolved_comparison_says_what_more_data_could_do() {
         sigmas,
         test: Test::Small,
         dof: f64::INFINITY,
+        error: 1.0,
         identity: false,
         contradicted: false,
     };
