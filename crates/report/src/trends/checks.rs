@@ -7,9 +7,7 @@ use oddflow_runner::{Flow, Model};
 
 use super::margin::{self, Comparison, Test};
 pub(crate) use super::val::PHI_EPS;
-pub use super::val::{
-    AGREE_SE, APPROX_FRACTION, Val, above, agree, below, between, greater, not_outside, small,
-};
+pub use super::val::{APPROX_FRACTION, Val};
 use crate::data::{Aggregates, Quantity, model_label, same_phi};
 use crate::format::num;
 
@@ -115,14 +113,13 @@ impl<'a> Ledger<'a> {
     }
 
     /// Records one comparison, its line and its margin.
-    fn compare(&mut self, ok: bool, line: String, c: Cmp<'_>) {
+    fn compare(&mut self, line: String, c: Cmp<'_>) {
         self.comparisons.push(Comparison {
             ctx: c.ctx.to_owned(),
             phi: margin::ctx_phi(c.ctx),
             label: c.label,
             subject: (c.subject.0.to_owned(), c.subject.1),
             reference: c.reference.map(|(n, v)| (n.to_owned(), v)),
-            ok,
             sigmas: c.sigmas,
             test: c.test,
             dof: c.of.dof,
@@ -142,7 +139,6 @@ impl<'a> Ledger<'a> {
             (name, x),
         );
         self.compare(
-            below(x, bound),
             format!("{ctx}: {name} = {x} < {}", num(bound)),
             c.margin(margin::below(x, bound), x),
         );
@@ -157,7 +153,6 @@ impl<'a> Ledger<'a> {
             (name, x),
         );
         self.compare(
-            above(x, bound),
             format!("{ctx}: {name} = {x} > {}", num(bound)),
             c.margin(margin::above(x, bound), x),
         );
@@ -169,7 +164,6 @@ impl<'a> Ledger<'a> {
         let mut c = Cmp::new(Test::Greater, ctx, format!("{na} > {nb}"), (na, a));
         c.reference = Some((nb, b));
         self.compare(
-            greater(a, b),
             format!("{ctx}: {na} = {a} > {nb} = {b} (difference {d})"),
             c.margin(margin::greater(a, b), d),
         );
@@ -190,7 +184,6 @@ impl<'a> Ledger<'a> {
             (nx, x),
         );
         self.compare(
-            between(x, a, b),
             format!("{ctx}: {nx} = {x} between {na} = {a} and {nb} = {b}"),
             c.margin(margin::between(x, a, b), margin::between_side(x, a, b)),
         );
@@ -211,7 +204,6 @@ impl<'a> Ledger<'a> {
             (nx, x),
         );
         self.compare(
-            not_outside(x, a, b),
             format!("{ctx}: {nx} = {x} not outside [{na} = {a}, {nb} = {b}]"),
             c.margin(margin::not_outside(x, a, b), margin::between_side(x, a, b)),
         );
@@ -232,23 +224,20 @@ impl<'a> Ledger<'a> {
         );
         c.reference = Some((ns, s));
         self.compare(
-            small(x, s, APPROX_FRACTION),
             format!(
-                "{ctx}: {nx} = {x} ≈ 0 compared with {ns} = {s} (|x| + SE = {} < {APPROX_FRACTION}·(|s| − SE) = {}{unresolved})",
-                num(x.mean.abs() + x.se),
-                num(APPROX_FRACTION * (s.mean.abs() - s.se))
+                "{ctx}: {nx} = {x} ≈ 0 compared with {ns} = {s} (|x|/|s| = {} against {APPROX_FRACTION}{unresolved})",
+                if s.mean == 0.0 { "∞".to_owned() } else { num(x.mean.abs() / s.mean.abs()) }
             ),
             c.margin(margin::small(x, s), margin::small_error(x, s)),
         );
     }
 
-    /// `a = b` within [`AGREE_SE`] standard errors.
+    /// `a = b` (holds unless contradicted).
     pub(crate) fn agree(&mut self, ctx: &str, (na, a): (&str, Val), (nb, b): (&str, Val)) {
         let d = a.sub(b);
         let mut c = Cmp::new(Test::Agree, ctx, format!("{na} = {nb}"), (na, a));
         c.reference = Some((nb, b));
         self.compare(
-            agree(a, b, AGREE_SE),
             format!("{ctx}: {na} = {a} equals {nb} = {b} (difference {d})"),
             c.margin(margin::agree(a, b), d),
         );
@@ -263,7 +252,6 @@ impl<'a> Ledger<'a> {
             (name, x),
         );
         self.compare(
-            !above(x, 0.0),
             format!("{ctx}: {name} = {x} not positive"),
             c.margin(margin::below(x, 0.0), x),
         );
@@ -295,7 +283,6 @@ impl<'a> Ledger<'a> {
             );
             c.reference = Some(("|x| before", a.abs()));
             self.compare(
-                !greater(a.abs(), b.abs()),
                 format!(
                     "{name}: no drop from φ={pa} ({}) to φ={pb} ({})",
                     a.abs(),
@@ -337,50 +324,5 @@ impl<'a> Cmp<'a> {
         self.sigmas = sigmas;
         self.of = of;
         self
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn comparisons_need_one_standard_error() {
-        let a = Val::new(1.0, 0.3);
-        let b = Val::new(0.5, 0.4);
-        assert!(!greater(a, b), "difference 0.5 < se 0.5");
-        assert!(greater(Val::new(1.1, 0.3), b));
-        assert!(below(Val::new(0.8, 0.1), 1.0) && !below(Val::new(0.95, 0.1), 1.0));
-        assert!(above(Val::new(1.2, 0.1), 1.0) && !above(Val::new(1.05, 0.1), 1.0));
-    }
-
-    #[test]
-    fn between_works_in_either_order() {
-        let (lo, hi) = (Val::new(0.0, 0.1), Val::new(2.0, 0.1));
-        assert!(between(Val::new(1.0, 0.1), lo, hi) && between(Val::new(1.0, 0.1), hi, lo));
-        assert!(
-            !between(Val::new(0.1, 0.1), lo, hi),
-            "too close to the lower end"
-        );
-        assert!(
-            not_outside(Val::new(0.1, 0.1), lo, hi) && !not_outside(Val::new(-0.5, 0.1), lo, hi)
-        );
-    }
-
-    #[test]
-    fn small_bounds_the_upper_end_by_the_lower_end() {
-        let scale = Val::new(1.0, 0.2);
-        assert!(small(Val::new(0.1, 0.05), scale, 0.25), "0.15 < 0.2");
-        assert!(!small(Val::new(0.1, 0.15), scale, 0.25), "0.25 > 0.2");
-        assert!(
-            !small(Val::new(0.0, 0.01), Val::new(0.1, 0.2), 0.25),
-            "scale not shown nonzero"
-        );
-    }
-
-    #[test]
-    fn agree_allows_two_standard_errors() {
-        assert!(agree(Val::new(1.0, 0.1), Val::new(1.2, 0.1), 2.0));
-        assert!(!agree(Val::new(1.0, 0.1), Val::new(1.3, 0.1), 2.0));
     }
 }

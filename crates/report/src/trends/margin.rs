@@ -4,14 +4,13 @@
 //!
 //! Every comparison gets a signed margin `sigmas`: the distance of the data from the
 //! comparison's boundary in units of the error that decides it, positive on the side the
-//! statement asks for. With the comparisons of [`super::val`]:
+//! statement asks for:
 //! - `a > b`: (a − b)/σ(a − b); `x < bound`: (bound − x)/σ; `x > bound`: (x − bound)/σ;
-//! - `x ≈ 0 compared with s`: (f|s| − |x|)/(σ_x + f σ_s), so that the check
-//!   |x| + σ_x < f(|s| − σ_s) reads `sigmas > 1`, and |x| − σ_x > f(|s| + σ_s) (x shown to
-//!   be larger than a fraction f of the scale) reads `sigmas < −1`;
+//! - `x ≈ 0 compared with s`: (f|s| − |x|)/(σ_x + f σ_s), f = [`APPROX_FRACTION`]: the
+//!   boundary is |x| = f|s|;
 //! - `x between a and b`: the smaller margin of its two sides;
 //! - `x not outside [a, b]` and "no drop": the smaller of (x − lo)/σ and (hi − x)/σ;
-//! - `a = b within k SE`: −|a − b|/σ(a − b).
+//! - `a = b`: −|a − b|/σ(a − b).
 //!
 //! A margin is read on Student's t with the degrees of freedom of its error
 //! ([`Val::dof`]; Welch–Satterthwaite for differences). Comparisons that must be *shown*
@@ -24,16 +23,15 @@
 //! bitwise mirror images) is neither: it holds *by symmetry* and is not evidence.
 
 use super::stats::{ALPHA, t_cdf, t_upper};
-use super::val::{AGREE_SE, APPROX_FRACTION, Val};
+use super::val::{APPROX_FRACTION, Val};
 
 /// How a comparison is decided.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Kind {
     /// The statement must be shown (at 5 % one-sided on Student's t).
     Shown,
-    /// The statement holds unless the data contradict it by more than this many
-    /// standard errors (`sigmas ≥ −t`).
-    Tolerance(f64),
+    /// The statement holds unless the data contradict it.
+    Tolerance,
 }
 
 /// Which comparison of [`super::val`] was made.
@@ -51,7 +49,7 @@ pub enum Test {
     NotOutside,
     /// `x ≈ 0 compared with s`.
     Small,
-    /// `a = b` within [`AGREE_SE`] σ.
+    /// `a = b`.
     Agree,
     /// `x` not positive (unless contradicted).
     NotPositive,
@@ -64,8 +62,7 @@ impl Test {
     pub fn kind(self) -> Kind {
         match self {
             Test::Below | Test::Above | Test::Greater | Test::Between | Test::Small => Kind::Shown,
-            Test::Agree => Kind::Tolerance(AGREE_SE),
-            Test::NotOutside | Test::NotPositive | Test::NoDrop => Kind::Tolerance(1.0),
+            Test::Agree | Test::NotOutside | Test::NotPositive | Test::NoDrop => Kind::Tolerance,
         }
     }
 }
@@ -96,8 +93,6 @@ pub struct Comparison {
     pub subject: (String, Val),
     /// The scale of an "≈ 0" comparison, or the other side of "a > b".
     pub reference: Option<(String, Val)>,
-    /// Whether the check passed (the verdict of [`super::checks`], not recomputed).
-    pub ok: bool,
     /// Signed margin in standard errors (see the module documentation).
     pub sigmas: f64,
     /// Which comparison it is.
@@ -150,7 +145,7 @@ impl Comparison {
             Outcome::BySymmetry
         } else if self.contradicted {
             Outcome::Contradicted
-        } else if matches!(self.test.kind(), Kind::Tolerance(_)) || self.p_for() <= ALPHA {
+        } else if matches!(self.test.kind(), Kind::Tolerance) || self.p_for() <= ALPHA {
             Outcome::Holds
         } else {
             Outcome::Unresolved
@@ -195,7 +190,7 @@ pub fn describe(c: &Comparison) -> String {
             p_text(c.p_for()),
             p_text(c.p_against())
         ),
-        Kind::Tolerance(_) => format!("p_against {}", p_text(c.p_against())),
+        Kind::Tolerance => format!("p_against {}", p_text(c.p_against())),
     };
     let effect = match (c.effect(), c.effect_interval()) {
         (Some(e), Some((lo, hi))) => format!(
@@ -288,7 +283,7 @@ pub fn small_error(x: Val, s: Val) -> Val {
     }
 }
 
-/// Margin of `x` not outside [a, b] (either order); passes at ≥ −1.
+/// Margin of `x` not outside [a, b] (either order).
 pub fn not_outside(x: Val, a: Val, b: Val) -> f64 {
     between(x, a, b)
 }
@@ -299,7 +294,7 @@ pub fn small(x: Val, s: Val) -> f64 {
     ratio(f * s.mean.abs() - x.mean.abs(), x.se + f * s.se)
 }
 
-/// Margin of `a = b` within [`AGREE_SE`] standard errors; passes at ≥ −AGREE_SE.
+/// Margin of `a = b`: −|a − b|/σ(a − b).
 pub fn agree(a: Val, b: Val) -> f64 {
     let d = a.sub(b);
     -ratio(d.mean.abs(), d.se)
@@ -312,17 +307,15 @@ pub fn ctx_phi(ctx: &str) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::val as checks;
     use super::*;
 
-    fn cmp(ok: bool, sigmas: f64, test: Test) -> Comparison {
+    fn cmp(sigmas: f64, test: Test) -> Comparison {
         Comparison {
             ctx: "φ=0.5".into(),
             phi: Some(0.5),
             label: "x".into(),
             subject: ("x".into(), Val::new(0.0, 1.0)),
             reference: None,
-            ok,
             sigmas,
             test,
             dof: f64::INFINITY,
@@ -356,42 +349,11 @@ mod tests {
         assert_eq!(below(Val::new(0.5, 0.0), 1.0), f64::INFINITY);
     }
 
-    #[test]
-    fn margins_agree_with_the_checks() {
-        let vals = [-0.3, -0.1, -0.02, 0.0, 0.02, 0.05, 0.1, 0.4];
-        let ses = [0.0, 0.01, 0.03, 0.1];
-        for &a in &vals {
-            for &b in &vals {
-                for &sa in &ses {
-                    for &sb in &ses {
-                        let (x, y) = (Val::new(a, sa), Val::new(b, sb));
-                        let m = greater(x, y);
-                        if (m - 1.0).abs() > 1e-9 {
-                            assert_eq!(checks::greater(x, y), m > 1.0, "{x} > {y}: {m}");
-                        }
-                        let m = small(x, y);
-                        if (m - 1.0).abs() > 1e-9 {
-                            assert_eq!(
-                                checks::small(x, y, APPROX_FRACTION),
-                                m > 1.0,
-                                "{x} ≈ 0 against {y}: {m}"
-                            );
-                        }
-                        let m = agree(x, y);
-                        if (m + AGREE_SE).abs() > 1e-9 {
-                            assert_eq!(checks::agree(x, y, AGREE_SE), m >= -AGREE_SE);
-                        }
-                    }
-                }
-            }
-        }
-    }
-
     /// One comparison decided alone (a family of one), five seeds (ν = 4).
     fn alone(sigmas: f64, test: Test) -> Outcome {
         let mut c = vec![Comparison {
             dof: 4.0,
-            ..cmp(false, sigmas, test)
+            ..cmp(sigmas, test)
         }];
         super::super::decide(&mut c);
         c[0].outcome()
@@ -413,7 +375,7 @@ mod tests {
         // an identity is neither
         let mut c = vec![Comparison {
             identity: true,
-            ..cmp(false, -9.0, Test::Agree)
+            ..cmp(-9.0, Test::Agree)
         }];
         super::super::decide(&mut c);
         assert_eq!(c[0].outcome(), Outcome::BySymmetry);
@@ -421,7 +383,7 @@ mod tests {
         let mut cs: Vec<Comparison> = (0..10)
             .map(|k| Comparison {
                 dof: 4.0,
-                ..cmp(false, if k == 0 { -2.5 } else { 5.0 }, Test::Above)
+                ..cmp(if k == 0 { -2.5 } else { 5.0 }, Test::Above)
             })
             .collect();
         super::super::decide(&mut cs);

@@ -1,28 +1,11 @@
-//! A value with its standard error ([`Val`]) and the comparisons a trend is made of,
-//! each decided beyond one standard error; [`super::checks`] records them, [`super::margin`]
-//! says by how much each passed or failed.
-//!
-//! Comparisons (σ is the standard error, differences add errors in quadrature, as for
-//! independent seeds):
-//! - `a > b` (shown): (a − b) > σ(a − b).
-//! - `x < bound` / `x > bound` (shown): x + σ < bound / x − σ > bound.
-//! - `x between a and b` (shown): x above the lower and below the upper, each shown.
-//! - `x ≈ 0 compared with s` (shown): |x| + σ_x < f · (|s| − σ_s), f = [`APPROX_FRACTION`]:
-//!   even the upper end of |x| is below a fraction of the lower end of |s|. This is how
-//!   "≈" and "near zero" in the paper's text are decided: an equality cannot be shown
-//!   beyond one standard error, a small upper bound can.
-//! - `a = b within errors`: |a − b| ≤ [`AGREE_SE`] · σ(a − b). Used only where the text
-//!   says "within errors" about an exact symmetry (trend 7); 2σ rather than 1σ so that a
-//!   true equality passes at ten points with fair odds.
-//! - `|x| grows with φ`: |x| at the largest φ exceeds |x| at the smallest (shown), and no
-//!   step between neighbouring grid points decreases by more than one standard error.
+//! A value with its standard error and the degrees of freedom of that error ([`Val`]),
+//! which [`super::checks`] compares and [`super::margin`] measures in standard errors;
+//! differences add errors in quadrature, as for independent seeds.
 
 use crate::format::num;
 
 /// Fraction of the reference scale below which a difference counts as "≈ 0".
 pub const APPROX_FRACTION: f64 = 0.25;
-/// Standard errors within which an exact symmetry counts as satisfied.
-pub const AGREE_SE: f64 = 2.0;
 /// Tolerance on grid coordinates when selecting φ ranges.
 pub(crate) const PHI_EPS: f64 = 1e-9;
 
@@ -127,43 +110,4 @@ impl std::fmt::Display for Val {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} ± {}", num(self.mean), num(self.se))
     }
-}
-
-/// a > b beyond one standard error of the difference.
-pub fn greater(a: Val, b: Val) -> bool {
-    let d = a.sub(b);
-    d.mean > d.se
-}
-
-/// x + σ < bound.
-pub fn below(x: Val, bound: f64) -> bool {
-    x.mean + x.se < bound
-}
-
-/// x − σ > bound.
-pub fn above(x: Val, bound: f64) -> bool {
-    x.mean - x.se > bound
-}
-
-/// x strictly between a and b (either order), both sides shown.
-pub fn between(x: Val, a: Val, b: Val) -> bool {
-    let (lo, hi) = if a.mean <= b.mean { (a, b) } else { (b, a) };
-    greater(x, lo) && greater(hi, x)
-}
-
-/// x not outside [a, b] (either order) by more than one standard error.
-pub fn not_outside(x: Val, a: Val, b: Val) -> bool {
-    let (lo, hi) = if a.mean <= b.mean { (a, b) } else { (b, a) };
-    !greater(lo, x) && !greater(x, hi)
-}
-
-/// |x| + σ_x < f (|s| − σ_s): x is small compared with s, shown.
-pub fn small(x: Val, s: Val, f: f64) -> bool {
-    x.mean.abs() + x.se < f * (s.mean.abs() - s.se)
-}
-
-/// |a − b| ≤ k σ(a − b).
-pub fn agree(a: Val, b: Val, k: f64) -> bool {
-    let d = a.sub(b);
-    d.mean.abs() <= k * d.se
 }

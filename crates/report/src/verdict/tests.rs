@@ -74,7 +74,7 @@ fn a_failure_within_one_standard_error_is_not_decidable() {
         .iter()
         .find(|c| c.label == "odd(λ/η) > 0" && c.phi == Some(0.65))
         .unwrap();
-    assert!(!c.ok && c.outcome() == Outcome::Unresolved);
+    assert_eq!(c.outcome(), Outcome::Unresolved);
     assert!((c.sigmas - 0.5).abs() < 1e-9, "{}", c.sigmas);
     // and nothing is contradicted
     assert!(
@@ -136,7 +136,6 @@ fn an_unresolved_comparison_says_what_more_data_could_do() {
         label: "a ≈ 0 compared with b".into(),
         subject: ("a".into(), subject),
         reference: Some(("b".into(), reference)),
-        ok: false,
         sigmas,
         test: Test::Small,
         dof: f64::INFINITY,
