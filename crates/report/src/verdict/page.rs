@@ -51,6 +51,13 @@ fn header(s: &mut String, d: &VerdictData) {
         "- **Rules study** (docs/results/rules.md): {}.",
         describe(&d.rules_source)
     );
+    if let Some(from) = d.main.info.campaign.average_from {
+        let _ = writeln!(
+            s,
+            "- **Not at steady state at low φ.** The main campaign averages from the fixed strain {}, not from a detected steady state. docs/results/steady_state.md (a campaign this page does not read) finds that window a transient at φ ≤ 0.5, where it overstates Z, η and |λ/η|. The points there are not steady, and every verdict resting on them is provisional until the campaign is re-run at steady state.",
+            fmt_phi(from)
+        );
+    }
     let grid = &d.main.info.campaign.phi;
     let missing: Vec<f64> = paper_grid()
         .into_iter()
