@@ -34,7 +34,11 @@ pub(super) fn odd_sign(cx: &Context<'_>) -> Option<String> {
             continue;
         };
         let o = i.sub(ii).scale(0.5);
-        if o.mean.abs() <= o.se {
+        // resolved: its sign shown at 5 % one-sided on Student's t
+        if o.se == 0.0
+            || crate::trends::stats::t_upper(o.mean.abs() / o.se, o.dof)
+                > crate::trends::stats::ALPHA
+        {
             continue;
         }
         odd.push((p, o));
@@ -59,7 +63,7 @@ pub(super) fn odd_sign(cx: &Context<'_>) -> Option<String> {
     let sign = if positive > 0 { "positive" } else { "negative" };
     let (first, last) = (odd[0], odd[odd.len() - 1]);
     let mut out = format!(
-        "The odd part of λ/η is {sign} at every φ where it is resolved ({} of them, from {} at φ = {} to {} at φ = {}).",
+        "The odd part of λ/η is {sign} at every φ where its sign is shown at 5 % ({} of them, from {} at φ = {} to {} at φ = {}).",
         odd.len(),
         first.1,
         fmt_phi(first.0),
