@@ -482,30 +482,13 @@ fn a_folder_a_process_runs_in_is_refused_to_a_second_until_the_first_ends() {
         checkpoint_strain(&dir).is_some()
     });
     let busy = "another oddflow process is running in this folder";
-    let resume = oddflow()
-        .args(["run", "--resume"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(!resume.status.success());
-    assert!(
-        text(&resume.stderr).contains(busy),
-        "{}",
-        text(&resume.stderr)
-    );
-    let fresh = oddflow()
-        .arg("run")
-        .args(SCENE)
-        .args(["--strain", "1", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(!fresh.status.success());
-    assert!(
-        text(&fresh.stderr).contains(busy),
-        "{}",
-        text(&fresh.stderr)
-    );
+    // a resume, and a fresh run into the same folder
+    let fresh = [&SCENE[..], &["--strain", "1", "--out"]].concat();
+    for args in [&["--resume"][..], &fresh] {
+        let out = oddflow().arg("run").args(args).arg(&dir).output().unwrap();
+        assert!(!out.status.success());
+        assert!(text(&out.stderr).contains(busy), "{}", text(&out.stderr));
+    }
     // killed, the first process holds nothing: the folder resumes
     let mut child = child;
     child.kill().unwrap();

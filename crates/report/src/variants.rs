@@ -174,17 +174,11 @@ pub fn sign_changes(a: &Aggregates) -> Vec<(f64, f64, bool)> {
                 .map(|(_, odd)| (phi, odd))
         })
         .collect();
-    // a sign is resolved when it is shown at 5 % one-sided on Student's t
-    let shown = |o: crate::trends::checks::Val| {
-        o.se > 0.0
-            && crate::trends::stats::t_upper(o.mean.abs() / o.se, o.dof)
-                <= crate::trends::stats::ALPHA
-    };
     let mut out = Vec::new();
     for w in vals.windows(2) {
         let ((p0, o0), (p1, o1)) = (w[0], w[1]);
         if o0.mean * o1.mean < 0.0 {
-            out.push((p0, p1, shown(o0) && shown(o1)));
+            out.push((p0, p1, o0.sign_shown() && o1.sign_shown()));
         }
     }
     out

@@ -170,15 +170,6 @@ pub fn describe(c: &Comparison) -> String {
     if c.identity {
         return "exact, by symmetry".into();
     }
-    let z = if c.sigmas.is_infinite() {
-        if c.sigmas > 0.0 {
-            "+∞".into()
-        } else {
-            "−∞".into()
-        }
-    } else {
-        format!("{:+.1}", c.sigmas).replacen('-', "−", 1)
-    };
     let nu = if c.dof.is_finite() {
         format!("ν = {:.1}", c.dof)
     } else {
@@ -201,7 +192,15 @@ pub fn describe(c: &Comparison) -> String {
         ),
         _ => String::new(),
     };
-    format!("{effect}margin {z}σ, {nu}, {p}")
+    format!("{effect}margin {}, {nu}, {p}", sigmas_text(c.sigmas))
+}
+
+/// A margin in standard errors: "+1.2σ", "−0.4σ", "+∞σ".
+pub fn sigmas_text(z: f64) -> String {
+    if z.is_infinite() {
+        return if z > 0.0 { "+∞σ" } else { "−∞σ" }.into();
+    }
+    format!("{z:+.1}σ").replacen('-', "−", 1)
 }
 
 /// A number with its sign, four significant digits.
@@ -257,8 +256,8 @@ pub fn above(x: Val, bound: f64) -> f64 {
 
 /// Margin of `x` strictly between `a` and `b` (either order).
 pub fn between(x: Val, a: Val, b: Val) -> f64 {
-    let (lo, hi) = if a.mean <= b.mean { (a, b) } else { (b, a) };
-    greater(x, lo).min(greater(hi, x))
+    let d = between_side(x, a, b);
+    ratio(d.mean, d.se)
 }
 
 /// The difference the margin of `x` between `a` and `b` is measured on (the nearer side).
@@ -290,8 +289,8 @@ pub fn not_outside(x: Val, a: Val, b: Val) -> f64 {
 
 /// Margin of `x ≈ 0 compared with s`.
 pub fn small(x: Val, s: Val) -> f64 {
-    let f = APPROX_FRACTION;
-    ratio(f * s.mean.abs() - x.mean.abs(), x.se + f * s.se)
+    let d = small_error(x, s);
+    ratio(d.mean, d.se)
 }
 
 /// Margin of `a = b`: −|a − b|/σ(a − b).

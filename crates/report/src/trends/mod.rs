@@ -81,12 +81,11 @@ impl TrendResult {
     /// against how many a true statement would show by chance, and what Holm's family-wise
     /// rule keeps.
     pub fn global_figure(&self) -> String {
-        let t = self;
-        let count = |o: Outcome| t.comparisons.iter().filter(|c| c.outcome() == o).count();
-        let evidence: Vec<_> = t.comparisons.iter().filter(|c| !c.identity).collect();
+        let count = |o: Outcome| self.comparisons.iter().filter(|c| c.outcome() == o).count();
+        let evidence: Vec<_> = self.comparisons.iter().filter(|c| !c.identity).collect();
         let alpha = stats::ALPHA;
         let single = evidence.iter().filter(|c| c.p_against() <= alpha).count();
-        let identities = t.comparisons.len() - evidence.len();
+        let identities = self.comparisons.len() - evidence.len();
         format!(
             "{} of {} comparisons hold, {} unresolved{}; {single} contradicted at 5 % taken one by one, where a true statement would show at most {:.1} by chance; {} contradicted at 5 % family-wise (Holm)",
             count(Outcome::Holds),

@@ -97,6 +97,13 @@ impl Val {
         }
     }
 
+    /// Whether the mean's sign is shown: |mean|/se significant at [`super::stats::ALPHA`]
+    /// one-sided on Student's t with `dof` degrees of freedom (never without an error).
+    pub fn sign_shown(self) -> bool {
+        self.se > 0.0
+            && super::stats::t_upper(self.mean.abs() / self.se, self.dof) <= super::stats::ALPHA
+    }
+
     /// |a| with the same error.
     pub fn abs(self) -> Val {
         Val {

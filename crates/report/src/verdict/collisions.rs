@@ -10,21 +10,19 @@ use super::why::Context;
 use crate::data::Quantity;
 use crate::format::phi as fmt_phi;
 use crate::trends::checks::{Ledger, Val};
-use crate::trends::stats::{ALPHA, t_upper};
 
-/// "negative" / "positive" when shown at [`ALPHA`] one-sided on Student's t, "neither"
+/// "negative" / "positive" when the sign is shown ([`Val::sign_shown`]), "neither"
 /// otherwise.
 fn sign_word(v: Val) -> &'static str {
     if v.exact || v.se == 0.0 {
         return "exact";
     }
-    let z = v.mean / v.se;
-    if t_upper(z, v.dof) <= ALPHA {
-        "positive"
-    } else if t_upper(-z, v.dof) <= ALPHA {
-        "negative"
-    } else {
+    if !v.sign_shown() {
         "neither"
+    } else if v.mean > 0.0 {
+        "positive"
+    } else {
+        "negative"
     }
 }
 

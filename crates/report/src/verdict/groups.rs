@@ -55,12 +55,3 @@ pub(super) fn numbers(c: &Comparison) -> String {
     let _ = write!(out, ", {}", crate::trends::margin::describe(c));
     out
 }
-
-/// A margin in standard errors.
-pub(super) fn sigmas(z: f64) -> String {
-    if z.is_infinite() {
-        return if z > 0.0 { "+∞σ" } else { "−∞σ" }.into();
-    }
-    let t = format!("{z:+.1}σ");
-    t.replacen('-', "−", 1)
-}

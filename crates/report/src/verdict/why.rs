@@ -7,11 +7,12 @@ use std::fmt::Write as _;
 
 use oddflow_runner::{Flow, Model};
 
-use super::groups::{failing_groups, places, sigmas};
+use super::groups::{failing_groups, places};
 use super::{Judged, VerdictData};
 use crate::data::Quantity;
 use crate::format::{num, phi as fmt_phi};
 use crate::trends::checks::{APPROX_FRACTION, Val};
+use crate::trends::margin::sigmas_text as sigmas;
 use crate::trends::margin::{Comparison, Outcome, Test};
 use crate::variants::{ContactStats, sign_changes};
 

@@ -34,11 +34,7 @@ pub(super) fn odd_sign(cx: &Context<'_>) -> Option<String> {
             continue;
         };
         let o = i.sub(ii).scale(0.5);
-        // resolved: its sign shown at 5 % one-sided on Student's t
-        if o.se == 0.0
-            || crate::trends::stats::t_upper(o.mean.abs() / o.se, o.dof)
-                > crate::trends::stats::ALPHA
-        {
+        if !o.sign_shown() {
             continue;
         }
         odd.push((p, o));
